@@ -1,0 +1,23 @@
+"""p3rlib: screw theory, the Kirchhoff-Davies method and smooth model switching.
+
+A reproduction and teaching library for *Smooth transitions in trajectory profiles
+for redundant robots performing secondary tasks* (the P3R experiment).
+
+Modules, lowest first (each imports only those before it)::
+
+    screws -> graph -> davies -> chains -> p3r -> switching -> simulate -> plots/widgets/CLI
+"""
+
+from . import chains, davies, graph, screws
+from .chains import ClosedMechanism, OpenChain, check_virtual_chain, ppr_chain, rpr_chain
+from .davies import DaviesModel, PrimaryChoiceError, SingularNetworkError, network_matrix
+from .graph import Circuit, Joint, MechanismGraph
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "screws", "graph", "davies", "chains",
+    "Joint", "Circuit", "MechanismGraph",
+    "DaviesModel", "SingularNetworkError", "PrimaryChoiceError", "network_matrix",
+    "OpenChain", "ClosedMechanism", "ppr_chain", "rpr_chain", "check_virtual_chain",
+]

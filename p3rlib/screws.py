@@ -1,0 +1,435 @@
+"""Normalized screws, twists and rigid displacements (paper Sec. 3.1, Eq. 1 and 2).
+
+Conventions, used everywhere in :mod:`p3rlib`:
+
+* spatial screws and twists are ``[omega; v_O]`` (6 components): the angular
+  velocity, then the velocity of the body point that coincides with the origin;
+* planar screws and twists are ``[omega_z; v_x; v_y]`` (3 components);
+* a planar revolute joint at ``(x, y)`` has the screw ``[1, y, -x]`` and a planar
+  prismatic joint along the unit vector ``u`` has ``[0, u_x, u_y]``;
+* a displacement (pose) is a homogeneous matrix, 3x3 in the plane and 4x4 in space.
+
+Lengths are in metres, angles in radians.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "check_vector",
+    "screw",
+    "revolute",
+    "prismatic",
+    "helical",
+    "planar_revolute",
+    "planar_prismatic",
+    "twist",
+    "pitch",
+    "to_planar",
+    "to_spatial",
+    "velocity_at",
+    "exp_twist",
+    "log_pose",
+    "adjoint",
+    "pose_inverse",
+]
+
+_EPS = 1e-12
+
+
+def check_vector(value, name: str, size: int | tuple[int, ...]) -> np.ndarray:
+    """Return ``value`` as a finite float array of the given size, or raise ``ValueError``.
+
+    Parameters
+    ----------
+    value : array_like
+        The candidate vector.
+    name : str
+        Argument name used in the error message.
+    size : int or tuple of int
+        Allowed length(s).
+
+    Returns
+    -------
+    numpy.ndarray, shape (size,)
+
+    Examples
+    --------
+    >>> check_vector([1, 2], "point", 2)
+    array([1., 2.])
+    >>> check_vector([1, float("nan")], "point", 2)
+    Traceback (most recent call last):
+    ...
+    ValueError: point must be finite, got [ 1. nan]
+    """
+    sizes = (size,) if isinstance(size, int) else tuple(size)
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a numeric vector, got {value!r}") from None
+    if arr.ndim != 1 or arr.shape[0] not in sizes:
+        want = " or ".join(str(s) for s in sizes)
+        raise ValueError(f"{name} must have shape ({want},), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {arr}")
+    return arr
+
+
+def _unit(axis, name: str, size: int | tuple[int, ...]) -> np.ndarray:
+    s = check_vector(axis, name, size)
+    norm = np.linalg.norm(s)
+    if norm < _EPS:
+        raise ValueError(f"{name} must be a non-zero direction, got {s}")
+    return s / norm
+
+
+def screw(axis, point=(0.0, 0.0, 0.0), pitch: float = 0.0) -> np.ndarray:
+    """Normalized spatial screw of an axis, Eq. (2): ``[s; s0 x s + h s]``.
+
+    Parameters
+    ----------
+    axis : array_like, shape (3,)
+        Direction of the screw axis; it is normalised.
+    point : array_like, shape (3,)
+        Any point ``s0`` on the axis, in metres.
+    pitch : float
+        Pitch ``h`` in metres per radian. ``0`` gives a revolute screw and
+        ``numpy.inf`` a prismatic one, ``[0; s]``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (6,)
+        ``[omega; v_O]`` for a unit rate (1 rad/s, or 1 m/s when prismatic).
+
+    Examples
+    --------
+    >>> screw([0, 0, 1], [1, 2, 0])
+    array([ 0.,  0.,  1.,  2., -1.,  0.])
+    >>> screw([0, 0, 2], pitch=np.inf)
+    array([0., 0., 0., 0., 0., 1.])
+    """
+    s = _unit(axis, "axis", 3)
+    s0 = check_vector(point, "point", 3)
+    h = float(pitch)
+    if np.isnan(h):
+        raise ValueError("pitch must be a number or inf, got nan")
+    if np.isinf(h):
+        return np.concatenate([np.zeros(3), s])
+    return np.concatenate([s, np.cross(s0, s) + h * s])
+
+
+def revolute(axis, point) -> np.ndarray:
+    """Spatial revolute screw (pitch 0) through ``point`` along ``axis``.
+
+    Examples
+    --------
+    >>> revolute([1, 0, 0], [0, 0, 1])
+    array([1., 0., 0., 0., 1., 0.])
+    """
+    return screw(axis, point, 0.0)
+
+
+def prismatic(axis) -> np.ndarray:
+    """Spatial prismatic screw ``[0; s]`` along ``axis``.
+
+    Examples
+    --------
+    >>> prismatic([0, 3, 0])
+    array([0., 0., 0., 0., 1., 0.])
+    """
+    return screw(axis, (0.0, 0.0, 0.0), np.inf)
+
+
+def helical(axis, point, pitch: float) -> np.ndarray:
+    """Spatial helical screw with a finite, non-zero ``pitch`` in m/rad.
+
+    Examples
+    --------
+    >>> helical([0, 0, 1], [0, 0, 0], 0.01)
+    array([0.  , 0.  , 1.  , 0.  , 0.  , 0.01])
+    """
+    if not np.isfinite(pitch) or pitch == 0:
+        raise ValueError(f"pitch of a helical screw must be finite and non-zero, got {pitch}")
+    return screw(axis, point, pitch)
+
+
+def planar_revolute(point) -> np.ndarray:
+    """Planar revolute screw ``[1, y, -x]`` of a joint at ``point = (x, y)`` in metres.
+
+    Examples
+    --------
+    >>> planar_revolute([2.0, 0.5])
+    array([ 1. ,  0.5, -2. ])
+    """
+    x, y = check_vector(point, "point", 2)
+    return np.array([1.0, y, -x])
+
+
+def planar_prismatic(direction) -> np.ndarray:
+    """Planar prismatic screw ``[0, u_x, u_y]`` along the normalised ``direction``.
+
+    Examples
+    --------
+    >>> planar_prismatic([3.0, 4.0])
+    array([0. , 0.6, 0.8])
+    """
+    u = _unit(direction, "direction", 2)
+    return np.array([0.0, u[0], u[1]])
+
+
+def twist(normalized_screw, magnitude: float) -> np.ndarray:
+    """Twist of Eq. (1): the normalized screw times its magnitude ``q_dot``.
+
+    Parameters
+    ----------
+    normalized_screw : array_like, shape (3,) or (6,)
+    magnitude : float
+        Joint rate in rad/s (revolute, helical) or m/s (prismatic).
+
+    Examples
+    --------
+    >>> twist(planar_revolute([1.0, 0.0]), 2.0)
+    array([ 2.,  0., -2.])
+    """
+    s = check_vector(normalized_screw, "normalized_screw", (3, 6))
+    m = float(magnitude)
+    if not np.isfinite(m):
+        raise ValueError(f"magnitude must be finite, got {magnitude}")
+    return s * m
+
+
+def pitch(twist_or_screw) -> float:
+    """Pitch ``h = omega . v / |omega|^2`` in m/rad; ``inf`` for a pure translation.
+
+    A planar twist always has pitch 0 (or ``inf``).
+
+    Examples
+    --------
+    >>> pitch(helical([0, 0, 1], [1, 0, 0], 0.25))
+    0.25
+    >>> pitch(prismatic([1, 0, 0]))
+    inf
+    """
+    t = check_vector(twist_or_screw, "twist", (3, 6))
+    w, v = (t[:1], t[1:]) if t.size == 3 else (t[:3], t[3:])
+    ww = float(w @ w)
+    if ww < _EPS:
+        if np.linalg.norm(v) < _EPS:
+            raise ValueError("pitch of a zero twist is undefined")
+        return float("inf")
+    if t.size == 3:
+        return 0.0
+    return float(w @ v) / ww
+
+
+def to_planar(spatial) -> np.ndarray:
+    """Planar form ``[omega_z, v_x, v_y]`` of a spatial twist that moves in the xy plane.
+
+    Raises ``ValueError`` when the twist has out-of-plane components.
+
+    Examples
+    --------
+    >>> to_planar(revolute([0, 0, 1], [1, 2, 0]))
+    array([ 1.,  2., -1.])
+    """
+    t = check_vector(spatial, "spatial", 6)
+    off = np.abs(t[[0, 1, 5]])
+    if np.any(off > 1e-12 * max(1.0, np.abs(t).max())):
+        raise ValueError(f"spatial twist {t} is not planar (needs omega_x = omega_y = v_z = 0)")
+    return np.array([t[2], t[3], t[4]])
+
+
+def to_spatial(planar) -> np.ndarray:
+    """Spatial form ``[0, 0, omega_z, v_x, v_y, 0]`` of a planar twist.
+
+    Examples
+    --------
+    >>> to_spatial([1.0, 2.0, -1.0])
+    array([ 0.,  0.,  1.,  2., -1.,  0.])
+    """
+    t = check_vector(planar, "planar", 3)
+    return np.array([0.0, 0.0, t[0], t[1], t[2], 0.0])
+
+
+def velocity_at(twist_, points) -> np.ndarray:
+    """Velocity ``v_O + omega x p`` of body points ``p`` moving with a twist.
+
+    Parameters
+    ----------
+    twist_ : array_like, shape (3,) or (6,)
+    points : array_like, shape (..., 2) for planar or (..., 3) for spatial, in metres.
+
+    Returns
+    -------
+    numpy.ndarray, same shape as ``points``, in m/s.
+
+    Examples
+    --------
+    >>> velocity_at(planar_revolute([1.0, 0.0]), [[2.0, 0.0], [1.0, 0.0]])
+    array([[0., 1.],
+           [0., 0.]])
+    """
+    t = check_vector(twist_, "twist", (3, 6))
+    p = np.asarray(points, dtype=float)
+    dim = 2 if t.size == 3 else 3
+    if p.shape[-1] != dim:
+        raise ValueError(f"points must have last dimension {dim}, got shape {p.shape}")
+    if t.size == 3:
+        w, v = t[0], t[1:]
+        return v + w * np.stack([-p[..., 1], p[..., 0]], axis=-1)
+    return t[3:] + np.cross(t[:3], p)
+
+
+def _skew(w: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+
+
+def exp_twist(twist_, theta: float = 1.0) -> np.ndarray:
+    """Rigid displacement produced by moving along a twist for ``theta``.
+
+    The product of exponentials ``exp([S] theta)``: 3x3 in the plane, 4x4 in space.
+
+    Parameters
+    ----------
+    twist_ : array_like, shape (3,) or (6,)
+    theta : float
+        Joint displacement in rad (or m for a prismatic screw).
+
+    Examples
+    --------
+    >>> np.round(exp_twist(planar_revolute([1.0, 0.0]), np.pi), 12) + 0.0
+    array([[-1.,  0.,  2.],
+           [ 0., -1.,  0.],
+           [ 0.,  0.,  1.]])
+    """
+    t = check_vector(twist_, "twist", (3, 6)) * float(theta)
+    if t.size == 3:
+        w, v = t[0], t[1:]
+        c, s = np.cos(w), np.sin(w)
+        T = np.eye(3)
+        T[:2, :2] = [[c, -s], [s, c]]
+        if abs(w) < _EPS:
+            T[:2, 2] = v
+        else:
+            # rotation about the centre (-v_y, v_x)/w
+            centre = np.array([-v[1], v[0]]) / w
+            T[:2, 2] = centre - T[:2, :2] @ centre
+        return T
+    w, v = t[:3], t[3:]
+    ang = np.linalg.norm(w)
+    T = np.eye(4)
+    if ang < _EPS:
+        T[:3, 3] = v
+        return T
+    k = _skew(w / ang)
+    R = np.eye(3) + np.sin(ang) * k + (1 - np.cos(ang)) * (k @ k)
+    G = np.eye(3) * ang + (1 - np.cos(ang)) * k + (ang - np.sin(ang)) * (k @ k)
+    T[:3, :3] = R
+    T[:3, 3] = G @ (v / ang)
+    return T
+
+
+def log_pose(T) -> np.ndarray:
+    """Twist ``S`` with ``exp_twist(S) == T``: the inverse of :func:`exp_twist`.
+
+    Parameters
+    ----------
+    T : array_like, shape (3, 3) or (4, 4)
+        A planar or spatial homogeneous displacement.
+
+    Returns
+    -------
+    numpy.ndarray, shape (3,) or (6,)
+
+    Examples
+    --------
+    >>> S = np.array([0.3, 1.0, -2.0])
+    >>> np.allclose(log_pose(exp_twist(S)), S)
+    True
+    """
+    T = np.asarray(T, dtype=float)
+    if T.shape == (3, 3):
+        w = np.arctan2(T[1, 0], T[0, 0])
+        p = T[:2, 2]
+        if abs(w) < _EPS:
+            return np.array([w, p[0], p[1]])
+        # p = (I - R) c  ->  c ;  v = w * (c_y, -c_x)
+        R = T[:2, :2]
+        c = np.linalg.solve(np.eye(2) - R, p)
+        return np.array([w, w * c[1], -w * c[0]])
+    if T.shape == (4, 4):
+        R, p = T[:3, :3], T[:3, 3]
+        cos_ang = np.clip((np.trace(R) - 1) / 2, -1.0, 1.0)
+        ang = np.arccos(cos_ang)
+        if ang < 1e-9:
+            return np.concatenate([np.zeros(3), p])
+        if np.pi - ang < 1e-6:
+            # axis from the symmetric part, robust near a half turn
+            B = (R + np.eye(3)) / 2
+            k = np.sqrt(np.clip(np.diag(B), 0, None))
+            i = int(np.argmax(k))
+            k = B[i] / k[i]
+            k /= np.linalg.norm(k)
+        else:
+            k = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+            k /= 2 * np.sin(ang)
+        K = _skew(k)
+        Ginv = np.eye(3) / ang - K / 2 + (1 / ang - 0.5 / np.tan(ang / 2)) * (K @ K)
+        return np.concatenate([k * ang, (Ginv @ p) * ang])
+    raise ValueError(f"T must be a 3x3 or 4x4 homogeneous matrix, got shape {T.shape}")
+
+
+def adjoint(T) -> np.ndarray:
+    """Adjoint map that carries twists through the displacement ``T``.
+
+    ``adjoint(T) @ S`` is the screw ``S`` after the body carrying it moved by ``T``.
+
+    Parameters
+    ----------
+    T : array_like, shape (3, 3) or (4, 4)
+
+    Returns
+    -------
+    numpy.ndarray, shape (3, 3) or (6, 6)
+
+    Examples
+    --------
+    >>> T = exp_twist(planar_prismatic([1.0, 0.0]), 2.0)
+    >>> adjoint(T) @ planar_revolute([0.0, 0.0])
+    array([ 1.,  0., -2.])
+    """
+    T = np.asarray(T, dtype=float)
+    if T.shape == (3, 3):
+        Ad = np.eye(3)
+        Ad[1:, 1:] = T[:2, :2]
+        Ad[1:, 0] = [T[1, 2], -T[0, 2]]
+        return Ad
+    if T.shape == (4, 4):
+        R, p = T[:3, :3], T[:3, 3]
+        Ad = np.zeros((6, 6))
+        Ad[:3, :3] = R
+        Ad[3:, 3:] = R
+        Ad[3:, :3] = _skew(p) @ R
+        return Ad
+    raise ValueError(f"T must be a 3x3 or 4x4 homogeneous matrix, got shape {T.shape}")
+
+
+def pose_inverse(T) -> np.ndarray:
+    """Inverse of a homogeneous displacement, without a general matrix inverse.
+
+    Examples
+    --------
+    >>> T = exp_twist([0.5, 1.0, 2.0])
+    >>> np.allclose(pose_inverse(T) @ T, np.eye(3))
+    True
+    """
+    T = np.asarray(T, dtype=float)
+    if T.shape not in ((3, 3), (4, 4)):
+        raise ValueError(f"T must be a 3x3 or 4x4 homogeneous matrix, got shape {T.shape}")
+    d = T.shape[0] - 1
+    out = np.eye(d + 1)
+    R = T[:d, :d]
+    out[:d, :d] = R.T
+    out[:d, d] = -R.T @ T[:d, d]
+    return out
