@@ -285,6 +285,13 @@ def _skew(w: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
 
 
+def _planar_v_coefficients(w: float) -> tuple[float, float]:
+    """``(sin w / w, (1 - cos w) / w)``, the translation factors of a planar twist."""
+    if w == 0.0:
+        return 1.0, 0.0
+    return float(np.sin(w) / w), float(2 * np.sin(w / 2) ** 2 / w)
+
+
 def exp_twist(twist_, theta: float = 1.0) -> np.ndarray:
     """Rigid displacement produced by moving along a twist for ``theta``.
 
@@ -309,12 +316,10 @@ def exp_twist(twist_, theta: float = 1.0) -> np.ndarray:
         c, s = np.cos(w), np.sin(w)
         T = np.eye(3)
         T[:2, :2] = [[c, -s], [s, c]]
-        if abs(w) < _EPS:
-            T[:2, 2] = v
-        else:
-            # rotation about the centre (-v_y, v_x)/w
-            centre = np.array([-v[1], v[0]]) / w
-            T[:2, 2] = centre - T[:2, :2] @ centre
+        # p = (I - R) centre with centre (-v_y, v_x)/w, written without the
+        # cancellation of 1 - cos w at small angles: p = [[a, -b], [b, a]] v
+        a, b = _planar_v_coefficients(w)
+        T[:2, 2] = [a * v[0] - b * v[1], b * v[0] + a * v[1]]
         return T
     w, v = t[:3], t[3:]
     ang = np.linalg.norm(w)
@@ -323,8 +328,9 @@ def exp_twist(twist_, theta: float = 1.0) -> np.ndarray:
         T[:3, 3] = v
         return T
     k = _skew(w / ang)
-    R = np.eye(3) + np.sin(ang) * k + (1 - np.cos(ang)) * (k @ k)
-    G = np.eye(3) * ang + (1 - np.cos(ang)) * k + (ang - np.sin(ang)) * (k @ k)
+    one_minus_cos = 2 * np.sin(ang / 2) ** 2  # 1 - cos(ang), accurate at small angles
+    R = np.eye(3) + np.sin(ang) * k + one_minus_cos * (k @ k)
+    G = np.eye(3) * ang + one_minus_cos * k + (ang - np.sin(ang)) * (k @ k)
     T[:3, :3] = R
     T[:3, 3] = G @ (v / ang)
     return T
@@ -352,28 +358,32 @@ def log_pose(T) -> np.ndarray:
     if T.shape == (3, 3):
         w = np.arctan2(T[1, 0], T[0, 0])
         p = T[:2, 2]
-        if abs(w) < _EPS:
-            return np.array([w, p[0], p[1]])
-        # p = (I - R) c  ->  c ;  v = w * (c_y, -c_x)
-        R = T[:2, :2]
-        c = np.linalg.solve(np.eye(2) - R, p)
-        return np.array([w, w * c[1], -w * c[0]])
+        # invert p = [[a, -b], [b, a]] v (see exp_twist)
+        a, b = _planar_v_coefficients(w)
+        d = a * a + b * b
+        return np.array([w, (a * p[0] + b * p[1]) / d, (a * p[1] - b * p[0]) / d])
     if T.shape == (4, 4):
         R, p = T[:3, :3], T[:3, 3]
-        cos_ang = np.clip((np.trace(R) - 1) / 2, -1.0, 1.0)
-        ang = np.arccos(cos_ang)
-        if ang < 1e-9:
-            return np.concatenate([np.zeros(3), p])
-        if np.pi - ang < 1e-6:
-            # axis from the symmetric part, robust near a half turn
-            B = (R + np.eye(3)) / 2
-            k = np.sqrt(np.clip(np.diag(B), 0, None))
-            i = int(np.argmax(k))
-            k = B[i] / k[i]
+        # sin(ang) k from the antisymmetric part, cos(ang) from the trace: atan2 keeps
+        # the angle accurate near 0 and near a half turn, where arccos is not
+        sk = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / 2
+        sin_ang = float(np.linalg.norm(sk))
+        cos_ang = (np.trace(R) - 1) / 2
+        ang = float(np.arctan2(sin_ang, cos_ang))
+        if ang < 1e-12:
+            # first order: omega = sin(ang) k, v = p - omega x p / 2
+            return np.concatenate([sk, p - np.cross(sk, p) / 2])
+        if cos_ang < 0:
+            # beyond a quarter turn the axis is better read from the symmetric part,
+            # k k^T = (sym(R) - cos I) / (1 - cos), with its sign from sin(ang) k
+            kk = ((R + R.T) / 2 - cos_ang * np.eye(3)) / (1 - cos_ang)
+            i = int(np.argmax(np.diag(kk)))
+            k = kk[i] / np.sqrt(kk[i, i])
+            if k @ sk < 0:
+                k = -k
             k /= np.linalg.norm(k)
         else:
-            k = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-            k /= 2 * np.sin(ang)
+            k = sk / sin_ang
         K = _skew(k)
         Ginv = np.eye(3) / ang - K / 2 + (1 / ang - 0.5 / np.tan(ang / 2)) * (K @ K)
         return np.concatenate([k * ang, (Ginv @ p) * ang])
