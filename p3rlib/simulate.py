@@ -1,0 +1,410 @@
+"""Time simulation of the P3R experiment with abrupt or smooth model switching.
+
+Each step of length ``dt`` does what Sec. 4 describes:
+
+1. decide the condition (monitoring, input transition, avoid collision, output
+   transition) from the state at ``t_k``;
+2. solve the active Davies model for the joint rates (Eq. 7): model 1 imposes the
+   carriage velocity ``v_A``, model 2 imposes the clearance rate;
+3. integrate Eq. (8) one Euler step, put the primaries on their targets at
+   ``t_{k+1}``, and remove the remaining closure error of both circuits with the
+   error virtual chain (Newton steps ``N_s dq_s = -e`` on the same network matrix).
+
+Reported accelerations are finite differences of the Davies velocities
+(``Scenario.differentiation``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.linalg.lapack import dgetrf as _getrf
+from scipy.linalg.lapack import dgetrs as _getrs
+
+from . import switching as sw
+from .davies import COND_LIMIT, SingularNetworkError
+from .p3r import JOINTS, P3R
+from .scenario import Scenario, load_scenario
+
+__all__ = ["Result", "simulate", "initial_configuration", "robot_of", "METHODS"]
+
+METHODS = ("abrupt", "smooth")
+_I = {n: i for i, n in enumerate(JOINTS)}
+_PR, _A = _I["pr"], _I["A"]
+_CODES = {c: i for i, c in enumerate(sw.CONDITIONS)}
+
+
+@dataclass(frozen=True)
+class Result:
+    """One simulated run.
+
+    Attributes
+    ----------
+    scenario : Scenario
+    method : str
+        ``"abrupt"`` or ``"smooth"``.
+    t : numpy.ndarray, shape (n,)
+        Time in s.
+    q, qd, qdd : numpy.ndarray, shape (n, 10)
+        Joint displacements, rates and accelerations in the order of
+        :data:`p3rlib.p3r.JOINTS` (m or rad, per s, per s^2).
+    condition : numpy.ndarray of str, shape (n,)
+        Condition in force at each sample.
+    monitor_rate : numpy.ndarray, shape (n,)
+        Clearance rate model 1 would give at each sample (m/s): the exit test.
+    closure : numpy.ndarray, shape (n,)
+        Largest closure error of the two circuits after each step.
+    tool_error : numpy.ndarray, shape (n,)
+        Largest deviation of the robot's tool pose from the desired one.
+    """
+
+    scenario: Scenario
+    method: str
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    condition: np.ndarray
+    monitor_rate: np.ndarray
+    closure: np.ndarray
+    tool_error: np.ndarray
+    transitions: tuple = field(default=())
+
+    def column(self, joint: str, kind: str = "q") -> np.ndarray:
+        """One joint's column of ``q``, ``qd`` or ``qdd``."""
+        if kind not in ("q", "qd", "qdd"):
+            raise ValueError(f"kind must be 'q', 'qd' or 'qdd', got {kind!r}")
+        if joint not in _I:
+            raise ValueError(f"unknown joint {joint!r}; joints are {list(JOINTS)}")
+        return getattr(self, kind)[:, _I[joint]]
+
+    def events(self) -> list[tuple[float, str]]:
+        """``(time, condition entered)`` at every change of condition, first sample included."""
+        c = self.condition
+        idx = [0] + [i for i in range(1, len(c)) if c[i] != c[i - 1]]
+        return [(float(self.t[i]), str(c[i])) for i in idx]
+
+
+def robot_of(scenario: Scenario) -> P3R:
+    """The :class:`~p3rlib.p3r.P3R` geometry of a scenario."""
+    return P3R(scenario.links, scenario.obstacle_center, scenario.obstacle_radius)
+
+
+def _solve_rates(N, p, s, qd_p):
+    """Davies rates ``-N_s^-1 N_p qd_p`` for one split, and the LU of ``N_s``.
+
+    Returns ``(None, lu)`` when ``N_s`` is singular or ill-conditioned. LAPACK's
+    ``getrf``/``getrs`` are called directly: at 6 x 6 the wrappers cost more
+    than the arithmetic.
+    """
+    N_s = N[:, s]
+    lu, piv, info = _getrf(N_s)
+    d = np.abs(np.diag(lu))
+    if info != 0 or d.min() <= d.max() / COND_LIMIT:
+        sv = np.linalg.svd(N_s, compute_uv=False)
+        if sv[-1] == 0 or sv[0] / sv[-1] >= COND_LIMIT:
+            return None, (lu, piv)
+    x, _ = _getrs(lu, piv, N[:, p] @ qd_p)
+    return -x, (lu, piv)
+
+
+def _singular(N, s, t, model):
+    N_s = N[:, s]
+    sv = np.linalg.svd(N_s, compute_uv=False)
+    cond = math.inf if sv[-1] == 0 else sv[0] / sv[-1]
+    _, _, vt = np.linalg.svd(N_s)
+    null = np.abs(vt[-1])
+    names = [JOINTS[i] for i in s]
+    joints = [names[i] for i in np.flatnonzero(null > 0.1 * null.max())]
+    return SingularNetworkError(cond, joints, f"model {model} at t = {t:.4f} s")
+
+
+def _newton(robot, q, s, lu, t, tol=1e-12):
+    """Error-virtual-chain correction of the secondaries ``s``.
+
+    Chord Newton with the LU of ``N_s`` from the start of the step (it differs from
+    the exact one by O(dt)), then full Newton if that stalls. Returns the corrected
+    ``q`` and its closure error.
+    """
+    for it in range(30):
+        e = robot.closure_tuple(q)
+        err = max(map(abs, e))
+        if err <= tol:
+            return q, err
+        if it < 8:
+            dq, _ = _getrs(lu[0], lu[1], e)
+        else:
+            dq = np.linalg.solve(robot.network_matrix(q)[:, s], e)
+        q[s] -= dq
+    err = np.abs(robot.closure_error(q)).max()
+    if err <= 1e-9:
+        return q, err
+    raise ValueError(f"the circuits could not be closed at t = {t:.4f} s "
+                     f"(the pose left the robot's reach)")
+
+
+def initial_configuration(scenario: Scenario) -> np.ndarray:
+    """Start configuration: carriage at ``q_A0``, tool on the desired pose at t = 0.
+
+    The robot joints are found by the error virtual chain (Newton on the closure of
+    both circuits) from a ring of starting guesses; of the converged solutions the
+    one whose elbow is highest (``"up"``) or lowest (``"down"``) is kept.
+
+    Raises
+    ------
+    ValueError
+        If the start pose is out of reach, or already inside the clearance limit.
+    """
+    robot = robot_of(scenario)
+    pose = scenario.trajectory.pose(0.0)
+    s = robot.model(1).secondary_index
+    found = []
+    for qb in np.linspace(-math.pi, math.pi, 12, endpoint=False):
+        for qc in (-math.pi / 2, math.pi / 2):
+            q = robot.configuration([scenario.q_A0, qb, qc, pose[2] - qb - qc])
+            q[[_I["px"], _I["py"], _I["rz"]]] = pose[0], pose[1], pose[2]
+            for _ in range(40):
+                e = robot.closure_error(q)
+                if np.abs(e).max() < 1e-13:
+                    break
+                N_s = robot.network_matrix(q)[:, s]
+                try:
+                    step = np.linalg.solve(N_s, e)
+                except np.linalg.LinAlgError:
+                    break
+                q[s] -= step / max(1.0, np.abs(step).max() / 0.5)  # damped far away
+            if np.abs(robot.closure_error(q)).max() < 1e-11:
+                found.append(q.copy())
+    if not found:
+        raise ValueError(f"start pose {np.round(pose, 4).tolist()} is out of reach with "
+                         f"the carriage at q_A0 = {scenario.q_A0} m")
+    heights = [robot.elbow(q)[1] for q in found]
+    q = found[int(np.argmax(heights) if scenario.elbow == "up" else np.argmin(heights))]
+    for j in ("B", "C", "D", "rz1", "rz2"):
+        q[_I[j]] = (q[_I[j]] + math.pi) % (2 * math.pi) - math.pi
+    q[_I["rz"]] = pose[2]
+    if q[_PR] <= scenario.clearance_limit:
+        raise ValueError(f"the start pose is already inside the clearance limit: clearance "
+                         f"{q[_PR]:.4f} m <= {scenario.clearance_limit} m")
+    return q
+
+
+class _Stepper:
+    """The per-step work of one scenario: Davies rates, Euler step, error-chain closure."""
+
+    def __init__(self, sc: Scenario):
+        self.sc = sc
+        self.robot = robot_of(sc)
+        self.dt = sc.dt
+        self.t = np.arange(sc.n_steps) * sc.dt
+        self.P = sc.trajectory.pose(self.t)
+        self.V = sc.trajectory.velocity(self.t)
+        m1, m2 = self.robot.model(1), self.robot.model(2)
+        # primaries in the order of MODEL1_PRIMARIES (A, rz, px, py) and
+        # MODEL2_PRIMARIES (rz, px, py, pr)
+        self.p1, self.s1 = m1.primary_index, m1.secondary_index
+        self.p2, self.s2 = m2.primary_index, m2.secondary_index
+        self.tool = [_I["rz"], _I["px"], _I["py"]]
+
+    def model1(self, q, k, N=None):
+        """Model-1 rates at sample ``k`` (carriage velocity imposed)."""
+        N = self.robot.network_matrix(q) if N is None else N
+        V = self.V
+        qd_p = np.array([self.sc.v_A, V[2, k], V[0, k], V[1, k]])
+        qd_s, lu = _solve_rates(N, self.p1, self.s1, qd_p)
+        if qd_s is None:
+            raise _singular(N, self.s1, self.t[k], 1)
+        qd = np.empty(10)
+        qd[self.p1], qd[self.s1] = qd_p, qd_s
+        return qd, lu
+
+    def model2(self, q, k, pr_rate, N=None):
+        """Model-2 rates at sample ``k`` (clearance rate imposed)."""
+        N = self.robot.network_matrix(q) if N is None else N
+        V = self.V
+        qd_p = np.array([V[2, k], V[0, k], V[1, k], pr_rate])
+        qd_s, lu = _solve_rates(N, self.p2, self.s2, qd_p)
+        if qd_s is None:
+            raise _singular(N, self.s2, self.t[k], 2)
+        qd = np.empty(10)
+        qd[self.p2], qd[self.s2] = qd_p, qd_s
+        return qd, lu
+
+    def advance(self, q, qd, k, lu, carriage=None, clearance=None, qdd=None):
+        """State at ``k + 1``: Euler step of Eq. (8), primaries on target, closure.
+
+        Exactly one of ``carriage`` (model 1: q_A at k+1) or ``clearance``
+        (model 2: q_pr at k+1) is given. ``qdd``, an estimate of the accelerations,
+        only improves the predictor (fewer correction steps); the corrected
+        positions do not depend on it. Returns ``(q, closure error)``.
+        """
+        P = self.P
+        q = q + qd * self.dt if qdd is None else q + (qd + 0.5 * self.dt * qdd) * self.dt
+        q[self.tool] = P[2, k + 1], P[0, k + 1], P[1, k + 1]
+        if clearance is None:
+            q[_A] = carriage
+            s = self.s1
+        else:
+            q[_PR] = clearance
+            s = self.s2
+        return _newton(self.robot, q, s, lu, self.t[k + 1])
+
+    def follow(self, q, k, poly: sw.Transition):
+        """Run model 2 along ``poly`` from sample ``k`` to its end; return (q, k) there."""
+        t = self.t
+        while t[k] < poly.t_end - 1e-9 and k < len(t) - 1:
+            qd, lu = self.model2(q, k, poly.at(t[k])[1])
+            q, _ = self.advance(q, qd, k, lu, clearance=poly.at(t[k + 1])[0])
+            k += 1
+        return q, k
+
+    def matched_quartic(self, q, k, start, guess, iterations=25, tol=1e-10):
+        """Quartic whose end rate and acceleration equal model 1's at its own end.
+
+        Fixed-point iteration on ``(v1, a1)``: follow the quartic, read model 1's
+        clearance rate at the end state and one model-1 step later, repeat.
+        """
+        sc = self.sc
+        v1, a1 = guess
+        for _ in range(iterations):
+            poly = sw.quartic(self.t[k], sc.t_out, start, (v1, a1))
+            qe, ke = self.follow(q, k, poly)
+            if ke >= len(self.t) - 1:
+                return poly
+            r0, lu = self.model1(qe, ke)
+            q1, _ = self.advance(qe, r0, ke, lu, carriage=qe[_A] + sc.v_A * self.dt)
+            r1, _ = self.model1(q1, ke + 1)
+            new = (r0[_PR], (r1[_PR] - r0[_PR]) / self.dt)
+            if abs(new[0] - v1) < tol and abs(new[1] - a1) * self.dt < tol:
+                return sw.quartic(self.t[k], sc.t_out, start, new)
+            v1, a1 = new
+        raise ValueError(f"the matched output transition did not converge at t = "
+                         f"{self.t[k]:.4f} s; use output_end='exit'")
+
+
+def simulate(scenario=None, method: str = "smooth") -> Result:
+    """Simulate the P3R experiment with ``"abrupt"`` or ``"smooth"`` switching.
+
+    Parameters
+    ----------
+    scenario : Scenario, dict, path or None
+        Anything :func:`p3rlib.scenario.load_scenario` accepts; ``None`` gives the
+        reconstructed paper scenario.
+    method : {"abrupt", "smooth"}
+
+    Returns
+    -------
+    Result
+
+    Raises
+    ------
+    ValueError
+        Bad scenario, unreachable start, or a path leaving the robot's reach.
+    SingularNetworkError
+        A Davies model becomes singular on the way.
+
+    Examples
+    --------
+    >>> r = simulate(method="smooth")
+    >>> r.q.shape, r.condition[0]
+    ((1001, 10), 'monitoring')
+    """
+    sc = load_scenario(scenario)
+    if method not in METHODS:
+        raise ValueError(f"method must be 'abrupt' or 'smooth', got {method!r}")
+    run = _Stepper(sc)
+    robot, t, dt, n = run.robot, run.t, sc.dt, sc.n_steps
+    smooth = method == "smooth"
+    qlim = sc.clearance_limit
+
+    q_all = np.empty((n, 10))
+    qd_all = np.empty((n, 10))
+    cond = np.zeros(n, dtype=int)
+    mon = np.empty(n)
+    closure = np.empty(n)
+    q = initial_configuration(sc)
+    err = float(np.abs(robot.closure_error(q)).max())
+    state = sw.MONITORING
+    hold = 0.0
+    poly: sw.Transition | None = None
+    transitions = []
+
+    for k in range(n):
+        tk = t[k]
+        N = robot.network_matrix(q)
+        qd_m1, lu1 = run.model1(q, k, N)
+        mon[k] = qd_m1[_PR]
+
+        # -- condition logic (Sec. 4.3 and 5) --------------------------------------
+        if state == sw.MONITORING:
+            if q[_PR] <= qlim and qd_m1[_PR] < 0:
+                if smooth:
+                    a0 = (qd_m1[_PR] - qd_all[k - 1, _PR]) / dt if k else 0.0
+                    poly = sw.quintic(tk, sc.t_in, (q[_PR], qd_m1[_PR], a0), (qlim, 0.0, 0.0))
+                    state = sw.INPUT_TRANSITION
+                else:
+                    state, hold = sw.AVOID_COLLISION, q[_PR]
+                transitions.append((float(tk), state, poly))
+        elif state == sw.AVOID_COLLISION:
+            if qd_m1[_PR] > 0:
+                if smooth:
+                    v0 = qd_all[k - 1, _PR]
+                    a0 = (v0 - qd_all[k - 2, _PR]) / dt if k > 1 else 0.0
+                    start = (q[_PR], v0, a0)
+                    guess = (mon[k], (mon[k] - mon[k - 1]) / dt)
+                    if sc.output_end == "matched":
+                        poly = run.matched_quartic(q, k, start, guess)
+                    else:
+                        poly = sw.quartic(tk, sc.t_out, start, guess)
+                    state = sw.OUTPUT_TRANSITION
+                else:
+                    state = sw.MONITORING
+                transitions.append((float(tk), state, poly))
+        elif state == sw.INPUT_TRANSITION and tk >= poly.t_end - 1e-9:
+            state, hold = sw.AVOID_COLLISION, poly.at(tk)[0]
+            transitions.append((float(tk), state, None))
+        elif state == sw.OUTPUT_TRANSITION and tk >= poly.t_end - 1e-9:
+            state = sw.MONITORING
+            transitions.append((float(tk), state, None))
+        cond[k] = _CODES[state]
+
+        # -- rates at t_k from the active model, then one step -------------------------
+        if state == sw.MONITORING:
+            qd, lu = qd_m1, lu1
+        elif state == sw.AVOID_COLLISION:
+            qd, lu = run.model2(q, k, 0.0, N)
+        else:
+            qd, lu = run.model2(q, k, poly.at(tk)[1], N)
+        q_all[k], qd_all[k], closure[k] = q, qd, err
+        if k == n - 1:
+            break
+        qdd = (qd - qd_all[k - 1]) / dt if k else None
+        if state == sw.MONITORING:
+            q, err = run.advance(q, qd, k, lu, carriage=q[_A] + sc.v_A * dt, qdd=qdd)
+        elif state == sw.AVOID_COLLISION:
+            q, err = run.advance(q, qd, k, lu, clearance=hold, qdd=qdd)
+        else:
+            q, err = run.advance(q, qd, k, lu, clearance=poly.at(t[k + 1])[0], qdd=qdd)
+
+    if sc.differentiation == "central":
+        qdd = np.gradient(qd_all, dt, axis=0)
+    else:
+        qdd = np.vstack([np.zeros((1, 10)), np.diff(qd_all, axis=0) / dt])
+        qdd[0] = qdd[1] if n > 1 else 0.0
+    dev = _tool_pose(robot, q_all) - run.P.T
+    dev[:, 2] = (dev[:, 2] + math.pi) % (2 * math.pi) - math.pi
+    names = np.array(sw.CONDITIONS)
+    return Result(sc, method, t, q_all, qd_all, qdd, names[cond], mon, closure,
+                  np.abs(dev).max(axis=1), tuple(transitions))
+
+
+def _tool_pose(robot: P3R, q: np.ndarray) -> np.ndarray:
+    """Tool poses of many configurations, shape (n, 3) (vectorised forward kinematics)."""
+    L1, L2, L3 = robot.links
+    a1, a2, a3 = q[:, 1], q[:, 1] + q[:, 2], q[:, 1] + q[:, 2] + q[:, 3]
+    x = q[:, 0] + L1 * np.cos(a1) + L2 * np.cos(a2) + L3 * np.cos(a3)
+    y = L1 * np.sin(a1) + L2 * np.sin(a2) + L3 * np.sin(a3)
+    return np.column_stack([x, y, a3])
+

@@ -1,0 +1,266 @@
+"""Switching conditions and the transition polynomials (paper Sec. 4.3 and 5).
+
+The smooth method moves through four conditions: ``monitoring`` (model 1),
+``input_transition`` (model 2, the clearance follows a quintic to the limit),
+``avoid_collision`` (model 2, the clearance is held) and ``output_transition``
+(model 2, the clearance follows a quartic whose end rate and acceleration are
+those of model 1). The abrupt method knows only ``monitoring`` and
+``avoid_collision``.
+
+The polynomial coefficients are derived once, symbolically with sympy, from
+their boundary conditions, and then evaluated with numpy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+__all__ = [
+    "MONITORING",
+    "INPUT_TRANSITION",
+    "AVOID_COLLISION",
+    "OUTPUT_TRANSITION",
+    "CONDITIONS",
+    "quintic_coefficients_symbolic",
+    "quartic_coefficients_symbolic",
+    "Transition",
+    "quintic",
+    "quartic",
+    "input_transition",
+    "output_transition",
+]
+
+MONITORING = "monitoring"
+INPUT_TRANSITION = "input_transition"
+AVOID_COLLISION = "avoid_collision"
+OUTPUT_TRANSITION = "output_transition"
+#: The four conditions of Sec. 5, in the order a cycle visits them.
+CONDITIONS: tuple[str, ...] = (MONITORING, INPUT_TRANSITION, AVOID_COLLISION, OUTPUT_TRANSITION)
+
+
+@lru_cache(maxsize=None)
+def _derive(degree: int):
+    import sympy as sp
+
+    tau, T = sp.symbols("tau T", positive=True)
+    q0, v0, a0, q1, v1, a1 = sp.symbols("q0 v0 a0 q1 v1 a1", real=True)
+    c = sp.symbols(f"c0:{degree + 1}")
+    q = sum(ci * tau**i for i, ci in enumerate(c))
+    conds = [q.subs(tau, 0) - q0, sp.diff(q, tau).subs(tau, 0) - v0,
+             sp.diff(q, tau, 2).subs(tau, 0) - a0]
+    ends = ([q.subs(tau, T) - q1] if degree == 5 else []) + [
+        sp.diff(q, tau).subs(tau, T) - v1, sp.diff(q, tau, 2).subs(tau, T) - a1]
+    sol = sp.solve(conds + ends, c, dict=True)[0]
+    coeffs = [sp.simplify(sol[ci]) for ci in c]
+    args = (q0, v0, a0, q1, v1, a1, T) if degree == 5 else (q0, v0, a0, v1, a1, T)
+    return tuple(coeffs), args, sp.lambdify(args, coeffs, "numpy")
+
+
+def quintic_coefficients_symbolic():
+    """Sympy coefficients ``c0..c5`` of the input-transition quintic.
+
+    ``q(tau) = sum c_i tau^i`` with ``q, q', q''`` equal to ``q0, v0, a0`` at
+    ``tau = 0`` and to ``q1, v1, a1`` at ``tau = T``.
+
+    Returns
+    -------
+    coefficients : tuple of sympy expressions
+    symbols : tuple of sympy symbols ``(q0, v0, a0, q1, v1, a1, T)``
+
+    Examples
+    --------
+    >>> c, s = quintic_coefficients_symbolic()
+    >>> c[:3]
+    (q0, v0, a0/2)
+    """
+    coeffs, args, _ = _derive(5)
+    return coeffs, args
+
+
+def quartic_coefficients_symbolic():
+    """Sympy coefficients ``c0..c4`` of the output-transition quartic.
+
+    Five conditions: ``q0, v0, a0`` at ``tau = 0`` and only ``v1, a1`` at
+    ``tau = T``; the end position is left free.
+
+    Returns
+    -------
+    coefficients : tuple of sympy expressions
+    symbols : tuple of sympy symbols ``(q0, v0, a0, v1, a1, T)``
+
+    Examples
+    --------
+    >>> c, s = quartic_coefficients_symbolic()
+    >>> len(c)
+    5
+    """
+    coeffs, args, _ = _derive(4)
+    return coeffs, args
+
+
+@dataclass(frozen=True)
+class Transition:
+    """A transition polynomial of the clearance over ``[t0, t0 + duration]``.
+
+    Attributes
+    ----------
+    t0 : float
+        Start time in s.
+    duration : float
+        Length in s.
+    coefficients : tuple of float
+        ``c_i`` of ``q(tau) = sum c_i tau^i`` with ``tau = t - t0`` (m / s^i).
+    kind : str
+        ``"quintic"`` (input) or ``"quartic"`` (output).
+    """
+
+    t0: float
+    duration: float
+    coefficients: tuple[float, ...]
+    kind: str
+
+    @property
+    def t_end(self) -> float:
+        """End time in s."""
+        return self.t0 + self.duration
+
+    def at(self, t: float) -> tuple[float, float, float]:
+        """``(q, qd, qdd)`` at one time (s), clamped to the interval; plain floats."""
+        tau = min(max(t - self.t0, 0.0), self.duration)
+        c = self.coefficients
+        q = qd = qdd = 0.0
+        for i in range(len(c) - 1, -1, -1):  # Horner for q and its derivatives
+            q = q * tau + c[i]
+            if i >= 1:
+                qd = qd * tau + i * c[i]
+            if i >= 2:
+                qdd = qdd * tau + i * (i - 1) * c[i]
+        return q, qd, qdd
+
+    def evaluate(self, t):
+        """``(q, qd, qdd)`` arrays at times ``t`` (s), clamped to the interval."""
+        t = np.asarray(t, dtype=float)
+        tau = np.clip(t - self.t0, 0.0, self.duration)
+        c = self.coefficients
+        q = np.zeros_like(tau)
+        qd = np.zeros_like(tau)
+        qdd = np.zeros_like(tau)
+        for i in range(len(c) - 1, -1, -1):
+            q = q * tau + c[i]
+        for i in range(len(c) - 1, 0, -1):
+            qd = qd * tau + i * c[i]
+        for i in range(len(c) - 1, 1, -1):
+            qdd = qdd * tau + i * (i - 1) * c[i]
+        return q, qd, qdd
+
+
+def _check_duration(duration: float, name: str) -> float:
+    d = float(duration)
+    if not np.isfinite(d) or d <= 0:
+        raise ValueError(f"{name} must be a positive time in s, got {duration}")
+    return d
+
+
+def _floats(values, n: int, name: str) -> tuple[float, ...]:
+    try:
+        out = tuple(float(x) for x in values)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be {n} numbers, got {values!r}") from None
+    if len(out) != n or not all(np.isfinite(out)):
+        raise ValueError(f"{name} must be {n} finite numbers, got {values!r}")
+    return out
+
+
+def quintic(t0: float, duration: float, start, end) -> Transition:
+    """Input-transition quintic from ``start = (q, qd, qdd)`` to ``end = (q, qd, qdd)``.
+
+    Examples
+    --------
+    >>> p = quintic(1.0, 2.0, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0))
+    >>> p.at(2.0)
+    (0.5, 0.9375, 0.0)
+    """
+    d = _check_duration(duration, "duration")
+    _, _, f = _derive(5)
+    c = f(*_floats(start, 3, "start"), *_floats(end, 3, "end"), d)
+    return Transition(float(t0), d, tuple(float(x) for x in c), "quintic")
+
+
+def quartic(t0: float, duration: float, start, end) -> Transition:
+    """Output-transition quartic from ``start = (q, qd, qdd)`` to ``end = (qd, qdd)``.
+
+    Examples
+    --------
+    >>> p = quartic(0.0, 1.0, (0.0, 0.0, 0.0), (1.0, 0.0))
+    >>> tuple(round(x, 12) for x in p.at(1.0))
+    (0.5, 1.0, 0.0)
+    """
+    d = _check_duration(duration, "duration")
+    _, _, f = _derive(4)
+    c = f(*_floats(start, 3, "start"), *_floats(end, 2, "end"), d)
+    return Transition(float(t0), d, tuple(float(x) for x in c), "quartic")
+
+
+def input_transition(t, t0: float, duration: float, start, end):
+    """Quintic input transition of the clearance, Sec. 5.
+
+    Parameters
+    ----------
+    t : array_like
+        Times in seconds (any start; values outside ``[t0, t0 + duration]`` are
+        clamped to the ends).
+    t0 : float
+        Detection instant ``t_i`` in s.
+    duration : float
+        ``t_trans`` in s, > 0.
+    start : (q, qd, qdd)
+        Position (m), rate (m/s) and acceleration (m/s^2) at ``t0``.
+    end : (q, qd, qdd)
+        The same at ``t0 + duration``; the paper uses ``(q_lim, 0, 0)``.
+
+    Returns
+    -------
+    q, qd, qdd : numpy.ndarray
+        Same shape as ``t``; units m, m/s, m/s^2.
+
+    Examples
+    --------
+    >>> q, qd, qdd = input_transition([2.0, 2.5, 3.0], 2.0, 1.0, (1.0, 0.0, 0.0), (2.0, 0.0, 0.0))
+    >>> q
+    array([1. , 1.5, 2. ])
+    >>> qd[[0, 2]], qdd[[0, 2]]
+    (array([0., 0.]), array([0., 0.]))
+    """
+    return quintic(t0, duration, start, end).evaluate(t)
+
+
+def output_transition(t, t0: float, duration: float, start, end):
+    """Quartic output transition of the clearance, Sec. 5.
+
+    Parameters
+    ----------
+    t : array_like
+        Times in seconds.
+    t0 : float
+        Instant the exit from the obstacle is detected, in s.
+    duration : float
+        ``t_trans`` in s, > 0.
+    start : (q, qd, qdd)
+        Position, rate and acceleration at ``t0``.
+    end : (qd, qdd)
+        Rate and acceleration at ``t0 + duration``; the end position is free.
+
+    Returns
+    -------
+    q, qd, qdd : numpy.ndarray
+
+    Examples
+    --------
+    >>> q, qd, qdd = output_transition([0.0, 1.0], 0.0, 1.0, (0.0, 0.0, 0.0), (1.0, 0.0))
+    >>> qd, qdd
+    (array([0., 1.]), array([0., 0.]))
+    """
+    return quartic(t0, duration, start, end).evaluate(t)
