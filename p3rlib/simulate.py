@@ -161,21 +161,26 @@ def initial_configuration(scenario: Scenario) -> np.ndarray:
     pose = scenario.trajectory.pose(0.0)
     s = robot.model(1).secondary_index
     found = []
-    for qb in np.linspace(-math.pi, math.pi, 12, endpoint=False):
-        for qc in (-math.pi / 2, math.pi / 2):
-            q = robot.configuration([scenario.q_A0, qb, qc, pose[2] - qb - qc])
-            q[[_I["px"], _I["py"], _I["rz"]]] = pose[0], pose[1], pose[2]
-            for _ in range(40):
-                e = robot.closure_error(q)
-                if np.abs(e).max() < 1e-13:
-                    break
-                N_s = robot.network_matrix(q)[:, s]
-                try:
-                    step = np.linalg.solve(N_s, e)
-                except np.linalg.LinAlgError:
-                    break
-                q[s] -= step / max(1.0, np.abs(step).max() / 0.5)  # damped far away
-            if np.abs(robot.closure_error(q)).max() < 1e-11:
+    seeds = [(qb, qc) for qb in np.linspace(-math.pi, math.pi, 12, endpoint=False)
+             for qc in (-math.pi / 2, math.pi / 2)]
+    for qb, qc in seeds:
+        if len(found) == 2:  # both elbow solutions are known
+            break
+        q = robot.configuration([scenario.q_A0, qb, qc, pose[2] - qb - qc])
+        q[[_I["px"], _I["py"], _I["rz"]]] = pose[0], pose[1], pose[2]
+        for _ in range(40):
+            e = robot.closure_error(q)
+            if np.abs(e).max() < 1e-13:
+                break
+            N_s = robot.network_matrix(q)[:, s]
+            try:
+                step = np.linalg.solve(N_s, e)
+            except np.linalg.LinAlgError:
+                break
+            q[s] -= step / max(1.0, np.abs(step).max() / 0.5)  # damped far away
+        if np.abs(robot.closure_error(q)).max() < 1e-11:
+            e = robot.elbow(q)
+            if all(np.abs(robot.elbow(f) - e).max() > 1e-6 for f in found):
                 found.append(q.copy())
     if not found:
         raise ValueError(f"start pose {np.round(pose, 4).tolist()} is out of reach with "

@@ -1,0 +1,406 @@
+"""Measuring a reproduction against the paper: event times, the fit, the scorecard.
+
+* :func:`event_times` reads the condition changes of a run off its time grid;
+  :func:`crossing_times` locates the two triggering crossings inside their step.
+* :func:`fit_reconstruction` fits the two parameters the paper omits and that set
+  the event times, ``q_A0`` and ``v_A``, with :func:`scipy.optimize.least_squares`.
+* :func:`scorecard` compares every number the paper reports with ours and says why
+  they differ; :func:`continuity_table` and :func:`dt_study` measure the switching.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from . import switching as sw
+from .scenario import Scenario, load_scenario
+from .simulate import Result, initial_configuration, simulate
+
+__all__ = [
+    "DATA_DIR",
+    "reported",
+    "event_times",
+    "crossing_times",
+    "FitResult",
+    "fit_reconstruction",
+    "scorecard",
+    "reconstruction_choices",
+    "continuity_table",
+    "dt_study",
+    "scorecard_markdown",
+]
+
+#: The repository's ``data/`` folder (reported numbers and reference data).
+DATA_DIR = Path(__file__).resolve().parent.parent / "data"
+
+_EVENT_KEYS = {
+    sw.INPUT_TRANSITION: "input_transition",
+    sw.AVOID_COLLISION: "avoid_collision",
+    sw.OUTPUT_TRANSITION: "output_transition",
+}
+
+
+def reported() -> dict:
+    """The numbers the paper prints, from ``data/paper_reported.json``."""
+    path = DATA_DIR / "paper_reported.json"
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ValueError(f"reference data not found at {path}; run from a clone of the "
+                         f"repository (pip install -e .)") from None
+
+
+def event_times(result: Result) -> dict[str, float]:
+    """Grid times at which a smooth run enters each condition of its first cycle.
+
+    Keys: ``input_transition``, ``avoid_collision``, ``output_transition`` and
+    ``monitoring_again`` (NaN where the run never gets there). For an abrupt run
+    ``avoid_collision`` and ``monitoring_again`` are filled.
+    """
+    out = {k: math.nan for k in (*_EVENT_KEYS.values(), "monitoring_again")}
+    seen_avoid = False
+    for t, c in result.events()[1:]:
+        key = _EVENT_KEYS.get(c)
+        if key and math.isnan(out[key]):
+            out[key] = t
+        seen_avoid |= c == sw.AVOID_COLLISION
+        if c == sw.MONITORING and seen_avoid and math.isnan(out["monitoring_again"]):
+            out["monitoring_again"] = t
+    return out
+
+
+def crossing_times(result: Result) -> dict[str, float]:
+    """Detection and exit instants located inside their time step.
+
+    ``detection``: where the clearance crosses the limit (linear interpolation
+    between the two samples around the first switch); ``exit``: where the
+    clearance rate of model 1 turns positive. NaN when the run has no such event.
+    """
+    t, c, dt = result.t, result.condition, result.scenario.dt
+    pr = result.column("pr")
+    lim = result.scenario.clearance_limit
+    out = {"detection": math.nan, "exit": math.nan}
+    ks = np.flatnonzero(c != sw.MONITORING)
+    if ks.size == 0 or ks[0] == 0:
+        return out
+    k = ks[0]
+    out["detection"] = float(t[k - 1] + dt * (pr[k - 1] - lim) / (pr[k - 1] - pr[k]))
+    leave = [i for i in range(k + 1, len(c)) if c[i - 1] == sw.AVOID_COLLISION
+             and c[i] != sw.AVOID_COLLISION]
+    if leave:
+        i = leave[0]
+        m = result.monitor_rate
+        out["exit"] = float(t[i - 1] + dt * (-m[i - 1]) / (m[i] - m[i - 1]))
+    return out
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """Outcome of :func:`fit_reconstruction`.
+
+    Attributes
+    ----------
+    scenario : Scenario
+        The start scenario with the fitted ``q_A0`` and ``v_A``.
+    targets : dict
+        Continuous detection and exit instants aimed at (s).
+    achieved : dict
+        The same instants in the fitted run (s).
+    residuals : dict
+        ``achieved - targets`` (s).
+    grid_events : dict
+        The four grid event times of the fitted smooth run (s).
+    evaluations : int
+        Simulations the optimiser ran.
+    """
+
+    scenario: Scenario
+    targets: dict
+    achieved: dict
+    residuals: dict
+    grid_events: dict
+    evaluations: int
+
+
+def fit_reconstruction(scenario=None, progress: bool = True) -> FitResult:
+    """Fit ``q_A0`` and ``v_A`` so that the smooth run switches when the paper's does.
+
+    The paper prints event times to the millisecond on a 1 ms grid, so a reported
+    time ``t`` says the crossing happened in ``(t - dt, t]``. The fit aims the
+    continuous detection and exit crossings at the middle of those steps
+    (``0.276 - dt/2`` and ``0.755 - dt/2``). The other two reported times follow
+    from ``t_in`` and ``t_out``.
+
+    Parameters
+    ----------
+    scenario : Scenario, dict, path or None
+        Start values (default: the reconstructed defaults).
+    progress : bool
+        Show a progress bar (tqdm) over the simulations.
+
+    Returns
+    -------
+    FitResult
+    """
+    sc = load_scenario(scenario)
+    rep = reported()["event_times_s"]
+    targets = {"detection": rep["input_transition"] - sc.dt / 2,
+               "exit": rep["output_transition"] - sc.dt / 2}
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+        bar = tqdm(desc="fitting q_A0 and v_A", unit="sim", leave=False)
+    count = [0]
+
+    def residual(x):
+        count[0] += 1
+        if bar is not None:
+            bar.update(1)
+        trial = sc.with_(q_A0=float(x[0]), v_A=float(x[1]))
+        try:
+            r = simulate(trial, "smooth")
+        except ValueError:
+            return np.array([1.0, 1.0])
+        ct = crossing_times(r)
+        return np.array([
+            (ct["detection"] if math.isfinite(ct["detection"]) else sc.duration)
+            - targets["detection"],
+            (ct["exit"] if math.isfinite(ct["exit"]) else sc.duration) - targets["exit"]])
+
+    try:
+        sol = least_squares(residual, x0=[sc.q_A0, sc.v_A], x_scale=[0.01, 0.01],
+                            diff_step=1e-4, xtol=1e-12, ftol=1e-12, gtol=1e-12,
+                            max_nfev=60)
+    finally:
+        if bar is not None:
+            bar.close()
+    fitted = sc.with_(q_A0=float(sol.x[0]), v_A=float(sol.x[1]))
+    run = simulate(fitted, "smooth")
+    ach = crossing_times(run)
+    return FitResult(fitted, targets, ach, {k: ach[k] - targets[k] for k in targets},
+                     event_times(run), count[0])
+
+
+def _peak(result: Result, joint: str) -> tuple[float, float]:
+    a = np.abs(result.column(joint, "qdd"))
+    i = int(np.argmax(a))
+    return float(a[i]), float(result.t[i])
+
+
+def scorecard(abrupt: Result, smooth: Result) -> list[dict]:
+    """Rows ``quantity, reported, reproduced, difference, unit, why`` for every reported number.
+
+    Parameters
+    ----------
+    abrupt, smooth : Result
+        Runs of the same scenario with the two methods.
+    """
+    rep = reported()
+    ev = event_times(smooth)
+    dt = smooth.scenario.dt
+    rows = []
+    why_grid = (f"on the same {dt * 1e3:g} ms grid as the paper; q_A0 and v_A are fitted "
+                f"to the detection and exit times, so agreement here is by construction "
+                f"(the other two follow from t_in and t_out)")
+    for key, label in (("input_transition", "input transition starts"),
+                       ("avoid_collision", "avoid collision starts"),
+                       ("output_transition", "output transition starts"),
+                       ("monitoring_again", "monitoring resumes")):
+        rows.append(_row(label, rep["event_times_s"][key], ev[key], "s", why_grid))
+    peak, t_peak = _peak(abrupt, "pr")
+    peak_b = float(np.abs(np.diff(abrupt.column("pr", "qd"))).max() / abrupt.scenario.dt)
+    jump = float(np.abs(np.diff(abrupt.column("pr", "qd"))).max())
+    h = 5e-4  # m: how the peak moves with the start position of the carriage
+    sens = (_peak(simulate(abrupt.scenario.with_(q_A0=abrupt.scenario.q_A0 + h), "abrupt"),
+                  "pr")[0]
+            - _peak(simulate(abrupt.scenario.with_(q_A0=abrupt.scenario.q_A0 - h), "abrupt"),
+                    "pr")[0]) / (2 * h) * 1e-3
+    rows.append(_row(
+        "abrupt peak pr acceleration", rep["abrupt_peak_pr_acceleration"]["value_m_s2"], peak,
+        "m/s^2",
+        f"the peak is a velocity jump of {jump:.3f} m/s divided by the differencing step: "
+        f"central differences (ours) give jump/(2 dt) = {peak:.1f}, a one-step backward "
+        f"difference would give {peak_b:.1f}; the paper's value lies between. The peak "
+        f"moves by {sens:+.1f} m/s^2 per mm of q_A0 (where the crossing falls inside "
+        f"its step changes the jump), so it cannot pin the reconstruction down"))
+    rows.append(_row(
+        "time of that peak", rep["abrupt_peak_pr_acceleration"]["time_s"], t_peak, "s",
+        "our peak sits on the detection step (central differences split it over the "
+        "samples either side); both runs are identical until detection, so a peak 3 ms "
+        "after the smooth run's detection would need a later abrupt trigger, which the "
+        "method as described does not have"))
+    held = smooth.column("pr")[smooth.condition == sw.AVOID_COLLISION]
+    held_a = abrupt.column("pr")[abrupt.condition == sw.AVOID_COLLISION]
+    rows.append(_row(
+        "held clearance (smooth)", rep["held_clearance_m"],
+        float(np.median(held)) if held.size else math.nan, "m",
+        "the quintic ends exactly on the limit and model 2 holds it"))
+    rows.append(_row(
+        "held clearance (abrupt)", rep["held_clearance_m"],
+        float(np.median(held_a)) if held_a.size else math.nan, "m",
+        "the abrupt switch holds the clearance of the first sample past the limit, "
+        "a little inside it"))
+    return rows
+
+
+def _row(quantity, rep_value, ours, unit, why):
+    diff = ours - rep_value if math.isfinite(ours) else math.nan
+    return {"quantity": quantity, "reported": rep_value, "reproduced": ours,
+            "difference": diff, "unit": unit, "why": why}
+
+
+def reconstruction_choices(scenario: Scenario, fit: FitResult | None = None) -> list[dict]:
+    """What the paper leaves out, what we chose, and the measured reason for each."""
+    sc = scenario
+    rows = []
+    down = sc.with_(elbow="down")
+    try:
+        r_down = simulate(down, "abrupt")
+        down_min = float(r_down.column("pr").min())
+        down_txt = f"with the elbow down the clearance never drops below {down_min:.2f} m"
+    except ValueError as e:
+        down_txt = f"the elbow-down start fails: {e}"
+    rows.append({"parameter": "elbow branch", "choice": sc.elbow,
+                 "reason": f"{down_txt}, so only 'up' can reach the 0.8 m limit"})
+    fast = sc.with_(trajectory={"rate": math.pi})
+    try:
+        ev_fast = event_times(simulate(fast, "smooth"))
+        fast_txt = ("with rate pi the smooth run switches at " + ", ".join(
+            f"{k} {v:.3f} s" for k, v in ev_fast.items() if math.isfinite(v)))
+    except ValueError as e:
+        fast_txt = f"with rate pi the run fails: {e}"
+    rows.append({"parameter": "trajectory rate (Eq. 12 typo)",
+                 "choice": f"{sc.trajectory.rate:.6f} rad/s (pi/2 on every term)",
+                 "reason": f"pi/2 is printed in the x term; {fast_txt}, which does not "
+                           f"match the reported times"})
+    rows.append({"parameter": "time step dt", "choice": f"{sc.dt} s",
+                 "reason": "the paper's times have three decimals and its acceleration "
+                           "peak has the size of a velocity jump over about 1 ms"})
+    if fit is not None:
+        rows.append({"parameter": "q_A0 and v_A",
+                     "choice": f"q_A0 = {fit.scenario.q_A0:.6f} m, v_A = "
+                               f"{fit.scenario.v_A:.6f} m/s",
+                     "reason": "least-squares fit of the detection and exit crossings; "
+                               "residuals " + ", ".join(
+                                   f"{k} {v * 1e3:+.4f} ms" for k, v in fit.residuals.items())
+                               + f" after {fit.evaluations} simulations"})
+    q0 = initial_configuration(sc)
+    rows.append({"parameter": "start pose",
+                 "choice": f"q = {np.round(q0[:4], 4).tolist()} (A m, B C D rad)",
+                 "reason": f"tool on Eq. (12) at t = 0 with the carriage at q_A0; clearance "
+                           f"{q0[5]:.3f} m, outside the limit"})
+    rows.append({"parameter": "accelerations", "choice": sc.differentiation + " differences",
+                 "reason": "of the Davies velocities; the paper does not say how it "
+                           "differentiated, and central differences come closest to its "
+                           "peak (see the scorecard)"})
+    rows.append({"parameter": "output-transition end", "choice": sc.output_end,
+                 "reason": "'matched' ends the quartic on the rate and acceleration model 1 "
+                           "has when it takes over, so nothing jumps; 'exit' (model 1's "
+                           "values at the exit instant) leaves a carriage velocity kink, "
+                           "measured in the continuity table"})
+    return rows
+
+
+def continuity_table(abrupt: Result, smooth: Result) -> list[dict]:
+    """At every switching instant: the largest one-step velocity jump, per method and joint.
+
+    Each row has ``method``, ``time``, ``condition`` (entered), ``jumps`` (dict joint ->
+    |qd[k] - qd[k-1]|), and the run's peak |qdd| per joint in ``peaks``.
+    """
+    from .p3r import JOINTS
+    rows = []
+    for res in (abrupt, smooth):
+        peaks = {j: float(np.abs(res.qdd[:, i]).max()) for i, j in enumerate(JOINTS)}
+        for t, c in res.events()[1:]:
+            k = int(round(t / res.scenario.dt))
+            jumps = {j: float(abs(res.qd[k, i] - res.qd[k - 1, i])) for i, j in enumerate(JOINTS)}
+            rows.append({"method": res.method, "time": t, "condition": c, "jumps": jumps,
+                         "peaks": peaks})
+    return rows
+
+
+def dt_study(scenario, dts=(0.002, 0.001, 0.0005, 0.00025), progress: bool = False
+             ) -> list[dict]:
+    """Peak accelerations against the time step, abrupt and smooth.
+
+    Returns one row per ``dt`` with the abrupt peak |qdd_pr| and the largest |qdd| of
+    any joint for both methods, and the smooth run's largest one-step velocity change.
+    The abrupt peaks grow like 1/dt (a jump over a shrinking step); the smooth ones
+    converge to the true accelerations.
+    """
+    sc = load_scenario(scenario)
+    it = dts
+    if progress:
+        from tqdm.auto import tqdm
+        it = tqdm(dts, desc="dt study", unit="dt", leave=False)
+    rows = []
+    for dt in it:
+        s = sc.with_(dt=float(dt))
+        a, m = simulate(s, "abrupt"), simulate(s, "smooth")
+        rows.append({
+            "dt": float(dt),
+            "abrupt_peak_pr": _peak(a, "pr")[0],
+            "abrupt_peak_any": float(np.abs(a.qdd).max()),
+            "smooth_peak_pr": _peak(m, "pr")[0],
+            "smooth_peak_any": float(np.abs(m.qdd).max()),
+            "smooth_max_step": float(np.abs(np.diff(m.qd, axis=0)).max()),
+        })
+    return rows
+
+
+def _fmt(x, unit=""):
+    if isinstance(x, str):
+        return x
+    if not math.isfinite(x):
+        return "n/a"
+    return f"{x:.4g}" if abs(x) >= 1e-3 or x == 0 else f"{x:.3e}"
+
+
+def scorecard_markdown(score: list[dict], choices: list[dict], continuity: list[dict],
+                       dts: list[dict], fit: FitResult | None = None) -> str:
+    """The scorecard as a Markdown document."""
+    out = ["# Scorecard: P3R smooth switching, paper against reproduction", ""]
+    out += ["## Reported numbers", "",
+            "| quantity | reported | reproduced | difference | unit | why |",
+            "|---|---|---|---|---|---|"]
+    for r in score:
+        out.append(f"| {r['quantity']} | {_fmt(r['reported'])} | {_fmt(r['reproduced'])} | "
+                   f"{_fmt(r['difference'])} | {r['unit']} | {r['why']} |")
+    out += ["", "## What the paper leaves out, and what we chose", "",
+            "| parameter | choice | reason |", "|---|---|---|"]
+    for r in choices:
+        out.append(f"| {r['parameter']} | {r['choice']} | {r['reason']} |")
+    if fit is not None:
+        out += ["", f"Fit: {fit.evaluations} simulations; residuals (s): "
+                + ", ".join(f"{k} {v:+.3e}" for k, v in fit.residuals.items()), ""]
+    out += ["", "## Continuity at the switching instants", "",
+            "Largest one-step change of a joint velocity |qd[k] - qd[k-1]| at the sample "
+            "where the condition changes (m/s or rad/s).", "",
+            "| method | t (s) | enters | A | B | C | D | pr |", "|---|---|---|---|---|---|---|---|"]
+    for r in continuity:
+        j = r["jumps"]
+        out.append(f"| {r['method']} | {r['time']:.3f} | {r['condition']} | "
+                   + " | ".join(_fmt(j[n]) for n in ("A", "B", "C", "D", "pr")) + " |")
+    out += ["", "Peak |qdd| over the run (m/s^2 or rad/s^2):", "",
+            "| method | A | B | C | D | pr |", "|---|---|---|---|---|---|"]
+    for method in ("abrupt", "smooth"):
+        r = next(x for x in continuity if x["method"] == method) if any(
+            x["method"] == method for x in continuity) else None
+        if r:
+            out.append(f"| {method} | " + " | ".join(_fmt(r["peaks"][n])
+                                                    for n in ("A", "B", "C", "D", "pr")) + " |")
+    out += ["", "## Peak accelerations against the time step (not in the paper)", "",
+            "| dt (s) | abrupt peak pr | abrupt peak, any joint | abrupt peak pr x dt | "
+            "smooth peak pr | smooth peak, any joint | smooth max one-step change |",
+            "|---|---|---|---|---|---|---|"]
+    for r in dts:
+        out.append(f"| {r['dt']:g} | {_fmt(r['abrupt_peak_pr'])} | {_fmt(r['abrupt_peak_any'])}"
+                   f" | {_fmt(r['abrupt_peak_pr'] * r['dt'])} | {_fmt(r['smooth_peak_pr'])} | "
+                   f"{_fmt(r['smooth_peak_any'])} | {_fmt(r['smooth_max_step'])} |")
+    return "\n".join(out) + "\n"
