@@ -258,7 +258,8 @@ class DaviesModel:
             Rates in rad/s or m/s; ``N @ rates == 0``.
         """
         N = self.network_matrix(screws)
+        qd_s = self.solve(N, qd_p)  # validates qd_p before it is placed
         qd = np.empty(N.shape[1])
         qd[self._p] = np.asarray(qd_p, dtype=float).reshape(-1)
-        qd[self._s] = self.solve(N, qd_p)
+        qd[self._s] = qd_s
         return qd

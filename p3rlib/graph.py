@@ -53,7 +53,8 @@ class Joint:
         if self.parent == self.child:
             raise ValueError(f"joint {self.name!r} connects link {self.parent!r} to itself")
         if self.kind not in ("R", "P", "H"):
-            raise ValueError(f"joint {self.name!r}: kind must be 'R', 'P' or 'H', got {self.kind!r}")
+            raise ValueError(f"joint {self.name!r}: kind must be 'R', 'P' or 'H', "
+                             f"got {self.kind!r}")
         if self.screw is not None:
             object.__setattr__(
                 self, "screw", check_vector(self.screw, f"screw of joint {self.name!r}", (3, 6))

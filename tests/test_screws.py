@@ -287,7 +287,7 @@ class TestLogPose:
         T = _pose(np.eye(3), [1.0, -2.0, 0.5])
         assert_allclose(sc.log_pose(T), [0, 0, 0, 1.0, -2.0, 0.5], atol=0)
 
-    @settings(derandomize=True, max_examples=60, deadline=None)
+    @settings(derandomize=True, database=None, max_examples=60, deadline=None)
     @given(st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3),
            st.floats(1e-3, np.pi - 1e-9),
            st.lists(st.floats(-5.0, 5.0), min_size=3, max_size=3))
