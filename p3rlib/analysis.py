@@ -216,6 +216,9 @@ def scorecard(abrupt: Result, smooth: Result) -> list[dict]:
     peak, t_peak = _peak(abrupt, "pr")
     peak_b = float(np.abs(np.diff(abrupt.column("pr", "qd"))).max() / abrupt.scenario.dt)
     jump = float(np.abs(np.diff(abrupt.column("pr", "qd"))).max())
+    pr_q = abrupt.column("pr")
+    peak_pos = float(np.abs(np.gradient(np.gradient(pr_q, abrupt.scenario.dt),
+                                        abrupt.scenario.dt)).max())
     h = 5e-4  # m: how the peak moves with the start position of the carriage
     sens = (_peak(simulate(abrupt.scenario.with_(q_A0=abrupt.scenario.q_A0 + h), "abrupt"),
                   "pr")[0]
@@ -226,9 +229,11 @@ def scorecard(abrupt: Result, smooth: Result) -> list[dict]:
         "m/s^2",
         f"the peak is a velocity jump of {jump:.3f} m/s divided by the differencing step: "
         f"central differences (ours) give jump/(2 dt) = {peak:.1f}, a one-step backward "
-        f"difference would give {peak_b:.1f}; the paper's value lies between. The peak "
-        f"moves by {sens:+.1f} m/s^2 per mm of q_A0 (where the crossing falls inside "
-        f"its step changes the jump), so it cannot pin the reconstruction down"))
+        f"difference would give {peak_b:.1f}, and differencing the positions twice "
+        f"(np.gradient) {peak_pos:.1f}. With Davies velocities the jump is the approach "
+        f"rate of the clearance at detection, so the peak moves only {sens:+.2f} m/s^2 per "
+        f"mm of q_A0; with position differences it depends on where the crossing falls "
+        f"inside its step"))
     rows.append(_row(
         "time of that peak", rep["abrupt_peak_pr_acceleration"]["time_s"], t_peak, "s",
         "our peak sits on the detection step (central differences split it over the "

@@ -1,0 +1,57 @@
+"""Reading and writing simulation results as CSV.
+
+Columns: ``t, condition``, then ``q_<j>``, ``qd_<j>`` and ``qdd_<j>`` for each joint
+``j`` in :data:`p3rlib.p3r.JOINTS` (SI units).
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from .p3r import JOINTS
+from .simulate import Result
+
+__all__ = ["csv_header", "write_csv", "read_csv"]
+
+
+def csv_header() -> list[str]:
+    """Column names of a result CSV.
+
+    Examples
+    --------
+    >>> csv_header()[:4]
+    ['t', 'condition', 'q_A', 'qd_A']
+    """
+    cols = ["t", "condition"]
+    for j in JOINTS:
+        cols += [f"q_{j}", f"qd_{j}", f"qdd_{j}"]
+    return cols
+
+
+def write_csv(result: Result, path) -> None:
+    """Write ``result`` to ``path`` (full float precision, ``repr`` of each value)."""
+    with Path(path).open("w", newline="", encoding="utf-8") as f:
+        w = csv.writer(f)
+        w.writerow(csv_header())
+        for k in range(len(result.t)):
+            row = [repr(float(result.t[k])), result.condition[k]]
+            for i in range(len(JOINTS)):
+                row += [repr(float(result.q[k, i])), repr(float(result.qd[k, i])),
+                        repr(float(result.qdd[k, i]))]
+            w.writerow(row)
+
+
+def read_csv(path) -> dict[str, np.ndarray]:
+    """Read a result CSV back: a dict of columns (``condition`` as str, others float)."""
+    with Path(path).open(newline="", encoding="utf-8") as f:
+        rows = list(csv.reader(f))
+    if not rows or rows[0] != csv_header():
+        raise ValueError(f"{path} is not a p3rlib result CSV (unexpected header)")
+    cols = list(zip(*rows[1:], strict=True)) if len(rows) > 1 else [()] * len(rows[0])
+    out = {}
+    for name, values in zip(rows[0], cols, strict=True):
+        out[name] = np.array(values) if name == "condition" else np.array(values, dtype=float)
+    return out

@@ -1,0 +1,226 @@
+"""Figures in one shared style: Figures 3 to 6 of the paper, the robot, and helpers.
+
+Every axis is labelled with its unit, and the conditions of the smooth run are
+shaded with the same colours everywhere (:data:`CONDITION_COLORS`). Functions
+return a :class:`matplotlib.figure.Figure` and never call ``plt.show``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle, Patch
+
+from . import switching as sw
+from .p3r import JOINTS
+from .simulate import Result, robot_of
+
+__all__ = [
+    "CONDITION_COLORS",
+    "METHOD_STYLE",
+    "UNITS",
+    "shade_conditions",
+    "joint_figure",
+    "figure3_positions",
+    "figure4_velocities",
+    "figure5_accelerations",
+    "figure6_pr",
+    "draw_robot",
+    "robot_figure",
+]
+
+#: Background colour of each condition, shared by every figure.
+CONDITION_COLORS = {
+    sw.MONITORING: "#ffffff",
+    sw.INPUT_TRANSITION: "#fde7c4",
+    sw.AVOID_COLLISION: "#f8c9c4",
+    sw.OUTPUT_TRANSITION: "#d5e8f7",
+}
+#: Line style of each method.
+METHOD_STYLE = {
+    "abrupt": {"color": "#c0392b", "ls": "--", "lw": 1.3, "label": "abrupt switching"},
+    "smooth": {"color": "#1f4e79", "ls": "-", "lw": 1.6, "label": "smooth switching"},
+}
+_PRISMATIC = {"A", "pr", "px", "py"}
+#: Units of q, qd and qdd per joint kind.
+UNITS = {True: ("m", "m/s", "m/s$^2$"), False: ("rad", "rad/s", "rad/s$^2$")}
+_KIND = {"q": (0, "position"), "qd": (1, "velocity"), "qdd": (2, "acceleration")}
+
+
+def shade_conditions(ax, result: Result, legend: bool = False) -> None:
+    """Shade the time axis of ``ax`` by the condition of ``result`` at each sample."""
+    t, c = result.t, result.condition
+    edges = [0] + [i for i in range(1, len(c)) if c[i] != c[i - 1]] + [len(c) - 1]
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        if c[a] != sw.MONITORING:
+            ax.axvspan(t[a], t[b], color=CONDITION_COLORS[c[a]], lw=0, zorder=0)
+    if legend:
+        handles = [Patch(color=CONDITION_COLORS[k], label=k.replace("_", " "))
+                   for k in sw.CONDITIONS[1:]]
+        ax.legend(handles=handles, loc="upper right", fontsize=7, frameon=False)
+
+
+def _label(joint: str, kind: str) -> str:
+    i, word = _KIND[kind]
+    sym = {"q": "q", "qd": r"\dot q", "qdd": r"\ddot q"}[kind]
+    return f"${sym}_{{{joint}}}$ ({UNITS[joint in _PRISMATIC][i]})"
+
+
+def joint_figure(results: list[Result], joints, kind: str = "q", shade: Result | None = None,
+                 clip_to: str | None = None, title: str = "") -> Figure:
+    """Curves of one quantity for several joints, one panel each, all runs overlaid.
+
+    Parameters
+    ----------
+    results : list of Result
+        Runs to overlay (styled by their ``method``).
+    joints : sequence of str
+        Joint names from :data:`p3rlib.p3r.JOINTS`.
+    kind : {"q", "qd", "qdd"}
+    shade : Result, optional
+        Run whose conditions shade the background (default: the last smooth run).
+    clip_to : str, optional
+        Method whose range sets the y limits; curves of the others that leave the
+        range are clipped and their peak is written in the panel.
+    title : str
+    """
+    if kind not in _KIND:
+        raise ValueError(f"kind must be 'q', 'qd' or 'qdd', got {kind!r}")
+    joints = list(joints)
+    for j in joints:
+        if j not in JOINTS:
+            raise ValueError(f"unknown joint {j!r}; joints are {list(JOINTS)}")
+    shade = shade or next((r for r in reversed(results) if r.method == "smooth"), results[-1])
+    ncols = 2 if len(joints) > 1 else 1
+    nrows = int(np.ceil(len(joints) / ncols))
+    fig = Figure(figsize=(9, 2.6 * nrows + 0.6), layout="constrained")
+    axes = fig.subplots(nrows, ncols, squeeze=False).ravel()
+    for ax, j in zip(axes, joints, strict=False):
+        shade_conditions(ax, shade)
+        lim = None
+        for r in results:
+            y = r.column(j, kind)
+            ax.plot(r.t, y, **METHOD_STYLE[r.method])
+            if r.method == clip_to:
+                lo, hi = float(y.min()), float(y.max())
+                pad = 0.15 * (hi - lo or 1.0)
+                lim = (lo - pad, hi + pad)
+        if lim is not None:
+            ax.set_ylim(*lim)
+            for r in results:
+                y = r.column(j, kind)
+                if r.method != clip_to and (y.max() > lim[1] or y.min() < lim[0]):
+                    i = int(np.argmax(np.abs(y)))
+                    ax.annotate(f"{r.method} peak {y[i]:.4g} at {r.t[i]:.3f} s (off scale)",
+                                xy=(0.02, 0.92), xycoords="axes fraction", fontsize=7,
+                                color=METHOD_STYLE[r.method]["color"], va="top")
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel(_label(j, kind))
+        ax.set_xlim(shade.t[0], shade.t[-1])
+        ax.grid(alpha=0.3)
+    for ax in axes[len(joints):]:
+        ax.set_visible(False)
+    handles, labels = axes[0].get_legend_handles_labels()
+    handles += [Patch(color=CONDITION_COLORS[k], label=k.replace("_", " "))
+                for k in sw.CONDITIONS[1:]]
+    fig.legend(handles=handles, loc="outside lower center", ncol=5, fontsize=8, frameon=False)
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def figure3_positions(abrupt: Result, smooth: Result) -> Figure:
+    """Figure 3: positions of joints A, B, C, D, abrupt against smooth."""
+    return joint_figure([abrupt, smooth], "ABCD", "q", shade=smooth,
+                        title="Figure 3: joint positions")
+
+
+def figure4_velocities(abrupt: Result, smooth: Result) -> Figure:
+    """Figure 4: velocities of joints A, B, C, D (abrupt jumps are clipped and labelled)."""
+    return joint_figure([abrupt, smooth], "ABCD", "qd", shade=smooth, clip_to="smooth",
+                        title="Figure 4: joint velocities")
+
+
+def figure5_accelerations(abrupt: Result, smooth: Result) -> Figure:
+    """Figure 5: accelerations of joints A, B, C, D (abrupt peaks clipped and labelled)."""
+    return joint_figure([abrupt, smooth], "ABCD", "qdd", shade=smooth, clip_to="smooth",
+                        title="Figure 5: joint accelerations")
+
+
+def figure6_pr(abrupt: Result, smooth: Result) -> Figure:
+    """Figure 6: position, velocity and acceleration of the virtual joint pr.
+
+    The transition segments of the smooth run (quintic in, quartic out) are drawn
+    thicker; the abrupt acceleration peak is off scale and written in the panel.
+    """
+    fig = Figure(figsize=(8, 8), layout="constrained")
+    axes = fig.subplots(3, 1, sharex=True)
+    for ax, kind in zip(axes, ("q", "qd", "qdd"), strict=True):
+        shade_conditions(ax, smooth)
+        for r in (abrupt, smooth):
+            ax.plot(r.t, r.column("pr", kind), **METHOD_STYLE[r.method])
+        y = smooth.column("pr", kind)
+        for cond, name in ((sw.INPUT_TRANSITION, "quintic"), (sw.OUTPUT_TRANSITION, "quartic")):
+            m = smooth.condition == cond
+            if m.any():
+                ax.plot(np.where(m, smooth.t, np.nan), np.where(m, y, np.nan), color="#e67e22",
+                        lw=3.2, alpha=0.8, label=f"{name} segment", zorder=3)
+        ax.set_ylabel(_label("pr", kind))
+        ax.grid(alpha=0.3)
+    lim = smooth.scenario.clearance_limit
+    axes[0].axhline(lim, color="k", lw=0.8, ls=":", label=f"clearance limit {lim:g} m")
+    ys = smooth.column("pr", "qdd")
+    pad = 0.15 * (ys.max() - ys.min() or 1.0)
+    axes[2].set_ylim(ys.min() - pad, ys.max() + pad)
+    ya = abrupt.column("pr", "qdd")
+    i = int(np.argmax(np.abs(ya)))
+    axes[2].annotate(f"abrupt peak {ya[i]:.4g} m/s$^2$ at {abrupt.t[i]:.3f} s (off scale)",
+                     xy=(0.02, 0.92), xycoords="axes fraction", fontsize=8,
+                     color=METHOD_STYLE["abrupt"]["color"], va="top")
+    axes[2].set_xlabel("t (s)")
+    axes[0].legend(fontsize=7, loc="lower right", frameon=False)
+    axes[0].set_xlim(smooth.t[0], smooth.t[-1])
+    shade_conditions(axes[1], smooth, legend=True)
+    fig.suptitle("Figure 6: the virtual joint pr (clearance)")
+    return fig
+
+
+def draw_robot(ax, result: Result, k: int, trail: bool = True) -> None:
+    """Draw the P3R at sample ``k`` of ``result`` with the obstacle and its limit circle."""
+    if not 0 <= k < len(result.t):
+        raise ValueError(f"sample index must be in [0, {len(result.t) - 1}], got {k}")
+    sc = result.scenario
+    robot = robot_of(sc)
+    q = result.q[k]
+    pts = robot.points(q)
+    o = sc.obstacle_center
+    ax.add_patch(Circle(o, sc.obstacle_radius, color="#7f8c8d", alpha=0.6, lw=0))
+    ax.add_patch(Circle(o, sc.obstacle_radius + sc.clearance_limit, fill=False, ls="--",
+                        color="#7f8c8d", lw=1))
+    ax.axhline(0.0, color="k", lw=2, alpha=0.5)
+    if trail:
+        tool = np.array([robot.points(x)["tool"] for x in result.q[: k + 1: 5]])
+        ax.plot(tool[:, 0], tool[:, 1], color="#95a5a6", lw=1)
+        elb = np.array([robot.points(x)["C"] for x in result.q[: k + 1: 5]])
+        ax.plot(elb[:, 0], elb[:, 1], color=CONDITION_COLORS[sw.AVOID_COLLISION], lw=1.5)
+    chain = np.array([pts["B"], pts["C"], pts["D"], pts["tool"]])
+    ax.plot(chain[:, 0], chain[:, 1], "-o", color=METHOD_STYLE[result.method]["color"], lw=3,
+            ms=5)
+    ax.plot(*pts["B"], "s", color="k", ms=9)
+    ax.plot([o[0], pts["C"][0]], [o[1], pts["C"][1]], ":", color="#e67e22", lw=1.2)
+    ax.set_aspect("equal")
+    ax.set_xlim(-0.5, 6.0)
+    ax.set_ylim(-0.8, 4.6)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    c = result.condition[k].replace("_", " ")
+    ax.set_title(f"{result.method}, t = {result.t[k]:.3f} s, {c}, clearance "
+                 f"{result.q[k, JOINTS.index('pr')]:.3f} m", fontsize=9)
+    ax.set_facecolor(CONDITION_COLORS[result.condition[k]])
+
+
+def robot_figure(result: Result, k: int) -> Figure:
+    """A figure of the robot at sample ``k`` (see :func:`draw_robot`)."""
+    fig = Figure(figsize=(6, 5), layout="constrained")
+    draw_robot(fig.subplots(), result, k)
+    return fig

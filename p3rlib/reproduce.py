@@ -1,0 +1,90 @@
+"""The whole reproduction in one call: fit, simulate, figures, CSVs and the scorecard."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+from .analysis import (
+    continuity_table,
+    dt_study,
+    fit_reconstruction,
+    reconstruction_choices,
+    scorecard,
+    scorecard_markdown,
+)
+from .io import write_csv
+from .plots import figure3_positions, figure4_velocities, figure5_accelerations, figure6_pr
+from .scenario import load_scenario
+from .simulate import simulate
+
+__all__ = ["reproduce", "FIGURES"]
+
+#: File name -> figure function.
+FIGURES = {
+    "fig3_positions.png": figure3_positions,
+    "fig4_velocities.png": figure4_velocities,
+    "fig5_accelerations.png": figure5_accelerations,
+    "fig6_pr.png": figure6_pr,
+}
+
+
+def _clean(x):
+    """JSON-safe copy: NaN and inf become None."""
+    if isinstance(x, float):
+        return x if math.isfinite(x) else None
+    if isinstance(x, dict):
+        return {k: _clean(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_clean(v) for v in x]
+    return x
+
+
+def reproduce(out, scenario=None, fit: bool = True, progress: bool = True) -> dict:
+    """Run the reproduction and write its files into the folder ``out``.
+
+    Writes ``scenario.json`` (the fitted scenario, readable by
+    :func:`p3rlib.scenario.load_scenario`), ``abrupt.csv``, ``smooth.csv``,
+    ``scorecard.json``, ``scorecard.md`` and the four figures.
+
+    Returns
+    -------
+    dict
+        A summary: the fitted parameters, the event times and the file names.
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    sc = load_scenario(scenario)
+    fr = fit_reconstruction(sc, progress=progress) if fit else None
+    if fr is not None:
+        sc = fr.scenario
+    abrupt, smooth = simulate(sc, "abrupt"), simulate(sc, "smooth")
+    score = scorecard(abrupt, smooth)
+    choices = reconstruction_choices(sc, fr)
+    cont = continuity_table(abrupt, smooth)
+    dts = dt_study(sc, progress=progress)
+    files = []
+
+    def put(name, text):
+        (out / name).write_text(text, encoding="utf-8")
+        files.append(name)
+
+    put("scenario.json", json.dumps(sc.to_dict(), indent=2) + "\n")
+    for name, res in (("abrupt.csv", abrupt), ("smooth.csv", smooth)):
+        write_csv(res, out / name)
+        files.append(name)
+    card = {"scorecard": score, "reconstruction": choices, "continuity": cont,
+            "dt_study": dts,
+            "fit": None if fr is None else {"targets": fr.targets, "achieved": fr.achieved,
+                                            "residuals": fr.residuals,
+                                            "grid_events": fr.grid_events,
+                                            "evaluations": fr.evaluations}}
+    put("scorecard.json", json.dumps(_clean(card), indent=2) + "\n")
+    put("scorecard.md", scorecard_markdown(score, choices, cont, dts, fr))
+    for name, fn in FIGURES.items():
+        fn(abrupt, smooth).savefig(out / name, dpi=110)
+        files.append(name)
+    return {"q_A0": sc.q_A0, "v_A": sc.v_A,
+            "events": {r["quantity"]: r["reproduced"] for r in score[:4]},
+            "abrupt_peak_pr_acceleration": score[4]["reproduced"], "files": files}
