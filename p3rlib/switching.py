@@ -14,7 +14,7 @@ their boundary conditions, and then evaluated with numpy.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 
@@ -41,7 +41,7 @@ OUTPUT_TRANSITION = "output_transition"
 CONDITIONS: tuple[str, ...] = (MONITORING, INPUT_TRANSITION, AVOID_COLLISION, OUTPUT_TRANSITION)
 
 
-@lru_cache(maxsize=None)
+@cache
 def _derive(degree: int):
     import sympy as sp
 
