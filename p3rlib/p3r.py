@@ -297,3 +297,31 @@ def closed_form_configuration(robot: P3R, pose, q_A: float, elbow: str = "up") -
         raise ValueError(f"elbow must be 'up' or 'down', got {elbow!r}")
     _, qB, qC = best
     return robot.configuration([q_A, qB, qC, _wrap(phi - qB - qC)])
+
+
+class GenericP3R(P3R):
+    """The same robot evaluated through the generic chain code (product of exponentials).
+
+    Screws, the network matrix and closure errors come from
+    :attr:`P3R.mechanism` and :func:`p3rlib.davies.network_matrix`, rebuilt from
+    the chains at every call. Slow; the reference the fast :class:`P3R` is
+    tested and benchmarked against.
+
+    Examples
+    --------
+    >>> q = P3R().configuration([0.5, 1.2, -2.0, 1.5])
+    >>> bool(np.allclose(GenericP3R().network_matrix(q), P3R().network_matrix(q)))
+    True
+    """
+
+    def screws(self, q) -> np.ndarray:
+        """Current screws from the chains, shape (10, 3)."""
+        return self.mechanism.screws(np.asarray(q, dtype=float))
+
+    def network_matrix(self, q) -> np.ndarray:
+        """``N(q)`` rebuilt from the graph and the chains, shape (6, 10)."""
+        return self.mechanism.network_matrix(np.asarray(q, dtype=float))
+
+    def closure_tuple(self, q) -> tuple[float, ...]:
+        """Closure errors from the chains' poses."""
+        return tuple(self.mechanism.closure_error(np.asarray(q, dtype=float)).tolist())

@@ -25,7 +25,7 @@ from scipy.linalg.lapack import dgetrs as _getrs
 
 from . import switching as sw
 from .davies import COND_LIMIT, SingularNetworkError
-from .p3r import JOINTS, P3R
+from .p3r import JOINTS, P3R, GenericP3R
 from .scenario import Scenario, load_scenario
 
 __all__ = ["Result", "simulate", "initial_configuration", "robot_of", "METHODS"]
@@ -87,9 +87,16 @@ class Result:
         return [(float(self.t[i]), str(c[i])) for i in idx]
 
 
-def robot_of(scenario: Scenario) -> P3R:
-    """The :class:`~p3rlib.p3r.P3R` geometry of a scenario."""
-    return P3R(scenario.links, scenario.obstacle_center, scenario.obstacle_radius)
+def robot_of(scenario: Scenario, kinematics: str = "fast") -> P3R:
+    """The :class:`~p3rlib.p3r.P3R` geometry of a scenario.
+
+    ``kinematics="generic"`` gives a :class:`~p3rlib.p3r.GenericP3R`, which
+    evaluates everything through the generic chain code (slow reference).
+    """
+    if kinematics not in ("fast", "generic"):
+        raise ValueError(f"kinematics must be 'fast' or 'generic', got {kinematics!r}")
+    cls = P3R if kinematics == "fast" else GenericP3R
+    return cls(scenario.links, scenario.obstacle_center, scenario.obstacle_radius)
 
 
 def _solve_rates(N, p, s, qd_p):
@@ -199,9 +206,9 @@ def initial_configuration(scenario: Scenario) -> np.ndarray:
 class _Stepper:
     """The per-step work of one scenario: Davies rates, Euler step, error-chain closure."""
 
-    def __init__(self, sc: Scenario):
+    def __init__(self, sc: Scenario, kinematics: str = "fast"):
         self.sc = sc
-        self.robot = robot_of(sc)
+        self.robot = robot_of(sc, kinematics)
         self.dt = sc.dt
         self.t = np.arange(sc.n_steps) * sc.dt
         self.P = sc.trajectory.pose(self.t)
@@ -289,7 +296,7 @@ class _Stepper:
                          f"{self.t[k]:.4f} s; use output_end='exit'")
 
 
-def simulate(scenario=None, method: str = "smooth") -> Result:
+def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast") -> Result:
     """Simulate the P3R experiment with ``"abrupt"`` or ``"smooth"`` switching.
 
     Parameters
@@ -298,6 +305,9 @@ def simulate(scenario=None, method: str = "smooth") -> Result:
         Anything :func:`p3rlib.scenario.load_scenario` accepts; ``None`` gives the
         reconstructed paper scenario.
     method : {"abrupt", "smooth"}
+    kinematics : {"fast", "generic"}
+        ``"generic"`` rebuilds every screw and ``N`` from the chains at each step:
+        the same numbers, many times slower (the benchmark's baseline).
 
     Returns
     -------
@@ -319,7 +329,7 @@ def simulate(scenario=None, method: str = "smooth") -> Result:
     sc = load_scenario(scenario)
     if method not in METHODS:
         raise ValueError(f"method must be 'abrupt' or 'smooth', got {method!r}")
-    run = _Stepper(sc)
+    run = _Stepper(sc, kinematics)
     robot, t, dt, n = run.robot, run.t, sc.dt, sc.n_steps
     smooth = method == "smooth"
     qlim = sc.clearance_limit
