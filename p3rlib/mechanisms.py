@@ -1,0 +1,158 @@
+"""Classic teaching mechanisms solved with the Davies method: four-bar, slider-crank, arms.
+
+Positions come from closed-form loop closure; screws from the joint positions;
+rates from :class:`~p3rlib.davies.DaviesModel`. These are the worked examples of
+the notebooks on the circulation law and on graphs.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from .chains import OpenChain
+from .davies import DaviesModel
+from .graph import Joint, MechanismGraph
+from .screws import exp_twist, planar_prismatic, planar_revolute
+
+__all__ = ["FourBar", "SliderCrank", "planar_arm"]
+
+
+def _circle_intersection(p, r1, q, r2, branch: float):
+    d = math.dist(p, q)
+    if d == 0 or d > r1 + r2 or d < abs(r1 - r2):
+        raise ValueError("the loop cannot close in this position (links too short or long)")
+    a = (r1 * r1 - r2 * r2 + d * d) / (2 * d)
+    h = math.sqrt(max(r1 * r1 - a * a, 0.0))
+    ex, ey = (q[0] - p[0]) / d, (q[1] - p[1]) / d
+    mx, my = p[0] + a * ex, p[1] + a * ey
+    return np.array([mx - branch * h * ey, my + branch * h * ex])
+
+
+@dataclass(frozen=True)
+class FourBar:
+    """Planar four-bar linkage: crank ``a`` at the origin, rocker pivot at ``(ground, 0)``.
+
+    Links: ``0`` ground, ``1`` crank, ``2`` coupler, ``3`` rocker. Joints (all
+    revolute): ``a`` ground-crank at O2, ``b`` crank-coupler at A, ``c``
+    coupler-rocker at B, ``d`` ground-rocker at O4. Lengths in metres.
+
+    Examples
+    --------
+    >>> fb = FourBar()
+    >>> rates = fb.rates(np.pi / 3, 1.0)
+    >>> sorted(rates)
+    ['a', 'b', 'c', 'd']
+    >>> rates["a"]
+    1.0
+    """
+
+    ground: float = 2.0
+    crank: float = 0.8
+    coupler: float = 2.2
+    rocker: float = 1.4
+    branch: float = 1.0
+
+    @cached_property
+    def graph(self) -> MechanismGraph:
+        """Mechanism graph: one circuit through the four joints."""
+        return MechanismGraph([Joint("a", "0", "1"), Joint("b", "1", "2"),
+                               Joint("c", "2", "3"), Joint("d", "0", "3")])
+
+    def model(self, primaries=("a",)) -> DaviesModel:
+        """Davies split with the given primary joint (default: the crank)."""
+        return DaviesModel(self.graph, tuple(primaries))
+
+    def points(self, theta: float) -> dict[str, np.ndarray]:
+        """Joint positions for crank angle ``theta`` (rad): keys O2, A, B, O4."""
+        o2, o4 = np.zeros(2), np.array([self.ground, 0.0])
+        a = self.crank * np.array([math.cos(theta), math.sin(theta)])
+        b = _circle_intersection(a, self.coupler, o4, self.rocker, self.branch)
+        return {"O2": o2, "A": a, "B": b, "O4": o4}
+
+    def screws(self, theta: float) -> dict[str, np.ndarray]:
+        """Planar screws of the four joints at crank angle ``theta``."""
+        p = self.points(theta)
+        return {"a": planar_revolute(p["O2"]), "b": planar_revolute(p["A"]),
+                "c": planar_revolute(p["B"]), "d": planar_revolute(p["O4"])}
+
+    def rates(self, theta: float, omega: float, primary: str = "a") -> dict[str, float]:
+        """All relative joint rates (rad/s) when joint ``primary`` turns at ``omega``."""
+        qd = self.model((primary,)).rates(self.screws(theta), [omega])
+        return {n: float(v) for n, v in zip(self.graph.joint_names, qd, strict=True)}
+
+
+@dataclass(frozen=True)
+class SliderCrank:
+    """Slider-crank: crank ``a`` at the origin, rod ``b``-``c``, slider ``d`` along x.
+
+    The slider's line is ``y = offset``. Joints: ``a`` ground-crank, ``b``
+    crank-rod at A, ``c`` rod-slider at B (revolute), ``d`` ground-slider
+    (prismatic along x). Lengths in metres.
+
+    Examples
+    --------
+    >>> sc = SliderCrank()
+    >>> abs(round(sc.rates(0.0, 1.0)["d"], 12))   # at the dead centre the slider stops
+    0.0
+    """
+
+    crank: float = 0.5
+    rod: float = 1.5
+    offset: float = 0.0
+
+    @cached_property
+    def graph(self) -> MechanismGraph:
+        """Mechanism graph: one circuit."""
+        return MechanismGraph([Joint("a", "0", "1"), Joint("b", "1", "2"),
+                               Joint("c", "2", "3"), Joint("d", "0", "3", kind="P")])
+
+    def points(self, theta: float) -> dict[str, np.ndarray]:
+        """Joint positions (O, A, B) for crank angle ``theta``."""
+        a = self.crank * np.array([math.cos(theta), math.sin(theta)])
+        dy = self.offset - a[1]
+        if abs(dy) > self.rod:
+            raise ValueError("the rod is too short to reach the slider line here")
+        b = np.array([a[0] + math.sqrt(self.rod ** 2 - dy ** 2), self.offset])
+        return {"O": np.zeros(2), "A": a, "B": b}
+
+    def screws(self, theta: float) -> dict[str, np.ndarray]:
+        """Planar screws of the four joints."""
+        p = self.points(theta)
+        return {"a": planar_revolute(p["O"]), "b": planar_revolute(p["A"]),
+                "c": planar_revolute(p["B"]), "d": planar_prismatic([1.0, 0.0])}
+
+    def rates(self, theta: float, omega: float) -> dict[str, float]:
+        """Joint rates (rad/s; m/s for ``d``) when the crank turns at ``omega``."""
+        qd = DaviesModel(self.graph, ("a",)).rates(self.screws(theta), [omega])
+        return {n: float(v) for n, v in zip(self.graph.joint_names, qd, strict=True)}
+
+
+def planar_arm(lengths, names=None) -> OpenChain:
+    """Planar serial arm of revolute joints, stretched along x at home.
+
+    Parameters
+    ----------
+    lengths : sequence of float
+        Link lengths in metres; joint ``i`` sits at the sum of the first ``i``.
+    names : sequence of str, optional
+        Joint names (default ``j1, j2, ...``).
+
+    Examples
+    --------
+    >>> arm = planar_arm([1.0, 1.0])
+    >>> np.round(arm.pose([np.pi / 2, -np.pi / 2])[:2, 2], 12)
+    array([1., 1.])
+    """
+    lengths = [float(x) for x in lengths]
+    if not lengths or min(lengths) <= 0:
+        raise ValueError(f"lengths must be positive, got {lengths}")
+    names = tuple(names or (f"j{i + 1}" for i in range(len(lengths))))
+    if len(names) != len(lengths):
+        raise ValueError("one name per link is needed")
+    x = np.concatenate([[0.0], np.cumsum(lengths)])
+    S = [planar_revolute([xi, 0.0]) for xi in x[:-1]]
+    return OpenChain(names, S, exp_twist(planar_prismatic([1, 0]), x[-1]), ("R",) * len(names))
