@@ -256,17 +256,30 @@ class ClosedMechanism:
         self.joint_names: tuple[str, ...] = tuple(order)
         self._index = {n: i for i, n in enumerate(order)}
         self.kinds = tuple(home[n][1] for n in order)
-        # graph: links named after (chain prefix) so shared prefixes share links
+        # graph: links named after (chain prefix) so shared prefixes share links, and
+        # the two chains of a circuit meet at one link. The meeting links are merged
+        # (union-find) before any arc is made, so that a chain may end where an earlier
+        # chain already ends or passes (e.g. a back chain that is a prefix of another).
+        def raw_links(c: OpenChain) -> list[str]:
+            return ["base"] + [".".join(c.joints[: i + 1]) for i in range(len(c.joints))]
+
+        merged: dict[str, str] = {}
+
+        def find(link: str) -> str:
+            merged.setdefault(link, link)
+            while merged[link] != link:
+                merged[link] = merged[merged[link]]
+                link = merged[link]
+            return link
+
+        for _, f, b in self.chains:
+            end_f, end_b = find(raw_links(f)[-1]), find(raw_links(b)[-1])
+            if end_f != end_b:
+                merged[end_b] = end_f
         arcs: dict[str, Joint] = {}
         for _, f, b in self.chains:
-            end = None
             for c in (f, b):
-                links = ["base"] + [".".join(c.joints[: i + 1]) for i in range(len(c.joints))]
-                if end is None:
-                    end = links[-1]
-                else:
-                    links[-1] = end  # both chains of a circuit meet at one link
-                for j in c.joint_objects(links):
+                for j in c.joint_objects([find(link) for link in raw_links(c)]):
                     arcs.setdefault(j.name, j)
         self.graph = MechanismGraph([arcs[n] for n in order], base="base")
         self.circuits = [
@@ -323,7 +336,9 @@ class ClosedMechanism:
         """Move the secondaries so that every circuit closes (error virtual chain).
 
         Newton iteration ``N_s dq_s = -e`` with the primaries held, where ``e`` is
-        :meth:`closure_error`. Raises ``ValueError`` if it does not converge.
+        :meth:`closure_error`. Raises ``ValueError`` if it does not converge, and
+        :class:`~p3rlib.davies.SingularNetworkError` (a ``ValueError``) if ``N_s`` is
+        exactly singular on the way.
 
         Returns
         -------
@@ -339,7 +354,10 @@ class ClosedMechanism:
                 return q
             N = self.network_matrix(q)
             _, N_s = model.split(N)
-            q[s] -= np.linalg.solve(N_s, e)
+            try:
+                q[s] -= np.linalg.solve(N_s, e)
+            except np.linalg.LinAlgError:
+                raise model._singular(N_s, np.inf) from None
         e = self.closure_error(q)
         if np.abs(e).max() <= max(tol, 1e-9):
             return q
