@@ -274,7 +274,7 @@ def closed_form_configuration(robot: P3R, pose, q_A: float, elbow: str = "up") -
     Examples
     --------
     >>> robot = P3R()
-    >>> q = closed_form_configuration(robot, [4.5, 0.9, np.pi / 3], 0.0)
+    >>> q = closed_form_configuration(robot, [4.5, 0.9, np.pi / 3], 2.4)
     >>> np.allclose(robot.tool_pose(q), [4.5, 0.9, np.pi / 3])
     True
     """

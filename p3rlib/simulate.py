@@ -323,7 +323,7 @@ def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast") ->
     Examples
     --------
     >>> r = simulate(method="smooth")
-    >>> r.q.shape, r.condition[0]
+    >>> r.q.shape, str(r.condition[0])
     ((1001, 10), 'monitoring')
     """
     sc = load_scenario(scenario)

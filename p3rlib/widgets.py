@@ -1,0 +1,293 @@
+"""Interactive figures for the notebooks: pure callbacks plus a thin ipywidgets wrapper.
+
+Every callback here is a pure function of its parameters that returns a
+:class:`matplotlib.figure.Figure`; the unit tests call them directly. A
+:class:`LiveFigure` wires sliders to one of them with
+``ipywidgets.interactive_output``, so the first render also happens when a
+notebook runs headless under nbval, and it keeps the last figure for tests.
+
+:func:`test_mode` is the one place that reads the ``P3RLIB_TEST_MODE``
+environment variable; it only shortens animations, never a computed number.
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import time
+from collections.abc import Callable
+from functools import lru_cache
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from .mechanisms import FourBar
+from .plots import METHOD_STYLE, draw_robot, shade_conditions
+from .scenario import Scenario
+from .screws import screw, velocity_at
+from .simulate import Result, simulate
+
+__all__ = [
+    "test_mode",
+    "velocity_field_figure",
+    "fourbar_figure",
+    "transition_figure",
+    "scenario_figure",
+    "robot_frame_figure",
+    "measure_latency",
+    "LiveFigure",
+]
+
+
+def test_mode() -> bool:
+    """True when ``P3RLIB_TEST_MODE`` is set to a non-empty value other than ``0``.
+
+    Examples
+    --------
+    >>> isinstance(test_mode(), bool)
+    True
+    """
+    return os.environ.get("P3RLIB_TEST_MODE", "") not in ("", "0")
+
+
+def velocity_field_figure(x0: float = 0.0, y0: float = 0.0, omega: float = 1.0,
+                          pitch: float = 0.0) -> Figure:
+    """Velocity field in the xy plane of a body moving with a screw along z.
+
+    The screw passes through ``(x0, y0)`` (m) with pitch ``pitch`` (m/rad) and the
+    body turns at ``omega`` (rad/s): in-plane velocities are arrows, the
+    out-of-plane part ``h * omega`` (the same everywhere) is printed.
+
+    Examples
+    --------
+    >>> fig = velocity_field_figure(0.5, 0.0, 2.0, 0.1)
+    >>> fig.axes[0].get_xlabel()
+    'x (m)'
+    """
+    S = screw([0, 0, 1], [x0, y0, 0], pitch) * omega
+    g = np.linspace(-2, 2, 15)
+    X, Y = np.meshgrid(g, g)
+    pts = np.stack([X, Y, np.zeros_like(X)], axis=-1)
+    V = velocity_at(S, pts)
+    fig = Figure(figsize=(5.2, 4.6), layout="constrained")
+    ax = fig.subplots()
+    speed = np.hypot(V[..., 0], V[..., 1])
+    ax.quiver(X, Y, V[..., 0], V[..., 1], speed, cmap="viridis", angles="xy")
+    ax.plot(x0, y0, "o", color="#c0392b", ms=8, label="screw axis (along z)")
+    ax.set_aspect("equal")
+    ax.set_xlim(-2.3, 2.3)
+    ax.set_ylim(-2.3, 2.3)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    coords = ", ".join(f"{c:.2f}" for c in S)
+    ax.set_title(f"$ = [{coords}]\nout-of-plane velocity h*omega = {pitch * omega:.2f} m/s",
+                 fontsize=9)
+    ax.legend(loc="lower left", fontsize=8)
+    return fig
+
+
+def fourbar_figure(theta: float = 1.0, omega: float = 1.0, fourbar: FourBar | None = None
+                   ) -> Figure:
+    """A four-bar at crank angle ``theta`` (rad) and the Davies rates for crank rate ``omega``.
+
+    Examples
+    --------
+    >>> len(fourbar_figure(0.5, 2.0).axes)
+    2
+    """
+    fb = fourbar or FourBar()
+    p = fb.points(theta)
+    rates = fb.rates(theta, omega)
+    fig = Figure(figsize=(9, 3.8), layout="constrained")
+    ax, bx = fig.subplots(1, 2, width_ratios=[1.4, 1])
+    chain = np.array([p["O2"], p["A"], p["B"], p["O4"]])
+    ax.plot(chain[:, 0], chain[:, 1], "-o", lw=3, color=METHOD_STYLE["smooth"]["color"])
+    for name, key in (("a", "O2"), ("b", "A"), ("c", "B"), ("d", "O4")):
+        ax.annotate(name, p[key], xytext=(5, 5), textcoords="offset points")
+    ax.plot([p["O2"][0], p["O4"][0]], [0, 0], color="k", lw=4, alpha=0.4)
+    ax.set_aspect("equal")
+    ax.set_xlim(-1.2, 3.2)
+    ax.set_ylim(-1.6, 2.4)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(f"crank at {np.degrees(theta):.0f} deg")
+    names = list(rates)
+    bx.bar(names, [rates[n] for n in names],
+           color=["#e67e22"] + [METHOD_STYLE["smooth"]["color"]] * 3)
+    bx.axhline(0, color="k", lw=0.8)
+    bx.set_ylabel("joint rate (rad/s)")
+    bx.set_title("primary a (orange) and secondaries")
+    return fig
+
+
+@lru_cache(maxsize=64)
+def _cached(scenario: Scenario, method: str) -> Result:
+    return simulate(scenario, method)
+
+
+def _run(scenario: Scenario, method: str) -> Result:
+    """Cached simulation; the abrupt run does not depend on the transition times."""
+    if method == "abrupt":
+        d = Scenario()
+        scenario = scenario.with_(t_in=d.t_in, t_out=d.t_out, output_end=d.output_end)
+    return _cached(scenario, method)
+
+
+def _live_figure(figsize, rows=1, cols=1, **kw):
+    """Figure with a fixed layout: constrained layout costs ~50 ms per slider move."""
+    fig = Figure(figsize=figsize)
+    axes = fig.subplots(rows, cols, **kw)
+    fig.subplots_adjust(left=0.09, right=0.98, top=0.91, bottom=0.11, hspace=0.12)
+    return fig, axes
+
+
+def transition_figure(t_in: float = 0.333, t_out: float = 0.033, clearance_limit: float = 0.8,
+                      scenario: Scenario | None = None) -> Figure:
+    """Re-simulate the smooth run with new transition times and limit; plot pr and qd_A.
+
+    Examples
+    --------
+    >>> fig = transition_figure(0.2, 0.05, 0.8)
+    >>> [a.get_ylabel() for a in fig.axes[:2]]
+    ['$q_{pr}$ (m)', '$\\\\dot q_A$ (m/s)']
+    """
+    sc = (scenario or Scenario()).with_(t_in=float(t_in), t_out=float(t_out),
+                                        clearance_limit=float(clearance_limit))
+    r = _run(sc, "smooth")
+    a = _run(sc, "abrupt")
+    fig, (ax, bx) = _live_figure((9, 5), 2, 1, sharex=True)
+    for x, col, label in ((ax, "pr", "$q_{pr}$ (m)"), (bx, "A", "$\\dot q_A$ (m/s)")):
+        shade_conditions(x, r)
+        kind = "q" if col == "pr" else "qd"
+        x.plot(a.t, a.column(col, kind), **METHOD_STYLE["abrupt"])
+        x.plot(r.t, r.column(col, kind), **METHOD_STYLE["smooth"])
+        x.set_ylabel(label)
+        x.grid(alpha=0.3)
+    ax.axhline(sc.clearance_limit, color="k", ls=":", lw=0.8)
+    y = r.column("A", "qd")
+    pad = 0.15 * (y.max() - y.min() or 1)
+    bx.set_ylim(y.min() - pad, y.max() + pad)
+    bx.set_xlabel("t (s)")
+    dip = sc.clearance_limit - r.column("pr").min()
+    ax.set_title(f"t_in = {t_in:.3f} s, t_out = {t_out:.3f} s: clearance dips "
+                 f"{dip * 1e3:.1f} mm below the limit; peak |qdd_A| = "
+                 f"{np.abs(r.column('A', 'qdd')).max():.1f} m/s$^2$", fontsize=9)
+    ax.legend(fontsize=8, loc="upper right")
+    return fig
+
+
+def scenario_figure(q_A0: float = 2.4485, v_A: float = -0.0985, t_in: float = 0.333,
+                    t_out: float = 0.033, joint: str = "A", kind: str = "qd",
+                    scenario: Scenario | None = None) -> Figure:
+    """Re-simulate both methods for new scenario parameters; plot one joint and pr.
+
+    Examples
+    --------
+    >>> fig = scenario_figure(joint="B", kind="q")
+    >>> fig.axes[0].get_ylabel()
+    '$q_{B}$ (rad)'
+    """
+    from .plots import _label
+    sc = (scenario or Scenario()).with_(q_A0=float(q_A0), v_A=float(v_A), t_in=float(t_in),
+                                        t_out=float(t_out))
+    a, s = _run(sc, "abrupt"), _run(sc, "smooth")
+    fig, (ax, bx) = _live_figure((9, 5), 2, 1, sharex=True)
+    for x, j, k in ((ax, joint, kind), (bx, "pr", "q")):
+        shade_conditions(x, s)
+        for r in (a, s):
+            x.plot(r.t, r.column(j, k), **METHOD_STYLE[r.method])
+        ys = s.column(j, k)
+        pad = 0.15 * (ys.max() - ys.min() or 1)
+        x.set_ylim(ys.min() - pad, ys.max() + pad)
+        x.set_ylabel(_label(j, k))
+        x.grid(alpha=0.3)
+    bx.axhline(sc.clearance_limit, color="k", ls=":", lw=0.8)
+    bx.set_xlabel("t (s)")
+    ev = [f"{c.replace('_', ' ')} {t:.3f}" for t, c in s.events()[1:]]
+    ax.set_title("smooth events (s): " + (", ".join(ev) if ev else "none"), fontsize=9)
+    ax.legend(fontsize=8, loc="best")
+    return fig
+
+
+def robot_frame_figure(result: Result, k: int) -> Figure:
+    """The robot at sample ``k`` with obstacle, limit circle and a time bar.
+
+    Examples
+    --------
+    >>> r = simulate(method="abrupt")
+    >>> robot_frame_figure(r, 300).axes[0].get_xlabel()
+    'x (m)'
+    """
+    fig = Figure(figsize=(6.5, 6), layout="constrained")
+    ax, bx = fig.subplots(2, 1, height_ratios=[5, 1])
+    draw_robot(ax, result, int(k))
+    shade_conditions(bx, result)
+    bx.plot(result.t, result.column("pr"), color=METHOD_STYLE[result.method]["color"])
+    bx.axvline(result.t[int(k)], color="k")
+    bx.set_xlabel("t (s)")
+    bx.set_ylabel("$q_{pr}$ (m)")
+    return fig
+
+
+def measure_latency(fn: Callable[..., Figure], kwargs_list: list[dict], render: bool = True
+                    ) -> float:
+    """Median time in ms from new parameters to a rendered PNG of ``fn``'s figure.
+
+    The first call is a warm-up and not counted.
+    """
+    import io
+
+    if len(kwargs_list) < 2:
+        raise ValueError("measure_latency needs at least two parameter sets")
+    times = []
+    for i, kw in enumerate(kwargs_list):
+        t0 = time.perf_counter()
+        fig = fn(**kw)
+        if render:
+            fig.savefig(io.BytesIO(), format="png", dpi=72)
+        if i:
+            times.append((time.perf_counter() - t0) * 1e3)
+    return statistics.median(times)
+
+
+class LiveFigure:
+    """Sliders wired to a pure figure function with ``ipywidgets.interactive_output``.
+
+    Parameters
+    ----------
+    fn : callable
+        ``fn(**values) -> Figure``.
+    controls : dict
+        Name -> ipywidget (its ``value`` is passed as that keyword).
+    fixed : dict, optional
+        Extra keyword arguments passed unchanged.
+
+    Attributes
+    ----------
+    last_figure : Figure or None
+        The figure of the latest render.
+    renders : int
+        Number of renders so far.
+    """
+
+    def __init__(self, fn: Callable[..., Figure], controls: dict, fixed: dict | None = None):
+        import ipywidgets as w
+        from IPython.display import display
+
+        self.fn, self.controls, self.fixed = fn, dict(controls), dict(fixed or {})
+        self.last_figure: Figure | None = None
+        self.renders = 0
+
+        def _draw(**values):
+            self.last_figure = fn(**values, **self.fixed)
+            self.renders += 1
+            display(self.last_figure)
+
+        self.output = w.interactive_output(_draw, self.controls)
+        self.widget = w.VBox([w.HBox(list(self.controls.values()),
+                                     layout=w.Layout(flex_flow="row wrap")), self.output])
+
+    def _ipython_display_(self):
+        from IPython.display import display
+        display(self.widget)
+

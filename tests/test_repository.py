@@ -1,0 +1,53 @@
+"""Repository-level checks: README and CI agree, notebooks are stored clean."""
+
+import json
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+TEST_COMMAND = "python -m pip install -r environment.txt && python -m pytest"
+
+
+def test_readme_gives_the_two_commands():
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert "python -m pip install -r environment.txt && python -m p3rlib reproduce" in readme
+    assert TEST_COMMAND in readme
+
+
+def test_ci_runs_the_readme_test_command():
+    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
+    lines = [x.strip() for x in ci.splitlines() if x.strip() and not x.startswith("#")]
+    install, test = TEST_COMMAND.split(" && ")
+    assert install in lines, ".ci/run must install from environment.txt"
+    assert lines[-1] == test, ".ci/run must end with the README's test command"
+    assert lines.index(install) < lines.index(test)
+
+
+def test_environment_pins_every_direct_dependency():
+    lines = [x.strip() for x in (ROOT / "environment.txt").read_text().splitlines()]
+    reqs = [x for x in lines if x and not x.startswith("#") and not x.startswith("-e")]
+    assert reqs, "environment.txt lists no requirement"
+    for r in reqs:
+        assert re.fullmatch(r"[A-Za-z0-9_.\-\[\]]+==[0-9][A-Za-z0-9.]*", r), f"unpinned: {r}"
+    names = {r.split("==")[0].lower() for r in reqs}
+    for needed in ("numpy", "scipy", "sympy", "matplotlib", "ipywidgets", "jupyterlab",
+                   "nbval", "pytest"):
+        assert needed in names, f"{needed} is not pinned in environment.txt"
+    assert "-e ." in lines
+
+
+def test_notebooks_are_stored_without_outputs():
+    notebooks = sorted((ROOT / "notebooks").rglob("*.ipynb"))
+    assert notebooks, "no notebooks found"
+    dirty = []
+    for nb in notebooks:
+        if ".ipynb_checkpoints" in nb.parts:
+            continue
+        data = json.loads(nb.read_text(encoding="utf-8"))
+        for cell in data["cells"]:
+            if cell["cell_type"] == "code" and (cell.get("outputs") or cell.get("execution_count")):
+                dirty.append(nb.relative_to(ROOT).as_posix())
+                break
+        if "widgets" in data.get("metadata", {}):
+            dirty.append(nb.relative_to(ROOT).as_posix() + " (widget state)")
+    assert not dirty, f"notebooks stored with outputs: {dirty}"
