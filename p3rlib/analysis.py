@@ -375,7 +375,8 @@ def scorecard_markdown(score: list[dict], choices: list[dict], continuity: list[
             "| quantity | reported | reproduced | difference | unit | why |",
             "|---|---|---|---|---|---|"]
     for r in score:
-        out.append(f"| {r['quantity']} | {_fmt(r['reported'])} | {_fmt(r['reproduced'])} | "
+        # the paper's numbers as printed (4 significant digits would turn 422.95 into 422.9)
+        out.append(f"| {r['quantity']} | {r['reported']:.10g} | {_fmt(r['reproduced'])} | "
                    f"{_fmt(r['difference'])} | {r['unit']} | {r['why']} |")
     out += ["", "## What the paper leaves out, and what we chose", "",
             "| parameter | choice | reason |", "|---|---|---|"]

@@ -1,0 +1,218 @@
+"""Unit tests for p3rlib.analysis: event times, the fit, the scorecard and the dt study.
+
+Reference numbers are the paper's (``data/paper_reported.json``); everything else
+is recomputed here from the runs' samples.
+"""
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from p3rlib import analysis as an
+from p3rlib.p3r import JOINTS
+from p3rlib.scenario import Scenario
+from p3rlib.simulate import simulate
+
+PAPER = json.loads((Path(__file__).resolve().parent.parent / "data"
+                    / "paper_reported.json").read_text(encoding="utf-8"))
+EV = PAPER["event_times_s"]
+PEAK = PAPER["abrupt_peak_pr_acceleration"]["value_m_s2"]
+J = {n: i for i, n in enumerate(JOINTS)}
+
+
+@pytest.fixture(scope="module")
+def runs():
+    sc = Scenario()
+    return simulate(sc, "abrupt"), simulate(sc, "smooth")
+
+
+@pytest.fixture(scope="module")
+def fit():
+    return an.fit_reconstruction(progress=False)
+
+
+@pytest.fixture(scope="module")
+def dts():
+    return an.dt_study(Scenario())
+
+
+def _grid_events(r):
+    """First entry into each condition after t = 0, read off the samples."""
+    out = {}
+    seen_avoid = False
+    for i in range(1, len(r.t)):
+        c = r.condition[i]
+        if c == r.condition[i - 1]:
+            continue
+        if c == "monitoring":
+            if seen_avoid:
+                out.setdefault("monitoring_again", float(r.t[i]))
+        else:
+            out.setdefault(c, float(r.t[i]))
+        seen_avoid |= c == "avoid_collision"
+    return out
+
+
+def test_reported_is_the_data_file():
+    assert an.reported() == PAPER
+
+
+def test_event_times_smooth_and_abrupt(runs):
+    abrupt, smooth = runs
+    ev = an.event_times(smooth)
+    want = _grid_events(smooth)
+    assert set(ev) == {"input_transition", "avoid_collision", "output_transition",
+                       "monitoring_again"}
+    for k, v in ev.items():
+        assert v == want[k]
+        assert abs(v - EV[k]) <= 3e-3
+    ea = an.event_times(abrupt)
+    assert math.isnan(ea["input_transition"]) and math.isnan(ea["output_transition"])
+    assert ea["avoid_collision"] == _grid_events(abrupt)["avoid_collision"]
+    assert ea["monitoring_again"] == _grid_events(abrupt)["monitoring_again"]
+
+
+def test_crossing_times_lie_inside_the_step_before_the_grid_event(runs):
+    _, smooth = runs
+    dt = smooth.scenario.dt
+    ev, ct = an.event_times(smooth), an.crossing_times(smooth)
+    assert ev["input_transition"] - dt < ct["detection"] <= ev["input_transition"]
+    assert ev["output_transition"] - dt < ct["exit"] <= ev["output_transition"]
+    # detection: linear interpolation of the clearance to the limit, done here
+    k = int(round(ev["input_transition"] / dt))
+    pr, lim = smooth.column("pr"), smooth.scenario.clearance_limit
+    s = (pr[k - 1] - lim) / (pr[k - 1] - pr[k])
+    assert 0 <= s <= 1
+    assert ct["detection"] == pytest.approx(smooth.t[k - 1] + s * dt, abs=1e-12)
+    # exit: zero of the model-1 clearance rate
+    i = int(round(ev["output_transition"] / dt))
+    m = smooth.monitor_rate
+    assert m[i - 1] <= 0 < m[i]
+    assert ct["exit"] == pytest.approx(smooth.t[i - 1] - dt * m[i - 1] / (m[i] - m[i - 1]),
+                                       abs=1e-12)
+
+
+def test_crossing_and_event_times_are_nan_without_events():
+    r = simulate(Scenario(clearance_limit=0.05), "smooth")
+    assert set(r.condition) == {"monitoring"}
+    assert all(math.isnan(v) for v in an.crossing_times(r).values())
+    assert all(math.isnan(v) for v in an.event_times(r).values())
+
+
+def test_fit_residuals_and_parameters(fit):
+    dt = fit.scenario.dt
+    assert fit.targets == pytest.approx({"detection": EV["input_transition"] - dt / 2,
+                                         "exit": EV["output_transition"] - dt / 2}, abs=1e-15)
+    for k in ("detection", "exit"):
+        assert abs(fit.residuals[k]) < 1e-6
+        assert fit.residuals[k] == pytest.approx(fit.achieved[k] - fit.targets[k], abs=1e-15)
+    default = Scenario()
+    assert abs(fit.scenario.q_A0 - default.q_A0) < 0.02
+    assert abs(fit.scenario.v_A - default.v_A) < 0.005
+    assert fit.evaluations > 2
+    # the fitted scenario, simulated again here, switches when the paper's does
+    r = simulate(fit.scenario, "smooth")
+    ct = an.crossing_times(r)
+    assert abs(ct["detection"] - fit.targets["detection"]) < 1e-6
+    assert abs(ct["exit"] - fit.targets["exit"]) < 1e-6
+    for k, v in _grid_events(r).items():
+        assert v == pytest.approx(EV[k], abs=1e-9), k
+        assert fit.grid_events[k] == v
+
+
+def test_scorecard_rows(runs):
+    abrupt, smooth = runs
+    rows = an.scorecard(abrupt, smooth)
+    by = {r["quantity"]: r for r in rows}
+    for r in rows:
+        assert set(r) == {"quantity", "reported", "reproduced", "difference", "unit", "why"}
+        assert r["difference"] == pytest.approx(r["reproduced"] - r["reported"])
+        assert r["why"]
+    events = _grid_events(smooth)
+    for label, key in (("input transition starts", "input_transition"),
+                       ("avoid collision starts", "avoid_collision"),
+                       ("output transition starts", "output_transition"),
+                       ("monitoring resumes", "monitoring_again")):
+        row = by[label]
+        assert row["reported"] == EV[key] and row["unit"] == "s"
+        assert row["reproduced"] == events[key]
+        assert abs(row["reproduced"] - EV[key]) <= 3e-3
+    peak = by["abrupt peak pr acceleration"]
+    assert peak["reported"] == PEAK
+    dt = abrupt.scenario.dt
+    mine = np.abs(np.gradient(abrupt.qd[:, J["pr"]], dt)).max()
+    assert peak["reproduced"] == pytest.approx(mine, rel=1e-12)
+    assert abs(peak["reproduced"] - PEAK) <= 0.10 * PEAK
+    assert by["time of that peak"]["reported"] == PAPER["abrupt_peak_pr_acceleration"]["time_s"]
+    held = by["held clearance (smooth)"]
+    assert held["reported"] == PAPER["held_clearance_m"]
+    assert held["reproduced"] == pytest.approx(0.8, abs=1e-9)
+    held_a = by["held clearance (abrupt)"]
+    assert held_a["reproduced"] <= 0.8
+    assert held_a["reproduced"] == pytest.approx(0.8, abs=abs(abrupt.qd[:, J["pr"]]).max() * dt)
+
+
+def test_continuity_table(runs):
+    abrupt, smooth = runs
+    rows = an.continuity_table(abrupt, smooth)
+    assert [r["method"] for r in rows] == ["abrupt"] * 2 + ["smooth"] * 4
+    for r in rows:
+        res = abrupt if r["method"] == "abrupt" else smooth
+        k = int(round(r["time"] / res.scenario.dt))
+        assert res.condition[k] == r["condition"] != res.condition[k - 1]
+        for j in JOINTS:
+            assert r["jumps"][j] == pytest.approx(abs(res.qd[k, J[j]] - res.qd[k - 1, J[j]]))
+            assert r["peaks"][j] == pytest.approx(np.abs(res.qdd[:, J[j]]).max())
+    a_in = rows[0]
+    assert a_in["condition"] == "avoid_collision" and a_in["jumps"]["pr"] > 0.5
+    for r in rows[2:]:
+        assert r["jumps"]["pr"] < 0.05 * a_in["jumps"]["pr"]
+
+
+def test_dt_study(dts):
+    assert [r["dt"] for r in dts] == [0.002, 0.001, 0.0005, 0.00025]
+    prod = np.array([r["abrupt_peak_pr"] * r["dt"] for r in dts])
+    assert prod.max() / prod.min() - 1 < 0.05  # the peak grows like 1/dt
+    s = [r["smooth_peak_pr"] for r in dts]
+    assert abs(s[-1] - s[-2]) / abs(s[-1]) < 0.02  # the smooth peak converges
+    sa = [r["smooth_peak_any"] for r in dts]
+    assert abs(sa[-1] - sa[-2]) / abs(sa[-1]) < 0.02
+    steps = np.array([r["smooth_max_step"] for r in dts])
+    assert_allclose(steps[1:] / steps[:-1], 0.5, rtol=0.1)  # no jump: halves with dt
+    for r in dts:
+        assert r["abrupt_peak_any"] >= r["abrupt_peak_pr"]
+
+
+def test_dt_study_rows_are_the_runs_peaks():
+    rows = an.dt_study(Scenario(duration=0.4), dts=(0.002,))
+    a = simulate(Scenario(duration=0.4, dt=0.002), "abrupt")
+    m = simulate(Scenario(duration=0.4, dt=0.002), "smooth")
+    (r,) = rows
+    assert r["abrupt_peak_pr"] == np.abs(a.qdd[:, J["pr"]]).max()
+    assert r["smooth_peak_any"] == np.abs(m.qdd).max()
+    assert r["smooth_max_step"] == np.abs(np.diff(m.qd, axis=0)).max()
+
+
+def test_reconstruction_choices_and_markdown(runs, fit, dts):
+    abrupt, smooth = runs
+    choices = an.reconstruction_choices(fit.scenario, fit)
+    params = [c["parameter"] for c in choices]
+    assert "elbow branch" in params and "q_A0 and v_A" in params
+    assert all(c["reason"] for c in choices)
+    md = an.scorecard_markdown(an.scorecard(abrupt, smooth), choices,
+                               an.continuity_table(abrupt, smooth), dts, fit)
+    assert md.startswith("# Scorecard")
+    for heading in ("## Reported numbers", "## Continuity at the switching instants",
+                    "## Peak accelerations against the time step"):
+        assert heading in md
+    # the reported column shows the paper's numbers exactly as printed
+    rows = {line.split(" | ")[0][2:]: line.split(" | ") for line in md.splitlines()
+            if line.startswith("| ") and " | " in line}
+    assert float(rows["abrupt peak pr acceleration"][1]) == PEAK
+    assert float(rows["time of that peak"][1]) == PAPER["abrupt_peak_pr_acceleration"]["time_s"]
+    assert float(rows["input transition starts"][1]) == EV["input_transition"]
+    assert md.count("\n| 0.00025 |") == 1
