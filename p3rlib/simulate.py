@@ -33,6 +33,7 @@ __all__ = ["Result", "simulate", "initial_configuration", "robot_of", "METHODS"]
 METHODS = ("abrupt", "smooth")
 _I = {n: i for i, n in enumerate(JOINTS)}
 _PR, _A = _I["pr"], _I["A"]
+_RZ, _PX, _PY = _I["rz"], _I["px"], _I["py"]
 _CODES = {c: i for i, c in enumerate(sw.CONDITIONS)}
 
 
@@ -108,8 +109,8 @@ def _solve_rates(N, p, s, qd_p):
     """
     N_s = N[:, s]
     lu, piv, info = _getrf(N_s)
-    d = np.abs(np.diag(lu))
-    if info != 0 or d.min() <= d.max() / COND_LIMIT:
+    d = [abs(x) for x in lu.diagonal().tolist()]
+    if info != 0 or min(d) * COND_LIMIT <= max(d):
         sv = np.linalg.svd(N_s, compute_uv=False)
         if sv[-1] == 0 or sv[0] / sv[-1] >= COND_LIMIT:
             return None, (lu, piv)
@@ -128,7 +129,7 @@ def _singular(N, s, t, model):
     return SingularNetworkError(cond, joints, f"model {model} at t = {t:.4f} s")
 
 
-def _newton(robot, q, s, lu, t, tol=1e-12):
+def _newton(robot, q, s, lu, t, tol=1e-11):
     """Error-virtual-chain correction of the secondaries ``s``.
 
     Chord Newton with the LU of ``N_s`` from the start of the step (it differs from
@@ -211,20 +212,20 @@ class _Stepper:
         self.robot = robot_of(sc, kinematics)
         self.dt = sc.dt
         self.t = np.arange(sc.n_steps) * sc.dt
-        self.P = sc.trajectory.pose(self.t)
-        self.V = sc.trajectory.velocity(self.t)
+        self.pose = sc.trajectory.pose(self.t)
+        # per-sample (phi, x, y) and their rates as plain floats: cheap to index
+        self.P = self.pose[[2, 0, 1]].T.tolist()
+        self.V = sc.trajectory.velocity(self.t)[[2, 0, 1]].T.tolist()
         m1, m2 = self.robot.model(1), self.robot.model(2)
         # primaries in the order of MODEL1_PRIMARIES (A, rz, px, py) and
         # MODEL2_PRIMARIES (rz, px, py, pr)
         self.p1, self.s1 = m1.primary_index, m1.secondary_index
         self.p2, self.s2 = m2.primary_index, m2.secondary_index
-        self.tool = [_I["rz"], _I["px"], _I["py"]]
 
     def model1(self, q, k, N=None):
         """Model-1 rates at sample ``k`` (carriage velocity imposed)."""
         N = self.robot.network_matrix(q) if N is None else N
-        V = self.V
-        qd_p = np.array([self.sc.v_A, V[2, k], V[0, k], V[1, k]])
+        qd_p = np.array([self.sc.v_A, *self.V[k]])
         qd_s, lu = _solve_rates(N, self.p1, self.s1, qd_p)
         if qd_s is None:
             raise _singular(N, self.s1, self.t[k], 1)
@@ -235,8 +236,7 @@ class _Stepper:
     def model2(self, q, k, pr_rate, N=None):
         """Model-2 rates at sample ``k`` (clearance rate imposed)."""
         N = self.robot.network_matrix(q) if N is None else N
-        V = self.V
-        qd_p = np.array([V[2, k], V[0, k], V[1, k], pr_rate])
+        qd_p = np.array([*self.V[k], pr_rate])
         qd_s, lu = _solve_rates(N, self.p2, self.s2, qd_p)
         if qd_s is None:
             raise _singular(N, self.s2, self.t[k], 2)
@@ -254,7 +254,7 @@ class _Stepper:
         """
         P = self.P
         q = q + qd * self.dt if qdd is None else q + (qd + 0.5 * self.dt * qdd) * self.dt
-        q[self.tool] = P[2, k + 1], P[0, k + 1], P[1, k + 1]
+        q[_RZ], q[_PX], q[_PY] = P[k + 1]
         if clearance is None:
             q[_A] = carriage
             s = self.s1
@@ -395,7 +395,12 @@ def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast") ->
         q_all[k], qd_all[k], closure[k] = q, qd, err
         if k == n - 1:
             break
-        qdd = (qd - qd_all[k - 1]) / dt if k else None
+        # predictor: Taylor terms from backward differences of the Davies rates
+        if k >= 2:
+            d1 = qd - qd_all[k - 1]
+            qdd = (1.5 * d1 - 0.5 * (qd_all[k - 1] - qd_all[k - 2])) / dt
+        else:
+            qdd = None
         if state == sw.MONITORING:
             q, err = run.advance(q, qd, k, lu, carriage=q[_A] + sc.v_A * dt, qdd=qdd)
         elif state == sw.AVOID_COLLISION:
@@ -408,7 +413,7 @@ def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast") ->
     else:
         qdd = np.vstack([np.zeros((1, 10)), np.diff(qd_all, axis=0) / dt])
         qdd[0] = qdd[1] if n > 1 else 0.0
-    dev = _tool_pose(robot, q_all) - run.P.T
+    dev = _tool_pose(robot, q_all) - run.pose.T
     dev[:, 2] = (dev[:, 2] + math.pi) % (2 * math.pi) - math.pi
     names = np.array(sw.CONDITIONS)
     return Result(sc, method, t, q_all, qd_all, qdd, names[cond], mon, closure,
