@@ -18,7 +18,7 @@ from .davies import DaviesModel
 from .graph import Joint, MechanismGraph
 from .screws import exp_twist, planar_prismatic, planar_revolute
 
-__all__ = ["FourBar", "SliderCrank", "planar_arm"]
+__all__ = ["FourBar", "SliderCrank", "planar_arm", "planar_arm_jacobian"]
 
 
 def _circle_intersection(p, r1, q, r2, branch: float):
@@ -83,6 +83,25 @@ class FourBar:
         """All relative joint rates (rad/s) when joint ``primary`` turns at ``omega``."""
         qd = self.model((primary,)).rates(self.screws(theta), [omega])
         return {n: float(v) for n, v in zip(self.graph.joint_names, qd, strict=True)}
+
+    def joint_angles(self, theta: float) -> dict[str, float]:
+        """Relative joint displacements (rad) at crank angle ``theta``, from closed-form positions.
+
+        Each joint's displacement is the angle of its child link minus that of its
+        parent link (the ground has angle 0): ``a`` the crank angle, ``b`` coupler
+        minus crank, ``c`` rocker minus coupler, ``d`` the rocker angle. Their time
+        derivatives are the rates of :meth:`rates`; the angles are not wrapped.
+
+        Examples
+        --------
+        >>> ang = FourBar().joint_angles(np.pi / 3)
+        >>> round(ang["a"] + ang["b"] + ang["c"] - ang["d"], 12)   # the loop closes
+        0.0
+        """
+        p = self.points(theta)
+        coupler = math.atan2(p["B"][1] - p["A"][1], p["B"][0] - p["A"][0])
+        rocker = math.atan2(p["B"][1] - p["O4"][1], p["B"][0] - p["O4"][0])
+        return {"a": float(theta), "b": coupler - theta, "c": rocker - coupler, "d": rocker}
 
 
 @dataclass(frozen=True)
@@ -156,3 +175,40 @@ def planar_arm(lengths, names=None) -> OpenChain:
     x = np.concatenate([[0.0], np.cumsum(lengths)])
     S = [planar_revolute([xi, 0.0]) for xi in x[:-1]]
     return OpenChain(names, S, exp_twist(planar_prismatic([1, 0]), x[-1]), ("R",) * len(names))
+
+
+def planar_arm_jacobian(lengths, q) -> np.ndarray:
+    """Closed-form geometric Jacobian ``d(x, y, phi) / dq`` of a planar revolute arm's tool.
+
+    The arm is that of :func:`planar_arm`: joint angles are relative, so the tool
+    angle is ``phi = q_1 + ... + q_k`` and column ``i`` is the velocity of the tool
+    point when only joint ``i`` turns at 1 rad/s, with 1 in the last row.
+
+    Parameters
+    ----------
+    lengths : sequence of float
+        Link lengths in metres.
+    q : array_like, shape (k,)
+        Joint angles in rad.
+
+    Returns
+    -------
+    numpy.ndarray, shape (3, k)
+        Rows: tool x rate (m/s), y rate (m/s), angular rate (rad/s) per joint rate.
+
+    Examples
+    --------
+    >>> planar_arm_jacobian([1.0, 1.0], [0.0, np.pi / 2]).round(12) + 0.0
+    array([[-1., -1.],
+           [ 1.,  0.],
+           [ 1.,  1.]])
+    """
+    lengths = np.asarray(lengths, dtype=float)
+    q = np.asarray(q, dtype=float)
+    if q.shape != lengths.shape:
+        raise ValueError(f"q must have one angle per link ({lengths.size}), got shape {q.shape}")
+    a = np.cumsum(q)
+    lx, ly = lengths * np.cos(a), lengths * np.sin(a)
+    # joint i moves every link from i on: sum the link vectors outboard of it
+    out_x, out_y = np.cumsum(lx[::-1])[::-1], np.cumsum(ly[::-1])[::-1]
+    return np.vstack([-out_y, out_x, np.ones_like(q)])

@@ -27,6 +27,7 @@ __all__ = [
     "figure6_pr",
     "draw_robot",
     "robot_figure",
+    "graph_figure",
 ]
 
 #: Background colour of each condition, shared by every figure.
@@ -223,4 +224,86 @@ def robot_figure(result: Result, k: int) -> Figure:
     """A figure of the robot at sample ``k`` (see :func:`draw_robot`)."""
     fig = Figure(figsize=(6, 5), layout="constrained")
     draw_robot(fig.subplots(), result, k)
+    return fig
+
+
+def graph_figure(graph, positions=None, title: str = "") -> Figure:
+    """Draw a mechanism graph: links as labelled nodes, joints as labelled arrows.
+
+    An arrow goes from a joint's parent link to its child link (the joint moves
+    the child relative to the parent, Sec. 3.4); prismatic joints are dashed.
+    Arcs between the same two links are bent apart so that each stays visible.
+
+    Parameters
+    ----------
+    graph : p3rlib.graph.MechanismGraph
+    positions : dict of str to (float, float), optional
+        Where to draw each link; default: the links evenly on a circle, the base first.
+    title : str
+
+    Returns
+    -------
+    Figure
+        One axis; its texts are the link names, then the joint names.
+
+    Examples
+    --------
+    >>> from p3rlib.graph import Joint, MechanismGraph
+    >>> g = MechanismGraph([Joint("a", "0", "1"), Joint("b", "1", "2"),
+    ...                     Joint("c", "2", "0", kind="P")])
+    >>> fig = graph_figure(g)
+    >>> [t.get_text() for t in fig.axes[0].texts]
+    ['0', '1', '2', 'a', 'b', 'c']
+    """
+    from matplotlib.patches import FancyArrowPatch
+
+    links = list(graph.links)
+    if positions is None:
+        ang = np.pi / 2 + 2 * np.pi * np.arange(len(links)) / len(links)
+        positions = {n: (np.cos(a), np.sin(a)) for n, a in zip(links, ang, strict=True)}
+    missing = [n for n in links if n not in positions]
+    if missing:
+        raise ValueError(f"positions gives no place for links {missing}")
+    P = {n: np.asarray(positions[n], dtype=float) for n in links}
+    fig = Figure(figsize=(6, 5), layout="constrained")
+    ax = fig.subplots()
+    xy = np.array([P[n] for n in links])
+    span = float(np.ptp(xy, axis=0).max()) or 1.0
+    r = 0.06 * span  # node radius in data units
+    for n in links:
+        face = "#f8c9c4" if n == graph.base else "#d5e8f7"
+        ax.add_patch(Circle(P[n], r, facecolor=face, edgecolor="k", zorder=3))
+        ax.text(*P[n], n, ha="center", va="center", fontsize=7 if len(n) > 3 else 9,
+                zorder=4)
+    seen: dict[frozenset, int] = {}
+    for j in graph.joints:
+        key = frozenset((j.parent, j.child))
+        k = seen.get(key, 0)
+        seen[key] = k + 1
+        # same-direction arcs bend to alternate sides; the first pair is straight-ish
+        rad = 0.0 if k == 0 else 0.25 * ((k + 1) // 2) * (1 if k % 2 else -1)
+        if (j.parent, j.child) != tuple(sorted(key)):
+            rad = -rad  # arcs are bent relative to a fixed orientation of the pair
+        p1, p2 = P[j.parent], P[j.child]
+        u = (p2 - p1) / (np.linalg.norm(p2 - p1) or 1.0)
+        ax.add_patch(FancyArrowPatch(p1 + 1.1 * r * u, p2 - 1.15 * r * u,
+                                     connectionstyle=f"arc3,rad={rad}", arrowstyle="-|>",
+                                     mutation_scale=14, lw=1.4,
+                                     ls="--" if j.kind == "P" else "-", color="#1f4e79",
+                                     shrinkA=0, shrinkB=0, patchA=None, patchB=None,
+                                     zorder=2))
+        d = p2 - p1
+        mid = (p1 + p2) / 2 + 0.5 * rad * np.array([d[1], -d[0]])
+        ax.text(*mid, j.name, ha="center", va="center", fontsize=9, color="#c0392b",
+                bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none"}, zorder=5)
+    centre, half = (xy.max(axis=0) + xy.min(axis=0)) / 2, 0.5 * span + 0.15 * span
+    ax.set_xlim(centre[0] - half, centre[0] + half)
+    ax.set_ylim(centre[1] - half, centre[1] + half)
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+    ax.set_xlabel("links: nodes (base shaded red); joints: arrows parent -> child "
+                  "(dashed: prismatic)", fontsize=8)
+    if title:
+        ax.set_title(title, fontsize=10)
     return fig
