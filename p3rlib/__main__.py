@@ -19,8 +19,17 @@ from .davies import SingularNetworkError
 USAGE_ERROR = 2
 
 
+class _UsageError(ValueError):
+    """A command-line usage error (reported on one line, like every other bad input)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # argparse would print the usage block and exit itself
+        raise _UsageError(f"{message} (see {self.prog} --help)")
+
+
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="python -m p3rlib",
         description="Reproduce the P3R smooth-switching experiment (Figures 3 to 6 and a "
                     "scorecard), or simulate one scenario.")
@@ -39,15 +48,34 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _atomic_file(path: Path, write) -> None:
+def _make_parents(path: Path) -> list[Path]:
+    """Create the missing folders above ``path``; return them, deepest first."""
+    missing = [p for p in path.absolute().parents if not p.exists()]
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    os.close(fd)
+    return missing
+
+
+def _remove_empty(folders: list[Path]) -> None:
+    for p in folders:  # deepest first
+        try:
+            p.rmdir()
+        except OSError:
+            break
+
+
+def _atomic_file(path: Path, write) -> None:
+    created = _make_parents(path)
     try:
-        write(Path(tmp))
-        os.replace(tmp, path)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+        os.close(fd)
+        try:
+            write(Path(tmp))
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        _remove_empty(created)
         raise
 
 
@@ -72,7 +100,7 @@ def _reproduce(args) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {out} exists and is not a folder")
-    out.parent.mkdir(parents=True, exist_ok=True)
+    created = _make_parents(out)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:
         summary = reproduce(tmp, scenario=args.scenario, fit=not args.no_fit,
@@ -80,6 +108,10 @@ def _reproduce(args) -> int:
         out.mkdir(exist_ok=True)
         for f in sorted(tmp.iterdir()):
             os.replace(f, out / f.name)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        _remove_empty(created)  # leave nothing behind, not even the parent folders
+        raise
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     print(json.dumps(summary, indent=2))
@@ -90,7 +122,11 @@ def _reproduce(args) -> int:
 def main(argv=None) -> int:
     """Entry point; returns the exit code."""
     parser = _parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except _UsageError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return USAGE_ERROR
     if args.command is None:
         parser.print_help()
         return 0

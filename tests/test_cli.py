@@ -1,0 +1,216 @@
+"""Tests of the command line, ``python -m p3rlib reproduce|simulate``.
+
+The full reproduction runs once, in a subprocess, into a module-scoped folder;
+the error cases call :func:`p3rlib.__main__.main` in-process (faster), plus a
+few in a subprocess to see what a user sees.
+"""
+
+import json
+import struct
+import subprocess
+import sys
+
+import pytest
+
+from p3rlib.__main__ import main
+from p3rlib.io import csv_header, read_csv
+from p3rlib.scenario import load_scenario
+
+PAPER = json.loads((__import__("pathlib").Path(__file__).resolve().parent.parent
+                    / "data" / "paper_reported.json").read_text(encoding="utf-8"))
+FILES = {"scenario.json", "abrupt.csv", "smooth.csv", "scorecard.json", "scorecard.md",
+         "fig3_positions.png", "fig4_velocities.png", "fig5_accelerations.png", "fig6_pr.png"}
+
+
+def run_cli(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "p3rlib", *map(str, args)],
+                          capture_output=True, text=True, cwd=cwd, timeout=120)
+
+
+@pytest.fixture(scope="module")
+def reproduced(tmp_path_factory):
+    base = tmp_path_factory.mktemp("reproduce")
+    out = base / "res"
+    proc = run_cli("reproduce", "--out", out, "--quiet")
+    return base, out, proc
+
+
+def test_help_exits_zero():
+    proc = run_cli("--help")
+    assert proc.returncode == 0
+    assert "reproduce" in proc.stdout and "simulate" in proc.stdout
+    assert main([]) == 0  # no command: the help, and success
+
+
+def test_reproduce_writes_every_file(reproduced):
+    base, out, proc = reproduced
+    assert proc.returncode == 0, proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert {p.name for p in out.iterdir()} == FILES
+    assert [p.name for p in base.iterdir()] == ["res"]  # no stray temp folder
+    assert f"wrote {out}/" in proc.stdout
+
+
+def test_reproduce_figures_are_valid_pngs(reproduced):
+    _, out, _ = reproduced
+    for name in FILES:
+        if not name.endswith(".png"):
+            continue
+        data = (out / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n", name
+        assert data[12:16] == b"IHDR"
+        w, h = struct.unpack(">II", data[16:24])
+        assert w > 300 and h > 300
+        assert data.rstrip(b"\x00")[-8:-4] == b"IEND"
+
+
+def test_reproduce_scorecard_matches_the_paper(reproduced):
+    _, out, _ = reproduced
+    card = json.loads((out / "scorecard.json").read_text(encoding="utf-8"))
+    assert set(card) >= {"scorecard", "reconstruction", "continuity", "dt_study", "fit"}
+    rows = {r["quantity"]: r for r in card["scorecard"]}
+    ev = PAPER["event_times_s"]
+    for label, key in (("input transition starts", "input_transition"),
+                       ("avoid collision starts", "avoid_collision"),
+                       ("output transition starts", "output_transition"),
+                       ("monitoring resumes", "monitoring_again")):
+        assert rows[label]["reported"] == ev[key]
+        assert abs(rows[label]["reproduced"] - ev[key]) <= 3e-3
+    peak = PAPER["abrupt_peak_pr_acceleration"]["value_m_s2"]
+    assert abs(rows["abrupt peak pr acceleration"]["reproduced"] - peak) <= 0.1 * peak
+    assert all(abs(v) < 1e-6 for v in card["fit"]["residuals"].values())
+    md = (out / "scorecard.md").read_text(encoding="utf-8")
+    assert md.startswith("# Scorecard") and "| abrupt peak pr acceleration |" in md
+
+
+def test_reproduce_summary_on_stdout(reproduced):
+    _, out, proc = reproduced
+    text = proc.stdout
+    summary = json.loads(text[: text.rindex("}") + 1])
+    assert set(summary["files"]) == FILES
+    sc = load_scenario(out / "scenario.json")
+    assert summary["q_A0"] == sc.q_A0 and summary["v_A"] == sc.v_A
+
+
+def test_reproduce_csvs_and_scenario_are_consistent(reproduced, tmp_path, capsys):
+    _, out, _ = reproduced
+    sc = load_scenario(out / "scenario.json")  # the fitted scenario reads back
+    smooth = read_csv(out / "smooth.csv")
+    assert len(smooth["t"]) == sc.n_steps
+    assert set(smooth["condition"]) == {"monitoring", "input_transition", "avoid_collision",
+                                        "output_transition"}
+    assert set(read_csv(out / "abrupt.csv")["condition"]) == {"monitoring", "avoid_collision"}
+    # simulate accepts the written scenario back and reproduces the smooth CSV
+    target = tmp_path / "again.csv"
+    assert main(["simulate", "--scenario", str(out / "scenario.json"), "--method", "smooth",
+                 "--out", str(target)]) == 0
+    assert "wrote" in capsys.readouterr().out
+    again = read_csv(target)
+    for k in csv_header():
+        assert (again[k] == smooth[k]).all(), k
+
+
+def test_simulate_subprocess_writes_the_csv(tmp_path):
+    target = tmp_path / "deep" / "abrupt.csv"
+    proc = run_cli("simulate", "--method", "abrupt", "--out", target)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == f"wrote {target} (1001 samples, abrupt switching)"
+    cols = read_csv(target)
+    assert list(cols) == csv_header() and len(cols["t"]) == 1001
+    assert [p.name for p in target.parent.iterdir()] == ["abrupt.csv"]  # no temp file left
+
+
+# ------------------------------------------------------------------ bad input
+BAD_SCENARIOS = {
+    "malformed": ('{"dt": 0.001,', "is not valid JSON"),
+    "unknown_key": ('{"dtt": 0.001}', "unknown scenario key"),
+    "wrong_type": ('{"dt": "fast"}', "dt must be a finite number"),
+    "dt_zero": ('{"dt": 0}', "dt must be > 0"),
+    "dt_negative": ('{"dt": -0.001}', "dt must be > 0"),
+    "dt_too_long": ('{"dt": 2.0}', "must not exceed duration"),
+    "unreachable": ('{"q_A0": 20}', "out of reach"),
+    "inside_limit": ('{"clearance_limit": 5.0}', "already inside the clearance limit"),
+}
+
+
+def _assert_clean_failure(code, err, match, folder, keep):
+    assert code == 2
+    assert "Traceback" not in err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("error: ") and match in lines[0]
+    assert sorted(p.name for p in folder.iterdir()) == sorted(keep)  # nothing left behind
+
+
+@pytest.mark.parametrize("case", sorted(BAD_SCENARIOS))
+def test_simulate_bad_scenario(case, tmp_path, capsys):
+    text, match = BAD_SCENARIOS[case]
+    f = tmp_path / "s.json"
+    f.write_text(text, encoding="utf-8")
+    out = tmp_path / "out" / "x.csv"
+    code = main(["simulate", "--scenario", str(f), "--method", "smooth", "--out", str(out)])
+    _assert_clean_failure(code, capsys.readouterr().err, match, tmp_path, ["s.json"])
+    assert not out.exists() and not out.parent.exists()
+
+
+@pytest.mark.parametrize("case", sorted(BAD_SCENARIOS))
+def test_reproduce_bad_scenario(case, tmp_path, capsys):
+    text, match = BAD_SCENARIOS[case]
+    f = tmp_path / "s.json"
+    f.write_text(text, encoding="utf-8")
+    out = tmp_path / "nested" / "res"
+    code = main(["reproduce", "--no-fit", "--quiet", "--scenario", str(f), "--out", str(out)])
+    _assert_clean_failure(code, capsys.readouterr().err, match, tmp_path, ["s.json"])
+    assert not out.exists()
+
+
+def test_missing_scenario_file(tmp_path, capsys):
+    out = tmp_path / "x.csv"
+    code = main(["simulate", "--scenario", str(tmp_path / "nope.json"), "--method", "abrupt",
+                 "--out", str(out)])
+    _assert_clean_failure(code, capsys.readouterr().err, "scenario file not found", tmp_path, [])
+    code = main(["reproduce", "--no-fit", "--quiet", "--scenario", str(tmp_path / "nope.json"),
+                 "--out", str(tmp_path / "res")])
+    _assert_clean_failure(code, capsys.readouterr().err, "scenario file not found", tmp_path, [])
+
+
+def test_missing_method(tmp_path, capsys):
+    out = tmp_path / "x.csv"
+    code = main(["simulate", "--out", str(out)])
+    _assert_clean_failure(code, capsys.readouterr().err, "--method", tmp_path, [])
+
+
+def test_bad_method_and_command(tmp_path, capsys):
+    code = main(["simulate", "--method", "fast", "--out", str(tmp_path / "x.csv")])
+    _assert_clean_failure(code, capsys.readouterr().err, "invalid choice", tmp_path, [])
+    code = main(["bogus"])
+    _assert_clean_failure(code, capsys.readouterr().err, "invalid choice", tmp_path, [])
+
+
+def test_out_of_the_wrong_kind(tmp_path, capsys):
+    folder = tmp_path / "folder"
+    folder.mkdir()
+    code = main(["simulate", "--method", "smooth", "--out", str(folder)])
+    _assert_clean_failure(code, capsys.readouterr().err, "is a folder", tmp_path, ["folder"])
+    afile = tmp_path / "file.txt"
+    afile.write_text("keep me", encoding="utf-8")
+    code = main(["reproduce", "--no-fit", "--quiet", "--out", str(afile)])
+    _assert_clean_failure(code, capsys.readouterr().err, "is not a folder", tmp_path,
+                          ["file.txt", "folder"])
+    assert afile.read_text(encoding="utf-8") == "keep me"
+
+
+@pytest.mark.parametrize("case", ["malformed", "unreachable"])
+def test_bad_input_in_a_real_process(case, tmp_path):
+    text, match = BAD_SCENARIOS[case]
+    f = tmp_path / "s.json"
+    f.write_text(text, encoding="utf-8")
+    proc = run_cli("simulate", "--scenario", f, "--method", "smooth", "--out",
+                   tmp_path / "x.csv")
+    _assert_clean_failure(proc.returncode, proc.stderr, match, tmp_path, ["s.json"])
+    assert proc.stdout == ""
+
+
+def test_missing_method_in_a_real_process(tmp_path):
+    proc = run_cli("simulate", "--out", tmp_path / "x.csv")
+    _assert_clean_failure(proc.returncode, proc.stderr, "--method", tmp_path, [])
