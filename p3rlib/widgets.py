@@ -234,6 +234,12 @@ def measure_latency(fn: Callable[..., Figure], kwargs_list: list[dict], render: 
     """Median time in ms from new parameters to a rendered PNG of ``fn``'s figure.
 
     The first call is a warm-up and not counted.
+
+    Examples
+    --------
+    >>> ms = measure_latency(velocity_field_figure, [{"x0": 0.0}, {"x0": 0.5}], render=False)
+    >>> ms > 0
+    True
     """
     import io
 
@@ -268,10 +274,19 @@ class LiveFigure:
         The figure of the latest render.
     renders : int
         Number of renders so far.
+
+    Examples
+    --------
+    >>> import ipywidgets as w
+    >>> live = LiveFigure(velocity_field_figure, {"x0": w.FloatSlider(value=0.0, min=-1, max=1)})
+    >>> live.controls["x0"].value = 0.5   # what dragging the slider does
+    >>> live.renders >= 1 and live.last_figure is not None
+    True
     """
 
     def __init__(self, fn: Callable[..., Figure], controls: dict, fixed: dict | None = None):
         import ipywidgets as w
+        from IPython import get_ipython
         from IPython.display import display
 
         self.fn, self.controls, self.fixed = fn, dict(controls), dict(fixed or {})
@@ -281,7 +296,8 @@ class LiveFigure:
         def _draw(**values):
             self.last_figure = fn(**values, **self.fixed)
             self.renders += 1
-            display(self.last_figure)
+            if get_ipython() is not None:  # outside a kernel there is nowhere to show it
+                display(self.last_figure)
 
         self.output = w.interactive_output(_draw, self.controls)
         self.widget = w.VBox([w.HBox(list(self.controls.values()),
@@ -291,3 +307,77 @@ class LiveFigure:
         from IPython.display import display
         display(self.widget)
 
+
+
+# -- notebook 05: the self-motion and the singularities of the two models ------------
+
+@lru_cache(maxsize=16)
+def _self_motion(scenario: Scenario, t: float):
+    from .conditioning import self_motion_scan
+    from .simulate import robot_of
+
+    robot = robot_of(scenario)
+    pose = scenario.trajectory.pose(t)
+    return robot, pose, self_motion_scan(robot, pose, np.linspace(0.3, 3.9, 181))
+
+
+def self_motion_figure_live(q_A: float = 2.4485, t: float = 0.0,
+                            scenario: Scenario | None = None) -> Figure:
+    """The robot with its tool held on the pose of time ``t`` and the carriage at ``q_A``.
+
+    Left: the robot, obstacle and clearance-limit circle. Right: ``det N_s1`` and
+    ``det N_s2`` along the whole self-motion (carriage from 0.3 to 3.9 m, elbow
+    up), with the current carriage position marked.
+
+    Examples
+    --------
+    >>> fig = self_motion_figure_live(3.0)
+    >>> fig.axes[1].get_xlabel()
+    '$q_A$ (m)'
+    """
+    from matplotlib.patches import Circle
+
+    from .conditioning import singularity_factors
+    from .p3r import closed_form_configuration
+
+    sc = scenario or Scenario()
+    robot, pose, scan = _self_motion(sc, float(t))
+    fig, (ax, bx) = _live_figure((10, 4.2), 1, 2, width_ratios=[1.1, 1])
+    fig.subplots_adjust(left=0.07, right=0.98, top=0.88, bottom=0.13, wspace=0.25)
+    o = sc.obstacle_center
+    ax.add_patch(Circle(o, sc.obstacle_radius, color="#7f8c8d", alpha=0.6, lw=0))
+    ax.add_patch(Circle(o, sc.obstacle_radius + sc.clearance_limit, fill=False, ls="--",
+                        color="#7f8c8d", lw=1))
+    ax.axhline(0.0, color="k", lw=2, alpha=0.5)
+    ax.set_aspect("equal")
+    ax.set_xlim(-0.5, 6.0)
+    ax.set_ylim(-0.8, 4.6)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    try:
+        q = closed_form_configuration(robot, pose, float(q_A), "up")
+    except ValueError:
+        ax.set_title(f"q_A = {q_A:.3f} m: the tool pose is out of reach", fontsize=9)
+        q = None
+    if q is not None:
+        p = robot.points(q)
+        chain = np.array([p["B"], p["C"], p["D"], p["tool"]])
+        ax.plot(chain[:, 0], chain[:, 1], "-o", color=METHOD_STYLE["smooth"]["color"], lw=3,
+                ms=5)
+        ax.plot(*p["B"], "s", color="k", ms=9)
+        ax.plot([o[0], p["C"][0]], [o[1], p["C"][1]], ":", color="#e67e22", lw=1.2)
+        for name in ("B", "C", "D"):
+            ax.annotate(name, p[name], xytext=(6, -12), textcoords="offset points")
+        f = singularity_factors(robot, q)
+        ax.set_title(f"q_A = {q_A:.3f} m: det N_s1 = {f['det1']:.2f}, det N_s2 = "
+                     f"{f['det2']:.2f} m$^2$, clearance {robot.clearance(q):.2f} m", fontsize=9)
+    bx.plot(scan["q_A"], scan["det1"], color="#1f4e79", lw=1.8, label="det $N_{s1}$")
+    bx.plot(scan["q_A"], scan["det2"], color="#c0392b", lw=1.8, label="det $N_{s2}$")
+    bx.axhline(0, color="k", lw=0.8)
+    bx.axvline(float(q_A), color="k", lw=1.2)
+    bx.set_xlabel("$q_A$ (m)")
+    bx.set_ylabel("determinant (m$^2$)")
+    bx.grid(alpha=0.3)
+    bx.legend(fontsize=8, loc="upper left")
+    bx.set_title(f"self-motion with the tool on its pose at t = {t:.2f} s", fontsize=9)
+    return fig
