@@ -47,7 +47,13 @@ _EVENT_KEYS = {
 
 
 def reported() -> dict:
-    """The numbers the paper prints, from ``data/paper_reported.json``."""
+    """The numbers the paper prints, from ``data/paper_reported.json``.
+
+    Examples
+    --------
+    >>> reported()["event_times_s"]["input_transition"]
+    0.276
+    """
     path = DATA_DIR / "paper_reported.json"
     try:
         return json.loads(path.read_text(encoding="utf-8"))
@@ -62,6 +68,12 @@ def event_times(result: Result) -> dict[str, float]:
     Keys: ``input_transition``, ``avoid_collision``, ``output_transition`` and
     ``monitoring_again`` (NaN where the run never gets there). For an abrupt run
     ``avoid_collision`` and ``monitoring_again`` are filled.
+
+    Examples
+    --------
+    >>> from p3rlib.simulate import simulate
+    >>> event_times(simulate(method="smooth"))["avoid_collision"]
+    0.609
     """
     out = {k: math.nan for k in (*_EVENT_KEYS.values(), "monitoring_again")}
     seen_avoid = False
@@ -81,6 +93,13 @@ def crossing_times(result: Result) -> dict[str, float]:
     ``detection``: where the clearance crosses the limit (linear interpolation
     between the two samples around the first switch); ``exit``: where the
     clearance rate of model 1 turns positive. NaN when the run has no such event.
+
+    Examples
+    --------
+    >>> from p3rlib.simulate import simulate
+    >>> ct = crossing_times(simulate(method="smooth"))
+    >>> 0.275 < ct["detection"] <= 0.276
+    True
     """
     t, c, dt = result.t, result.condition, result.scenario.dt
     pr = result.column("pr")
@@ -118,6 +137,12 @@ class FitResult:
         The four grid event times of the fitted smooth run (s).
     evaluations : int
         Simulations the optimiser ran.
+
+    Examples
+    --------
+    >>> fit = fit_reconstruction(progress=False)
+    >>> max(abs(v) for v in fit.residuals.values()) < 1e-9
+    True
     """
 
     scenario: Scenario
@@ -147,6 +172,12 @@ def fit_reconstruction(scenario=None, progress: bool = True) -> FitResult:
     Returns
     -------
     FitResult
+
+    Examples
+    --------
+    >>> fit = fit_reconstruction(progress=False)
+    >>> fit.grid_events["output_transition"]
+    0.755
     """
     sc = load_scenario(scenario)
     rep = reported()["event_times_s"]
@@ -200,6 +231,13 @@ def scorecard(abrupt: Result, smooth: Result) -> list[dict]:
     ----------
     abrupt, smooth : Result
         Runs of the same scenario with the two methods.
+
+    Examples
+    --------
+    >>> from p3rlib.simulate import simulate
+    >>> rows = scorecard(simulate(method="abrupt"), simulate(method="smooth"))
+    >>> rows[0]["quantity"], rows[0]["reported"]
+    ('input transition starts', 0.276)
     """
     rep = reported()
     ev = event_times(smooth)
@@ -261,7 +299,14 @@ def _row(quantity, rep_value, ours, unit, why):
 
 
 def reconstruction_choices(scenario: Scenario, fit: FitResult | None = None) -> list[dict]:
-    """What the paper leaves out, what we chose, and the measured reason for each."""
+    """What the paper leaves out, what we chose, and the measured reason for each.
+
+    Examples
+    --------
+    >>> from p3rlib.scenario import Scenario
+    >>> reconstruction_choices(Scenario())[0]["parameter"]
+    'elbow branch'
+    """
     sc = scenario
     rows = []
     down = sc.with_(elbow="down")
@@ -317,6 +362,13 @@ def continuity_table(abrupt: Result, smooth: Result) -> list[dict]:
 
     Each row has ``method``, ``time``, ``condition`` (entered), ``jumps`` (dict joint ->
     |qd[k] - qd[k-1]|), and the run's peak |qdd| per joint in ``peaks``.
+
+    Examples
+    --------
+    >>> from p3rlib.simulate import simulate
+    >>> rows = continuity_table(simulate(method="abrupt"), simulate(method="smooth"))
+    >>> rows[0]["method"], rows[0]["condition"]
+    ('abrupt', 'avoid_collision')
     """
     from .p3r import JOINTS
     rows = []
@@ -338,6 +390,12 @@ def dt_study(scenario, dts=(0.002, 0.001, 0.0005, 0.00025), progress: bool = Fal
     any joint for both methods, and the smooth run's largest one-step velocity change.
     The abrupt peaks grow like 1/dt (a jump over a shrinking step); the smooth ones
     converge to the true accelerations.
+
+    Examples
+    --------
+    >>> rows = dt_study(None, dts=(0.002, 0.001))
+    >>> rows[1]["abrupt_peak_pr"] > 1.8 * rows[0]["abrupt_peak_pr"]   # grows like 1/dt
+    True
     """
     sc = load_scenario(scenario)
     it = dts
@@ -369,7 +427,13 @@ def _fmt(x, unit=""):
 
 def scorecard_markdown(score: list[dict], choices: list[dict], continuity: list[dict],
                        dts: list[dict], fit: FitResult | None = None) -> str:
-    """The scorecard as a Markdown document."""
+    """The scorecard as a Markdown document.
+
+    Examples
+    --------
+    >>> scorecard_markdown([], [], [], []).splitlines()[0]
+    '# Scorecard: P3R smooth switching, paper against reproduction'
+    """
     out = ["# Scorecard: P3R smooth switching, paper against reproduction", ""]
     out += ["## Reported numbers", "",
             "| quantity | reported | reproduced | difference | unit | why |",

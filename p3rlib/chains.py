@@ -367,7 +367,14 @@ class ClosedMechanism:
 
 @dataclass(frozen=True)
 class VirtualChainReport:
-    """Result of :func:`check_virtual_chain` for the three properties of Sec. 3.3."""
+    """Result of :func:`check_virtual_chain` for the three properties of Sec. 3.3.
+
+    Examples
+    --------
+    >>> r = VirtualChainReport(True, True, 3, 3)
+    >>> r.ok, VirtualChainReport(True, True, 3, 2).preserves_mobility
+    (True, False)
+    """
 
     is_open: bool
     independent: bool

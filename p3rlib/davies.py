@@ -38,6 +38,19 @@ class SingularNetworkError(ValueError):
     joints : tuple of str
         Secondary joints that take part in the lost direction (the largest
         entries of the null vector of ``N_s``).
+
+    Examples
+    --------
+    >>> from p3rlib.graph import Joint, MechanismGraph
+    >>> from p3rlib.screws import planar_revolute as R
+    >>> g = MechanismGraph([Joint("a", "0", "1"), Joint("b", "1", "2"),
+    ...                     Joint("c", "2", "3"), Joint("d", "0", "3")])
+    >>> toggle = {"a": R([0, 0]), "b": R([1, 0]), "c": R([2, 0]), "d": R([3, 0])}
+    >>> try:
+    ...     DaviesModel(g, ["a"]).rates(toggle, [1.0])
+    ... except SingularNetworkError as e:
+    ...     print(e.joints)
+    ('b', 'c', 'd')
     """
 
     def __init__(self, condition_number: float, joints: Sequence[str], detail: str = ""):
@@ -50,7 +63,18 @@ class SingularNetworkError(ValueError):
 
 
 class PrimaryChoiceError(ValueError):
-    """The primaries do not leave a square ``N_s``, or name unknown joints."""
+    """The primaries do not leave a square ``N_s``, or name unknown joints.
+
+    Examples
+    --------
+    >>> from p3rlib.graph import Joint, MechanismGraph
+    >>> g = MechanismGraph([Joint("a", "0", "1"), Joint("b", "1", "0")])
+    >>> try:
+    ...     DaviesModel(g, ["a"])
+    ... except PrimaryChoiceError as e:
+    ...     print(str(e)[:40])
+    1 primaries leave 1 secondaries, but N h
+    """
 
 
 def network_matrix(graph: MechanismGraph, screws: Mapping[str, np.ndarray] | np.ndarray | None

@@ -32,7 +32,17 @@ def csv_header() -> list[str]:
 
 
 def write_csv(result: Result, path) -> None:
-    """Write ``result`` to ``path`` (full float precision, ``repr`` of each value)."""
+    """Write ``result`` to ``path`` (full float precision, ``repr`` of each value).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from p3rlib.simulate import simulate
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "run.csv"
+    >>> write_csv(simulate(method="smooth"), path)
+    >>> path.read_text().splitlines()[0][:20]
+    't,condition,q_A,qd_A'
+    """
     with Path(path).open("w", newline="", encoding="utf-8") as f:
         w = csv.writer(f)
         w.writerow(csv_header())
@@ -45,7 +55,18 @@ def write_csv(result: Result, path) -> None:
 
 
 def read_csv(path) -> dict[str, np.ndarray]:
-    """Read a result CSV back: a dict of columns (``condition`` as str, others float)."""
+    """Read a result CSV back: a dict of columns (``condition`` as str, others float).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from p3rlib.simulate import simulate
+    >>> run = simulate(method="abrupt")
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "run.csv"
+    >>> write_csv(run, path)
+    >>> bool((read_csv(path)["qd_pr"] == run.column("pr", "qd")).all())
+    True
+    """
     with Path(path).open(newline="", encoding="utf-8") as f:
         rows = list(csv.reader(f))
     if not rows or rows[0] != csv_header():

@@ -49,7 +49,17 @@ _KIND = {"q": (0, "position"), "qd": (1, "velocity"), "qdd": (2, "acceleration")
 
 
 def shade_conditions(ax, result: Result, legend: bool = False) -> None:
-    """Shade the time axis of ``ax`` by the condition of ``result`` at each sample."""
+    """Shade the time axis of ``ax`` by the condition of ``result`` at each sample.
+
+    Examples
+    --------
+    >>> from matplotlib.figure import Figure
+    >>> from p3rlib.simulate import simulate
+    >>> ax = Figure().subplots()
+    >>> shade_conditions(ax, simulate(method="smooth"))
+    >>> len(ax.patches)   # input transition, avoid collision, output transition
+    3
+    """
     t, c = result.t, result.condition
     edges = [0] + [i for i in range(1, len(c)) if c[i] != c[i - 1]] + [len(c) - 1]
     for a, b in zip(edges[:-1], edges[1:], strict=True):
@@ -84,6 +94,13 @@ def joint_figure(results: list[Result], joints, kind: str = "q", shade: Result |
         Method whose range sets the y limits; curves of the others that leave the
         range are clipped and their peak is written in the panel.
     title : str
+
+    Examples
+    --------
+    >>> from p3rlib.simulate import simulate
+    >>> fig = joint_figure([simulate(method="smooth")], ["A", "pr"], "qd")
+    >>> print(*[a.get_ylabel() for a in fig.axes[:2]], sep=", ")
+    $\\dot q_{A}$ (m/s), $\\dot q_{pr}$ (m/s)
     """
     if kind not in _KIND:
         raise ValueError(f"kind must be 'q', 'qd' or 'qdd', got {kind!r}")
@@ -131,19 +148,43 @@ def joint_figure(results: list[Result], joints, kind: str = "q", shade: Result |
 
 
 def figure3_positions(abrupt: Result, smooth: Result) -> Figure:
-    """Figure 3: positions of joints A, B, C, D, abrupt against smooth."""
+    """Figure 3: positions of joints A, B, C, D, abrupt against smooth.
+
+    Examples
+    --------
+    >>> from p3rlib.simulate import simulate
+    >>> fig = figure3_positions(simulate(method="abrupt"), simulate(method="smooth"))
+    >>> fig.axes[0].get_ylabel()
+    '$q_{A}$ (m)'
+    """
     return joint_figure([abrupt, smooth], "ABCD", "q", shade=smooth,
                         title="Figure 3: joint positions")
 
 
 def figure4_velocities(abrupt: Result, smooth: Result) -> Figure:
-    """Figure 4: velocities of joints A, B, C, D (abrupt jumps are clipped and labelled)."""
+    """Figure 4: velocities of joints A, B, C, D (abrupt jumps are clipped and labelled).
+
+    Examples
+    --------
+    >>> from p3rlib.simulate import simulate
+    >>> fig = figure4_velocities(simulate(method="abrupt"), simulate(method="smooth"))
+    >>> print(fig.axes[1].get_ylabel())
+    $\\dot q_{B}$ (rad/s)
+    """
     return joint_figure([abrupt, smooth], "ABCD", "qd", shade=smooth, clip_to="smooth",
                         title="Figure 4: joint velocities")
 
 
 def figure5_accelerations(abrupt: Result, smooth: Result) -> Figure:
-    """Figure 5: accelerations of joints A, B, C, D (abrupt peaks clipped and labelled)."""
+    """Figure 5: accelerations of joints A, B, C, D (abrupt peaks clipped and labelled).
+
+    Examples
+    --------
+    >>> from p3rlib.simulate import simulate
+    >>> fig = figure5_accelerations(simulate(method="abrupt"), simulate(method="smooth"))
+    >>> "off scale" in fig.axes[0].texts[0].get_text()
+    True
+    """
     return joint_figure([abrupt, smooth], "ABCD", "qdd", shade=smooth, clip_to="smooth",
                         title="Figure 5: joint accelerations")
 
@@ -153,6 +194,13 @@ def figure6_pr(abrupt: Result, smooth: Result) -> Figure:
 
     The transition segments of the smooth run (quintic in, quartic out) are drawn
     thicker; the abrupt acceleration peak is off scale and written in the panel.
+
+    Examples
+    --------
+    >>> from p3rlib.simulate import simulate
+    >>> fig = figure6_pr(simulate(method="abrupt"), simulate(method="smooth"))
+    >>> print(*[a.get_ylabel() for a in fig.axes], sep=", ")
+    $q_{pr}$ (m), $\\dot q_{pr}$ (m/s), $\\ddot q_{pr}$ (m/s$^2$)
     """
     fig = Figure(figsize=(8, 8), layout="constrained")
     axes = fig.subplots(3, 1, sharex=True)
@@ -187,7 +235,17 @@ def figure6_pr(abrupt: Result, smooth: Result) -> Figure:
 
 
 def draw_robot(ax, result: Result, k: int, trail: bool = True) -> None:
-    """Draw the P3R at sample ``k`` of ``result`` with the obstacle and its limit circle."""
+    """Draw the P3R at sample ``k`` of ``result`` with the obstacle and its limit circle.
+
+    Examples
+    --------
+    >>> from matplotlib.figure import Figure
+    >>> from p3rlib.simulate import simulate
+    >>> ax = Figure().subplots()
+    >>> draw_robot(ax, simulate(method="smooth"), 400)
+    >>> ax.get_title()[:20]
+    'smooth, t = 0.400 s,'
+    """
     if not 0 <= k < len(result.t):
         raise ValueError(f"sample index must be in [0, {len(result.t) - 1}], got {k}")
     sc = result.scenario
@@ -221,7 +279,14 @@ def draw_robot(ax, result: Result, k: int, trail: bool = True) -> None:
 
 
 def robot_figure(result: Result, k: int) -> Figure:
-    """A figure of the robot at sample ``k`` (see :func:`draw_robot`)."""
+    """A figure of the robot at sample ``k`` (see :func:`draw_robot`).
+
+    Examples
+    --------
+    >>> from p3rlib.simulate import simulate
+    >>> robot_figure(simulate(method="abrupt"), 0).axes[0].get_xlabel()
+    'x (m)'
+    """
     fig = Figure(figsize=(6, 5), layout="constrained")
     draw_robot(fig.subplots(), result, k)
     return fig

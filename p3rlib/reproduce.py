@@ -52,6 +52,13 @@ def reproduce(out, scenario=None, fit: bool = True, progress: bool = True) -> di
     -------
     dict
         A summary: the fitted parameters, the event times and the file names.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> summary = reproduce(tempfile.mkdtemp(), fit=False, progress=False)
+    >>> sorted(summary["files"])[:3]
+    ['abrupt.csv', 'fig3_positions.png', 'fig4_velocities.png']
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

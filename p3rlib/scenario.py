@@ -97,6 +97,12 @@ class Scenario:
         End rate and acceleration of the output quartic: ``"exit"`` takes model 1's
         values at the instant of exit detection (the paper's reading); ``"matched"``
         solves for the values model 1 has at the end of the transition.
+
+    Examples
+    --------
+    >>> sc = Scenario()
+    >>> sc.n_steps, sc.obstacle_center, round(sc.t_in, 3)
+    (1001, (2.1, 3.5), 0.333)
     """
 
     duration: float = 1.0

@@ -59,6 +59,14 @@ class Result:
         Largest closure error of the two circuits after each step.
     tool_error : numpy.ndarray, shape (n,)
         Largest deviation of the robot's tool pose from the desired one.
+
+    Examples
+    --------
+    >>> r = simulate(method="abrupt")
+    >>> r.events()[1]
+    (0.276, 'avoid_collision')
+    >>> r.column("pr", "qd").shape
+    (1001,)
     """
 
     scenario: Scenario
@@ -93,6 +101,11 @@ def robot_of(scenario: Scenario, kinematics: str = "fast") -> P3R:
 
     ``kinematics="generic"`` gives a :class:`~p3rlib.p3r.GenericP3R`, which
     evaluates everything through the generic chain code (slow reference).
+
+    Examples
+    --------
+    >>> robot_of(Scenario()).links
+    (2.0, 2.0, 1.0)
     """
     if kinematics not in ("fast", "generic"):
         raise ValueError(f"kinematics must be 'fast' or 'generic', got {kinematics!r}")
@@ -164,6 +177,12 @@ def initial_configuration(scenario: Scenario) -> np.ndarray:
     ------
     ValueError
         If the start pose is out of reach, or already inside the clearance limit.
+
+    Examples
+    --------
+    >>> q = initial_configuration(Scenario())
+    >>> round(float(q[0]), 6), bool(q[5] > 0.8)   # carriage at q_A0, clearance outside the limit
+    (2.44, True)
     """
     robot = robot_of(scenario)
     pose = scenario.trajectory.pose(0.0)

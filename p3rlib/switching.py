@@ -115,6 +115,12 @@ class Transition:
         ``c_i`` of ``q(tau) = sum c_i tau^i`` with ``tau = t - t0`` (m / s^i).
     kind : str
         ``"quintic"`` (input) or ``"quartic"`` (output).
+
+    Examples
+    --------
+    >>> p = quintic(0.5, 1.0, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0))
+    >>> p.t_end, p.at(1.5)
+    (1.5, (1.0, 0.0, 0.0))
     """
 
     t0: float

@@ -278,7 +278,9 @@ class LiveFigure:
     Examples
     --------
     >>> import ipywidgets as w
-    >>> live = LiveFigure(velocity_field_figure, {"x0": w.FloatSlider(value=0.0, min=-1, max=1)})
+    >>> slider = w.FloatSlider(value=0.0, min=-1, max=1)
+    >>> live = LiveFigure(velocity_field_figure, {"x0": slider})  # doctest: +ELLIPSIS
+    ...
     >>> live.controls["x0"].value = 0.5   # what dragging the slider does
     >>> live.renders >= 1 and live.last_figure is not None
     True
