@@ -1,0 +1,73 @@
+"""Unit tests for p3rlib.io: the result CSV layout and its exact round trip."""
+
+import csv
+
+import numpy as np
+import pytest
+from numpy.testing import assert_array_equal
+
+from p3rlib.io import csv_header, read_csv, write_csv
+from p3rlib.scenario import Scenario
+from p3rlib.simulate import simulate
+
+# the joint order of Eq. (9), typed from the paper
+EQ9 = ["A", "B", "C", "D", "rz1", "pr", "rz2", "rz", "px", "py"]
+
+
+@pytest.fixture(scope="module")
+def result():
+    return simulate(Scenario(), "smooth")
+
+
+def test_header_order():
+    want = ["t", "condition"]
+    for j in EQ9:
+        want += [f"q_{j}", f"qd_{j}", f"qdd_{j}"]
+    assert csv_header() == want
+    assert len(csv_header()) == 2 + 3 * 10
+
+
+def test_round_trip_is_exact(result, tmp_path):
+    path = tmp_path / "r.csv"
+    write_csv(result, path)
+    cols = read_csv(path)
+    assert list(cols) == csv_header()
+    assert_array_equal(cols["t"], result.t)
+    assert_array_equal(cols["condition"], result.condition)
+    for i, j in enumerate(EQ9):
+        assert_array_equal(cols[f"q_{j}"], result.q[:, i])
+        assert_array_equal(cols[f"qd_{j}"], result.qd[:, i])
+        assert_array_equal(cols[f"qdd_{j}"], result.qdd[:, i])
+
+
+def test_file_is_plain_csv_with_one_row_per_sample(result, tmp_path):
+    path = tmp_path / "r.csv"
+    write_csv(result, path)
+    with path.open(newline="", encoding="utf-8") as f:
+        rows = list(csv.reader(f))
+    assert rows[0] == csv_header()
+    assert len(rows) == len(result.t) + 1
+    assert all(len(r) == len(rows[0]) for r in rows)
+    k = len(result.t) // 3
+    assert rows[k + 1][1] == result.condition[k]
+    assert float(rows[k + 1][2 + 3 * EQ9.index("pr")]) == result.q[k, 5]
+    assert set(np.unique([r[1] for r in rows[1:]])) == set(result.condition)
+
+
+def test_wrong_header_is_rejected(tmp_path):
+    path = tmp_path / "other.csv"
+    path.write_text("a,b\n1,2\n", encoding="utf-8")
+    with pytest.raises(ValueError, match=r"other\.csv is not a p3rlib result CSV"):
+        read_csv(path)
+    empty = tmp_path / "empty.csv"
+    empty.write_text("", encoding="utf-8")
+    with pytest.raises(ValueError, match="not a p3rlib result CSV"):
+        read_csv(empty)
+
+
+def test_header_only_file_reads_as_empty_columns(tmp_path):
+    path = tmp_path / "h.csv"
+    path.write_text(",".join(csv_header()) + "\n", encoding="utf-8")
+    cols = read_csv(path)
+    assert list(cols) == csv_header()
+    assert all(v.size == 0 for v in cols.values())
