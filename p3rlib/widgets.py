@@ -278,12 +278,13 @@ class LiveFigure:
     Examples
     --------
     >>> import ipywidgets as w
+    >>> import contextlib, io
     >>> slider = w.FloatSlider(value=0.0, min=-1, max=1)
-    >>> live = LiveFigure(velocity_field_figure, {"x0": slider})  # doctest: +ELLIPSIS
-    ...
-    >>> live.controls["x0"].value = 0.5   # what dragging the slider does
-    >>> live.renders >= 1 and live.last_figure is not None
-    True
+    >>> with contextlib.redirect_stdout(io.StringIO()):  # no kernel: silence clear_output
+    ...     live = LiveFigure(velocity_field_figure, {"x0": slider})
+    ...     slider.value = 0.5   # what dragging the slider does
+    >>> live.renders, live.last_figure is not None
+    (2, True)
     """
 
     def __init__(self, fn: Callable[..., Figure], controls: dict, fixed: dict | None = None):
