@@ -1,0 +1,221 @@
+"""The widgets in a real browser: JupyterLab 4 driven in headless Chromium by Playwright.
+
+nbval checks the kernel side of a notebook; this checks what a student sees. For
+each notebook below the test opens it in JupyterLab, runs every cell, waits for
+the kernel to go idle, moves the first slider with the keyboard and asserts that
+the figure of that widget changed (the image bytes differ) and that no cell shows
+an error. Screenshots go to a temporary folder, printed when a test fails.
+
+Chromium comes from Debian (``/usr/bin/chromium``; ``.ci/run`` installs it);
+Playwright's own browser download is never used. Without Chromium the tests skip
+locally and fail under CI.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.browser
+
+ROOT = Path(__file__).resolve().parent.parent
+CHROMIUM = "/usr/bin/chromium"
+NOTEBOOKS = ["07_smooth_transitions.ipynb", "08_reproduce_figures_3_to_6.ipynb"]
+ARGS = ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
+        "--disable-background-networking", "--disable-component-update", "--disable-sync",
+        "--no-first-run"]
+LATENCY_FILE = "browser_latency.json"
+
+
+def _require_browser():
+    missing = []
+    if not Path(CHROMIUM).exists():
+        missing.append(CHROMIUM)
+    try:
+        import playwright.sync_api  # noqa: F401
+    except ImportError:
+        missing.append("the playwright package")
+    if missing:
+        msg = f"browser tests need {' and '.join(missing)}"
+        if os.environ.get("CI"):
+            pytest.fail(msg + " (CI must install them: see .ci/run)")
+        pytest.skip(msg)
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def lab(tmp_path_factory):
+    """A JupyterLab server on loopback over a copy of notebooks/; stopped with its children."""
+    _require_browser()
+    base = tmp_path_factory.mktemp("lab")
+    root = base / "root"
+    shutil.copytree(ROOT / "notebooks", root, ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
+    shutil.copytree(ROOT / "data", base / "data")  # notebooks read ../data
+    settings = base / "settings" / "@jupyterlab" / "apputils-extension"
+    settings.mkdir(parents=True)
+    (settings / "notification.jupyterlab-settings").write_text(
+        json.dumps({"fetchNews": "false", "checkForUpdates": False}))
+    config = base / "jupyter_config.py"
+    config.write_text("\n".join([
+        'c.ServerApp.ip = "127.0.0.1"', "c.ServerApp.port_retries = 0",
+        "c.ServerApp.open_browser = False", 'c.IdentityProvider.token = ""',
+        'c.ServerApp.password = ""', "c.ServerApp.disable_check_xsrf = True",
+        "c.ServerApp.allow_root = True", "c.LabApp.expose_app_in_browser = True",
+        "c.LabApp.news_url = None", 'c.LabApp.extension_manager = "readonly"',
+        'c.LabApp.check_for_updates_class = '
+        '"jupyterlab.handlers.announcements.NeverCheckForUpdate"',
+        f'c.LabApp.user_settings_dir = "{base / "settings"}"',
+    ]))
+    port = _free_port()
+    env = dict(os.environ, JUPYTER_CONFIG_DIR=str(base / "jcfg"),
+               JUPYTER_RUNTIME_DIR=str(base / "runtime"))
+    env.pop("MPLBACKEND", None)
+    log = (base / "lab.log").open("w")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "jupyter", "lab", "--config", str(config),
+         f"--ServerApp.port={port}", f"--ServerApp.root_dir={root}"],
+        stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+    url = f"http://127.0.0.1:{port}"
+    try:
+        deadline = time.monotonic() + 60
+        while True:
+            try:
+                with urllib.request.urlopen(f"{url}/api/status", timeout=2) as r:
+                    if r.status == 200:
+                        break
+            except OSError:
+                pass
+            if proc.poll() is not None or time.monotonic() > deadline:
+                raise RuntimeError(f"JupyterLab did not start; log:\n"
+                                   f"{(base / 'lab.log').read_text()[-3000:]}")
+            time.sleep(0.3)
+        yield {"url": url, "shots": base / "screenshots"}
+    finally:
+        _stop(proc)
+        log.close()
+
+
+def _stop(proc):
+    """Stop the server and every process it started (kernels included)."""
+    try:
+        os.killpg(proc.pid, signal.SIGTERM)
+    except ProcessLookupError:
+        return
+    try:
+        proc.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        pass
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+    proc.wait(timeout=10)
+
+
+@pytest.fixture(scope="module")
+def browser(lab):
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=ARGS)
+        try:
+            yield b
+        finally:
+            b.close()
+
+
+_KERNEL_IDLE = """() => {
+  const w = window.jupyterapp && window.jupyterapp.shell.currentWidget;
+  const k = w && w.sessionContext && w.sessionContext.session
+            && w.sessionContext.session.kernel;
+  return !!k && k.connectionStatus === 'connected' && k.status === 'idle';
+}"""
+
+_ALL_RUN = """() => {
+  const w = window.jupyterapp.shell.currentWidget;
+  const k = w.sessionContext.session.kernel;
+  if (k.status !== 'idle') return false;
+  const cells = w.content.widgets.filter(c => c.model.type === 'code');
+  return cells.length > 0 && cells.every(c => c.model.executionCount !== null);
+}"""
+
+
+@pytest.mark.parametrize("notebook", NOTEBOOKS)
+def test_widget_renders_and_responds(lab, browser, notebook, record_property):
+    shots = lab["shots"]
+    shots.mkdir(exist_ok=True)
+    page = browser.new_page(viewport={"width": 1400, "height": 1000})
+    stem = notebook.removesuffix(".ipynb")
+    taken = []
+
+    def shot(name, locator=None):
+        path = shots / f"{stem}-{name}.png"
+        (locator or page).screenshot(path=str(path))
+        taken.append(str(path))
+
+    try:
+        page.goto(f"{lab['url']}/lab/tree/{notebook}", wait_until="domcontentloaded")
+        page.wait_for_function(_KERNEL_IDLE, timeout=60_000)
+        page.evaluate("() => { window.jupyterapp.commands.execute('notebook:run-all-cells'); }")
+        page.wait_for_function(_ALL_RUN, timeout=120_000, polling=500)
+        slider = page.locator(".jp-OutputArea .widget-slider").first
+        slider.wait_for(timeout=30_000)
+        box = slider.locator("xpath=ancestor::div[contains(@class,'widget-vbox')][1]")
+        img = box.locator(".widget-output img").first
+        img.wait_for(timeout=30_000)
+        slider.scroll_into_view_if_needed()
+        shot("before", box)
+        readout = slider.locator(".widget-readout")
+        before_value = readout.inner_text()
+        before_src = img.get_attribute("src")
+        handle = slider.locator(".noUi-handle")
+        handle.focus()
+        t0 = time.perf_counter()
+        handle.press("ArrowRight")
+        page.wait_for_function(
+            "([el, old]) => el.innerText !== old", arg=[readout.element_handle(), before_value],
+            timeout=10_000)
+        page.wait_for_function(
+            "([box, old]) => { const i = box.querySelector('.widget-output img');"
+            " return !!i && i.getAttribute('src') !== old; }",
+            arg=[box.element_handle(), before_src], timeout=30_000, polling=20)
+        latency_ms = (time.perf_counter() - t0) * 1e3
+        after_src = box.locator(".widget-output img").first.get_attribute("src")
+        shot("after", box)
+        assert readout.inner_text() != before_value
+        assert after_src and after_src != before_src, "the figure did not change"
+        errors = page.locator(".jp-OutputArea-output[data-mime-type="
+                              "'application/vnd.jupyter.error'], "
+                              ".jp-RenderedText[data-mime-type="
+                              "'application/vnd.jupyter.error']")
+        assert errors.count() == 0, f"{errors.count()} cell(s) show an error"
+        record_property("slider_to_figure_ms", round(latency_ms, 1))
+        out = shots / LATENCY_FILE
+        data = json.loads(out.read_text()) if out.exists() else {}
+        data[notebook] = latency_ms
+        out.write_text(json.dumps(data, indent=2))
+        print(f"{notebook}: slider-to-figure latency in Chromium {latency_ms:.0f} ms")
+    except Exception:
+        try:
+            shot("failure")
+        except Exception:  # pragma: no cover - the page may be gone
+            pass
+        print("screenshots:\n" + "\n".join(taken), file=sys.stderr)
+        raise
+    finally:
+        page.close()
