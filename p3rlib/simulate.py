@@ -242,7 +242,7 @@ class _Stepper:
         self.p2, self.s2 = m2.primary_index, m2.secondary_index
 
     def model1(self, q, k, N=None):
-        """Model-1 rates at sample ``k`` (carriage velocity imposed)."""
+        """Model-1 rates at sample ``k`` (carriage velocity imposed), and the LU of N_s."""
         N = self.robot.network_matrix(q) if N is None else N
         qd_p = np.array([self.sc.v_A, *self.V[k]])
         qd_s, lu = _solve_rates(N, self.p1, self.s1, qd_p)
@@ -262,6 +262,25 @@ class _Stepper:
         qd = np.empty(10)
         qd[self.p2], qd[self.s2] = qd_p, qd_s
         return qd, lu
+
+    def monitor_from_model2(self, N, lu, qd2, k):
+        """Model-1 rates at sample ``k`` from a model-2 solution, without a second LU.
+
+        With the tool rates fixed the robot keeps one degree of freedom (its
+        redundancy): every solution of ``N qd = 0`` is ``qd2 + lam * n`` with ``n``
+        the self-motion of model 2 (tool still, clearance at unit rate, one more
+        back-substitution with the same LU). Model 1 is the member with
+        ``qd_A = v_A``.
+        """
+        lu_, piv = lu
+        n_s, _ = _getrs(lu_, piv, N[:, _PR])
+        n = np.zeros(10)
+        n[_PR] = 1.0
+        n[self.s2] = -n_s
+        n_a = n[_A]
+        if abs(n_a) < 1e-12:  # the self-motion leaves the carriage still: model 1 singular
+            return self.model1(None, k, N)[0]
+        return qd2 + ((self.sc.v_A - qd2[_A]) / n_a) * n
 
     def advance(self, q, qd, k, lu, carriage=None, clearance=None, qdd=None):
         """State at ``k + 1``: Euler step of Eq. (8), primaries on target, closure.
@@ -368,7 +387,14 @@ def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast") ->
     for k in range(n):
         tk = t[k]
         N = robot.network_matrix(q)
-        qd_m1, lu1 = run.model1(q, k, N)
+        if state == sw.MONITORING:
+            qd_m1, lu1 = run.model1(q, k, N)
+            sol2 = None
+        else:  # solve the active model 2; model 1 is only monitored
+            pr_rate = 0.0 if state == sw.AVOID_COLLISION else poly.at(tk)[1]
+            sol2 = run.model2(q, k, pr_rate, N)
+            qd_m1 = run.monitor_from_model2(N, sol2[1], sol2[0], k)
+            lu1 = None
         mon[k] = qd_m1[_PR]
 
         # -- condition logic (Sec. 4.3 and 5) --------------------------------------
@@ -406,11 +432,13 @@ def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast") ->
 
         # -- rates at t_k from the active model, then one step -------------------------
         if state == sw.MONITORING:
-            qd, lu = qd_m1, lu1
-        elif state == sw.AVOID_COLLISION:
-            qd, lu = run.model2(q, k, 0.0, N)
+            qd, lu = (qd_m1, lu1) if lu1 is not None else run.model1(q, k, N)
         else:
-            qd, lu = run.model2(q, k, poly.at(tk)[1], N)
+            pr_rate = 0.0 if state == sw.AVOID_COLLISION else poly.at(tk)[1]
+            if sol2 is not None and pr_rate == sol2[0][_PR]:
+                qd, lu = sol2
+            else:
+                qd, lu = run.model2(q, k, pr_rate, N)
         q_all[k], qd_all[k], closure[k] = q, qd, err
         if k == n - 1:
             break
