@@ -1,0 +1,214 @@
+"""Sensitivity sweep: peak accelerations and minimum clearance against t_in and speed.
+
+The paper argues that abrupt switching only suits slow motions and that the
+input transition must be long enough to respect the actuators. This module runs
+the smooth method over a grid of input-transition times ``t_in`` and speed
+factors, and collects for every run the approach rate of the clearance at
+detection, the peak acceleration of each robot joint and the minimum clearance.
+
+A speed factor ``f`` runs the same path ``f`` times faster: the trajectory rate
+and the carriage velocity are multiplied by ``f`` and the experiment time divided
+by it, so the geometry of the motion is unchanged and every velocity scales by
+``f`` (the approach rate at detection too).
+
+Runs are spread over processes with :mod:`concurrent.futures`; a progress bar
+(tqdm) follows them.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+
+from .scenario import Scenario, load_scenario
+from .simulate import simulate
+
+__all__ = ["scaled", "run_metrics", "SweepResult", "sweep"]
+
+_ROBOT = slice(0, 4)  # A B C D
+_PR = 5
+
+
+def scaled(scenario: Scenario, factor: float) -> Scenario:
+    """The same path ``factor`` times faster (rate and v_A times f, duration over f).
+
+    Examples
+    --------
+    >>> s = scaled(Scenario(), 2.0)
+    >>> s.duration, round(s.trajectory.rate / Scenario().trajectory.rate, 12), s.v_A
+    (0.5, 2.0, -0.2)
+    """
+    f = float(factor)
+    if not math.isfinite(f) or f <= 0:
+        raise ValueError(f"speed factor must be a positive number, got {factor!r}")
+    return scenario.with_(duration=scenario.duration / f, v_A=scenario.v_A * f,
+                          trajectory={"rate": scenario.trajectory.rate * f})
+
+
+def run_metrics(scenario: Scenario) -> tuple[float, np.ndarray, float, str]:
+    """Metrics of one smooth run: approach rate, peak |qdd| per robot joint, min clearance.
+
+    Returns
+    -------
+    approach : float
+        |clearance rate| at detection in m/s (NaN when the limit is never reached).
+    peaks : numpy.ndarray, shape (4,)
+        Peak |qdd| of A (m/s^2), B, C, D (rad/s^2).
+    min_clearance : float
+        Smallest clearance of the run, m.
+    status : str
+        ``"ok"``, or the error message when the run failed.
+
+    Examples
+    --------
+    >>> approach, peaks, low, status = run_metrics(Scenario())
+    >>> status, round(approach, 2), peaks.shape, bool(low < 0.8)
+    ('ok', 0.9, (4,), True)
+    """
+    try:
+        r = simulate(scenario, "smooth")
+    except ValueError as e:
+        return math.nan, np.full(4, math.nan), math.nan, str(e)
+    ks = np.flatnonzero(r.condition != "monitoring")
+    approach = abs(float(r.monitor_rate[ks[0]])) if ks.size else math.nan
+    peaks = np.abs(r.qdd[:, _ROBOT]).max(axis=0)
+    return approach, peaks, float(r.q[:, _PR].min()), "ok"
+
+
+def _chunk(args):
+    sc_dict, jobs = args
+    base = load_scenario(sc_dict)
+    out = []
+    for i, j, t_in, f in jobs:
+        out.append((i, j, *run_metrics(scaled(base.with_(t_in=t_in), f))))
+    return out
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """Grid of smooth runs over ``t_in`` (rows) and speed factor (columns).
+
+    Attributes
+    ----------
+    t_in : numpy.ndarray, shape (m,)
+        Input-transition times, s.
+    speed : numpy.ndarray, shape (k,)
+        Speed factors (1 = the paper's motion).
+    approach : numpy.ndarray, shape (m, k)
+        Clearance approach rate at detection, m/s.
+    peaks : numpy.ndarray, shape (m, k, 4)
+        Peak |qdd| of A (m/s^2), B, C, D (rad/s^2).
+    min_clearance : numpy.ndarray, shape (m, k)
+        Smallest clearance, m.
+    failures : dict
+        ``(i, j) -> message`` for runs that raised.
+    seconds : float
+        Wall time of the sweep.
+    workers : int
+        Processes used.
+
+    Examples
+    --------
+    >>> r = sweep(t_in=[0.2, 0.3], speed=[1.0], workers=1, progress=False)
+    >>> r.peaks.shape, r.runs
+    ((2, 1, 4), 2)
+    """
+
+    t_in: np.ndarray
+    speed: np.ndarray
+    approach: np.ndarray
+    peaks: np.ndarray
+    min_clearance: np.ndarray
+    failures: dict
+    seconds: float
+    workers: int
+
+    @property
+    def runs(self) -> int:
+        """Number of simulations in the grid."""
+        return self.t_in.size * self.speed.size
+
+    def save(self, path) -> None:
+        """Write the grid to a ``.npz`` file."""
+        np.savez_compressed(path, t_in=self.t_in, speed=self.speed, approach=self.approach,
+                            peaks=self.peaks, min_clearance=self.min_clearance,
+                            seconds=self.seconds, workers=self.workers)
+
+    @classmethod
+    def load(cls, path) -> SweepResult:
+        """Read a grid written by :meth:`save`."""
+        d = np.load(path)
+        return cls(d["t_in"], d["speed"], d["approach"], d["peaks"], d["min_clearance"], {},
+                   float(d["seconds"]), int(d["workers"]))
+
+
+def sweep(scenario=None, t_in=None, speed=None, workers: int | None = None,
+          progress: bool = True) -> SweepResult:
+    """Run the smooth method over a grid of ``t_in`` and speed factors.
+
+    Parameters
+    ----------
+    scenario : Scenario, dict, path or None
+        Base scenario (default: the reconstruction).
+    t_in : sequence of float, optional
+        Input-transition times in s (default: 50 values from 0.05 to 0.6 s).
+    speed : sequence of float, optional
+        Speed factors (default: 50 values from 0.5 to 2).
+    workers : int, optional
+        Processes (default: the number of CPUs); 1 runs in this process.
+    progress : bool
+        Show a tqdm progress bar.
+
+    Returns
+    -------
+    SweepResult
+    """
+    base = load_scenario(scenario)
+    t_in = np.linspace(0.05, 0.6, 50) if t_in is None else np.asarray(t_in, dtype=float)
+    speed = np.linspace(0.5, 2.0, 50) if speed is None else np.asarray(speed, dtype=float)
+    if t_in.ndim != 1 or speed.ndim != 1 or not t_in.size or not speed.size:
+        raise ValueError("t_in and speed must be non-empty 1-D sequences")
+    if np.any(t_in <= 0) or np.any(speed <= 0):
+        raise ValueError("t_in and speed values must be positive")
+    workers = os.cpu_count() or 1 if workers is None else int(workers)
+    if workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    jobs = [(i, j, float(a), float(f)) for i, a in enumerate(t_in) for j, f in enumerate(speed)]
+    # chunks of about 20 runs: few enough messages, fine enough for the progress bar
+    size = max(1, min(20, len(jobs) // (4 * workers) or 1))
+    chunks = [(base.to_dict(), jobs[k:k + size]) for k in range(0, len(jobs), size)]
+    approach = np.full((t_in.size, speed.size), math.nan)
+    peaks = np.full((t_in.size, speed.size, 4), math.nan)
+    low = np.full((t_in.size, speed.size), math.nan)
+    failures = {}
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+        bar = tqdm(total=len(jobs), desc="sweep", unit="run")
+    t0 = time.perf_counter()
+    try:
+        if workers == 1:
+            results = map(_chunk, chunks)
+            pool = None
+        else:
+            pool = ProcessPoolExecutor(max_workers=workers)
+            results = pool.map(_chunk, chunks)
+        for chunk in results:
+            for i, j, a, p, m, status in chunk:
+                approach[i, j], peaks[i, j], low[i, j] = a, p, m
+                if status != "ok":
+                    failures[(i, j)] = status
+            if bar is not None:
+                bar.update(len(chunk))
+    finally:
+        if bar is not None:
+            bar.close()
+        if workers > 1:
+            pool.shutdown(cancel_futures=True)
+    return SweepResult(t_in, speed, approach, peaks, low, failures,
+                       time.perf_counter() - t0, workers)
