@@ -151,9 +151,17 @@ def conditioning_figure(result: Result, models: dict | None = None) -> Figure:
                 arrowprops={"arrowstyle": "->", "lw": 0.8})
     ax.set_ylabel("condition number")
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8, loc="upper right")
-    ax.set_title(f"{result.method} run: the model in use is shown by the shading", fontsize=9)
-    shade_conditions(bx, result, legend=True)
+    from matplotlib.patches import Patch
+
+    from . import switching as sw
+    from .plots import CONDITION_COLORS
+
+    handles = ax.get_legend_handles_labels()[0] + [
+        Patch(color=CONDITION_COLORS[k], label=k.replace("_", " ") + " (model 2)")
+        for k in sw.CONDITIONS[1:]]
+    ax.legend(handles=handles, fontsize=8, loc="upper right")
+    ax.set_title(f"{result.method} run: unshaded = monitoring (model 1 in use)", fontsize=9)
+    shade_conditions(bx, result)
     bx.plot(m["t"], m["ocd_sin"], color="#8e44ad", lw=1.4,
             label="sin angle(C$\\to$D, C$\\to$O)")
     bx.plot(m["t"], m["bc_cos"], color="#16a085", lw=1.4, label="cos angle(B-C, x axis)")
@@ -161,8 +169,7 @@ def conditioning_figure(result: Result, models: dict | None = None) -> Figure:
     bx.set_ylabel("factor of det $N_{s2}$")
     bx.set_xlabel("t (s)")
     bx.grid(alpha=0.3)
-    handles, labels = bx.get_legend_handles_labels()
-    bx.legend(handles[-2:], labels[-2:], fontsize=8, loc="lower right")
+    bx.legend(fontsize=8, loc="lower right")
     bx.set_xlim(m["t"][0], m["t"][-1])
     return fig
 
