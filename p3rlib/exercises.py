@@ -25,6 +25,7 @@ check                               exercise
 from __future__ import annotations
 
 import copy
+import functools
 import itertools
 import math
 import traceback
@@ -135,9 +136,11 @@ def _as_float_array(value, shape: tuple[int, ...], what: str) -> np.ndarray:
     if value is None:
         raise ValueError(f"returned None; did you forget `return`? ({what} expected)")
     try:
+        if np.iscomplexobj(value):
+            raise TypeError
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise ValueError(f"returned {_fmt(value)}, which is not a numeric array "
+        raise ValueError(f"returned {_fmt(value)}, which is not a real numeric array "
                          f"({what} expected)") from None
     if arr.shape != shape:
         extra = ""
@@ -369,7 +372,13 @@ def check_spatial_screw(fn, *, verbose: bool = True) -> Feedback:
         ref = _ref_spatial_screw(axis, point, pitch)
 
         def judge(got):
-            g = _as_float_array(got, (6,), "shape (6,): [omega; v_O]")
+            try:
+                g = _as_float_array(got, (6,), "shape (6,): [omega; v_O]")
+            except ValueError as e:
+                if math.isinf(pitch) and "non-finite" in str(e):
+                    return (f"your function {e}. pitch = inf is a prismatic joint: handle it "
+                            "before using the pitch; the screw is [0, 0, 0, s].")
+                raise
             if _close(g, ref):
                 return None
             msg = f"expected {_fmt(ref)}, got {_fmt(g)}."
@@ -756,6 +765,7 @@ def _ref_peak_acceleration(q0, v0, a0, q1, T) -> float:
     return float(max(abs(acc(t)) for t in taus))
 
 
+@functools.cache
 def _ref_shortest_t_in(q0, v0, a0, q_lim, a_max) -> float:
     """Brute force: scan t_in on a log grid, then bisect the first feasible bracket."""
     if abs(a0) >= a_max:  # q''(0) = a0 whatever t_in is

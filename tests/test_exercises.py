@@ -1,0 +1,475 @@
+"""The exercise checks are honest: solutions pass, stubs and plausible mistakes fail.
+
+The student functions are read from the notebooks themselves (their code cells,
+with nbformat), so these tests follow whatever the notebooks contain. The
+references inside :mod:`p3rlib.exercises` are also compared with the rest of
+the library, which computes the same things another way.
+"""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+import itertools
+import math
+from pathlib import Path
+
+import nbformat
+import numpy as np
+import pytest
+
+from p3rlib import exercises as ex
+from p3rlib.chains import ClosedMechanism, ppr_chain
+from p3rlib.davies import SingularNetworkError, network_matrix
+from p3rlib.graph import Joint, MechanismGraph
+from p3rlib.mechanisms import FourBar, planar_arm
+from p3rlib.screws import planar_prismatic, planar_revolute, screw
+from p3rlib.switching import quartic, quintic
+
+ROOT = Path(__file__).resolve().parent.parent
+EXERCISES = ROOT / "notebooks" / "exercises"
+SOLUTIONS = ROOT / "notebooks" / "solutions"
+
+#: (notebook, student function, check)
+ASSIGNMENTS = [
+    ("ex01_compute_a_screw", "planar_screw", ex.check_planar_screw),
+    ("ex01_compute_a_screw", "spatial_screw", ex.check_spatial_screw),
+    ("ex02_fourbar_network", "fourbar_network", ex.check_fourbar_network),
+    ("ex03_choose_primaries", "is_admissible", ex.check_primaries_4r),
+    ("ex04_output_quartic", "output_quartic", ex.check_output_quartic),
+    ("ex05_tune_t_in", "shortest_t_in", ex.check_t_in),
+]
+CHECKS = sorted({c for _, _, c in ASSIGNMENTS}, key=lambda c: c.__name__)
+IDS = [f"{nb}:{fn}" for nb, fn, _ in ASSIGNMENTS]
+
+
+# -- reading the notebooks -----------------------------------------------------------
+def _code_cells(path: Path) -> list[str]:
+    nb = nbformat.read(path, as_version=4)
+    return [c.source for c in nb.cells if c.cell_type == "code"]
+
+
+def notebook_namespace(path: Path, replace: tuple[str, str] | None = None) -> dict:
+    """Execute the imports and function definitions of a notebook's code cells.
+
+    Only ``import`` statements and ``def`` blocks are run (no plots, no checks).
+    ``replace = (old, new)`` edits the source first, to make a deliberate mistake.
+    """
+    source = "\n\n".join(_code_cells(path))
+    if replace is not None:
+        old, new = replace
+        assert source.count(old) == 1, f"{old!r} not found exactly once in {path.name}"
+        source = source.replace(old, new)
+    keep = [n for n in ast.parse(source).body
+            if isinstance(n, (ast.Import, ast.ImportFrom, ast.FunctionDef))]
+    namespace: dict = {"__name__": f"notebook_{path.stem}"}
+    exec(compile(ast.Module(body=keep, type_ignores=[]), str(path), "exec"), namespace)
+    return namespace
+
+
+def student_function(folder: Path, notebook: str, name: str, replace=None):
+    ns = notebook_namespace(folder / f"{notebook}.ipynb", replace)
+    assert name in ns, f"{notebook} defines no function {name!r}"
+    return ns[name]
+
+
+# -- solutions pass, stubs fail --------------------------------------------------------
+@pytest.mark.parametrize(("notebook", "name", "check"), ASSIGNMENTS, ids=IDS)
+def test_solution_passes(notebook, name, check):
+    fb = check(student_function(SOLUTIONS, notebook, name), verbose=False)
+    assert fb.passed, str(fb)
+    assert "cases passed" in fb.messages[-1]
+
+
+@pytest.mark.parametrize(("notebook", "name", "check"), ASSIGNMENTS, ids=IDS)
+def test_blank_stub_fails(notebook, name, check):
+    fn = student_function(EXERCISES, notebook, name)
+    with pytest.raises(NotImplementedError):
+        fn(*[None] * fn.__code__.co_argcount)
+    fb = check(fn, verbose=False)
+    assert not fb.passed
+    assert "not implemented yet" in fb.messages[0]
+
+
+# -- plausible mistakes fail -------------------------------------------------------------
+def _planar_s_cross_s0(vector, kind):
+    x, y = vector
+    return np.array([1.0, -y, x]) if kind == "R" else np.array([0.0, x, y]) / math.hypot(x, y)
+
+
+def _planar_not_normalised(vector, kind):
+    x, y = vector
+    return np.array([1.0, y, -x]) if kind == "R" else np.array([0.0, x, y])
+
+
+def _spatial_s_cross_s0(axis, point, pitch):
+    s = np.asarray(axis, float) / np.linalg.norm(axis)
+    if math.isinf(pitch):
+        return np.concatenate([np.zeros(3), s])
+    return np.concatenate([s, np.cross(s, point) + pitch * s])
+
+
+def _spatial_no_inf(axis, point, pitch):
+    s = np.asarray(axis, float) / np.linalg.norm(axis)
+    return np.concatenate([s, np.cross(point, s) + pitch * s])   # inf * s -> inf/nan
+
+
+def _spatial_not_normalised(axis, point, pitch):
+    s = np.asarray(axis, float)
+    if math.isinf(pitch):
+        return np.concatenate([np.zeros(3), s])
+    return np.concatenate([s, np.cross(point, s) + pitch * s])
+
+
+def _spatial_no_pitch(axis, point, pitch):
+    s = np.asarray(axis, float) / np.linalg.norm(axis)
+    if math.isinf(pitch):
+        return np.concatenate([np.zeros(3), s])
+    return np.concatenate([s, np.cross(point, s)])
+
+
+def _fourbar(joints, orientation, signs=(1, 1, 1, -1), transpose=False, moment=1.0):
+    S = np.array([[1.0, moment * y, -moment * x] for x, y in joints]).T
+    N = orientation * S * np.array(signs)
+    return N.T if transpose else N
+
+
+def _det_zero_test(primaries, q, lengths):
+    """Admissibility by an exact determinant test: rounding defeats it."""
+    N = ex._ref_4r_network(q, lengths)
+    sec = [ex.FOURR_JOINTS.index(j) for j in ex.FOURR_JOINTS if j not in primaries]
+    return len(set(primaries)) == 4 and len(sec) == 3 and np.linalg.det(N[:, sec]) != 0
+
+
+def _primary_columns(primaries, q, lengths):
+    """Tests the rank of N_p instead of N_s."""
+    if len(set(primaries)) != 4 or not set(primaries) <= set(ex.FOURR_JOINTS):
+        return False
+    N = ex._ref_4r_network(q, lengths)
+    cols = [ex.FOURR_JOINTS.index(j) for j in primaries]
+    return bool(np.linalg.matrix_rank(N[:, cols]) == 3)
+
+
+def _no_validation(primaries, q, lengths):
+    """Right rank test, but never checks the count, repeats or names."""
+    N = ex._ref_4r_network(q, lengths)
+    sec = [i for i, j in enumerate(ex.FOURR_JOINTS) if j not in primaries]
+    return bool(np.linalg.matrix_rank(N[:, sec[:3]]) == 3)
+
+
+def _quartic(q0, v0, a0, v1, a1, T):
+    return ex._ref_quartic(q0, v0, a0, v1, a1, T)
+
+
+def _quartic_c2_equals_a0(q0, v0, a0, v1, a1, T):
+    c = _quartic(q0, v0, a0, v1, a1, T)
+    c[2] = a0
+    return c
+
+
+def _quartic_unit_time(q0, v0, a0, v1, a1, T):
+    return _quartic(q0, v0, a0, v1, a1, 1.0)
+
+
+def _quartic_as_quintic(q0, v0, a0, v1, a1, T):
+    """Pins the end position to q0 as well, and drops the top coefficient."""
+    return ex._ref_quintic(q0, v0, a0, q0, T)[:5]
+
+
+def _t_in_rest_to_rest(q0, v0, a0, q_lim, a_max):
+    if abs(a0) >= a_max:
+        return math.inf
+    return math.sqrt(10 / math.sqrt(3) * abs(q_lim - q0) / a_max)
+
+
+def _t_in_endpoints_only(q0, v0, a0, q_lim, a_max):
+    """Bisection, but the peak is taken only at the two ends of the transition."""
+    if abs(a0) >= a_max:
+        return math.inf
+
+    def ok(T):
+        c = ex._ref_quintic(q0, v0, a0, q_lim, T)
+        end = 2 * c[2] + 6 * c[3] * T + 12 * c[4] * T**2 + 20 * c[5] * T**3
+        return max(abs(a0), abs(end)) <= a_max
+
+    lo, hi = 1e-6, 1e3
+    for _ in range(100):
+        mid = math.sqrt(lo * hi)
+        lo, hi = (lo, mid) if ok(mid) else (mid, hi)
+    return hi
+
+
+def _t_in_zero_when_infeasible(*args):
+    ref = ex._ref_shortest_t_in(*args)
+    return 0.0 if math.isinf(ref) else ref
+
+
+def _t_in_too_long(*args):
+    return ex._ref_shortest_t_in(*args) * 1.01
+
+
+WRONG = [
+    (ex.check_planar_screw, _planar_s_cross_s0, "s x s0"),
+    (ex.check_planar_screw, _planar_not_normalised, "normalise"),
+    (ex.check_spatial_screw, _spatial_s_cross_s0, "s0 x s"),
+    (ex.check_spatial_screw, _spatial_no_inf, "prismatic"),
+    (ex.check_spatial_screw, _spatial_not_normalised, "unit vector"),
+    (ex.check_spatial_screw, _spatial_no_pitch, "pitch term"),
+    (ex.check_fourbar_network, lambda P, o: _fourbar(P, o, transpose=True), "transposed"),
+    (ex.check_fourbar_network, lambda P, o: _fourbar(P, o, signs=(1, 1, 1, 1)), "column(s) ['d']"),
+    (ex.check_fourbar_network, lambda P, o: _fourbar(P, 1), "Every sign is flipped"),
+    (ex.check_fourbar_network, lambda P, o: _fourbar(P, o, moment=-1.0), "s0 x s"),
+    (ex.check_fourbar_network, lambda P, o: _fourbar(P, o)[:, ::-1], "wrong order"),
+    (ex.check_primaries_4r, _det_zero_test, "not det == 0"),
+    (ex.check_primaries_4r, _primary_columns, "secondaries"),
+    (ex.check_primaries_4r, _no_validation, "count, repeats"),
+    (ex.check_output_quartic, lambda *a: _quartic(*a)[::-1], "ascending"),
+    (ex.check_output_quartic, _quartic_c2_equals_a0, "c2 = a0 / 2"),
+    (ex.check_output_quartic, _quartic_unit_time, "2x2 linear system"),
+    (ex.check_output_quartic, _quartic_as_quintic, "Not met"),
+    (ex.check_t_in, _t_in_rest_to_rest, "use v0 and a0"),
+    (ex.check_t_in, _t_in_endpoints_only, "not only its ends"),
+    (ex.check_t_in, _t_in_zero_when_infeasible, "expected math.inf"),
+    (ex.check_t_in, _t_in_too_long, "not the shortest"),
+]
+
+
+@pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning")
+@pytest.mark.parametrize(("check", "fn", "hint"), WRONG,
+                         ids=[f"{c.__name__}-{i}" for i, (c, _, _) in enumerate(WRONG)])
+def test_plausible_wrong_answer_fails_with_a_hint(check, fn, hint):
+    fb = check(fn, verbose=False)
+    assert not fb.passed
+    assert any(hint in m for m in fb.messages), str(fb)
+
+
+#: Deliberate one-line mistakes in the solutions: (notebook, function, old, new).
+MUTANTS = [
+    ("ex01_compute_a_screw", "planar_screw", "[1.0, y, -x])\n    if kind",
+     "[1.0, -y, x])\n    if kind"),
+    ("ex01_compute_a_screw", "spatial_screw", "np.cross(s0, s)", "np.cross(s, s0)"),
+    ("ex02_fourbar_network", "fourbar_network", "np.array([1, 1, 1, -1])",
+     "np.array([1, 1, 1, 1])"),
+    ("ex02_fourbar_network", "fourbar_network", "return np.column_stack(",
+     "return np.vstack("),
+    ("ex03_choose_primaries", "is_admissible", "if n not in primaries", "if n in primaries"),
+    ("ex04_output_quartic", "output_quartic", "c2 = q0, v0, a0 / 2", "c2 = q0, v0, a0"),
+    ("ex05_tune_t_in", "shortest_t_in", "samples=2001", "samples=3"),
+    ("ex05_tune_t_in", "shortest_t_in", "np.geomspace(1e-5,", "np.geomspace(1e-1,"),
+    ("ex05_tune_t_in", "shortest_t_in", "return float(hi)", "return float(lo) * 0.99"),
+]
+
+
+@pytest.mark.parametrize(("notebook", "name", "old", "new"), MUTANTS,
+                         ids=[f"{m[1]}-{i}" for i, m in enumerate(MUTANTS)])
+def test_mutated_solution_fails(notebook, name, old, new):
+    check = next(c for nb, fn, c in ASSIGNMENTS if nb == notebook and fn == name)
+    fn = student_function(SOLUTIONS, notebook, name, replace=(old, new))
+    assert not check(fn, verbose=False).passed
+
+
+# -- the checks never raise on bad student code -------------------------------------------
+def _raise_value_error(*args):
+    raise ValueError("oops")
+
+
+def _zero_division(*args):
+    return 1 / 0
+
+
+def _mutate_inputs(*args):
+    for a in args:
+        if isinstance(a, np.ndarray):
+            a[...] = 0
+    return None
+
+
+def _generator(*args):
+    yield 1
+
+
+BAD = [_raise_value_error, _zero_division, _mutate_inputs, _generator,
+       lambda *a: None, lambda *a: "abc", lambda *a: np.zeros(7), lambda *a: np.full(5, np.nan),
+       lambda *a: {"a": 1}, lambda *a: np.ones(3) * 1j, lambda *a: [[1, 2], [3]],
+       lambda *a: -1.0, lambda *a: np.float64("nan"), lambda: 0, lambda *a: np.zeros((3, 4, 2))]
+NOT_FUNCTIONS = [None, 3, "planar_screw", np.zeros(3)]
+
+
+@pytest.mark.parametrize("check", CHECKS, ids=lambda c: c.__name__)
+@pytest.mark.parametrize("bad", BAD + NOT_FUNCTIONS, ids=lambda b: getattr(b, "__name__", repr(b)))
+def test_checks_never_raise_on_bad_student_code(check, bad):
+    fb = check(bad, verbose=False)
+    assert isinstance(fb, ex.Feedback)
+    assert fb.passed is False
+    assert fb.messages and all(isinstance(m, str) and m for m in fb.messages)
+
+
+def test_exception_feedback_names_the_line():
+    fb = ex.check_output_quartic(_zero_division, verbose=False)
+    assert "ZeroDivisionError" in fb.messages[0] and "return 1 / 0" in fb.messages[0]
+
+
+def test_student_cannot_corrupt_the_reference():
+    """A function that overwrites its inputs sees copies: the next cases are unaffected."""
+    def sneaky(joints, orientation):
+        out = _fourbar(joints, orientation)
+        joints[...] = 0
+        return out
+
+    assert ex.check_fourbar_network(sneaky, verbose=False).passed
+
+
+def test_feedback_is_frozen_and_printed(capsys):
+    fb = ex.check_planar_screw(_planar_s_cross_s0)
+    printed = capsys.readouterr().out
+    assert printed.strip() == str(fb).strip()
+    assert "expected [ 1. ,  0.5, -2. ], got [ 1. , -0.5,  2. ]" in printed
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        fb.passed = True  # type: ignore[misc]
+    ex.check_planar_screw(_planar_s_cross_s0, verbose=False)
+    assert capsys.readouterr().out == ""
+
+
+def test_at_most_max_details_cases_are_described():
+    fb = ex.check_primaries_4r(lambda p, q, L: True, verbose=False)
+    assert sum(m.startswith("is_admissible(") for m in fb.messages) == ex.MAX_DETAILS
+    assert any(m.startswith("... and 44 more failing cases") for m in fb.messages)
+
+
+# -- the references agree with the rest of the library ------------------------------------
+def test_screw_references_match_p3rlib_screws():
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        p, u = rng.uniform(-3, 3, 2), rng.normal(size=2)
+        np.testing.assert_allclose(ex._ref_planar_screw(p, "R"), planar_revolute(p))
+        np.testing.assert_allclose(ex._ref_planar_screw(u, "P"), planar_prismatic(u))
+        axis, point, h = rng.normal(size=3), rng.uniform(-2, 2, 3), rng.uniform(-1, 1)
+        for pitch in (0.0, h, math.inf):
+            np.testing.assert_allclose(ex._ref_spatial_screw(axis, point, pitch),
+                                       screw(axis, point, pitch), atol=1e-14)
+
+
+def test_fourbar_reference_matches_davies_network_matrix():
+    g = MechanismGraph([Joint("a", "0", "1"), Joint("b", "1", "2"), Joint("c", "2", "3"),
+                        Joint("d", "0", "3")])
+    circuit = g.circuit_from_walk("loop", ["a", "b", "c", "d"])
+    fb = FourBar()
+    for theta in (math.pi / 3, 2.0, -0.7):
+        P = ex._fourbar_points(theta)
+        np.testing.assert_allclose(P, np.array(list(fb.points(theta).values())), atol=1e-12)
+        S = np.array([planar_revolute(p) for p in P])
+        np.testing.assert_allclose(ex._ref_fourbar_network(P, 1),
+                                   network_matrix(g, S, [circuit]), atol=1e-14)
+        np.testing.assert_allclose(ex._ref_fourbar_network(P, -1),
+                                   network_matrix(g, S, [circuit.reversed()]), atol=1e-14)
+        # and the closed four-bar's rates satisfy N qd = 0
+        qd = np.array(list(fb.rates(theta, 1.0).values()))
+        np.testing.assert_allclose(ex._ref_fourbar_network(P, 1) @ qd, 0, atol=1e-12)
+
+
+@pytest.mark.parametrize("config", range(len(ex._4r_configurations())))
+def test_4r_reference_matches_closed_mechanism(config):
+    _, q, L = ex._4r_configurations()[config]
+    arm = planar_arm(L, names=ex.FOURR_JOINTS[:4])
+    mech = ClosedMechanism([("1", arm, ppr_chain())], joint_order=ex.FOURR_JOINTS)
+    T = arm.pose(q)
+    q_full = np.concatenate([q, [T[0, 2], T[1, 2], math.atan2(T[1, 0], T[0, 0])]])
+    assert np.abs(mech.closure_error(q_full)).max() < 1e-12
+    np.testing.assert_allclose(ex._ref_4r_network(q, L), mech.network_matrix(q_full),
+                               atol=1e-12)
+    # admissibility agrees with DaviesModel.check; singular and regular cases are far apart
+    for prim in itertools.combinations(ex.FOURR_JOINTS, 4):
+        want, _ = ex._ref_admissible(prim, q, L)
+        model = mech.model(prim)
+        _, N_s = model.split(mech.network_matrix(q_full))
+        cond = np.linalg.cond(N_s)
+        assert cond < 1e4 or cond > 1e12, (prim, cond)
+        if want:
+            model.check(N_s)
+        else:
+            with pytest.raises(SingularNetworkError):
+                model.check(N_s)
+
+
+def test_stretched_arm_has_twenty_inadmissible_choices():
+    q, L = np.zeros(4), np.array([1.0, 0.8, 0.6, 0.4])
+    bad = [c for c in itertools.combinations(ex.FOURR_JOINTS, 4)
+           if not ex._ref_admissible(c, q, L)[0]]
+    assert len(bad) == 20
+    # the paper's pattern (task chain + one arm joint) fails exactly when the three
+    # remaining arm joints are collinear, as they are here
+    bad_sets = {frozenset(c) for c in bad}
+    assert all(frozenset({"px", "py", "rz", j}) in bad_sets for j in ("j1", "j2", "j3", "j4"))
+
+
+def test_quartic_reference_matches_switching():
+    rng = np.random.default_rng(2)
+    for _ in range(10):
+        q0, v0, a0, v1, a1 = rng.uniform(-2, 2, 5)
+        T = rng.uniform(0.01, 3)
+        got = ex._ref_quartic(q0, v0, a0, v1, a1, T)
+        lib = quartic(0.0, T, (q0, v0, a0), (v1, a1)).coefficients
+        np.testing.assert_allclose(got, lib, rtol=1e-9, atol=1e-9)
+
+
+def test_quintic_and_peak_references_match_switching():
+    rng = np.random.default_rng(3)
+    for _ in range(10):
+        q0, v0, a0 = rng.uniform(0.7, 1.2), rng.uniform(-2, 2), rng.uniform(-5, 5)
+        T = rng.uniform(0.02, 1.0)
+        p = quintic(0.0, T, (q0, v0, a0), (0.8, 0.0, 0.0))
+        np.testing.assert_allclose(ex._ref_quintic(q0, v0, a0, 0.8, T), p.coefficients,
+                                   rtol=1e-9, atol=1e-9)
+        sampled = np.abs(p.evaluate(np.linspace(0, T, 20001))[2]).max()
+        exact = ex._ref_peak_acceleration(q0, v0, a0, 0.8, T)
+        assert sampled <= exact * (1 + 1e-12)
+        assert exact == pytest.approx(sampled, rel=1e-6)
+
+
+def test_t_in_rest_to_rest_matches_the_closed_form():
+    # at rest the peak is (10 / sqrt 3) |dq| / T^2, so T = sqrt(10 |dq| / (sqrt 3 a_max))
+    for dq, a_max in ((0.2, 10.0), (0.05, 300.0), (1.0, 1.0)):
+        want = math.sqrt(10 / math.sqrt(3) * dq / a_max)
+        assert ex._ref_shortest_t_in(0.8 + dq, 0.0, 0.0, 0.8, a_max) == pytest.approx(
+            want, rel=1e-9)
+
+
+@pytest.mark.parametrize(("args", "what"), ex._T_IN_CASES, ids=[w for _, w in ex._T_IN_CASES])
+def test_t_in_cases_are_well_posed(args, what):
+    """Each case's feasible set is one interval [t*, inf) (or empty): fair to bisect."""
+    grid = np.geomspace(1e-4, 1e3, 2500)
+    feasible = np.array([ex._ref_peak_acceleration(*args[:4], T) <= args[4] for T in grid])
+    assert np.count_nonzero(feasible[1:] != feasible[:-1]) <= 1
+    ref = ex._ref_shortest_t_in(*args)
+    if math.isinf(ref):
+        assert not feasible.any()
+    else:
+        assert ex._ref_peak_acceleration(*args[:4], ref) <= args[4]
+        assert ex._ref_peak_acceleration(*args[:4], ref * (1 - 1e-6)) > args[4]
+
+
+# -- the notebook pairs stay in step ---------------------------------------------------------
+@pytest.mark.parametrize("notebook", sorted(p.stem for p in EXERCISES.glob("ex*.ipynb")))
+def test_solution_is_the_exercise_with_answers_filled_in(notebook):
+    exercise = nbformat.read(EXERCISES / f"{notebook}.ipynb", as_version=4)
+    solution = nbformat.read(SOLUTIONS / f"{notebook}.ipynb", as_version=4)
+    n = len(exercise.cells)
+    assert len(solution.cells) == n + 2, "solution = exercise cells + instructor check"
+    for e, s in zip(exercise.cells, solution.cells[:n], strict=True):
+        assert e.cell_type == s.cell_type
+        tags = set(e.metadata.get("tags", []))
+        assert tags == set(s.metadata.get("tags", []))
+        if "answer" not in tags:
+            assert e.source == s.source
+        elif e.cell_type == "code" and "raise NotImplementedError" in e.source:
+            assert "raise NotImplementedError" not in s.source
+    assert solution.cells[-1].source.startswith("assert ")
+    checks = [c.source for c in exercise.cells
+              if c.cell_type == "code" and "exercises.check_" in c.source]
+    assert checks, "every exercise has a check cell"
+    assert not any("assert" in c for c in checks), "exercise check cells must not raise"
+
+
+def test_every_exercise_notebook_is_covered_here():
+    assert {p.stem for p in EXERCISES.glob("*.ipynb")} == {nb for nb, _, _ in ASSIGNMENTS}
+    assert {p.stem for p in SOLUTIONS.glob("*.ipynb")} == {nb for nb, _, _ in ASSIGNMENTS}
