@@ -1,4 +1,4 @@
-"""Command line: ``python -m p3rlib reproduce`` and ``python -m p3rlib simulate``.
+"""Command line: ``python -m p3rlib reproduce``, ``simulate`` and ``sweep``.
 
 Bad input ends with a one-line message on stderr and exit code 2; outputs are
 written to a temporary place first and moved into position only when complete.
@@ -45,6 +45,13 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--scenario", help="scenario JSON file (default: the reconstruction)")
     s.add_argument("--method", choices=("abrupt", "smooth"), required=True)
     s.add_argument("--out", required=True, help="CSV file to write")
+    w = sub.add_parser("sweep", help="smooth runs over a grid of t_in and speed factors "
+                                     "(heat-map data, .npz)")
+    w.add_argument("--scenario", help="base scenario JSON (default: the reconstruction)")
+    w.add_argument("--n", type=int, default=50, help="grid points per axis (default 50)")
+    w.add_argument("--workers", type=int, default=None, help="processes (default: CPUs)")
+    w.add_argument("--out", default="sweep.npz", help=".npz file to write")
+    w.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
 
@@ -94,6 +101,29 @@ def _simulate(args) -> int:
     return 0
 
 
+def _sweep(args) -> int:
+    import numpy as np
+
+    from .sweep import sweep
+
+    if args.n < 2:
+        raise ValueError(f"--n must be at least 2, got {args.n}")
+    out = Path(args.out)
+    if out.suffix != ".npz":
+        raise ValueError(f"--out must end in .npz, got {out}")
+    r = sweep(args.scenario, t_in=np.linspace(0.05, 0.6, args.n),
+              speed=np.linspace(0.5, 2.0, args.n), workers=args.workers,
+              progress=not args.quiet)
+    def write(path):
+        with path.open("wb") as f:  # a file object: numpy would append .npz to a name
+            r.save(f)
+
+    _atomic_file(out, write)
+    print(f"wrote {out}: {r.runs} runs in {r.seconds:.1f} s on {r.workers} workers "
+          f"({len(r.failures)} left the robot's reach)")
+    return 0
+
+
 def _reproduce(args) -> int:
     from .reproduce import reproduce
 
@@ -131,7 +161,8 @@ def main(argv=None) -> int:
         parser.print_help()
         return 0
     try:
-        return _reproduce(args) if args.command == "reproduce" else _simulate(args)
+        return {"reproduce": _reproduce, "simulate": _simulate, "sweep": _sweep}[
+            args.command](args)
     except SingularNetworkError as e:
         print(f"error: singular model: {e}", file=sys.stderr)
     except ValueError as e:

@@ -75,3 +75,17 @@ def test_trends_a_reviewer_would_check():
 def test_sweep_rejects_bad_grids(kw, msg):
     with pytest.raises(ValueError, match=msg):
         sweep(**{"t_in": [0.2], "speed": [1.0], "progress": False, **kw})
+
+
+def test_cli_sweep_writes_a_grid_and_rejects_bad_input(tmp_path, capsys):
+    from p3rlib.__main__ import main
+
+    out = tmp_path / "grid.npz"
+    assert main(["sweep", "--n", "2", "--workers", "1", "--quiet", "--out", str(out)]) == 0
+    r = SweepResult.load(out)
+    assert r.peaks.shape == (2, 2, 4)
+    for bad in (["--n", "1"], ["--out", str(tmp_path / "grid.txt")]):
+        assert main(["sweep", "--quiet", *bad]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("error: ") and err.count("\n") == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["grid.npz"]
