@@ -14,7 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Trajectory", "Scenario", "load_scenario", "PAPER_DEFAULTS"]
+__all__ = ["Trajectory", "Scenario", "load_scenario", "PAPER_DEFAULTS", "TRIGGERS"]
+
+#: Values of :attr:`Scenario.trigger`: the paper's trigger at the limit, or anticipating.
+TRIGGERS: tuple[str, ...] = ("limit", "anticipate")
 
 
 @dataclass(frozen=True)
@@ -97,6 +100,13 @@ class Scenario:
         End rate and acceleration of the output quartic: ``"exit"`` takes model 1's
         values at the instant of exit detection (the paper's reading); ``"matched"``
         solves for the values model 1 has at the end of the transition.
+    trigger : str
+        When the smooth method starts the input transition: ``"limit"`` (the
+        paper, Sec. 5) when the clearance reaches ``clearance_limit`` while still
+        approaching; ``"anticipate"`` one step before the quintic started from the
+        current clearance, rate and acceleration would dip below the limit
+        (:func:`p3rlib.switching.undershoot_margin`), or at the limit, whichever is
+        first. The abrupt method always switches at the limit.
 
     Examples
     --------
@@ -119,6 +129,7 @@ class Scenario:
     trajectory: Trajectory = field(default_factory=Trajectory)
     differentiation: str = "central"
     output_end: str = "matched"
+    trigger: str = "limit"
 
     def __post_init__(self):
         _positive(self.duration, "duration")
@@ -139,6 +150,8 @@ class Scenario:
                              f"got {self.differentiation!r}")
         if self.output_end not in ("exit", "matched"):
             raise ValueError(f"output_end must be 'exit' or 'matched', got {self.output_end!r}")
+        if self.trigger not in TRIGGERS:
+            raise ValueError(f"trigger must be 'limit' or 'anticipate', got {self.trigger!r}")
         object.__setattr__(self, "links", _tuple(self.links, 3, "links"))
         if min(self.links) <= 0:
             raise ValueError(f"links must be positive lengths in m, got {list(self.links)}")
@@ -199,7 +212,7 @@ _TRAJ_KEYS = {"center", "semi_axes", "rate", "phi0", "phi_amp"}
 _TYPES = {"duration": float, "dt": float, "links": list, "obstacle_center": list,
           "obstacle_radius": float, "clearance_limit": float, "t_in": float, "t_out": float,
           "q_A0": float, "v_A": float, "elbow": str, "trajectory": dict,
-          "differentiation": str, "output_end": str}
+          "differentiation": str, "output_end": str, "trigger": str}
 
 
 def _trajectory_fields(d: dict) -> dict:
@@ -248,7 +261,7 @@ def load_scenario(source=None) -> Scenario:
     ...
     ValueError: unknown scenario key(s) ['dtt']; allowed: ['clearance_limit', 'differentiation', \
 'dt', 'duration', 'elbow', 'links', 'obstacle_center', 'obstacle_radius', 'output_end', 'q_A0', \
-'t_in', 't_out', 'trajectory', 'v_A']
+'t_in', 't_out', 'trajectory', 'trigger', 'v_A']
     """
     if source is None:
         return Scenario()

@@ -371,6 +371,7 @@ def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast") ->
     robot, t, dt, n = run.robot, run.t, sc.dt, sc.n_steps
     smooth = method == "smooth"
     qlim = sc.clearance_limit
+    anticipate = smooth and sc.trigger == "anticipate"
 
     q_all = np.empty((n, 10))
     qd_all = np.empty((n, 10))
@@ -399,7 +400,10 @@ def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast") ->
 
         # -- condition logic (Sec. 4.3 and 5) --------------------------------------
         if state == sw.MONITORING:
-            if q[_PR] <= qlim and qd_m1[_PR] < 0:
+            v0 = qd_m1[_PR]
+            if v0 < 0 and (q[_PR] <= qlim or (anticipate and _dips_next(
+                    q[_PR] - qlim, v0, (v0 - qd_all[k - 1, _PR]) / dt if k else 0.0, dt,
+                    sc.t_in))):
                 if smooth:
                     a0 = (qd_m1[_PR] - qd_all[k - 1, _PR]) / dt if k else 0.0
                     poly = sw.quintic(tk, sc.t_in, (q[_PR], qd_m1[_PR], a0), (qlim, 0.0, 0.0))
@@ -465,6 +469,16 @@ def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast") ->
     names = np.array(sw.CONDITIONS)
     return Result(sc, method, t, q_all, qd_all, qdd, names[cond], mon, closure,
                   np.abs(dev).max(axis=1), tuple(transitions))
+
+
+def _dips_next(gap, rate, acc, dt, t_in):
+    """Would the input quintic started one step from now dip below the limit?
+
+    The clearance one step ahead is predicted by its Taylor terms; the test is the
+    closed-form :func:`p3rlib.switching.undershoot_margin` (no root finding).
+    """
+    return sw.undershoot_margin(gap + dt * (rate + 0.5 * dt * acc), rate + dt * acc, acc,
+                                t_in) < 0.0
 
 
 def _tool_pose(robot: P3R, q: np.ndarray) -> np.ndarray:

@@ -31,6 +31,7 @@ __all__ = [
     "quartic",
     "input_transition",
     "output_transition",
+    "undershoot_margin",
 ]
 
 MONITORING = "monitoring"
@@ -145,6 +146,19 @@ class Transition:
             if i >= 2:
                 qdd = qdd * tau + i * (i - 1) * c[i]
         return q, qd, qdd
+
+    def minimum(self) -> tuple[float, float]:
+        """Lowest point ``(t, q)`` of the polynomial on its interval (s, m), ends included."""
+        c = np.asarray(self.coefficients)
+        dc = c[1:] * np.arange(1, len(c))
+        taus = [0.0, self.duration]
+        if np.any(dc != 0):
+            r = np.roots(dc[::-1])
+            taus += [float(x.real) for x in r
+                     if abs(x.imag) < 1e-9 and 0.0 < x.real < self.duration]
+        qs = [self.at(self.t0 + x)[0] for x in taus]
+        i = int(np.argmin(qs))
+        return self.t0 + taus[i], qs[i]
 
     def evaluate(self, t):
         """``(q, qd, qdd)`` arrays at times ``t`` (s), clamped to the interval."""
@@ -270,3 +284,52 @@ def output_transition(t, t0: float, duration: float, start, end):
     (array([0., 1.]), array([0., 0.]))
     """
     return quartic(t0, duration, start, end).evaluate(t)
+
+
+def undershoot_margin(gap: float, rate: float, acceleration: float, duration: float) -> float:
+    """How far the input quintic started now stays from dipping below the limit.
+
+    The quintic from ``(q_lim + gap, rate, acceleration)`` to ``(q_lim, 0, 0)`` over
+    ``duration`` factors as ``q(s) - q_lim = (1 - s)^3 G(s)`` with ``s = tau / T``
+    and the quadratic
+
+    ``G(s) = gap + (3 gap + rate T) s + (6 gap + 3 rate T + acceleration T^2 / 2) s^2``.
+
+    Because ``(1 - s)^3 >= 0`` on the interval, the quintic never goes below
+    ``q_lim`` exactly when ``G >= 0`` on ``[0, 1]``. This returns ``min G`` over
+    ``[0, 1]`` (closed form, no root finding): ``>= 0`` means no intrusion, ``< 0``
+    means the clearance would dip inside the limit.
+
+    Parameters
+    ----------
+    gap : float
+        Clearance above the limit at the start, ``q - q_lim`` in m.
+    rate : float
+        Clearance rate at the start in m/s (negative when approaching).
+    acceleration : float
+        Clearance acceleration at the start in m/s^2.
+    duration : float
+        ``t_in`` in s, > 0.
+
+    Returns
+    -------
+    float
+        ``min_{s in [0, 1]} G(s)`` in m.
+
+    Examples
+    --------
+    >>> undershoot_margin(0.1, -0.1, 0.0, 0.333) > 0     # far away and slow: no dip
+    True
+    >>> undershoot_margin(0.0, -0.9, 4.2, 0.333) < 0     # at the limit, approaching
+    True
+    """
+    T = duration
+    c0 = gap
+    c1 = 3.0 * gap + rate * T
+    c2 = 6.0 * gap + 3.0 * rate * T + 0.5 * acceleration * T * T
+    m = min(c0, c0 + c1 + c2)
+    if c2 > 0.0:
+        s = -c1 / (2.0 * c2)
+        if 0.0 < s < 1.0:
+            m = min(m, c0 - c1 * c1 / (4.0 * c2))
+    return m

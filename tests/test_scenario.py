@@ -178,3 +178,23 @@ def test_direct_construction_validates_too():
     with pytest.raises(ValueError, match="must not exceed duration"):
         Scenario(dt=0.5, duration=0.1)
     assert Scenario(obstacle_radius=0.0).obstacle_radius == 0.0
+
+
+def test_trigger_key_default_round_trip_and_validation():
+    assert Scenario().trigger == "limit"  # the paper's trigger stays the default
+    sc = load_scenario({"trigger": "anticipate"})
+    assert sc.trigger == "anticipate"
+    d = sc.to_dict()
+    assert d["trigger"] == "anticipate" and json.loads(json.dumps(d)) == d
+    assert load_scenario(d) == sc and load_scenario(d).to_dict() == d
+    assert _custom().with_(trigger="anticipate").to_dict()["trigger"] == "anticipate"
+    assert PAPER_DEFAULTS["trigger"] == "limit"
+    with pytest.raises(ValueError, match=r"^trigger must be 'limit' or 'anticipate', "
+                                         r"got 'early'$"):
+        load_scenario({"trigger": "early"})
+    with pytest.raises(ValueError, match=r"^trigger must be a string, got 1$"):
+        load_scenario({"trigger": 1})
+    with pytest.raises(ValueError, match=r"trigger must be 'limit' or 'anticipate'"):
+        Scenario(trigger="Limit")
+    with pytest.raises(ValueError, match=r"allowed: \[.*'trigger', 'v_A'\]"):
+        load_scenario({"trigerr": "limit"})

@@ -19,6 +19,7 @@ from numpy.testing import assert_allclose
 from p3rlib.p3r import JOINTS, P3R, closed_form_configuration
 from p3rlib.scenario import Scenario
 from p3rlib.simulate import Result, initial_configuration, robot_of, simulate
+from p3rlib.switching import quintic as sw_quintic
 
 PAPER = json.loads((Path(__file__).resolve().parent.parent / "data"
                     / "paper_reported.json").read_text(encoding="utf-8"))
@@ -372,3 +373,71 @@ def test_result_shapes(runs):
     assert r.t.shape == (n,) and r.q.shape == r.qd.shape == r.qdd.shape == (n, 10)
     assert_allclose(r.t, np.arange(n) * r.scenario.dt, atol=1e-15)
     assert r.method == "smooth" and r.condition.shape == (n,)
+
+
+# ------------------------------------------------------------------ anticipating trigger
+@pytest.fixture(scope="module")
+def anticipated():
+    sc = Scenario(trigger="anticipate")
+    return {"smooth": simulate(sc, "smooth"), "abrupt": simulate(sc, "abrupt"),
+            "smooth_half": simulate(sc.with_(dt=sc.dt / 2), "smooth")}
+
+
+def test_the_papers_trigger_dips_about_52_mm_inside_the_limit(runs):
+    r = runs["smooth"]
+    lim = r.scenario.clearance_limit
+    intrusion = lim - r.column("pr").min()
+    assert 0.045 < intrusion < 0.06
+    # it is the quintic's own minimum, inside the input transition
+    t_min, q_min = r.transitions[0][2].minimum()
+    assert lim - q_min == pytest.approx(intrusion, abs=1e-6)
+    assert r.condition[int(round(t_min / r.scenario.dt))] == "input_transition"
+
+
+@pytest.mark.parametrize("name", ["smooth", "smooth_half"])
+def test_anticipating_trigger_removes_the_intrusion(anticipated, name):
+    r = anticipated[name]
+    sc = r.scenario
+    lim = sc.clearance_limit
+    assert r.column("pr").min() >= lim - 1e-9
+    poly = r.transitions[0][2]
+    assert poly.minimum()[1] >= lim - 1e-12
+    # the tool task and both circuits are untouched
+    assert r.tool_error.max() <= 1e-9 and r.closure.max() <= 1e-9
+    _, tool, phi = trig(sc, r.q)
+    assert np.abs(tool - desired(sc, r.t)[:2].T).max() <= 1e-9
+    # same cycle of conditions, started earlier, same exit
+    assert [c for _, c in r.events()] == ["monitoring", "input_transition", "avoid_collision",
+                                          "output_transition", "monitoring"]
+    ev = dict((c, t) for t, c in r.events()[1:4])
+    assert ev["input_transition"] < EV["input_transition"] - 0.1
+    assert abs(ev["output_transition"] - EV["output_transition"]) <= sc.dt
+
+
+def test_anticipating_trigger_fires_on_the_last_step_without_a_dip(runs, anticipated):
+    from p3rlib.switching import undershoot_margin
+    r, paper = anticipated["smooth"], runs["smooth"]
+    sc, dt = r.scenario, r.scenario.dt
+    k = np.flatnonzero(r.condition != "monitoring")[0]
+    assert_allclose(r.q[:k + 1], paper.q[:k + 1], atol=0)  # the same monitoring until then
+
+    def margin(i):  # the quintic that would start at sample i of the monitoring run
+        pr, v = paper.column("pr"), paper.column("pr", "qd")
+        return undershoot_margin(pr[i] - sc.clearance_limit, v[i], (v[i] - v[i - 1]) / dt,
+                                 sc.t_in)
+
+    assert margin(k) >= 0 and margin(k - 1) >= 0
+    assert margin(k + 1) < 0  # one step later the quintic would already dip
+    assert r.column("pr")[k] > sc.clearance_limit + 0.1  # well before the limit
+    # and that later quintic really does go inside the limit
+    v = paper.column("pr", "qd")
+    late = sw_quintic(paper.t[k + 1], sc.t_in, (paper.column("pr")[k + 1], v[k + 1],
+                                                (v[k + 1] - v[k]) / dt),
+                      (sc.clearance_limit, 0.0, 0.0))
+    assert late.minimum()[1] < sc.clearance_limit - 1e-9
+
+
+def test_anticipate_leaves_the_abrupt_method_and_the_default_alone(runs, anticipated):
+    assert_allclose(anticipated["abrupt"].q, runs["abrupt"].q, atol=0)
+    assert Scenario().trigger == "limit"
+    assert runs["smooth"].transitions[0][0] == pytest.approx(EV["input_transition"])

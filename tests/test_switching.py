@@ -199,3 +199,52 @@ def test_quartic_end_must_have_two_values():
 def test_conditions_order_of_sec5():
     assert sw.CONDITIONS == ("monitoring", "input_transition", "avoid_collision",
                              "output_transition")
+
+
+# ------------------------------------------------------------------ undershoot margin
+def _dense_min(poly, n=20001):
+    q, _, _ = poly.evaluate(np.linspace(poly.t0, poly.t_end, n))
+    return float(q.min())
+
+
+def test_undershoot_margin_sign_says_whether_the_quintic_dips_below_the_limit():
+    rng = np.random.default_rng(RNG_SEED)
+    lim, checked = 0.8, 0
+    for _ in range(400):
+        gap = rng.uniform(0.0, 0.3)
+        v, a, T = rng.uniform(-2.0, 0.5), rng.uniform(-10.0, 10.0), rng.uniform(0.05, 0.5)
+        m = sw.undershoot_margin(gap, v, a, T)
+        low = _dense_min(sw.quintic(0.3, T, (lim + gap, v, a), (lim, 0.0, 0.0)))
+        if abs(m) < 1e-4:  # too close to the threshold for a sampled minimum
+            continue
+        checked += 1
+        assert (low < lim - 1e-12) == (m < 0), (gap, v, a, T, m, low)
+    assert checked > 300
+
+
+def test_undershoot_margin_is_the_minimum_of_the_quadratic_factor():
+    # q(s) - q_lim = (1 - s)^3 G(s): check the factor and its minimum on a grid
+    gap, v, a, T = 0.05, -0.9, 4.0, 0.333
+    p = sw.quintic(0.0, T, (0.8 + gap, v, a), (0.8, 0.0, 0.0))
+    s = np.linspace(0.0, 0.99, 991)
+    G = (p.evaluate(s * T)[0] - 0.8) / (1 - s) ** 3
+    want = gap + (3 * gap + v * T) * s + (6 * gap + 3 * v * T + a * T * T / 2) * s ** 2
+    assert_allclose(G, want, atol=1e-9)
+    s_all = np.linspace(0.0, 1.0, 100001)
+    G_all = gap + (3 * gap + v * T) * s_all + (6 * gap + 3 * v * T + a * T * T / 2) * s_all ** 2
+    assert sw.undershoot_margin(gap, v, a, T) == pytest.approx(G_all.min(), abs=1e-9)
+    # at the limit and approaching, it is negative: the paper's trigger dips
+    assert sw.undershoot_margin(0.0, -0.9, 4.2, 0.333) < 0
+
+
+def test_transition_minimum_is_the_lowest_sample():
+    rng = np.random.default_rng(RNG_SEED + 1)
+    for _ in range(50):
+        start = (rng.uniform(0.7, 0.9), rng.uniform(-2, 2), rng.uniform(-10, 10))
+        T = rng.uniform(0.05, 0.5)
+        for p in (sw.quintic(0.2, T, start, (0.8, 0.0, 0.0)),
+                  sw.quartic(0.2, T, start, (rng.uniform(-1, 1), rng.uniform(-5, 5)))):
+            t_min, q_min = p.minimum()
+            assert p.t0 <= t_min <= p.t_end
+            assert q_min == pytest.approx(_dense_min(p), abs=1e-8)
+            assert q_min <= _dense_min(p) + 1e-12
