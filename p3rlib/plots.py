@@ -28,6 +28,7 @@ __all__ = [
     "draw_robot",
     "robot_figure",
     "graph_figure",
+    "sweep_figure",
 ]
 
 #: Background colour of each condition, shared by every figure.
@@ -371,4 +372,55 @@ def graph_figure(graph, positions=None, title: str = "") -> Figure:
                   "(dashed: prismatic)", fontsize=8)
     if title:
         ax.set_title(title, fontsize=10)
+    return fig
+
+
+def sweep_figure(result, joint: int = 0) -> Figure:
+    """Heat maps of a :class:`~p3rlib.sweep.SweepResult`: peak acceleration and clearance.
+
+    Left: peak |qdd| of robot joint ``joint`` (0 = A, m/s^2; 1-3 = B, C, D, rad/s^2)
+    on a log colour scale. Right: the minimum clearance, with the clearance limit
+    drawn as a contour. The x axis is the measured approach rate of the clearance
+    at detection; grey cells are runs that left the robot's reach.
+
+    Examples
+    --------
+    >>> from p3rlib.sweep import sweep
+    >>> fig = sweep_figure(sweep(t_in=[0.2, 0.3], speed=[0.8, 1.0], workers=1,
+    ...                          progress=False))
+    >>> fig.axes[0].get_ylabel()
+    'input transition t_in (s)'
+    """
+    from matplotlib.colors import LogNorm
+
+    if not 0 <= joint < 4:
+        raise ValueError(f"joint must be 0 (A), 1 (B), 2 (C) or 3 (D), got {joint}")
+    name = "ABCD"[joint]
+    unit = "m/s$^2$" if joint == 0 else "rad/s$^2$"
+    x = np.nanmean(result.approach, axis=0)
+    if np.isnan(x).any():  # a column with no detection: fall back to the speed factor
+        x = result.speed * np.nanmean(result.approach / result.speed)
+    fig = Figure(figsize=(11, 4.4), layout="constrained")
+    ax, bx = fig.subplots(1, 2, sharey=True)
+    peaks = result.peaks[:, :, joint]
+    for a in (ax, bx):
+        a.set_facecolor("#bdc3c7")
+    finite = peaks[np.isfinite(peaks)]
+    norm = LogNorm(vmin=finite.min(), vmax=finite.max()) if finite.size else None
+    m = ax.pcolormesh(x, result.t_in, np.ma.masked_invalid(peaks), norm=norm,
+                      cmap="magma", shading="nearest")
+    fig.colorbar(m, ax=ax, label=f"peak $|\\ddot q_{name}|$ ({unit})")
+    low = result.min_clearance
+    m2 = bx.pcolormesh(x, result.t_in, np.ma.masked_invalid(low), cmap="viridis",
+                       shading="nearest")
+    fig.colorbar(m2, ax=bx, label="minimum clearance (m)")
+    if np.isfinite(low).sum() > 3:
+        cs = bx.contour(x, result.t_in, np.ma.masked_invalid(low), levels=[0.8], colors="w",
+                        linewidths=1.2)
+        bx.clabel(cs, fmt="limit %.1f m", fontsize=7)
+    for a in (ax, bx):
+        a.set_xlabel("approach rate of the clearance at detection (m/s)")
+    ax.set_ylabel("input transition t_in (s)")
+    ax.set_title(f"smooth switching: peak acceleration of joint {name}", fontsize=10)
+    bx.set_title("smooth switching: deepest clearance (grey: left the reach)", fontsize=10)
     return fig
