@@ -1,0 +1,134 @@
+"""Small figures and tables used by notebooks 06 to 09 (not widgets, not paper figures).
+
+Every function is pure: it takes measured rows or results and returns a
+:class:`matplotlib.figure.Figure` or a string.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from .plots import METHOD_STYLE, shade_conditions
+from .simulate import Result
+
+__all__ = ["markdown_table", "dt_study_figure", "output_end_figure", "convergence_figure"]
+
+
+def _cell(x, fmt: str) -> str:
+    if isinstance(x, str):
+        return x
+    if isinstance(x, float) and not math.isfinite(x):
+        return "n/a"
+    return format(x, fmt)
+
+
+def markdown_table(rows: Sequence[dict], columns: Sequence[tuple[str, str, str]]) -> str:
+    """A Markdown table of ``rows``; ``columns`` are ``(key, header, format)`` triples.
+
+    Examples
+    --------
+    >>> print(markdown_table([{"a": 1.23456, "b": "x"}], [("a", "A (m)", ".2f"), ("b", "B", "")]))
+    | A (m) | B |
+    |---|---|
+    | 1.23 | x |
+    """
+    out = ["| " + " | ".join(h for _, h, _ in columns) + " |",
+           "|" + "---|" * len(columns)]
+    for r in rows:
+        cells = [_cell(r[k], f).replace("|", "\\|") for k, _, f in columns]
+        out.append("| " + " | ".join(cells) + " |")
+    return "\n".join(out)
+
+
+def dt_study_figure(rows: Sequence[dict]) -> Figure:
+    """Peak |qdd_pr| of both methods against the time step (rows of ``analysis.dt_study``).
+
+    Log-log axes: the abrupt peak follows a line of slope -1 (it is a jump divided
+    by the step), the smooth peak is flat (a true acceleration).
+    """
+    dt = np.array([r["dt"] for r in rows])
+    ab = np.array([r["abrupt_peak_pr"] for r in rows])
+    sm = np.array([r["smooth_peak_pr"] for r in rows])
+    fig = Figure(figsize=(6.5, 4), layout="constrained")
+    ax = fig.subplots()
+    ax.loglog(dt * 1e3, ab, "o", **{k: v for k, v in METHOD_STYLE["abrupt"].items()})
+    ax.loglog(dt * 1e3, sm, "s", **{k: v for k, v in METHOD_STYLE["smooth"].items()})
+    c = float(np.median(ab * dt))
+    g = np.geomspace(dt.min(), dt.max(), 20)
+    ax.loglog(g * 1e3, c / g, color="#7f8c8d", lw=0.8, ls=":",
+              label=f"{c:.3f} m/s / dt (slope -1)")
+    ax.set_xticks(dt * 1e3, labels=[f"{x:g}" for x in dt * 1e3])
+    ax.minorticks_off()
+    ax.set_xlabel("time step dt (ms)")
+    ax.set_ylabel("peak $|\\ddot q_{pr}|$ (m/s$^2$)")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    return fig
+
+
+def output_end_figure(runs: dict[str, Result], joint: str = "A",
+                      window: tuple[float, float] = (0.72, 0.84)) -> Figure:
+    """Velocity of one joint around the output transition for several smooth runs.
+
+    Parameters
+    ----------
+    runs : dict
+        Label -> smooth Result (e.g. ``{"exit": ..., "matched": ...}``).
+    joint : str
+    window : (float, float)
+        Time window in s.
+    """
+    from .plots import _label
+
+    fig = Figure(figsize=(8, 3.6), layout="constrained")
+    ax = fig.subplots()
+    first = next(iter(runs.values()))
+    shade_conditions(ax, first, legend=True)
+    colors = ["#c0392b", "#1f4e79", "#27ae60", "#8e44ad"]
+    styles = ["--", "-", "-.", ":"]
+    for (label, r), col, ls in zip(runs.items(), colors, styles, strict=False):
+        m = (r.t >= window[0]) & (r.t <= window[1])
+        ax.plot(r.t[m], r.column(joint, "qd")[m], color=col, ls=ls, lw=1.6, marker=".", ms=3,
+                label=f"output_end = '{label}'")
+    ax.set_xlim(*window)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel(_label(joint, "qd"))
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower left")
+    return fig
+
+
+def convergence_figure(dts: Sequence[float], values: dict[str, Sequence[float]],
+                       reference: dict[str, float] | None = None, unit: str = "ms") -> Figure:
+    """Differences of measured instants from their finest-step value against dt (log-log).
+
+    Parameters
+    ----------
+    dts : sequence of float
+        Time steps in s.
+    values : dict
+        Name -> the instant (s) measured at each dt.
+    reference : dict, optional
+        Name -> reference instant (default: the value at the smallest dt, which is
+        then left out of the plot).
+    """
+    dts = np.asarray(dts, dtype=float)
+    fig = Figure(figsize=(6.5, 4), layout="constrained")
+    ax = fig.subplots()
+    scale = 1e3 if unit == "ms" else 1.0
+    for name, v in values.items():
+        v = np.asarray(v, dtype=float)
+        ref = reference[name] if reference else v[np.argmin(dts)]
+        keep = dts > dts.min() if not reference else np.ones(dts.size, bool)
+        err = np.abs(v - ref) * scale
+        ax.loglog(dts[keep] * 1e3, np.maximum(err[keep], 1e-9), "o-", label=name)
+    ax.set_xticks(dts * 1e3, labels=[f"{x:g}" for x in dts * 1e3])
+    ax.set_xlabel("time step dt (ms)")
+    ax.set_ylabel(f"|instant - finest| ({unit})")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    return fig

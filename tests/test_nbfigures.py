@@ -1,0 +1,44 @@
+"""Unit tests for p3rlib.nbfigures: the small tables and figures of notebooks 06 to 09."""
+
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+from numpy.testing import assert_allclose
+
+from p3rlib.nbfigures import convergence_figure, dt_study_figure, markdown_table, output_end_figure
+from p3rlib.scenario import Scenario
+from p3rlib.simulate import simulate
+
+
+def test_markdown_table_formats_escapes_and_handles_nan():
+    md = markdown_table([{"a": 1.0, "b": "x|y"}, {"a": float("nan"), "b": "z"}],
+                        [("a", "A", ".3f"), ("b", "B", "")])
+    lines = md.splitlines()
+    assert lines[0] == "| A | B |" and lines[1] == "|---|---|"
+    assert lines[2] == "| 1.000 | x\\|y |" and lines[3] == "| n/a | z |"
+
+
+def test_dt_study_figure_plots_the_rows_and_the_1_over_dt_line():
+    rows = [{"dt": d, "abrupt_peak_pr": 0.45 / d, "smooth_peak_pr": 9.7} for d in (0.002, 0.001)]
+    fig = dt_study_figure(rows)
+    ax = fig.axes[0]
+    assert ax.get_xscale() == "log" and ax.get_yscale() == "log"
+    assert_allclose(ax.get_lines()[0].get_ydata(), [225.0, 450.0])
+    assert "0.450 m/s / dt" in [t.get_text() for t in ax.get_legend().get_texts()][2]
+
+
+def test_output_end_figure_windows_each_run():
+    r = simulate(Scenario(), "smooth")
+    fig = output_end_figure({"matched": r}, "A", (0.7, 0.8))
+    x = fig.axes[0].get_lines()[0].get_xdata()
+    assert x.min() >= 0.7 and x.max() <= 0.8 and isinstance(fig, Figure)
+    assert fig.axes[0].get_ylabel() == "$\\dot q_{A}$ (m/s)"
+
+
+def test_convergence_figure_leaves_out_the_reference_point():
+    fig = convergence_figure([0.002, 0.001, 0.0005], {"exit": [0.7551, 0.75505, 0.755]})
+    y = fig.axes[0].get_lines()[0].get_ydata()
+    assert_allclose(y, [0.1, 0.05], rtol=1e-6)
+    with pytest.raises(KeyError):
+        convergence_figure([0.001], {"a": [1.0]}, reference={"b": 1.0})
+    assert np.isfinite(y).all()
