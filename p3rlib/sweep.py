@@ -167,6 +167,12 @@ def sweep(scenario=None, t_in=None, speed=None, workers: int | None = None,
     Returns
     -------
     SweepResult
+
+    Examples
+    --------
+    >>> r = sweep(t_in=[0.1, 0.3], speed=[1.0, 1.5], workers=1, progress=False)
+    >>> bool(r.peaks[0, 0, 0] > r.peaks[1, 0, 0])   # a longer transition, a gentler carriage
+    True
     """
     base = load_scenario(scenario)
     t_in = np.linspace(0.05, 0.6, 50) if t_in is None else np.asarray(t_in, dtype=float)
