@@ -306,7 +306,7 @@ class _Stepper:
         t = self.t
         while t[k] < poly.t_end - 1e-9 and k < len(t) - 1:
             qd, lu = self.model2(q, k, poly.at(t[k])[1])
-            q, _ = self.advance(q, qd, k, lu, clearance=poly.at(t[k + 1])[0])
+            q, _ = self.advance(q, qd, k, lu, clearance=_target(poly, t[k + 1]))
             k += 1
         return q, k
 
@@ -326,7 +326,10 @@ class _Stepper:
             r0, lu = self.model1(qe, ke)
             q1, _ = self.advance(qe, r0, ke, lu, carriage=qe[_A] + sc.v_A * self.dt)
             r1, _ = self.model1(q1, ke + 1)
-            new = (r0[_PR], (r1[_PR] - r0[_PR]) / self.dt)
+            a_end = (r1[_PR] - r0[_PR]) / self.dt
+            # the end sample may lie up to one step past t_end (t_out off the grid):
+            # take the rate back to t_end
+            new = (r0[_PR] - a_end * (self.t[ke] - poly.t_end), a_end)
             if abs(new[0] - v1) < tol and abs(new[1] - a1) * self.dt < tol:
                 return sw.quartic(self.t[k], sc.t_out, start, new)
             v1, a1 = new
@@ -457,7 +460,7 @@ def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast") ->
         elif state == sw.AVOID_COLLISION:
             q, err = run.advance(q, qd, k, lu, clearance=hold, qdd=qdd)
         else:
-            q, err = run.advance(q, qd, k, lu, clearance=poly.at(t[k + 1])[0], qdd=qdd)
+            q, err = run.advance(q, qd, k, lu, clearance=_target(poly, t[k + 1]), qdd=qdd)
 
     if sc.differentiation == "central":
         qdd = np.gradient(qd_all, dt, axis=0)
@@ -469,6 +472,24 @@ def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast") ->
     names = np.array(sw.CONDITIONS)
     return Result(sc, method, t, q_all, qd_all, qdd, names[cond], mon, closure,
                   np.abs(dev).max(axis=1), tuple(transitions))
+
+
+def _target(poly: sw.Transition, t: float) -> float:
+    """Clearance the transition imposes at ``t`` (m).
+
+    The input quintic is clamped after its end (it ends at rest on the limit, which
+    avoid-collision then holds). The output quartic is continued past its end: when
+    ``t_out`` is not a multiple of ``dt`` the last step overshoots ``t_end``, and
+    clamping there would freeze the clearance for a fraction of a step (a spurious
+    kink); the continued quartic agrees with model 1 to third order.
+    """
+    if poly.kind == "quintic" or t <= poly.t_end:
+        return poly.at(t)[0]
+    tau = t - poly.t0
+    q = 0.0
+    for c in reversed(poly.coefficients):
+        q = q * tau + c
+    return q
 
 
 def _dips_next(gap, rate, acc, dt, t_in):

@@ -441,3 +441,21 @@ def test_anticipate_leaves_the_abrupt_method_and_the_default_alone(runs, anticip
     assert_allclose(anticipated["abrupt"].q, runs["abrupt"].q, atol=0)
     assert Scenario().trigger == "limit"
     assert runs["smooth"].transitions[0][0] == pytest.approx(EV["input_transition"])
+
+
+def test_output_transition_off_the_grid_ends_without_a_spurious_kink():
+    # t_out = 33.5 ms is not a multiple of dt = 1 ms: the last step overshoots the
+    # quartic's end. The matched end rate is taken back to t_end (else the jerk
+    # there rises about 50 %) and the clearance follows the continued quartic over
+    # that last step (else it freezes and lags the rates by ~2e-5 m)
+    def end_checks(t_out):
+        r = simulate(Scenario(t_out=t_out, duration=0.85), "smooth")
+        k = np.flatnonzero(r.condition == "output_transition")
+        jerk = np.gradient(r.qdd, r.scenario.dt, axis=0)
+        trapezoid = (r.qd[1:, J["pr"]] + r.qd[:-1, J["pr"]]) / 2 * r.scenario.dt
+        lag = np.abs(np.diff(r.q[:, J["pr"]]) - trapezoid).max()
+        return np.abs(jerk[k[0]:k[-1] + 6][:, [J["A"], J["pr"]]]).max(axis=0), lag
+
+    (on, lag_on), (off, lag_off) = end_checks(0.033), end_checks(0.0335)
+    assert np.all(off <= 1.2 * on), (on, off)
+    assert lag_off <= 1e-3 * 0.001 and lag_on <= 1e-3 * 0.001
