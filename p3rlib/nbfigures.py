@@ -127,6 +127,7 @@ def convergence_figure(dts: Sequence[float], values: dict[str, Sequence[float]],
         err = np.abs(v - ref) * scale
         ax.loglog(dts[keep] * 1e3, np.maximum(err[keep], 1e-9), "o-", label=name)
     ax.set_xticks(dts * 1e3, labels=[f"{x:g}" for x in dts * 1e3])
+    ax.minorticks_off()
     ax.set_xlabel("time step dt (ms)")
     ax.set_ylabel(f"|instant - finest| ({unit})")
     ax.grid(alpha=0.3, which="both")
