@@ -21,12 +21,13 @@ Two choices are made explicit (both are switchable and measured in the tests):
   original paper. With a single degree of redundancy the point form also asks the
   elbow to stop sliding sideways, which the null space cannot do at the same
   time, and the elbow gets inside the limit.
-* ``[.]^+`` of the homogeneous term is the Moore-Penrose pseudoinverse, as in
-  the original (``damping=0``), or a damped least-squares inverse
-  ``A^T (A A^T + damping^2 I)^-1``. The self-motion of the P3R can lose its grip
-  on the elbow (``J_o (I - J^+ J)`` nearly rank 0); in the point form this
-  happens while the avoidance is active and the undamped inverse then gives
-  joint rates of hundreds of rad/s.
+* ``[.]^+`` of the homogeneous term is a damped least-squares inverse
+  ``A^T (A A^T + damping^2 I)^-1`` (default ``damping=0.1``), or the
+  Moore-Penrose pseudoinverse of the original with ``damping=0``. The self-motion
+  of the P3R nearly loses its grip on the clearance at t = 0.11 s
+  (``J_o (I - J^+ J)`` close to 0): undamped, the run survives only if the
+  activation is still tiny there; with ``activation=1.1`` it gives carriage rates
+  above 1000 m/s and loses the tool by half a metre.
 
 :func:`maciejewski_klein_run` integrates it with the time step and start pose of
 :func:`p3rlib.simulate.simulate` (explicit Euler with a closed-loop tool
@@ -202,7 +203,7 @@ def _dls(A: np.ndarray, r: np.ndarray, damping: float) -> np.ndarray:
 
 
 def maciejewski_klein_run(scenario=None, gain: float = 0.5, activation: float = 1.0,
-                          full: float | None = None, damping: float = 0.0,
+                          full: float | None = None, damping: float = 0.1,
                           clik_gain: float = 20.0, avoidance: str = "distance"
                           ) -> BaselineResult:
     """Integrate the Maciejewski-Klein scheme along the paper's trajectory.
@@ -224,8 +225,8 @@ def maciejewski_klein_run(scenario=None, gain: float = 0.5, activation: float = 
         Clearance at which ``alpha_h`` reaches 1, m (default: the scenario's
         clearance limit, 0.8 m).
     damping : float
-        Damping of the homogeneous term's inverse, in the units of
-        ``J_o (I - J^+ J)`` (0, the default: the undamped pseudoinverse).
+        Damping of the homogeneous term's inverse, in the (mixed) units of
+        ``J_o (I - J^+ J)``; 0 gives the undamped pseudoinverse of the original.
     clik_gain : float
         ``K``, 1/s.
     avoidance : {"distance", "point"}

@@ -71,7 +71,7 @@ def test_mk_run_is_set_up_like_the_davies_runs(runs):
 
 def test_claim_mk_keeps_the_clearance_and_tracks_the_tool(runs):
     mk = runs["maciejewski_klein"]
-    assert mk.clearance.min() > 0.85              # limit 0.8 m
+    assert mk.clearance.min() > 0.82              # limit 0.8 m
     assert mk.position_error.max() < 2e-4         # m
     assert mk.angle_error.max() < 1e-4            # rad
     # the avoidance term is off while the elbow is beyond the activation distance
@@ -87,11 +87,20 @@ def test_without_the_avoidance_term_the_elbow_would_cross_the_limit():
     assert min(clear) < 0.75
 
 
+def test_undamped_mk_is_fragile():
+    ok = maciejewski_klein_run(damping=0.0)
+    assert ok.clearance.min() > 0.85 and np.abs(ok.qd).max() < 10
+    bad = maciejewski_klein_run(damping=0.0, activation=1.1)
+    assert np.abs(bad.qd[:, 0]).max() > 1000 and bad.position_error.max() > 0.3
+    damped = maciejewski_klein_run(activation=1.1)
+    assert np.abs(damped.qd).max() < 10 and damped.position_error.max() < 2e-4
+
+
 def test_point_form_of_mk_does_not_keep_the_limit():
     # with one degree of redundancy the 2-D elbow task cannot also push outwards
     r = maciejewski_klein_run(avoidance="point", damping=0.1)
     assert r.clearance.min() < 0.75
-    r0 = maciejewski_klein_run(avoidance="point")
+    r0 = maciejewski_klein_run(avoidance="point", damping=0.0)
     assert np.abs(r0.qd[:, 1:]).max() > 100  # undamped: rad/s explode near the singularity
 
 
@@ -159,9 +168,14 @@ def test_claims_of_the_comparison(rows):
     # clearance: abrupt holds the limit, smooth dips ~5 cm inside it, MK stays outside
     assert ab["min_clearance"] == pytest.approx(0.8, abs=1e-3)
     assert 0.74 < sm["min_clearance"] < 0.76
-    assert mk["min_clearance"] > 0.85
-    # smooth has the smallest peak accelerations and jerks of the revolute joints
-    assert sm["qdd_max_BCD"] < mk["qdd_max_BCD"] and sm["jerk_max_BCD"] < mk["jerk_max_BCD"]
+    assert mk["min_clearance"] > 0.82
+    # the damped MK baseline is no rougher than smooth switching: lower peak
+    # accelerations and jerks of the carriage and of the revolute joints
+    for kind in ("qdd", "jerk"):
+        assert mk[f"{kind}_A"] < sm[f"{kind}_A"] and mk[f"{kind}_max_BCD"] < sm[f"{kind}_max_BCD"]
+    # peak velocities are of the same size (within 30 %)
+    for j in "ABCD":
+        assert 0.7 < mk[f"qd_{j}"] / sm[f"qd_{j}"] < 1.3
     # tracking: Davies runs close the loop exactly, MK's CLIK leaves ~1e-4 m
     assert ab["position_error"] < 1e-9 and sm["position_error"] < 1e-9
     assert 1e-6 < mk["position_error"] < 2e-4
@@ -198,5 +212,5 @@ def test_bad_input():
 
 def test_with_zero_escape_speed_mk_freezes_the_clearance():
     # gain 0 leaves -J_o J^+ x_dot: the null space only cancels the approach
-    m = motion_metrics(maciejewski_klein_run(activation=0.81, full=0.8, gain=0.0))
+    m = motion_metrics(maciejewski_klein_run(activation=0.81, full=0.8, gain=0.0, damping=0.0))
     assert m["method"] == "maciejewski_klein" and 0.8 < m["min_clearance"] < 0.81
