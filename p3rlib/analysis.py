@@ -6,6 +6,10 @@
   the event times, ``q_A0`` and ``v_A``, with :func:`scipy.optimize.least_squares`.
 * :func:`scorecard` compares every number the paper reports with ours and says why
   they differ; :func:`continuity_table` and :func:`dt_study` measure the switching.
+* :func:`output_kink` and :func:`output_kink_study` measure the velocity kink at the
+  end of the output transition for both ``output_end`` settings, and its dt scaling.
+* :func:`exact_event_times` finds the switching instants by root finding on the
+  re-solved closure instead of reading them off the time grid.
 """
 
 from __future__ import annotations
@@ -16,9 +20,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.optimize import least_squares
+from scipy.optimize import brentq, least_squares
 
 from . import switching as sw
+from .p3r import JOINTS
 from .scenario import Scenario, load_scenario
 from .simulate import Result, initial_configuration, simulate
 
@@ -34,11 +39,15 @@ __all__ = [
     "continuity_table",
     "dt_study",
     "scorecard_markdown",
+    "output_kink",
+    "output_kink_study",
+    "exact_event_times",
 ]
 
 #: The repository's ``data/`` folder (reported numbers and reference data).
 DATA_DIR = Path(__file__).resolve().parent.parent / "data"
 
+_JOINT_INDEX = {n: i for i, n in enumerate(JOINTS)}
 _EVENT_KEYS = {
     sw.INPUT_TRANSITION: "input_transition",
     sw.AVOID_COLLISION: "avoid_collision",
@@ -474,3 +483,251 @@ def scorecard_markdown(score: list[dict], choices: list[dict], continuity: list[
                    f" | {_fmt(r['abrupt_peak_pr'] * r['dt'])} | {_fmt(r['smooth_peak_pr'])} | "
                    f"{_fmt(r['smooth_peak_any'])} | {_fmt(r['smooth_max_step'])} |")
     return "\n".join(out) + "\n"
+
+
+_KINK_JOINTS = ("A", "B", "C", "D", "pr")
+
+
+def _end_of_output(result: Result) -> int:
+    c = result.condition
+    for i in range(1, len(c)):
+        if c[i] == sw.MONITORING and c[i - 1] == sw.OUTPUT_TRANSITION:
+            return i
+    raise ValueError("the run never ends an output transition (no exit from the obstacle "
+                     "within the experiment time)")
+
+
+def output_kink(scenario=None, joints=_KINK_JOINTS) -> dict:
+    """Velocity kink where model 1 takes over at the end of the output transition.
+
+    Runs the smooth method twice, with ``output_end="exit"`` (the quartic ends on
+    model 1's rate and acceleration at the exit instant, the paper's reading) and
+    ``"matched"`` (they are solved for at the end of the transition), and measures
+    at the first model-1 sample ``k`` after the transition:
+
+    * ``jump``: ``|qd[k] - qd[k-1]|``, the one-step velocity change;
+    * ``second_difference``: ``|qd[k] - 2 qd[k-1] + qd[k-2]|``. It is O(1) for a
+      velocity jump, O(dt) for an acceleration jump and O(dt^2) when velocity and
+      acceleration are both continuous.
+
+    Parameters
+    ----------
+    scenario : Scenario, dict, path or None
+        Its ``output_end`` is overridden by both settings.
+    joints : sequence of str
+
+    Returns
+    -------
+    dict
+        ``{"dt": s, "exit": {...}, "matched": {...}}``; each setting holds ``time``
+        (s, the sample k), ``jump`` and ``second_difference`` (dicts joint ->
+        m/s or rad/s).
+
+    Examples
+    --------
+    >>> k = output_kink()
+    >>> round(k["exit"]["jump"]["A"], 2), k["matched"]["jump"]["A"] < 1e-3
+    (0.18, True)
+    """
+    sc = load_scenario(scenario)
+    out = {"dt": sc.dt}
+    for setting in ("exit", "matched"):
+        r = simulate(sc.with_(output_end=setting), "smooth")
+        k = _end_of_output(r)
+        if k < 2:
+            raise ValueError("the output transition ends before the third sample")
+        qd = r.qd
+        idx = {j: _JOINT_INDEX[j] for j in joints}
+        out[setting] = {
+            "time": float(r.t[k]),
+            "jump": {j: float(abs(qd[k, i] - qd[k - 1, i])) for j, i in idx.items()},
+            "second_difference": {j: float(abs(qd[k, i] - 2 * qd[k - 1, i] + qd[k - 2, i]))
+                                  for j, i in idx.items()},
+        }
+    return out
+
+
+def output_kink_study(scenario=None, dts=(0.002, 0.001, 0.0005, 0.00025),
+                      joints=_KINK_JOINTS) -> dict:
+    """:func:`output_kink` over several time steps, with the observed orders in dt.
+
+    Returns
+    -------
+    dict
+        ``rows``: the :func:`output_kink` result of each ``dt``; ``order``:
+        ``{setting: {measure: {joint: p}}}``, the slope ``p`` of a least-squares
+        line through ``log(value)`` against ``log(dt)`` over the two finest steps
+        (``value ~ dt^p``: 0 is a jump that does not shrink, 1 a slope, 2 smooth).
+
+    Examples
+    --------
+    >>> st = output_kink_study(dts=(0.001, 0.0005))
+    >>> round(st["order"]["exit"]["jump"]["A"]), round(st["order"]["matched"]["jump"]["A"])
+    (0, 2)
+    """
+    dts = tuple(float(x) for x in dts)
+    if len(dts) < 2:
+        raise ValueError(f"need at least two time steps, got {list(dts)}")
+    sc = load_scenario(scenario)
+    rows = [output_kink(sc.with_(dt=dt), joints) for dt in dts]
+    order = {}
+    for setting in ("exit", "matched"):
+        order[setting] = {}
+        for measure in ("jump", "second_difference"):
+            order[setting][measure] = {}
+            for j in joints:
+                x = np.log(dts[-2:])
+                y = np.log([max(r[setting][measure][j], 1e-300) for r in rows[-2:]])
+                order[setting][measure][j] = float((y[1] - y[0]) / (x[1] - x[0]))
+    return {"rows": rows, "order": order}
+
+
+class _Resolver:
+    """Closed configurations and model-1 rates at any time, by re-solving the closure."""
+
+    def __init__(self, sc: Scenario):
+        from .simulate import robot_of
+        self.sc = sc
+        self.robot = robot_of(sc)
+        m1, m2 = self.robot.model(1), self.robot.model(2)
+        self.p1, self.s1 = m1.primary_index, m1.secondary_index
+        self.s2 = m2.secondary_index
+
+    def configuration(self, t, q_near, carriage=None, clearance=None):
+        """Closure at time ``t`` with the carriage (model 1) or clearance (model 2) set."""
+        q = np.array(q_near, dtype=float)
+        x, y, phi = self.sc.trajectory.pose(t)
+        q[_JOINT_INDEX["rz"]], q[_JOINT_INDEX["px"]], q[_JOINT_INDEX["py"]] = phi, x, y
+        if clearance is None:
+            q[_JOINT_INDEX["A"]], s = carriage, self.s1
+        else:
+            q[_JOINT_INDEX["pr"]], s = clearance, self.s2
+        for _ in range(50):
+            e = self.robot.closure_error(q)
+            if np.abs(e).max() < 1e-14:
+                break
+            q[s] -= np.linalg.solve(self.robot.network_matrix(q)[:, s], e)
+        return q
+
+    def model1_rates(self, t, q):
+        """Model-1 joint rates (Eq. 7 with the carriage velocity imposed) at ``q``, ``t``."""
+        N = self.robot.network_matrix(q)
+        phid_x_y = self.sc.trajectory.velocity(t)
+        qd_p = np.array([self.sc.v_A, phid_x_y[2], phid_x_y[0], phid_x_y[1]])
+        qd = np.empty(10)
+        qd[self.p1] = qd_p
+        qd[self.s1] = -np.linalg.solve(N[:, self.s1], N[:, self.p1] @ qd_p)
+        return qd
+
+
+def _root_near(f, t_lo, t_hi, dt, t_min, t_max, xtol):
+    """Root of ``f`` in ``[t_lo, t_hi]``, widened by steps of ``dt`` until it changes sign."""
+    for _ in range(6):
+        a, b = max(t_lo, t_min), min(t_hi, t_max)
+        fa, fb = f(a), f(b)
+        if fa == 0.0:
+            return a
+        if fa * fb <= 0.0:
+            return float(brentq(f, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps))
+        t_lo, t_hi = t_lo - dt, t_hi + dt
+    return math.nan
+
+
+def exact_event_times(result: Result, xtol: float = 1e-14) -> dict[str, float]:
+    """Switching instants of a run located by root finding, not on the time grid.
+
+    The grid only says that a switch happened within the step before the sample.
+    Here each triggering condition is turned into a continuous function of time by
+    re-solving the closure of both circuits at any instant (the same error-chain
+    Newton iteration the simulation uses, from the neighbouring sample), and
+    :func:`scipy.optimize.brentq` finds its zero:
+
+    * detection: model 1 state at ``t`` (carriage ``q_A0 + v_A t``, tool on Eq. 12);
+      the root of ``q_pr(t) - q_lim`` (``trigger="limit"``), or of the undershoot
+      margin of the quintic started at ``t`` (``"anticipate"``,
+      :func:`p3rlib.switching.undershoot_margin`, acceleration by central
+      differences of the model-1 rate);
+    * exit: clearance held at ``q_lim``, tool on Eq. 12; the root of the clearance
+      rate that model 1 would give.
+
+    The transitions then last exactly ``t_in`` and ``t_out``. In continuous time
+    the hold is at ``q_lim`` for both methods (the grid's abrupt run holds the
+    clearance of its first sample past the limit instead).
+
+    Parameters
+    ----------
+    result : Result
+        A run with at least a detection; its scenario sets the geometry.
+    xtol : float
+        Absolute tolerance of the roots in s.
+
+    Returns
+    -------
+    dict
+        Keys of :func:`event_times` (``input_transition``, ``avoid_collision``,
+        ``output_transition``, ``monitoring_again``; NaN where the run never gets
+        there) plus ``detection`` and ``exit``, all in s.
+
+    Examples
+    --------
+    >>> from p3rlib.simulate import simulate
+    >>> ex = exact_event_times(simulate(method="smooth"))
+    >>> 0.275 < ex["detection"] < 0.276, round(ex["avoid_collision"] - ex["detection"], 12)
+    (True, 0.333)
+    """
+    sc, t, dt = result.scenario, result.t, result.scenario.dt
+    c = result.condition
+    keys = (*_EVENT_KEYS.values(), "monitoring_again", "detection", "exit")
+    out = {k: math.nan for k in keys}
+    ks = np.flatnonzero(c != sw.MONITORING)
+    if ks.size == 0 or ks[0] == 0:
+        return out
+    k = int(ks[0])
+    res = _Resolver(sc)
+    lim = sc.clearance_limit
+    iA, iPR = _JOINT_INDEX["A"], _JOINT_INDEX["pr"]
+    q_ref, t_ref = result.q[k - 1], float(t[k - 1])
+
+    def monitored(x):
+        q = res.configuration(x, q_ref, carriage=q_ref[iA] + sc.v_A * (x - t_ref))
+        return q, res.model1_rates(x, q)
+
+    if result.method == "smooth" and sc.trigger == "anticipate":
+        h = 1e-5
+
+        def f_det(x):
+            q, qd = monitored(x)
+            acc = (monitored(x + h)[1][iPR] - monitored(x - h)[1][iPR]) / (2 * h)
+            return sw.undershoot_margin(q[iPR] - lim, qd[iPR], acc, sc.t_in)
+        lo, hi = t[k - 1], t[min(k + 1, len(t) - 1)]
+    else:
+        def f_det(x):
+            return monitored(x)[0][iPR] - lim
+        lo, hi = t[k - 1], t[k]
+    det = _root_near(f_det, float(lo), float(hi), dt, 0.0, float(t[-1]), xtol)
+    out["detection"] = out["input_transition"] = det
+    smooth = result.method == "smooth"
+    if smooth:
+        out["avoid_collision"] = det + sc.t_in
+    else:
+        out["input_transition"] = math.nan
+        out["avoid_collision"] = det
+    leave = [i for i in range(k + 1, len(c))
+             if c[i - 1] == sw.AVOID_COLLISION and c[i] != sw.AVOID_COLLISION]
+    if not leave:
+        return out
+    i = leave[0]
+    q_hold = result.q[i - 1]
+
+    def f_exit(x):
+        q = res.configuration(x, q_hold, clearance=lim)
+        return res.model1_rates(x, q)[iPR]
+
+    ex = _root_near(f_exit, float(t[i - 1]), float(t[i]), dt, 0.0, float(t[-1]), xtol)
+    out["exit"] = ex
+    if smooth:
+        out["output_transition"] = ex
+        out["monitoring_again"] = ex + sc.t_out
+    else:
+        out["monitoring_again"] = ex
+    return out

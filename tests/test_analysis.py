@@ -216,3 +216,96 @@ def test_reconstruction_choices_and_markdown(runs, fit, dts):
     assert float(rows["time of that peak"][1]) == PAPER["abrupt_peak_pr_acceleration"]["time_s"]
     assert float(rows["input transition starts"][1]) == EV["input_transition"]
     assert md.count("\n| 0.00025 |") == 1
+
+
+# ------------------------------------------------------------------ output kink
+def test_output_kink_exit_jumps_and_matched_does_not():
+    k = an.output_kink(Scenario())
+    assert k["dt"] == 0.001 and k["exit"]["time"] == k["matched"]["time"] == pytest.approx(0.788)
+    ex, ma = k["exit"]["jump"], k["matched"]["jump"]
+    assert 0.15 < ex["A"] < 0.2  # the README's 0.18 m/s carriage jump
+    assert ma["A"] < 1e-3 and ma["A"] < 0.01 * ex["A"]
+    for j in ("A", "B", "C", "pr"):
+        assert ma[j] < 0.05 * ex[j], j
+    # recomputed from a run
+    r = simulate(Scenario(output_end="exit"), "smooth")
+    i = int(round(k["exit"]["time"] / 0.001))
+    assert r.condition[i] == "monitoring" and r.condition[i - 1] == "output_transition"
+    assert ex["A"] == abs(r.qd[i, J["A"]] - r.qd[i - 1, J["A"]])
+
+
+def test_output_kink_scales_like_a_jump_for_exit_and_like_dt_squared_when_matched():
+    st = an.output_kink_study(Scenario(), dts=(0.001, 0.0005, 0.00025))
+    assert [r["dt"] for r in st["rows"]] == [0.001, 0.0005, 0.00025]
+    o = st["order"]
+    for j in ("A", "B", "C", "D", "pr"):
+        assert abs(o["exit"]["jump"][j]) < 0.1, j              # a jump: does not shrink
+        assert abs(o["exit"]["second_difference"][j]) < 0.1, j
+        assert o["matched"]["second_difference"][j] > 1.8, j   # v and a continuous
+        assert o["matched"]["jump"][j] > 0.5, j                # shrinks: at most a slope
+    assert o["matched"]["jump"]["A"] > 1.8  # the carriage's acceleration also ends at 0
+    with pytest.raises(ValueError, match="need at least two time steps"):
+        an.output_kink_study(Scenario(), dts=(0.001,))
+
+
+def test_output_kink_needs_an_exit():
+    with pytest.raises(ValueError, match="never ends an output transition"):
+        an.output_kink(Scenario(duration=0.5))
+
+
+# ------------------------------------------------------------------ exact event times
+@pytest.fixture(scope="module")
+def dt_runs():
+    dts = (0.002, 0.001, 0.0005, 0.00025)
+    return {(dt, trig): simulate(Scenario(dt=dt, trigger=trig), "smooth")
+            for dt in dts for trig in ("limit", "anticipate")}
+
+
+def test_exact_event_times_converge_while_grid_times_jump_by_dt(dt_runs):
+    for trig in ("limit", "anticipate"):
+        runs = [r for (dt, t), r in sorted(dt_runs.items(), reverse=True) if t == trig]
+        exact = [an.exact_event_times(r) for r in runs]
+        grid = [an.event_times(r) for r in runs]
+        for key in ("input_transition", "avoid_collision", "output_transition",
+                    "monitoring_again"):
+            xs = [e[key] for e in exact]
+            assert max(xs) - min(xs) < 1e-9, (trig, key, xs)   # converged
+            for r, e, g in zip(runs, exact, grid, strict=True):
+                dt = r.scenario.dt
+                # a transition time off the grid is rounded up to it: one more step
+                late = dt if key in ("input_transition", "output_transition") else 2 * dt
+                if trig == "limit" or key in ("output_transition", "monitoring_again"):
+                    assert 0 <= g[key] - e[key] < late + 1e-12, (key, dt)  # next sample
+                else:  # anticipation fires on the last sample before the instant
+                    assert -dt - 1e-12 < g[key] - e[key] < late, (key, dt)
+                    if key == "input_transition":
+                        assert 0 <= e[key] - g[key] < dt, dt
+        gs = [g["output_transition"] for g in grid]
+        assert max(gs) - min(gs) > 1e-3  # the grid times move by up to a step
+
+
+def test_exact_event_times_are_roots_of_the_trigger_conditions(dt_runs):
+    r = dt_runs[(0.001, "limit")]
+    e = an.exact_event_times(r)
+    sc, res = r.scenario, an._Resolver(r.scenario)
+    k = int(round(e["input_transition"] / sc.dt))
+    q = res.configuration(e["detection"], r.q[k], carriage=sc.q_A0 + sc.v_A * e["detection"])
+    assert q[J["pr"]] == pytest.approx(sc.clearance_limit, abs=1e-12)
+    i = int(np.ceil(e["exit"] / sc.dt))
+    q = res.configuration(e["exit"], r.q[i], clearance=sc.clearance_limit)
+    assert abs(res.model1_rates(e["exit"], q)[J["pr"]]) < 1e-10
+    assert e["avoid_collision"] - e["detection"] == pytest.approx(sc.t_in, abs=1e-15)
+    assert e["monitoring_again"] - e["exit"] == pytest.approx(sc.t_out, abs=1e-15)
+    # better than the linear interpolation of crossing_times, which is O(dt) off here
+    ct = an.crossing_times(r)
+    assert 1e-8 < abs(ct["detection"] - e["detection"]) < 1e-6
+
+
+def test_exact_event_times_abrupt_and_without_events(dt_runs):
+    s = an.exact_event_times(dt_runs[(0.001, "limit")])
+    a = an.exact_event_times(simulate(Scenario(), "abrupt"))
+    assert math.isnan(a["input_transition"]) and math.isnan(a["output_transition"])
+    assert a["avoid_collision"] == pytest.approx(s["detection"], abs=1e-12)
+    assert a["monitoring_again"] == pytest.approx(s["exit"], abs=1e-9)  # held at q_lim
+    none = an.exact_event_times(simulate(Scenario(duration=0.1), "smooth"))
+    assert all(math.isnan(v) for v in none.values())
