@@ -140,18 +140,26 @@ def browser(lab):
 
 
 _KERNEL_IDLE = """() => {
-  const w = window.jupyterapp && window.jupyterapp.shell.currentWidget;
-  const k = w && w.sessionContext && w.sessionContext.session
-            && w.sessionContext.session.kernel;
-  return !!k && k.connectionStatus === 'connected' && k.status === 'idle';
+  try {
+    const w = window.jupyterapp && window.jupyterapp.shell.currentWidget;
+    const k = w && w.sessionContext && w.sessionContext.session
+              && w.sessionContext.session.kernel;
+    return !!k && k.connectionStatus === 'connected' && k.status === 'idle';
+  } catch (e) {
+    return false;
+  }
 }"""
 
 _ALL_RUN = """() => {
-  const w = window.jupyterapp.shell.currentWidget;
-  const k = w.sessionContext.session.kernel;
-  if (k.status !== 'idle') return false;
-  const cells = w.content.widgets.filter(c => c.model.type === 'code');
-  return cells.length > 0 && cells.every(c => c.model.executionCount !== null);
+  try {
+    const w = window.jupyterapp.shell.currentWidget;
+    const k = w.sessionContext.session.kernel;
+    if (!k || k.status !== 'idle') return false;
+    const cells = w.content.widgets.filter(c => c.model.type === 'code');
+    return cells.length > 0 && cells.every(c => c.model.executionCount !== null);
+  } catch (e) {
+    return false;  // the notebook panel is still being set up
+  }
 }"""
 
 
@@ -169,7 +177,9 @@ def test_widget_renders_and_responds(lab, browser, notebook, record_property):
         taken.append(str(path))
 
     try:
-        page.goto(f"{lab['url']}/lab/tree/{notebook}", wait_until="domcontentloaded")
+        # a workspace of its own, reset, so no tab restored from an earlier test is current
+        page.goto(f"{lab['url']}/lab/workspaces/{stem}/tree/{notebook}?reset",
+                  wait_until="domcontentloaded")
         page.wait_for_function(_KERNEL_IDLE, timeout=60_000)
         page.evaluate("() => { window.jupyterapp.commands.execute('notebook:run-all-cells'); }")
         page.wait_for_function(_ALL_RUN, timeout=120_000, polling=500)
@@ -219,3 +229,13 @@ def test_widget_renders_and_responds(lab, browser, notebook, record_property):
         raise
     finally:
         page.close()
+        _shutdown_kernels(lab["url"])
+
+
+def _shutdown_kernels(url):
+    """Stop every kernel of the server, so the next notebook has the machine to itself."""
+    with urllib.request.urlopen(f"{url}/api/sessions", timeout=10) as r:
+        sessions = json.loads(r.read())
+    for sess in sessions:
+        req = urllib.request.Request(f"{url}/api/sessions/{sess['id']}", method="DELETE")
+        urllib.request.urlopen(req, timeout=10).close()
