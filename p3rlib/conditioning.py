@@ -70,6 +70,13 @@ def model_conditions(result: Result) -> dict[str, np.ndarray]:
     dict
         ``t`` (s), ``cond1``, ``cond2`` (numpy.linalg.cond of N_s1, N_s2), and the
         factors ``ocd_sin`` and ``bc_cos`` of :func:`singularity_factors`, shape (n,).
+
+    Examples
+    --------
+    >>> from p3rlib.simulate import simulate
+    >>> c = model_conditions(simulate(method="smooth"))
+    >>> c["cond1"].shape, bool(np.all(c["cond2"] >= 1.0))
+    ((1001,), True)
     """
     robot = robot_of(result.scenario)
     s1 = robot.model(1).secondary_index
@@ -135,6 +142,13 @@ def conditioning_figure(result: Result, models: dict | None = None) -> Figure:
     result : Result
     models : dict, optional
         Output of :func:`model_conditions` (computed when omitted).
+
+    Examples
+    --------
+    >>> from p3rlib.simulate import simulate
+    >>> fig = conditioning_figure(simulate(method="smooth"))
+    >>> fig.axes[0].get_xlabel() or fig.axes[-1].get_xlabel()
+    't (s)'
     """
     from .plots import shade_conditions
 
@@ -179,6 +193,13 @@ def self_motion_figure(scan: dict, mark: float | None = None) -> Figure:
 
     The zeros of ``det N_s2`` are labelled with their geometric cause; ``mark``
     (a carriage position in m) draws a vertical line.
+
+    Examples
+    --------
+    >>> fig = self_motion_figure(self_motion_scan(P3R(), [4.5, 0.9, np.pi / 3],
+    ...                                           np.linspace(1.0, 3.0, 21)), mark=2.44)
+    >>> len(fig.axes) >= 1
+    True
     """
     a = scan["q_A"]
     fig = Figure(figsize=(7.5, 3.6), layout="constrained")

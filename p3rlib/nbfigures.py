@@ -49,6 +49,13 @@ def dt_study_figure(rows: Sequence[dict]) -> Figure:
 
     Log-log axes: the abrupt peak follows a line of slope -1 (it is a jump divided
     by the step), the smooth peak is flat (a true acceleration).
+
+    Examples
+    --------
+    >>> from p3rlib.analysis import dt_study
+    >>> fig = dt_study_figure(dt_study(None, dts=(0.002, 0.001)))
+    >>> fig.axes[0].get_xscale(), fig.axes[0].get_yscale()
+    ('log', 'log')
     """
     dt = np.array([r["dt"] for r in rows])
     ab = np.array([r["abrupt_peak_pr"] for r in rows])
@@ -81,6 +88,14 @@ def output_end_figure(runs: dict[str, Result], joint: str = "A",
     joint : str
     window : (float, float)
         Time window in s.
+
+    Examples
+    --------
+    >>> from p3rlib.scenario import Scenario
+    >>> from p3rlib.simulate import simulate
+    >>> runs = {e: simulate(Scenario(output_end=e), "smooth") for e in ("exit", "matched")}
+    >>> len(output_end_figure(runs).axes) >= 1
+    True
     """
     from .plots import _label
 
@@ -115,6 +130,12 @@ def convergence_figure(dts: Sequence[float], values: dict[str, Sequence[float]],
     reference : dict, optional
         Name -> reference instant (default: the value at the smallest dt, which is
         then left out of the plot).
+
+    Examples
+    --------
+    >>> fig = convergence_figure([0.002, 0.001, 0.0005], {"exit": [0.756, 0.755, 0.7545]})
+    >>> fig.axes[0].get_xscale()
+    'log'
     """
     dts = np.asarray(dts, dtype=float)
     fig = Figure(figsize=(6.5, 4), layout="constrained")
