@@ -358,11 +358,18 @@ def reconstruction_choices(scenario: Scenario, fit: FitResult | None = None) -> 
                  "reason": "of the Davies velocities; the paper does not say how it "
                            "differentiated, and central differences come closest to its "
                            "peak (see the scorecard)"})
+    try:
+        kink = output_kink(sc)
+        kink_txt = (f"the carriage velocity steps by {kink['exit']['jump']['A']:.3f} m/s in one "
+                    f"sample at t = {kink['exit']['time']:.3f} s, against "
+                    f"{kink['matched']['jump']['A']:.1e} m/s with 'matched'")
+    except ValueError as e:
+        kink_txt = f"the comparison could not be run: {e}"
     rows.append({"parameter": "output-transition end", "choice": sc.output_end,
                  "reason": "'matched' ends the quartic on the rate and acceleration model 1 "
-                           "has when it takes over, so nothing jumps; 'exit' (model 1's "
-                           "values at the exit instant) leaves a carriage velocity kink, "
-                           "measured in the continuity table"})
+                           "has when it takes over, so nothing jumps; with 'exit' (model 1's "
+                           "values at the exit instant, the paper's literal reading) "
+                           + kink_txt})
     return rows
 
 

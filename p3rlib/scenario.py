@@ -1,8 +1,11 @@
 """The experiment's parameters: a frozen scenario read from JSON or a dict (paper Sec. 7).
 
 Every key is optional; missing keys take the paper's values (Sec. 7, Eq. 12) or,
-where the paper is silent, the reconstruction documented in
-``data/reconstruction.json`` and in the scorecard. SI units throughout.
+where the paper is silent, our reconstruction: each choice and its measured reason
+is listed by :func:`p3rlib.analysis.reconstruction_choices` and in the scorecard
+that ``python -m p3rlib reproduce`` writes. ``q_A0`` and ``v_A`` default to round
+values inside the windows that reproduce the paper's event times; ``reproduce`` fits
+them. SI units throughout.
 """
 
 from __future__ import annotations
