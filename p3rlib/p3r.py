@@ -191,8 +191,7 @@ class P3R:
 
     def network_matrix(self, q) -> np.ndarray:
         """``N(q)`` of Eq. (9), shape (6, 10): circuit matrix times screws."""
-        S = self.screws(q)
-        return (self._B[:, None, :] * S.T[None, :, :]).reshape(6, 10)
+        return (self._B[:, None, :] * self.screws(q).T[None, :, :]).reshape(6, 10)
 
     def closure_error(self, q) -> np.ndarray:
         """Error-chain twists of circuits 1 and 2, stacked, shape (6,).

@@ -113,9 +113,11 @@ def robot_of(scenario: Scenario, kinematics: str = "fast") -> P3R:
     return cls(scenario.links, scenario.obstacle_center, scenario.obstacle_radius)
 
 
-def _solve_rates(N, p, s, qd_p):
-    """Davies rates ``-N_s^-1 N_p qd_p`` for one split, and the LU of ``N_s``.
+def _solve_rates(N, s, qd):
+    """Davies rates of Eq. (7) for one split, in place, and the LU of ``N_s``.
 
+    ``qd`` (shape (10,)) holds the primary rates and zeros at the secondaries
+    ``s``, so ``N @ qd = N_p qd_p``; the secondaries become ``-N_s^-1 N_p qd_p``.
     Returns ``(None, lu)`` when ``N_s`` is singular or ill-conditioned. LAPACK's
     ``getrf``/``getrs`` are called directly: at 6 x 6 the wrappers cost more
     than the arithmetic.
@@ -127,8 +129,9 @@ def _solve_rates(N, p, s, qd_p):
         sv = np.linalg.svd(N_s, compute_uv=False)
         if sv[-1] == 0 or sv[0] / sv[-1] >= COND_LIMIT:
             return None, (lu, piv)
-    x, _ = _getrs(lu, piv, N[:, p] @ qd_p)
-    return -x, (lu, piv)
+    x, _ = _getrs(lu, piv, N @ qd)
+    qd[s] = -x
+    return qd, (lu, piv)
 
 
 def _singular(N, s, t, model):
@@ -238,29 +241,31 @@ class _Stepper:
         m1, m2 = self.robot.model(1), self.robot.model(2)
         # primaries in the order of MODEL1_PRIMARIES (A, rz, px, py) and
         # MODEL2_PRIMARIES (rz, px, py, pr)
-        self.p1, self.s1 = m1.primary_index, m1.secondary_index
-        self.p2, self.s2 = m2.primary_index, m2.secondary_index
+        self.s1, self.s2 = m1.secondary_index, m2.secondary_index
+        # q_{k+1} ~ q_k + dt qd_k + dt^2/2 qdd, qdd = (1.5 (qd_k - qd_{k-1})
+        #                                            - 0.5 (qd_{k-1} - qd_{k-2})) / dt
+        self._taylor = sc.dt * np.array([0.25, -1.0, 1.75])
 
     def model1(self, q, k, N=None):
         """Model-1 rates at sample ``k`` (carriage velocity imposed), and the LU of N_s."""
         N = self.robot.network_matrix(q) if N is None else N
-        qd_p = np.array([self.sc.v_A, *self.V[k]])
-        qd_s, lu = _solve_rates(N, self.p1, self.s1, qd_p)
-        if qd_s is None:
+        qd = np.zeros(10)
+        qd[_A] = self.sc.v_A
+        qd[_RZ], qd[_PX], qd[_PY] = self.V[k]
+        qd, lu = _solve_rates(N, self.s1, qd)
+        if qd is None:
             raise _singular(N, self.s1, self.t[k], 1)
-        qd = np.empty(10)
-        qd[self.p1], qd[self.s1] = qd_p, qd_s
         return qd, lu
 
     def model2(self, q, k, pr_rate, N=None):
         """Model-2 rates at sample ``k`` (clearance rate imposed)."""
         N = self.robot.network_matrix(q) if N is None else N
-        qd_p = np.array([*self.V[k], pr_rate])
-        qd_s, lu = _solve_rates(N, self.p2, self.s2, qd_p)
-        if qd_s is None:
+        qd = np.zeros(10)
+        qd[_RZ], qd[_PX], qd[_PY] = self.V[k]
+        qd[_PR] = pr_rate
+        qd, lu = _solve_rates(N, self.s2, qd)
+        if qd is None:
             raise _singular(N, self.s2, self.t[k], 2)
-        qd = np.empty(10)
-        qd[self.p2], qd[self.s2] = qd_p, qd_s
         return qd, lu
 
     def monitor_from_model2(self, N, lu, qd2, k):
@@ -282,16 +287,18 @@ class _Stepper:
             return self.model1(None, k, N)[0]
         return qd2 + ((self.sc.v_A - qd2[_A]) / n_a) * n
 
-    def advance(self, q, qd, k, lu, carriage=None, clearance=None, qdd=None):
-        """State at ``k + 1``: Euler step of Eq. (8), primaries on target, closure.
+    def advance(self, q, qd, k, lu, carriage=None, clearance=None, history=None):
+        """State at ``k + 1``: a step of Eq. (8), primaries on target, closure.
 
         Exactly one of ``carriage`` (model 1: q_A at k+1) or ``clearance``
-        (model 2: q_pr at k+1) is given. ``qdd``, an estimate of the accelerations,
-        only improves the predictor (fewer correction steps); the corrected
-        positions do not depend on it. Returns ``(q, closure error)``.
+        (model 2: q_pr at k+1) is given. Without ``history`` the step is Euler's,
+        ``q + dt qd``. ``history``, the rates at samples k-2, k-1 and k (shape (3, 10)),
+        adds the acceleration term ``dt^2/2 qdd`` with ``qdd`` estimated from them
+        (at k + 1/2): only a better predictor, so fewer correction steps; the
+        corrected positions do not depend on it. Returns ``(q, closure error)``.
         """
         P = self.P
-        q = q + qd * self.dt if qdd is None else q + (qd + 0.5 * self.dt * qdd) * self.dt
+        q = q + qd * self.dt if history is None else q + self._taylor @ history
         q[_RZ], q[_PX], q[_PY] = P[k + 1]
         if clearance is None:
             q[_A] = carriage
@@ -313,26 +320,48 @@ class _Stepper:
     def matched_quartic(self, q, k, start, guess, iterations=25, tol=1e-10):
         """Quartic whose end rate and acceleration equal model 1's at its own end.
 
-        Fixed-point iteration on ``(v1, a1)``: follow the quartic, read model 1's
-        clearance rate at the end state and one model-1 step later, repeat.
+        A fixed point of ``g(v1, a1)``: follow the quartic ending on ``(v1, a1)``,
+        read model 1's clearance rate at the end state and one model-1 step later.
+        ``g`` is smooth and close to affine, so after plain iterations the last
+        three iterates give a secant estimate of its Jacobian and a jump to the
+        fixed point (multisecant acceleration); every candidate is checked by
+        evaluating ``g`` again.
         """
         sc = self.sc
-        v1, a1 = guess
-        for _ in range(iterations):
-            poly = sw.quartic(self.t[k], sc.t_out, start, (v1, a1))
+
+        def g(x):
+            poly = sw.quartic(self.t[k], sc.t_out, start, tuple(x))
             qe, ke = self.follow(q, k, poly)
             if ke >= len(self.t) - 1:
-                return poly
+                return None, poly
             r0, lu = self.model1(qe, ke)
             q1, _ = self.advance(qe, r0, ke, lu, carriage=qe[_A] + sc.v_A * self.dt)
             r1, _ = self.model1(q1, ke + 1)
             a_end = (r1[_PR] - r0[_PR]) / self.dt
             # the end sample may lie up to one step past t_end (t_out off the grid):
             # take the rate back to t_end
-            new = (r0[_PR] - a_end * (self.t[ke] - poly.t_end), a_end)
-            if abs(new[0] - v1) < tol and abs(new[1] - a1) * self.dt < tol:
-                return sw.quartic(self.t[k], sc.t_out, start, new)
-            v1, a1 = new
+            return np.array([r0[_PR] - a_end * (self.t[ke] - poly.t_end), a_end]), poly
+
+        xs, gs = [np.array(guess, dtype=float)], []
+        scale = np.array([1.0, self.dt])  # compare accelerations as rate changes per step
+        for _ in range(iterations):
+            gx, poly = g(xs[-1])
+            if gx is None:  # the run ends inside the transition
+                return poly
+            gs.append(gx)
+            if np.all(np.abs(gx - xs[-1]) * scale < tol):
+                return sw.quartic(self.t[k], sc.t_out, start, tuple(gx))
+            nxt = gx
+            if len(xs) >= 3:
+                dX = np.column_stack([xs[-2] - xs[-3], xs[-1] - xs[-2]])
+                dG = np.column_stack([gs[-2] - gs[-3], gs[-1] - gs[-2]])
+                try:
+                    J = dG @ np.linalg.inv(dX)
+                    nxt = xs[-1] + np.linalg.solve(np.eye(2) - J, gx - xs[-1])
+                except np.linalg.LinAlgError:
+                    nxt = gx
+                xs, gs = xs[-1:], gs[-1:]  # restart the secant from the new point
+            xs.append(nxt)
         raise ValueError(f"the matched output transition did not converge at t = "
                          f"{self.t[k]:.4f} s; use output_end='exit'")
 
@@ -450,17 +479,13 @@ def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast") ->
         if k == n - 1:
             break
         # predictor: Taylor terms from backward differences of the Davies rates
-        if k >= 2:
-            d1 = qd - qd_all[k - 1]
-            qdd = (1.5 * d1 - 0.5 * (qd_all[k - 1] - qd_all[k - 2])) / dt
-        else:
-            qdd = None
+        hist = qd_all[k - 2:k + 1] if k >= 2 else None
         if state == sw.MONITORING:
-            q, err = run.advance(q, qd, k, lu, carriage=q[_A] + sc.v_A * dt, qdd=qdd)
+            q, err = run.advance(q, qd, k, lu, carriage=q[_A] + sc.v_A * dt, history=hist)
         elif state == sw.AVOID_COLLISION:
-            q, err = run.advance(q, qd, k, lu, clearance=hold, qdd=qdd)
+            q, err = run.advance(q, qd, k, lu, clearance=hold, history=hist)
         else:
-            q, err = run.advance(q, qd, k, lu, clearance=_target(poly, t[k + 1]), qdd=qdd)
+            q, err = run.advance(q, qd, k, lu, clearance=_target(poly, t[k + 1]), history=hist)
 
     if sc.differentiation == "central":
         qdd = np.gradient(qd_all, dt, axis=0)

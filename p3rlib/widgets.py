@@ -35,6 +35,7 @@ __all__ = [
     "scenario_figure",
     "robot_frame_figure",
     "measure_latency",
+    "figure_png",
     "LiveFigure",
 ]
 
@@ -231,7 +232,7 @@ def robot_frame_figure(result: Result, k: int) -> Figure:
 
 def measure_latency(fn: Callable[..., Figure], kwargs_list: list[dict], render: bool = True
                     ) -> float:
-    """Median time in ms from new parameters to a rendered PNG of ``fn``'s figure.
+    """Median time in ms from new parameters to the PNG a :class:`LiveFigure` would show.
 
     The first call is a warm-up and not counted.
 
@@ -241,8 +242,6 @@ def measure_latency(fn: Callable[..., Figure], kwargs_list: list[dict], render: 
     >>> ms > 0
     True
     """
-    import io
-
     if len(kwargs_list) < 2:
         raise ValueError("measure_latency needs at least two parameter sets")
     times = []
@@ -250,10 +249,28 @@ def measure_latency(fn: Callable[..., Figure], kwargs_list: list[dict], render: 
         t0 = time.perf_counter()
         fig = fn(**kw)
         if render:
-            fig.savefig(io.BytesIO(), format="png", dpi=72)
+            figure_png(fig)
         if i:
             times.append((time.perf_counter() - t0) * 1e3)
     return statistics.median(times)
+
+
+def figure_png(fig: Figure, dpi: int = 80) -> bytes:
+    """The figure as PNG bytes, drawn once.
+
+    IPython's inline display draws a figure twice (once more to find a tight
+    bounding box); a slider-driven figure has a fixed layout and is drawn once.
+
+    Examples
+    --------
+    >>> figure_png(velocity_field_figure())[:4]
+    b'\\x89PNG'
+    """
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    return buf.getvalue()
 
 
 class LiveFigure:
@@ -290,7 +307,7 @@ class LiveFigure:
     def __init__(self, fn: Callable[..., Figure], controls: dict, fixed: dict | None = None):
         import ipywidgets as w
         from IPython import get_ipython
-        from IPython.display import display
+        from IPython.display import Image, display
 
         self.fn, self.controls, self.fixed = fn, dict(controls), dict(fixed or {})
         self.last_figure: Figure | None = None
@@ -300,7 +317,7 @@ class LiveFigure:
             self.last_figure = fn(**values, **self.fixed)
             self.renders += 1
             if get_ipython() is not None:  # outside a kernel there is nowhere to show it
-                display(self.last_figure)
+                display(Image(data=figure_png(self.last_figure)))
 
         self.output = w.interactive_output(_draw, self.controls)
         self.widget = w.VBox([w.HBox(list(self.controls.values()),
