@@ -52,6 +52,7 @@ MODEL1_PRIMARIES: tuple[str, ...] = ("A", "rz", "px", "py")
 MODEL2_PRIMARIES: tuple[str, ...] = ("rz", "px", "py", "pr")
 
 _I = {n: i for i, n in enumerate(JOINTS)}
+_COMPONENTS = np.tile(np.arange(3), 2)  # screw component of each row of N
 
 
 def _floats(q) -> list[float]:
@@ -90,6 +91,7 @@ class P3R:
     obstacle_center: tuple[float, float] = (2.1, 3.5)
     obstacle_radius: float = 0.8
     _B: np.ndarray = field(init=False, repr=False, compare=False)
+    _Bx: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         links = check_vector(self.links, "links", 3)
@@ -105,6 +107,7 @@ class P3R:
         # the signed circuit matrix comes from the mechanism graph, not typed in
         object.__setattr__(self, "_B", self.mechanism.graph.circuit_matrix(
             self.mechanism.circuits))
+        object.__setattr__(self, "_Bx", np.repeat(self._B, 3, axis=0))
 
     # -- the generic description ---------------------------------------------------
     @cached_property
@@ -176,22 +179,25 @@ class P3R:
         u0, u1 = math.cos(rz1), math.sin(rz1)
         rho = self.obstacle_radius + pr
         ex, ey = ox + rho * u0, oy + rho * u1  # elbow as the collision chain sees it
-        return np.array([
-            [0.0, 1.0, 0.0],          # A
-            [1.0, 0.0, -qA],          # B at the carriage
-            [1.0, cy, -cx],           # C at the elbow
-            [1.0, dy, -dx],           # D at the wrist
-            [1.0, oy, -ox],           # rz1 at the obstacle centre
-            [0.0, u0, u1],            # pr along the centre-elbow line
-            [1.0, ey, -ex],           # rz2 at the elbow
-            [1.0, py, -px],           # rz at the tool point
-            [0.0, 1.0, 0.0],          # px
-            [0.0, 0.0, 1.0],          # py
-        ])
+        return np.array([             # a flat list converts twice as fast
+            0.0, 1.0, 0.0,            # A
+            1.0, 0.0, -qA,            # B at the carriage
+            1.0, cy, -cx,             # C at the elbow
+            1.0, dy, -dx,             # D at the wrist
+            1.0, oy, -ox,             # rz1 at the obstacle centre
+            0.0, u0, u1,              # pr along the centre-elbow line
+            1.0, ey, -ex,             # rz2 at the elbow
+            1.0, py, -px,             # rz at the tool point
+            0.0, 1.0, 0.0,            # px
+            0.0, 0.0, 1.0,            # py
+        ]).reshape(10, 3)
 
     def network_matrix(self, q) -> np.ndarray:
-        """``N(q)`` of Eq. (9), shape (6, 10): circuit matrix times screws."""
-        return (self._B[:, None, :] * self.screws(q).T[None, :, :]).reshape(6, 10)
+        """``N(q)`` of Eq. (9), shape (6, 10): circuit matrix times screws.
+
+        Row ``3 k + c`` is component ``c`` of every screw times its sign in circuit ``k``.
+        """
+        return self._Bx * self.screws(q).T[_COMPONENTS]
 
     def closure_error(self, q) -> np.ndarray:
         """Error-chain twists of circuits 1 and 2, stacked, shape (6,).
