@@ -214,3 +214,26 @@ def test_bad_input_in_a_real_process(case, tmp_path):
 def test_missing_method_in_a_real_process(tmp_path):
     proc = run_cli("simulate", "--out", tmp_path / "x.csv")
     _assert_clean_failure(proc.returncode, proc.stderr, "--method", tmp_path, [])
+
+
+def test_a_singular_model_is_a_one_line_error_and_leaves_nothing(tmp_path, capsys, monkeypatch):
+    # a model that turns singular during a run: the simulation raises the library's
+    # SingularNetworkError, which the CLI reports like every other bad input
+    import p3rlib.simulate as _  # noqa: F401  (the module, for monkeypatching below)
+    import sys
+
+    from p3rlib.__main__ import main
+    from p3rlib.davies import SingularNetworkError
+
+    sim = sys.modules["p3rlib.simulate"]
+
+    def singular(*args, **kwargs):
+        raise SingularNetworkError(3.2e12, ("A", "B"), "model 2 at t = 0.5000 s")
+
+    monkeypatch.setattr(sim, "simulate", singular)
+    out = tmp_path / "run.csv"
+    assert main(["simulate", "--method", "smooth", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: singular model:") and err.count("\n") == 1
+    assert "3.2e+12" in err and "['A', 'B']" in err
+    assert list(tmp_path.iterdir()) == []
