@@ -242,9 +242,9 @@ class _Stepper:
         # primaries in the order of MODEL1_PRIMARIES (A, rz, px, py) and
         # MODEL2_PRIMARIES (rz, px, py, pr)
         self.s1, self.s2 = m1.secondary_index, m2.secondary_index
-        # q_{k+1} ~ q_k + dt qd_k + dt^2/2 qdd, qdd = (1.5 (qd_k - qd_{k-1})
-        #                                            - 0.5 (qd_{k-1} - qd_{k-2})) / dt
-        self._taylor = sc.dt * np.array([0.25, -1.0, 1.75])
+        # predictor: fourth-order Adams-Bashforth extrapolation of the Davies rates
+        # q_{k+1} ~ q_k + dt/24 (55 qd_k - 59 qd_{k-1} + 37 qd_{k-2} - 9 qd_{k-3})
+        self._taylor = sc.dt * np.array([-9.0, 37.0, -59.0, 55.0]) / 24.0
 
     def model1(self, q, k, N=None):
         """Model-1 rates at sample ``k`` (carriage velocity imposed), and the LU of N_s."""
@@ -292,10 +292,11 @@ class _Stepper:
 
         Exactly one of ``carriage`` (model 1: q_A at k+1) or ``clearance``
         (model 2: q_pr at k+1) is given. Without ``history`` the step is Euler's,
-        ``q + dt qd``. ``history``, the rates at samples k-2, k-1 and k (shape (3, 10)),
-        adds the acceleration term ``dt^2/2 qdd`` with ``qdd`` estimated from them
-        (at k + 1/2): only a better predictor, so fewer correction steps; the
-        corrected positions do not depend on it. Returns ``(q, closure error)``.
+        ``q + dt qd``. With ``history``, the rates at samples k-3 to k (shape (4, 10)),
+        it is the fourth-order Adams-Bashforth step: only a better predictor, so
+        fewer correction steps (about one closure evaluation per step instead of
+        two); the corrected positions do not depend on it. Returns
+        ``(q, closure error)``.
         """
         P = self.P
         q = q + qd * self.dt if history is None else q + self._taylor @ history
@@ -308,16 +309,25 @@ class _Stepper:
             s = self.s2
         return _newton(self.robot, q, s, lu, self.t[k + 1])
 
-    def follow(self, q, k, poly: sw.Transition):
-        """Run model 2 along ``poly`` from sample ``k`` to its end; return (q, k) there."""
+    def follow(self, q, k, poly: sw.Transition, rates=None):
+        """Run model 2 along ``poly`` from sample ``k`` to its end; return (q, k) there.
+
+        ``rates`` (shape (3, 10), optional): the rates at k-3 to k-1, for the
+        Adams-Bashforth predictor of :meth:`advance`.
+        """
         t = self.t
+        # rows k-3..k once shifted: the slot for the current rate starts at the top
+        hist = None if rates is None else np.vstack([np.zeros(10), rates])
         while t[k] < poly.t_end - 1e-9 and k < len(t) - 1:
             qd, lu = self.model2(q, k, poly.at(t[k])[1])
-            q, _ = self.advance(q, qd, k, lu, clearance=_target(poly, t[k + 1]))
+            if hist is not None:
+                hist[:-1] = hist[1:]
+                hist[-1] = qd
+            q, _ = self.advance(q, qd, k, lu, clearance=_target(poly, t[k + 1]), history=hist)
             k += 1
         return q, k
 
-    def matched_quartic(self, q, k, start, guess, iterations=25, tol=1e-10):
+    def matched_quartic(self, q, k, start, guess, iterations=25, tol=1e-10, rates=None):
         """Quartic whose end rate and acceleration equal model 1's at its own end.
 
         A fixed point of ``g(v1, a1)``: follow the quartic ending on ``(v1, a1)``,
@@ -331,7 +341,7 @@ class _Stepper:
 
         def g(x):
             poly = sw.quartic(self.t[k], sc.t_out, start, tuple(x))
-            qe, ke = self.follow(q, k, poly)
+            qe, ke = self.follow(q, k, poly, rates)
             if ke >= len(self.t) - 1:
                 return None, poly
             r0, lu = self.model1(qe, ke)
@@ -451,7 +461,8 @@ def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast") ->
                     start = (q[_PR], v0, a0)
                     guess = (mon[k], (mon[k] - mon[k - 1]) / dt)
                     if sc.output_end == "matched":
-                        poly = run.matched_quartic(q, k, start, guess)
+                        poly = run.matched_quartic(q, k, start, guess,
+                                                   rates=qd_all[k - 3:k] if k >= 3 else None)
                     else:
                         poly = sw.quartic(tk, sc.t_out, start, guess)
                     state = sw.OUTPUT_TRANSITION
@@ -478,8 +489,8 @@ def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast") ->
         q_all[k], qd_all[k], closure[k] = q, qd, err
         if k == n - 1:
             break
-        # predictor: Taylor terms from backward differences of the Davies rates
-        hist = qd_all[k - 2:k + 1] if k >= 2 else None
+        # predictor: Adams-Bashforth over the last four Davies rates
+        hist = qd_all[k - 3:k + 1] if k >= 3 else None
         if state == sw.MONITORING:
             q, err = run.advance(q, qd, k, lu, carriage=q[_A] + sc.v_A * dt, history=hist)
         elif state == sw.AVOID_COLLISION:
