@@ -39,8 +39,9 @@ def singularity_factors(robot: P3R, q) -> dict[str, float]:
     dict
         ``bcd`` = (C - B) x (D - B) (m^2), ``rho`` = |C - O| (m), ``det1`` = rho * bcd,
         ``bc_dx`` = x_B - x_C (m), ``ocd`` = (D - C) x (O - C) (m^2),
-        ``det2`` = bc_dx * ocd, and the dimensionless ``ocd_sin`` (sine of the angle
-        between C->D and C->O) and ``bc_cos`` (cosine of link B-C's angle to x).
+        ``det2`` = bc_dx * ocd (both determinants in m^3), and the dimensionless
+        ``ocd_sin`` (sine of the angle between C->D and C->O) and ``bc_cos`` (cosine
+        of link B-C's angle to x).
 
     Examples
     --------
@@ -221,7 +222,7 @@ def self_motion_figure(scan: dict, mark: float | None = None) -> Figure:
     if mark is not None:
         ax.axvline(mark, color="k", lw=1.2)
     ax.set_xlabel("carriage position $q_A$ (m), tool held on its pose")
-    ax.set_ylabel("determinant (m$^2$)")
+    ax.set_ylabel("determinant (m$^3$)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="best")
     return fig

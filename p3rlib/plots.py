@@ -130,9 +130,12 @@ def joint_figure(results: list[Result], joints, kind: str = "q", shade: Result |
                 y = r.column(j, kind)
                 if r.method != clip_to and (y.max() > lim[1] or y.min() < lim[0]):
                     i = int(np.argmax(np.abs(y)))
-                    ax.annotate(f"{r.method} peak {y[i]:.4g} at {r.t[i]:.3f} s (off scale)",
-                                xy=(0.02, 0.92), xycoords="axes fraction", fontsize=7,
-                                color=METHOD_STYLE[r.method]["color"], va="top")
+                    unit = UNITS[j in _PRISMATIC][_KIND[kind][0]]
+                    ax.annotate(f"{r.method} peak {y[i]:.4g} {unit} at {r.t[i]:.3f} s "
+                                f"(off scale)", xy=(0.02, 0.95), xycoords="axes fraction",
+                                fontsize=7, color=METHOD_STYLE[r.method]["color"], va="top",
+                                bbox={"boxstyle": "round,pad=0.2", "fc": "white",
+                                      "ec": "none", "alpha": 0.85}, zorder=5)
         ax.set_xlabel("t (s)")
         ax.set_ylabel(_label(j, kind))
         ax.set_xlim(shade.t[0], shade.t[-1])
@@ -203,18 +206,20 @@ def figure6_pr(abrupt: Result, smooth: Result) -> Figure:
     >>> print(*[a.get_ylabel() for a in fig.axes], sep=", ")
     $q_{pr}$ (m), $\\dot q_{pr}$ (m/s), $\\ddot q_{pr}$ (m/s$^2$)
     """
-    fig = Figure(figsize=(8, 8), layout="constrained")
+    fig = Figure(figsize=(8, 8.6), layout="constrained")
     axes = fig.subplots(3, 1, sharex=True)
     for ax, kind in zip(axes, ("q", "qd", "qdd"), strict=True):
         shade_conditions(ax, smooth)
         for r in (abrupt, smooth):
             ax.plot(r.t, r.column("pr", kind), **METHOD_STYLE[r.method])
         y = smooth.column("pr", kind)
-        for cond, name in ((sw.INPUT_TRANSITION, "quintic"), (sw.OUTPUT_TRANSITION, "quartic")):
+        for cond, name, color, ls in ((sw.INPUT_TRANSITION, "quintic (input)", "#e67e22", "-"),
+                                      (sw.OUTPUT_TRANSITION, "quartic (output)", "#8e44ad",
+                                       "-")):
             m = smooth.condition == cond
             if m.any():
-                ax.plot(np.where(m, smooth.t, np.nan), np.where(m, y, np.nan), color="#e67e22",
-                        lw=3.2, alpha=0.8, label=f"{name} segment", zorder=3)
+                ax.plot(np.where(m, smooth.t, np.nan), np.where(m, y, np.nan), color=color,
+                        ls=ls, lw=3.2, alpha=0.8, label=f"{name} segment", zorder=3)
         ax.set_ylabel(_label("pr", kind))
         ax.grid(alpha=0.3)
     lim = smooth.scenario.clearance_limit
@@ -225,12 +230,17 @@ def figure6_pr(abrupt: Result, smooth: Result) -> Figure:
     ya = abrupt.column("pr", "qdd")
     i = int(np.argmax(np.abs(ya)))
     axes[2].annotate(f"abrupt peak {ya[i]:.4g} m/s$^2$ at {abrupt.t[i]:.3f} s (off scale)",
-                     xy=(0.02, 0.92), xycoords="axes fraction", fontsize=8,
-                     color=METHOD_STYLE["abrupt"]["color"], va="top")
+                     xy=(0.02, 0.95), xycoords="axes fraction", fontsize=8,
+                     color=METHOD_STYLE["abrupt"]["color"], va="top",
+                     bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "none",
+                           "alpha": 0.85}, zorder=5)
     axes[2].set_xlabel("t (s)")
-    axes[0].legend(fontsize=7, loc="lower right", frameon=False)
     axes[0].set_xlim(smooth.t[0], smooth.t[-1])
-    shade_conditions(axes[1], smooth, legend=True)
+    # one legend for the curves and one for the shading, both below the panels
+    handles, labels = axes[0].get_legend_handles_labels()
+    handles += [Patch(color=CONDITION_COLORS[k], label=k.replace("_", " "))
+                for k in sw.CONDITIONS[1:]]
+    fig.legend(handles=handles, loc="outside lower center", ncol=4, fontsize=8, frameon=False)
     fig.suptitle("Figure 6: the virtual joint pr (clearance)")
     return fig
 
@@ -262,7 +272,7 @@ def draw_robot(ax, result: Result, k: int, trail: bool = True) -> None:
         tool = np.array([robot.points(x)["tool"] for x in result.q[: k + 1: 5]])
         ax.plot(tool[:, 0], tool[:, 1], color="#95a5a6", lw=1)
         elb = np.array([robot.points(x)["C"] for x in result.q[: k + 1: 5]])
-        ax.plot(elb[:, 0], elb[:, 1], color=CONDITION_COLORS[sw.AVOID_COLLISION], lw=1.5)
+        ax.plot(elb[:, 0], elb[:, 1], color="#e67e22", lw=1.5, label="elbow path")
     chain = np.array([pts["B"], pts["C"], pts["D"], pts["tool"]])
     ax.plot(chain[:, 0], chain[:, 1], "-o", color=METHOD_STYLE[result.method]["color"], lw=3,
             ms=5)

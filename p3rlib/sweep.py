@@ -154,7 +154,7 @@ def sweep(scenario=None, t_in=None, speed=None, workers: int | None = None,
     Parameters
     ----------
     scenario : Scenario, dict, path or None
-        Base scenario (default: the reconstruction).
+        Base scenario (default: ``Scenario()``, the rounded reconstruction).
     t_in : sequence of float, optional
         Input-transition times in s (default: 50 values from 0.05 to 0.6 s).
     speed : sequence of float, optional

@@ -219,9 +219,9 @@ def test_missing_method_in_a_real_process(tmp_path):
 def test_a_singular_model_is_a_one_line_error_and_leaves_nothing(tmp_path, capsys, monkeypatch):
     # a model that turns singular during a run: the simulation raises the library's
     # SingularNetworkError, which the CLI reports like every other bad input
-    import p3rlib.simulate as _  # noqa: F401  (the module, for monkeypatching below)
     import sys
 
+    import p3rlib.simulate as _  # noqa: F401  (the module, for monkeypatching below)
     from p3rlib.__main__ import main
     from p3rlib.davies import SingularNetworkError
 

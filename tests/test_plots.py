@@ -124,9 +124,12 @@ def test_off_scale_abrupt_peaks_are_annotated(figures, runs, name):
         if off:
             n_annotated += 1
             i = int(np.argmax(np.abs(ya)))
-            m = re.search(r"abrupt peak (\S+) at (\S+) s", texts[0])
+            m = re.search(r"abrupt peak (\S+) (\S+) at (\S+) s", texts[0])
             assert float(m.group(1)) == pytest.approx(ya[i], rel=1e-3)
-            assert float(m.group(2)) == pytest.approx(a.t[i], abs=1e-3)
+            unit = {"q": ("m", "rad"), "qd": ("m/s", "rad/s"),
+                    "qdd": ("m/s$^2$", "rad/s$^2$")}[kind][joint != "A"]
+            assert m.group(2) == unit
+            assert float(m.group(3)) == pytest.approx(a.t[i], abs=1e-3)
     if kind == "qdd":
         assert n_annotated == 4  # every abrupt acceleration peak is off the smooth scale
 
@@ -144,7 +147,7 @@ def test_figure6_annotates_the_abrupt_pr_peak(figures, runs):
     assert "off scale" in text
     # the transition segments are drawn: a thick line over the input-transition samples
     labels = [line.get_label() for line in figures["figure6_pr"].axes[0].get_lines()]
-    assert "quintic segment" in labels and "quartic segment" in labels
+    assert "quintic (input) segment" in labels and "quartic (output) segment" in labels
 
 
 def test_figure6_limit_line(figures, runs):
