@@ -255,11 +255,12 @@ def scorecard(abrupt: Result, smooth: Result) -> list[dict]:
     why_grid = (f"on the same {dt * 1e3:g} ms grid as the paper; q_A0 and v_A are fitted "
                 f"to the detection and exit times, so agreement here is by construction "
                 f"(the other two follow from t_in and t_out)")
-    for key, label in (("input_transition", "input transition starts"),
-                       ("avoid_collision", "avoid collision starts"),
-                       ("output_transition", "output transition starts"),
-                       ("monitoring_again", "monitoring resumes")):
-        rows.append(_row(label, rep["event_times_s"][key], ev[key], "s", why_grid))
+    for n, (key, label) in enumerate((("input_transition", "input transition starts"),
+                                      ("avoid_collision", "avoid collision starts"),
+                                      ("output_transition", "output transition starts"),
+                                      ("monitoring_again", "monitoring resumes"))):
+        rows.append(_row(label, rep["event_times_s"][key], ev[key], "s",
+                         why_grid if n == 0 else "as for the first event time"))
     peak, t_peak = _peak(abrupt, "pr")
     peak_b = float(np.abs(np.diff(abrupt.column("pr", "qd"))).max() / abrupt.scenario.dt)
     jump = float(np.abs(np.diff(abrupt.column("pr", "qd"))).max())

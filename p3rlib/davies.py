@@ -200,8 +200,8 @@ class DaviesModel:
         if n_sec != rows:
             raise PrimaryChoiceError(
                 f"{len(self.primaries)} primaries leave {n_sec} secondaries, but N has "
-                f"{rows} rows ({len(circuits)} circuits x lambda={self.lam}); choose "
-                f"{len(names) - rows} primaries")
+                f"{rows} rows ({len(circuits)} circuits x {self.lam} screw components "
+                f"each); choose {len(names) - rows} primaries")
         object.__setattr__(self, "_B", self.graph.circuit_matrix(circuits))
         p_idx = self.graph.index(self.primaries)
         s_idx = np.array([i for i in range(len(names)) if i not in set(p_idx)], dtype=int)
