@@ -58,7 +58,9 @@ class Result:
     closure : numpy.ndarray, shape (n,)
         Largest closure error of the two circuits after each step.
     tool_error : numpy.ndarray, shape (n,)
-        Largest deviation of the robot's tool pose from the desired one.
+        Largest deviation of the robot's tool pose from the desired one: the larger
+        of the x and y errors (m) and the angle error (rad). It is a tolerance check
+        (both parts are ~1e-11), not a physical quantity.
 
     Examples
     --------
