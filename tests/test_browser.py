@@ -30,7 +30,9 @@ pytestmark = pytest.mark.browser
 
 ROOT = Path(__file__).resolve().parent.parent
 CHROMIUM = "/usr/bin/chromium"
-NOTEBOOKS = ["07_smooth_transitions.ipynb", "08_reproduce_figures_3_to_6.ipynb"]
+NOTEBOOKS = ["01_screw_theory.ipynb", "02_kirchhoff_davies.ipynb", "05_p3r_models.ipynb",
+             "06_abrupt_switching.ipynb", "07_smooth_transitions.ipynb",
+             "08_reproduce_figures_3_to_6.ipynb"]
 ARGS = ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
         "--disable-background-networking", "--disable-component-update", "--disable-sync",
         "--no-first-run"]
