@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 from scipy.linalg.lapack import dgetrf as _getrf
@@ -111,8 +112,15 @@ def robot_of(scenario: Scenario, kinematics: str = "fast") -> P3R:
     """
     if kinematics not in ("fast", "generic"):
         raise ValueError(f"kinematics must be 'fast' or 'generic', got {kinematics!r}")
+    return _robot(kinematics, scenario.links, scenario.obstacle_center,
+                  scenario.obstacle_radius)
+
+
+@lru_cache(maxsize=32)
+def _robot(kinematics, links, center, radius) -> P3R:
+    """Robots are immutable: build each geometry (graph, chains, circuits) once."""
     cls = P3R if kinematics == "fast" else GenericP3R
-    return cls(scenario.links, scenario.obstacle_center, scenario.obstacle_radius)
+    return cls(links, center, radius)
 
 
 def _solve_rates(N, s, qd):

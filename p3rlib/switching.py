@@ -137,15 +137,26 @@ class Transition:
     def at(self, t: float) -> tuple[float, float, float]:
         """``(q, qd, qdd)`` at one time (s), clamped to the interval; plain floats."""
         tau = min(max(t - self.t0, 0.0), self.duration)
-        c = self.coefficients
+        c, dc, ddc = self._horner
         q = qd = qdd = 0.0
-        for i in range(len(c) - 1, -1, -1):  # Horner for q and its derivatives
-            q = q * tau + c[i]
-            if i >= 1:
-                qd = qd * tau + i * c[i]
-            if i >= 2:
-                qdd = qdd * tau + i * (i - 1) * c[i]
+        for x in c:  # Horner, highest power first
+            q = q * tau + x
+        for x in dc:
+            qd = qd * tau + x
+        for x in ddc:
+            qdd = qdd * tau + x
         return q, qd, qdd
+
+    @property
+    def _horner(self):
+        """Coefficients of q, q' and q'' from the highest power down (cached)."""
+        h = self.__dict__.get("_h")
+        if h is None:
+            c = self.coefficients
+            h = (c[::-1], tuple(i * c[i] for i in range(len(c) - 1, 0, -1)),
+                 tuple(i * (i - 1) * c[i] for i in range(len(c) - 1, 1, -1)))
+            object.__setattr__(self, "_h", h)
+        return h
 
     def minimum(self) -> tuple[float, float]:
         """Lowest point ``(t, q)`` of the polynomial on its interval (s, m), ends included."""
