@@ -28,6 +28,8 @@ __all__ = [
     "draw_robot",
     "robot_figure",
     "graph_figure",
+    "circuit_links",
+    "circuit_sense",
     "sweep_figure",
 ]
 
@@ -303,7 +305,7 @@ def robot_figure(result: Result, k: int) -> Figure:
     return fig
 
 
-def graph_figure(graph, positions=None, title: str = "") -> Figure:
+def graph_figure(graph, positions=None, title: str = "", circuits=None) -> Figure:
     """Draw a mechanism graph: links as labelled nodes, joints as labelled arrows.
 
     An arrow goes from a joint's parent link to its child link (the joint moves
@@ -316,6 +318,9 @@ def graph_figure(graph, positions=None, title: str = "") -> Figure:
     positions : dict of str to (float, float), optional
         Where to draw each link; default: the links evenly on a circle, the base first.
     title : str
+    circuits : sequence of p3rlib.graph.Circuit, optional
+        Circuits to mark: each gets a round arrow inside its loop showing the sense
+        in which it is walked (see :func:`circuit_sense`), labelled with its name.
 
     Returns
     -------
@@ -380,9 +385,69 @@ def graph_figure(graph, positions=None, title: str = "") -> Figure:
     ax.set_yticks([])
     ax.set_xlabel("links: nodes (base shaded red); joints: arrows parent -> child "
                   "(dashed: prismatic)", fontsize=8)
+    for c in circuits or ():
+        loop = np.array([P[n] for n in circuit_links(graph, c)])
+        x, y = loop[:, 0], loop[:, 1]
+        cross = x * np.roll(y, -1) - np.roll(x, -1) * y
+        area = cross.sum() / 2
+        # the area centroid sits inside a loop better than the mean of its corners
+        centre = (np.array([((x + np.roll(x, -1)) * cross).sum(),
+                            ((y + np.roll(y, -1)) * cross).sum()]) / (6 * area)
+                  if abs(area) > 1e-12 else loop.mean(axis=0))
+        radius = 0.07 * span
+        sense = circuit_sense(graph, c, P)
+        a0, a1 = (30.0, 330.0) if sense > 0 else (330.0, 30.0)
+        ang = np.radians(np.linspace(a0, a1, 60))
+        arc = centre + radius * np.column_stack([np.cos(ang), np.sin(ang)])
+        ax.plot(arc[:-3, 0], arc[:-3, 1], color="#27ae60", lw=1.6, zorder=1)
+        ax.annotate("", xy=arc[-1], xytext=arc[-4], zorder=1,
+                    arrowprops={"arrowstyle": "-|>", "color": "#27ae60", "lw": 1.6})
+        ax.text(*centre, c.name, ha="center", va="center", color="#27ae60", fontsize=10,
+                fontweight="bold")
     if title:
         ax.set_title(title, fontsize=10)
     return fig
+
+
+def circuit_links(graph, circuit) -> list[str]:
+    """Links a circuit visits, in the order it walks them (the start link once).
+
+    Examples
+    --------
+    >>> from p3rlib.graph import Joint, MechanismGraph
+    >>> g = MechanismGraph([Joint("a", "0", "1"), Joint("b", "1", "2"),
+    ...                     Joint("c", "2", "0")])
+    >>> circuit_links(g, g.circuit_from_walk("k", ["a", "b", "c"]))
+    ['0', '1', '2']
+    """
+    out = []
+    for name, sign in zip(circuit.joints, circuit.signs, strict=True):
+        j = graph.joint(name)
+        out.append(j.parent if sign > 0 else j.child)
+    return out
+
+
+def circuit_sense(graph, circuit, positions) -> int:
+    """+1 if a circuit is walked counter-clockwise in a drawing, -1 if clockwise.
+
+    The sign of the area of the polygon through the visited links' positions.
+
+    Examples
+    --------
+    >>> from p3rlib.graph import Joint, MechanismGraph
+    >>> g = MechanismGraph([Joint("a", "0", "1"), Joint("b", "1", "2"),
+    ...                     Joint("c", "2", "0")])
+    >>> where = {"0": (0, 0), "1": (1, 0), "2": (0, 1)}
+    >>> c = g.circuit_from_walk("k", ["a", "b", "c"])
+    >>> circuit_sense(g, c, where), circuit_sense(g, c.reversed(), where)
+    (1, -1)
+    """
+    xy = np.array([positions[n] for n in circuit_links(graph, circuit)], dtype=float)
+    x, y = xy[:, 0], xy[:, 1]
+    area = 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+    if area == 0:
+        raise ValueError(f"circuit {circuit.name!r} encloses no area in this drawing")
+    return 1 if area > 0 else -1
 
 
 def sweep_figure(result, joint: int = 0) -> Figure:

@@ -194,3 +194,24 @@ def test_draw_robot_bad_index(runs, k):
     ax = Figure().subplots()
     with pytest.raises(ValueError, match=r"sample index must be in \[0, 1000\]"):
         plots.draw_robot(ax, s, k)
+
+
+def test_circuit_sense_follows_the_walk_and_flips_when_reversed():
+    from p3rlib.graph import Joint, MechanismGraph
+    from p3rlib.plots import circuit_links, circuit_sense, graph_figure
+
+    g = MechanismGraph([Joint("j", "0", "1"), Joint("p", "1", "2"), Joint("q", "2", "0"),
+                        Joint("s", "0", "3"), Joint("r", "3", "1")])
+    where = {"0": (0.0, 0.0), "1": (2.0, 0.0), "2": (1.0, 1.5), "3": (1.0, -1.5)}
+    a = g.circuit_from_walk("a", ["j", "p", "q"], start="0")
+    b = g.circuit_from_walk("b", ["j", "s", "r"], start="1")
+    assert circuit_links(g, a) == ["0", "1", "2"] and circuit_links(g, b) == ["1", "0", "3"]
+    assert circuit_sense(g, a, where) == 1 and circuit_sense(g, a.reversed(), where) == -1
+    mirrored = {k: (x, -y) for k, (x, y) in where.items()}
+    assert circuit_sense(g, a, mirrored) == -1
+    fig = graph_figure(g, where, circuits=[a, b])
+    texts = [t.get_text() for t in fig.axes[0].texts]
+    assert texts[-2:] == ["a", "b"]
+    flat = {"0": (0, 0), "1": (1, 0), "2": (2, 0), "3": (3, 0)}
+    with pytest.raises(ValueError, match="encloses no area"):
+        circuit_sense(g, a, flat)
