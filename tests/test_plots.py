@@ -210,8 +210,8 @@ def test_circuit_sense_follows_the_walk_and_flips_when_reversed():
     mirrored = {k: (x, -y) for k, (x, y) in where.items()}
     assert circuit_sense(g, a, mirrored) == -1
     fig = graph_figure(g, where, circuits=[a, b])
-    texts = [t.get_text() for t in fig.axes[0].texts]
-    assert texts[-2:] == ["a", "b"]
+    texts = [t.get_text() for t in fig.axes[0].texts if t.get_text()]
+    assert texts[-2:] == ["a", "b"]  # the circuit labels, drawn last
     flat = {"0": (0, 0), "1": (1, 0), "2": (2, 0), "3": (3, 0)}
     with pytest.raises(ValueError, match="encloses no area"):
         circuit_sense(g, a, flat)
