@@ -357,7 +357,7 @@ class ClosedMechanism:
             try:
                 q[s] -= np.linalg.solve(N_s, e)
             except np.linalg.LinAlgError:
-                raise model._singular(N_s, np.inf) from None
+                raise model.singular_error(N_s) from None
         e = self.closure_error(q)
         if np.abs(e).max() <= max(tol, 1e-9):
             return q

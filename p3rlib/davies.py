@@ -242,15 +242,28 @@ class DaviesModel:
         sv = np.linalg.svd(N_s, compute_uv=False)
         cond = np.inf if sv[-1] == 0 else sv[0] / sv[-1]
         if not cond < COND_LIMIT:
-            raise self._singular(N_s, cond)
+            raise self.singular_error(N_s)
         return float(cond)
 
-    def _singular(self, N_s, cond) -> SingularNetworkError:
-        _, _, vt = np.linalg.svd(N_s)
+    def singular_error(self, N_s: np.ndarray, detail: str = "") -> SingularNetworkError:
+        """The :class:`SingularNetworkError` for ``N_s``: its condition number and the
+        secondaries of its (near) null vector. ``detail`` is appended to the message.
+
+        Examples
+        --------
+        >>> from p3rlib.graph import Joint
+        >>> g = MechanismGraph([Joint("a", "0", "1"), Joint("b", "1", "2"),
+        ...                     Joint("c", "2", "3"), Joint("d", "0", "3")])
+        >>> e = DaviesModel(g, ["a"]).singular_error(np.zeros((3, 3)), "at rest")
+        >>> e.condition_number, str(e).endswith("at rest")
+        (inf, True)
+        """
+        sv, vt = np.linalg.svd(N_s)[1:]
+        cond = np.inf if sv[-1] == 0 else sv[0] / sv[-1]
         null = np.abs(vt[-1])
         sec = self.secondaries
         involved = [sec[i] for i in np.flatnonzero(null > 0.1 * null.max())]
-        return SingularNetworkError(cond, involved)
+        return SingularNetworkError(cond, involved, detail)
 
     def solve(self, N: np.ndarray, qd_p, rhs: np.ndarray | None = None) -> np.ndarray:
         """Secondary rates ``-N_s^-1 (N_p q_dot_p + rhs)`` of Eq. (7), shape (n_s,).
@@ -263,15 +276,8 @@ class DaviesModel:
             raise ValueError(f"qd_p must have {len(self.primaries)} entries "
                              f"({list(self.primaries)}), got {qd_p.size}")
         b = N_p @ qd_p if rhs is None else N_p @ qd_p + rhs
-        try:
-            x = np.linalg.solve(N_s, -b)
-        except np.linalg.LinAlgError:
-            raise self._singular(N_s, np.inf) from None
-        sv = np.linalg.svd(N_s, compute_uv=False)
-        cond = np.inf if sv[-1] == 0 else sv[0] / sv[-1]
-        if not cond < COND_LIMIT:
-            raise self._singular(N_s, cond)
-        return x
+        self.check(N_s)
+        return np.linalg.solve(N_s, -b)
 
     def rates(self, screws, qd_p) -> np.ndarray:
         """All joint rates (graph order) from the primary rates ``qd_p``.

@@ -160,6 +160,23 @@ class P3R:
         """Tool pose ``(x, y, phi)`` of the robot joints of ``q`` (m, m, rad)."""
         return np.array([*self.points(q)["tool"], q[1] + q[2] + q[3]])
 
+    def tool_poses(self, q) -> np.ndarray:
+        """Tool poses ``(x, y, phi)`` of many configurations at once, shape (n, 3).
+
+        Examples
+        --------
+        >>> robot = P3R()
+        >>> q = np.array([robot.configuration([0.5, 1.2, -2.0, 1.5])] * 2)
+        >>> bool(np.allclose(robot.tool_poses(q)[1], robot.tool_pose(q[1])))
+        True
+        """
+        q = np.asarray(q, dtype=float)
+        L1, L2, L3 = self.links
+        a1, a2, a3 = q[:, 1], q[:, 1] + q[:, 2], q[:, 1] + q[:, 2] + q[:, 3]
+        x = q[:, 0] + L1 * np.cos(a1) + L2 * np.cos(a2) + L3 * np.cos(a3)
+        y = L1 * np.sin(a1) + L2 * np.sin(a2) + L3 * np.sin(a3)
+        return np.column_stack([x, y, a3])
+
     def clearance(self, q) -> float:
         """Distance from the obstacle's surface to the robot's elbow, in metres."""
         e = self.elbow(q)

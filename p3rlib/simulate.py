@@ -25,7 +25,7 @@ from scipy.linalg.lapack import dgetrf as _getrf
 from scipy.linalg.lapack import dgetrs as _getrs
 
 from . import switching as sw
-from .davies import COND_LIMIT, SingularNetworkError
+from .davies import COND_LIMIT
 from .p3r import JOINTS, P3R, GenericP3R
 from .scenario import Scenario, load_scenario
 
@@ -144,17 +144,6 @@ def _solve_rates(N, s, qd):
     return qd, (lu, piv)
 
 
-def _singular(N, s, t, model):
-    N_s = N[:, s]
-    sv = np.linalg.svd(N_s, compute_uv=False)
-    cond = math.inf if sv[-1] == 0 else sv[0] / sv[-1]
-    _, _, vt = np.linalg.svd(N_s)
-    null = np.abs(vt[-1])
-    names = [JOINTS[i] for i in s]
-    joints = [names[i] for i in np.flatnonzero(null > 0.1 * null.max())]
-    return SingularNetworkError(cond, joints, f"model {model} at t = {t:.4f} s")
-
-
 def _newton(robot, q, s, lu, t, tol=1e-11):
     """Error-virtual-chain correction of the secondaries ``s``.
 
@@ -251,6 +240,7 @@ class _Stepper:
         m1, m2 = self.robot.model(1), self.robot.model(2)
         # primaries in the order of MODEL1_PRIMARIES (A, rz, px, py) and
         # MODEL2_PRIMARIES (rz, px, py, pr)
+        self.m1, self.m2 = m1, m2
         self.s1, self.s2 = m1.secondary_index, m2.secondary_index
         # predictor: fourth-order Adams-Bashforth extrapolation of the Davies rates
         # q_{k+1} ~ q_k + dt/24 (55 qd_k - 59 qd_{k-1} + 37 qd_{k-2} - 9 qd_{k-3})
@@ -264,7 +254,7 @@ class _Stepper:
         qd[_RZ], qd[_PX], qd[_PY] = self.V[k]
         qd, lu = _solve_rates(N, self.s1, qd)
         if qd is None:
-            raise _singular(N, self.s1, self.t[k], 1)
+            raise self.m1.singular_error(N[:, self.s1], f"model 1 at t = {self.t[k]:.4f} s")
         return qd, lu
 
     def model2(self, q, k, pr_rate, N=None):
@@ -275,7 +265,7 @@ class _Stepper:
         qd[_PR] = pr_rate
         qd, lu = _solve_rates(N, self.s2, qd)
         if qd is None:
-            raise _singular(N, self.s2, self.t[k], 2)
+            raise self.m2.singular_error(N[:, self.s2], f"model 2 at t = {self.t[k]:.4f} s")
         return qd, lu
 
     def monitor_from_model2(self, N, lu, qd2, k):
@@ -440,6 +430,7 @@ def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast") ->
     for k in range(n):
         tk = t[k]
         N = robot.network_matrix(q)
+        code_before = _CODES[state]
         if state == sw.MONITORING:
             qd_m1, lu1 = run.model1(q, k, N)
             sol2 = None
@@ -490,12 +481,11 @@ def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast") ->
         # -- rates at t_k from the active model, then one step -------------------------
         if state == sw.MONITORING:
             qd, lu = (qd_m1, lu1) if lu1 is not None else run.model1(q, k, N)
+        elif sol2 is not None and cond[k] == code_before:  # same model-2 condition: solved
+            qd, lu = sol2
         else:
             pr_rate = 0.0 if state == sw.AVOID_COLLISION else poly.at(tk)[1]
-            if sol2 is not None and pr_rate == sol2[0][_PR]:
-                qd, lu = sol2
-            else:
-                qd, lu = run.model2(q, k, pr_rate, N)
+            qd, lu = run.model2(q, k, pr_rate, N)
         q_all[k], qd_all[k], closure[k] = q, qd, err
         if k == n - 1:
             break
@@ -513,7 +503,7 @@ def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast") ->
     else:
         qdd = np.vstack([np.zeros((1, 10)), np.diff(qd_all, axis=0) / dt])
         qdd[0] = qdd[1] if n > 1 else 0.0
-    dev = _tool_pose(robot, q_all) - run.pose.T
+    dev = robot.tool_poses(q_all) - run.pose.T
     dev[:, 2] = (dev[:, 2] + math.pi) % (2 * math.pi) - math.pi
     names = np.array(sw.CONDITIONS)
     return Result(sc, method, t, q_all, qd_all, qdd, names[cond], mon, closure,
@@ -546,13 +536,3 @@ def _dips_next(gap, rate, acc, dt, t_in):
     """
     return sw.undershoot_margin(gap + dt * (rate + 0.5 * dt * acc), rate + dt * acc, acc,
                                 t_in) < 0.0
-
-
-def _tool_pose(robot: P3R, q: np.ndarray) -> np.ndarray:
-    """Tool poses of many configurations, shape (n, 3) (vectorised forward kinematics)."""
-    L1, L2, L3 = robot.links
-    a1, a2, a3 = q[:, 1], q[:, 1] + q[:, 2], q[:, 1] + q[:, 2] + q[:, 3]
-    x = q[:, 0] + L1 * np.cos(a1) + L2 * np.cos(a2) + L3 * np.cos(a3)
-    y = L1 * np.sin(a1) + L2 * np.sin(a2) + L3 * np.sin(a3)
-    return np.column_stack([x, y, a3])
-
