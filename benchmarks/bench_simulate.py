@@ -17,8 +17,8 @@ import statistics
 import sys
 import time
 
-from p3rlib.scenario import Scenario
-from p3rlib.simulate import simulate
+from p3rlib.p3r.scenario import Scenario
+from p3rlib.p3r.simulation import simulate
 
 
 def median_ms(fn, repeat: int) -> float:

@@ -17,9 +17,9 @@ import time
 
 import numpy as np
 
-from p3rlib.scenario import Scenario
-from p3rlib.simulate import simulate
-from p3rlib.sweep import sweep
+from p3rlib.p3r.scenario import Scenario
+from p3rlib.p3r.simulation import simulate
+from p3rlib.studies.sensitivity import sweep
 
 
 def main(argv=None) -> int:

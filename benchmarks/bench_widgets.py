@@ -17,9 +17,9 @@ import statistics
 import sys
 import time
 
-from p3rlib import widgets
-from p3rlib.scenario import Scenario
-from p3rlib.simulate import simulate
+from p3rlib.p3r.scenario import Scenario
+from p3rlib.p3r.simulation import simulate
+from p3rlib.viz import widgets
 
 
 def bare_ms(calls, repeat: int) -> float:

@@ -3,24 +3,39 @@
 A reproduction and teaching library for *Smooth transitions in trajectory profiles
 for redundant robots performing secondary tasks* (the P3R experiment).
 
-Modules, lowest first (each imports only those before it)::
+Subpackages, lowest layer first; each imports only those before it (import-linter
+contracts in ``pyproject.toml`` check it in CI)::
 
-    screws -> graph -> davies -> chains -> p3r -> switching -> simulate -> plots/widgets/CLI
+    kinematics -> p3r -> studies -> viz -> teaching, cli
+
+The most used names are re-exported here::
+
+    import p3rlib
+    sc = p3rlib.load_scenario({"t_in": 0.25})
+    run = p3rlib.simulate(sc, "smooth")
 """
 
-from . import chains, davies, graph, screws
-from .chains import ClosedMechanism, OpenChain, check_virtual_chain, ppr_chain, rpr_chain
-from .davies import DaviesModel, PrimaryChoiceError, SingularNetworkError, network_matrix
-from .graph import Circuit, Joint, MechanismGraph
-from .p3r import JOINTS, P3R
-from .scenario import Scenario, Trajectory, load_scenario
-from .simulate import Result
-from .simulate import simulate as simulate  # the function; the module stays importable
+from . import kinematics, p3r
+from .kinematics import (
+    Circuit,
+    ClosedMechanism,
+    DaviesModel,
+    Joint,
+    MechanismGraph,
+    OpenChain,
+    PrimaryChoiceError,
+    SingularNetworkError,
+    check_virtual_chain,
+    network_matrix,
+    ppr_chain,
+    rpr_chain,
+)
+from .p3r import JOINTS, P3R, Result, Scenario, Trajectory, load_scenario, simulate
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "screws", "graph", "davies", "chains",
+    "kinematics", "p3r",
     "Joint", "Circuit", "MechanismGraph",
     "DaviesModel", "SingularNetworkError", "PrimaryChoiceError", "network_matrix",
     "OpenChain", "ClosedMechanism", "ppr_chain", "rpr_chain", "check_virtual_chain",

@@ -1,4 +1,4 @@
-"""Unit tests for p3rlib.analysis: event times, the fit, the scorecard and the dt study.
+"""Unit tests of the studies: event times, the fit, the scorecard and the dt study.
 
 Reference numbers are the paper's (``data/paper_reported.json``); everything else
 is recomputed here from the runs' samples.
@@ -12,10 +12,11 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from p3rlib import analysis as an
-from p3rlib.p3r import JOINTS
-from p3rlib.scenario import Scenario
-from p3rlib.simulate import simulate
+from p3rlib import studies as an
+from p3rlib.p3r.robot import JOINTS
+from p3rlib.p3r.scenario import Scenario
+from p3rlib.p3r.simulation import simulate
+from p3rlib.studies import events
 
 PAPER = json.loads((Path(__file__).resolve().parent.parent / "data"
                     / "paper_reported.json").read_text(encoding="utf-8"))
@@ -287,7 +288,7 @@ def test_exact_event_times_converge_while_grid_times_jump_by_dt(dt_runs):
 def test_exact_event_times_are_roots_of_the_trigger_conditions(dt_runs):
     r = dt_runs[(0.001, "limit")]
     e = an.exact_event_times(r)
-    sc, res = r.scenario, an._Resolver(r.scenario)
+    sc, res = r.scenario, events._Resolver(r.scenario)
     k = int(round(e["input_transition"] / sc.dt))
     q = res.configuration(e["detection"], r.q[k], carriage=sc.q_A0 + sc.v_A * e["detection"])
     assert q[J["pr"]] == pytest.approx(sc.clearance_limit, abs=1e-12)

@@ -1,14 +1,16 @@
-"""Tests for p3rlib.baselines: the Maciejewski-Klein run and the three-way comparison."""
+"""Tests for p3rlib.studies.baselines: the Maciejewski-Klein run and the three-way comparison."""
 
 import math
 
 import numpy as np
 import pytest
 
-from p3rlib.baselines import (
+from p3rlib.p3r.robot import P3R
+from p3rlib.p3r.scenario import Scenario
+from p3rlib.p3r.simulation import initial_configuration
+from p3rlib.studies.baselines import (
     BaselineResult,
     compare_methods,
-    comparison_figure,
     comparison_markdown,
     comparison_runs,
     elbow_jacobian,
@@ -16,10 +18,8 @@ from p3rlib.baselines import (
     motion_metrics,
     smooth_activation,
 )
-from p3rlib.p3r import P3R
-from p3rlib.redundancy import pseudoinverse_run
-from p3rlib.scenario import Scenario
-from p3rlib.simulate import initial_configuration
+from p3rlib.studies.redundancy import pseudoinverse_run
+from p3rlib.viz import comparison_figure
 
 
 @pytest.fixture(scope="module")

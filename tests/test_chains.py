@@ -1,4 +1,4 @@
-"""Unit tests for p3rlib.chains: open chains, virtual chains and closed mechanisms.
+"""Unit tests for p3rlib.kinematics.chains: open chains, virtual chains and closed mechanisms.
 
 Expected values are closed-form planar geometry (link angles add up, points are
 sums of link vectors), rotations from scipy's ``Rotation`` for the spatial arm,
@@ -10,8 +10,8 @@ import pytest
 from numpy.testing import assert_allclose
 from scipy.spatial.transform import Rotation
 
-from p3rlib import screws as sc
-from p3rlib.chains import (
+from p3rlib.kinematics import screws as sc
+from p3rlib.kinematics.chains import (
     ClosedMechanism,
     OpenChain,
     VirtualChainReport,
@@ -20,7 +20,7 @@ from p3rlib.chains import (
     rpr_chain,
     spatial_3p3r_chain,
 )
-from p3rlib.davies import SingularNetworkError, network_matrix
+from p3rlib.kinematics.davies import SingularNetworkError, network_matrix
 
 LENGTHS = (1.0, 0.8, 0.5)
 

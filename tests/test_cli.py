@@ -13,8 +13,8 @@ import sys
 import pytest
 
 from p3rlib.__main__ import main
-from p3rlib.io import csv_header, read_csv
-from p3rlib.scenario import load_scenario
+from p3rlib.p3r.io import csv_header, read_csv
+from p3rlib.p3r.scenario import load_scenario
 
 PAPER = json.loads((__import__("pathlib").Path(__file__).resolve().parent.parent
                     / "data" / "paper_reported.json").read_text(encoding="utf-8"))
@@ -221,11 +221,11 @@ def test_a_singular_model_is_a_one_line_error_and_leaves_nothing(tmp_path, capsy
     # SingularNetworkError, which the CLI reports like every other bad input
     import sys
 
-    import p3rlib.simulate as _  # noqa: F401  (the module, for monkeypatching below)
+    import p3rlib.p3r.simulation as _  # noqa: F401  (the module, for monkeypatching below)
     from p3rlib.__main__ import main
-    from p3rlib.davies import SingularNetworkError
+    from p3rlib.kinematics.davies import SingularNetworkError
 
-    sim = sys.modules["p3rlib.simulate"]
+    sim = sys.modules["p3rlib.p3r.simulation"]
 
     def singular(*args, **kwargs):
         raise SingularNetworkError(3.2e12, ("A", "B"), "model 2 at t = 0.5000 s")

@@ -1,9 +1,9 @@
-"""Unit tests for p3rlib.davies: the network matrix and Eq. (3) to (8).
+"""Unit tests for p3rlib.kinematics.davies: the network matrix and Eq. (3) to (8).
 
 The worked four-bar and slider-crank examples compare the solved secondary rates
 with central finite differences of the closed-form loop-closure solution. Screws
 are built here from joint positions (``[1, y, -x]`` and ``[0, u_x, u_y]``), so no
-kinematics of :mod:`p3rlib.chains` is involved.
+kinematics of :mod:`p3rlib.kinematics.chains` is involved.
 """
 
 import itertools
@@ -14,7 +14,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
-from p3rlib.davies import (
+from p3rlib.kinematics.davies import (
     COND_LIMIT,
     DaviesModel,
     PrimaryChoiceError,
@@ -22,7 +22,7 @@ from p3rlib.davies import (
     mobility,
     network_matrix,
 )
-from p3rlib.graph import Circuit, Joint, MechanismGraph
+from p3rlib.kinematics.graph import Circuit, Joint, MechanismGraph
 
 
 def R(p):

@@ -13,9 +13,9 @@ import p3rlib
 
 
 def _modules():
-    for info in pkgutil.iter_modules(p3rlib.__path__):
-        if not info.name.startswith("_"):
-            yield importlib.import_module(f"p3rlib.{info.name}")
+    for info in pkgutil.walk_packages(p3rlib.__path__, prefix="p3rlib."):
+        if not any(part.startswith("_") for part in info.name.split(".")):
+            yield importlib.import_module(info.name)
 
 
 def _public(module):
@@ -43,8 +43,9 @@ PUBLIC = sorted({k: v for m in _modules() for k, v in _public(m)}.items())
 
 def test_the_public_api_is_found():
     names = {k for k, _ in PUBLIC}
-    assert "p3rlib.davies.DaviesModel" in names
-    assert "p3rlib.simulate.simulate" in names
+    assert "p3rlib.kinematics.davies.DaviesModel" in names
+    assert "p3rlib.p3r.simulation.simulate" in names
+    assert "p3rlib.viz.study_figures.unit_figure" in names
 
 
 @pytest.mark.parametrize("name,obj", PUBLIC, ids=[k for k, _ in PUBLIC])
@@ -53,7 +54,7 @@ def test_public_api_is_documented(name, obj):
     assert doc and len(doc.split()) >= 4, f"{name} has no real docstring"
 
 
-FUNCTIONS = [(k, v) for k, v in PUBLIC if inspect.isfunction(v) and k.count(".") == 2]
+FUNCTIONS = [(k, v) for k, v in PUBLIC if inspect.isfunction(v) and v.__qualname__ == v.__name__]
 CLASSES = [(k, v) for k, v in PUBLIC if inspect.isclass(v)]
 
 

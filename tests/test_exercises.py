@@ -2,7 +2,7 @@
 
 The student functions are read from the notebooks themselves (their code cells,
 with nbformat), so these tests follow whatever the notebooks contain. The
-references inside :mod:`p3rlib.exercises` are also compared with the rest of
+references inside :mod:`p3rlib.teaching.exercises` are also compared with the rest of
 the library, which computes the same things another way.
 """
 
@@ -18,13 +18,13 @@ import nbformat
 import numpy as np
 import pytest
 
-from p3rlib import exercises as ex
-from p3rlib.chains import ClosedMechanism, ppr_chain
-from p3rlib.davies import SingularNetworkError, network_matrix
-from p3rlib.graph import Joint, MechanismGraph
-from p3rlib.mechanisms import FourBar, planar_arm
-from p3rlib.screws import planar_prismatic, planar_revolute, screw
-from p3rlib.switching import quartic, quintic
+from p3rlib.kinematics.chains import ClosedMechanism, ppr_chain
+from p3rlib.kinematics.davies import SingularNetworkError, network_matrix
+from p3rlib.kinematics.graph import Joint, MechanismGraph
+from p3rlib.kinematics.mechanisms import FourBar, planar_arm
+from p3rlib.kinematics.screws import planar_prismatic, planar_revolute, screw
+from p3rlib.p3r.switching import quartic, quintic
+from p3rlib.teaching import exercises as ex
 
 ROOT = Path(__file__).resolve().parent.parent
 EXERCISES = ROOT / "notebooks" / "exercises"

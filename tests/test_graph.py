@@ -1,4 +1,4 @@
-"""Unit tests for p3rlib.graph: directed mechanism graphs and circuits (Sec. 3.4).
+"""Unit tests for p3rlib.kinematics.graph: directed mechanism graphs and circuits (Sec. 3.4).
 
 A circuit is checked independently of the code that found it: walking its joints
 must return to the start, every joint's sign must be +1 exactly when the walk
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from p3rlib.graph import Circuit, Joint, MechanismGraph
+from p3rlib.kinematics.graph import Circuit, Joint, MechanismGraph
 
 
 def four_bar():

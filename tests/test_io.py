@@ -1,4 +1,4 @@
-"""Unit tests for p3rlib.io: the result CSV layout and its exact round trip."""
+"""Unit tests for p3rlib.p3r.io: the result CSV layout and its exact round trip."""
 
 import csv
 
@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from numpy.testing import assert_array_equal
 
-from p3rlib.io import csv_header, read_csv, write_csv
-from p3rlib.scenario import Scenario
-from p3rlib.simulate import simulate
+from p3rlib.p3r.io import csv_header, read_csv, write_csv
+from p3rlib.p3r.scenario import Scenario
+from p3rlib.p3r.simulation import simulate
 
 # the joint order of Eq. (9), typed from the paper
 EQ9 = ["A", "B", "C", "D", "rz1", "pr", "rz2", "rz", "px", "py"]

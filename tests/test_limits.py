@@ -1,4 +1,4 @@
-"""Unit tests for p3rlib.limits: transition times from joint limits, and ruckig.
+"""Unit tests for p3rlib.studies.limits: transition times from joint limits, and ruckig.
 
 Peaks are recomputed here from the run's arrays; the quintic's peaks from dense
 samples and, rest to rest, from the closed forms 15/8 D/T, 10/sqrt(3) D/T^2 and
@@ -10,11 +10,11 @@ import math
 import numpy as np
 import pytest
 
-from p3rlib import limits as lm
-from p3rlib import switching as sw
-from p3rlib.p3r import JOINTS
-from p3rlib.scenario import Scenario
-from p3rlib.simulate import simulate
+from p3rlib.p3r import switching as sw
+from p3rlib.p3r.robot import JOINTS
+from p3rlib.p3r.scenario import Scenario
+from p3rlib.p3r.simulation import simulate
+from p3rlib.studies import limits as lm
 
 J = {n: i for i, n in enumerate(JOINTS)}
 RNG_SEED = 20240614

@@ -1,13 +1,14 @@
-"""Unit tests for p3rlib.nbfigures: the small tables and figures of notebooks 06 to 09."""
+"""Unit tests for p3rlib.viz.nbfigures: the small tables and figures of notebooks 06 to 09."""
 
 import numpy as np
 import pytest
 from matplotlib.figure import Figure
 from numpy.testing import assert_allclose
 
-from p3rlib.nbfigures import convergence_figure, dt_study_figure, markdown_table, output_end_figure
-from p3rlib.scenario import Scenario
-from p3rlib.simulate import simulate
+from p3rlib.p3r.scenario import Scenario
+from p3rlib.p3r.simulation import simulate
+from p3rlib.studies import markdown_table
+from p3rlib.viz.nbfigures import convergence_figure, dt_study_figure, output_end_figure
 
 
 def test_markdown_table_formats_escapes_and_handles_nan():

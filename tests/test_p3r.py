@@ -1,7 +1,7 @@
-"""Unit tests for p3rlib.p3r: the P3R robot with its two virtual chains (Sec. 6).
+"""Unit tests for p3rlib.p3r.robot: the P3R robot with its two virtual chains (Sec. 6).
 
 Expected values come from the generic chain code (product of exponentials in
-:mod:`p3rlib.chains`), from planar trigonometry written out here, from the
+:mod:`p3rlib.kinematics.chains`), from planar trigonometry written out here, from the
 paper's Eq. (9) to (11), or from finite differences of the closed-form inverse
 kinematics; never from the fast code under test itself.
 """
@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from p3rlib.davies import COND_LIMIT, SingularNetworkError
-from p3rlib.p3r import (
+from p3rlib.kinematics.davies import COND_LIMIT, SingularNetworkError
+from p3rlib.p3r.robot import (
     JOINTS,
     MODEL1_PRIMARIES,
     MODEL2_PRIMARIES,

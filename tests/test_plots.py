@@ -1,4 +1,4 @@
-"""Unit tests for p3rlib.plots: Figures 3 to 6 and the robot drawing.
+"""Unit tests for p3rlib.viz.plots: Figures 3 to 6 and the robot drawing.
 
 The checks read the artists back from the figures: labels with units, the
 condition shading against the run's own condition changes, the curves against
@@ -13,10 +13,10 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 from numpy.testing import assert_allclose
 
-from p3rlib import plots
-from p3rlib.p3r import JOINTS
-from p3rlib.scenario import Scenario
-from p3rlib.simulate import simulate
+from p3rlib.p3r.robot import JOINTS
+from p3rlib.p3r.scenario import Scenario
+from p3rlib.p3r.simulation import simulate
+from p3rlib.viz import plots
 
 J = {n: i for i, n in enumerate(JOINTS)}
 UNIT = re.compile(r"\((m|rad|s|m/s|rad/s|m/s\$\^2\$|rad/s\$\^2\$)\)$")
@@ -197,8 +197,8 @@ def test_draw_robot_bad_index(runs, k):
 
 
 def test_circuit_sense_follows_the_walk_and_flips_when_reversed():
-    from p3rlib.graph import Joint, MechanismGraph
-    from p3rlib.plots import circuit_links, circuit_sense, graph_figure
+    from p3rlib.kinematics.graph import Joint, MechanismGraph
+    from p3rlib.viz.plots import circuit_links, circuit_sense, graph_figure
 
     g = MechanismGraph([Joint("j", "0", "1"), Joint("p", "1", "2"), Joint("q", "2", "0"),
                         Joint("s", "0", "3"), Joint("r", "3", "1")])

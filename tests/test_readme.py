@@ -5,8 +5,9 @@ from pathlib import Path
 
 import pytest
 
-from p3rlib.analysis import event_times, fit_reconstruction, reported
-from p3rlib.simulate import simulate
+from p3rlib.p3r.simulation import simulate
+from p3rlib.studies.events import event_times
+from p3rlib.studies.fit import fit_reconstruction, reported
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -1,23 +1,23 @@
-"""Tests for p3rlib.redundancy: the pseudoinverse is not unit-consistent, Davies is."""
+"""Tests for p3rlib.studies.redundancy: the pseudoinverse is not unit-consistent, Davies is."""
 
 import math
 
 import numpy as np
 import pytest
 
-from p3rlib.p3r import P3R
-from p3rlib.redundancy import (
+from p3rlib.p3r.robot import P3R
+from p3rlib.p3r.scenario import Scenario
+from p3rlib.p3r.simulation import initial_configuration
+from p3rlib.studies.redundancy import (
     ROBOT_JOINTS,
     davies_run,
     pseudoinverse_rates,
     pseudoinverse_run,
     scale_lengths,
     tool_jacobian,
-    unit_figure,
     unit_study,
 )
-from p3rlib.scenario import Scenario
-from p3rlib.simulate import initial_configuration
+from p3rlib.viz import unit_figure
 
 
 @pytest.fixture(scope="module")

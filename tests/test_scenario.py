@@ -1,4 +1,4 @@
-"""Unit tests for p3rlib.scenario: defaults from the paper, JSON round trip, validation."""
+"""Unit tests for p3rlib.p3r.scenario: defaults from the paper, JSON round trip, validation."""
 
 import json
 import math
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from p3rlib.scenario import PAPER_DEFAULTS, Scenario, Trajectory, load_scenario
+from p3rlib.p3r.scenario import PAPER_DEFAULTS, Scenario, Trajectory, load_scenario
 
 PAPER = json.loads((__import__("pathlib").Path(__file__).resolve().parent.parent
                     / "data" / "paper_reported.json").read_text(encoding="utf-8"))

@@ -1,4 +1,4 @@
-"""Unit tests for p3rlib.screws: Eq. (1) and (2), twists and rigid displacements.
+"""Unit tests for p3rlib.kinematics.screws: Eq. (1) and (2), twists and rigid displacements.
 
 Expected values come from closed-form geometry (rotations built with scipy's
 ``Rotation``, velocities from ``omega x r``) or from finite differences, never
@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 from scipy.spatial.transform import Rotation
 
-from p3rlib import screws as sc
+from p3rlib.kinematics import screws as sc
 
 RNG_SEED = 20240611
 

@@ -1,4 +1,4 @@
-"""Unit tests for p3rlib.simulate: the quality bars of every step and the switching.
+"""Unit tests for p3rlib.p3r.simulation: the quality bars of every step and the switching.
 
 Every step is checked against geometry computed here: the tool point and the
 elbow from the robot joints by trigonometry, the desired pose from Eq. (12)
@@ -16,10 +16,10 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from p3rlib.p3r import JOINTS, P3R, closed_form_configuration
-from p3rlib.scenario import Scenario
-from p3rlib.simulate import Result, initial_configuration, robot_of, simulate
-from p3rlib.switching import quintic as sw_quintic
+from p3rlib.p3r.robot import JOINTS, P3R, closed_form_configuration
+from p3rlib.p3r.scenario import Scenario
+from p3rlib.p3r.simulation import Result, initial_configuration, robot_of, simulate
+from p3rlib.p3r.switching import quintic as sw_quintic
 
 PAPER = json.loads((Path(__file__).resolve().parent.parent / "data"
                     / "paper_reported.json").read_text(encoding="utf-8"))
@@ -415,7 +415,7 @@ def test_anticipating_trigger_removes_the_intrusion(anticipated, name):
 
 
 def test_anticipating_trigger_fires_on_the_last_step_without_a_dip(runs, anticipated):
-    from p3rlib.switching import undershoot_margin
+    from p3rlib.p3r.switching import undershoot_margin
     r, paper = anticipated["smooth"], runs["smooth"]
     sc, dt = r.scenario, r.scenario.dt
     k = np.flatnonzero(r.condition != "monitoring")[0]

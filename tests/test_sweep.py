@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from p3rlib.scenario import Scenario
-from p3rlib.simulate import simulate
-from p3rlib.sweep import SweepResult, run_metrics, scaled, sweep
+from p3rlib.p3r.scenario import Scenario
+from p3rlib.p3r.simulation import simulate
+from p3rlib.studies.sensitivity import SweepResult, run_metrics, scaled, sweep
 
 
 def test_scaled_runs_the_same_path_faster():

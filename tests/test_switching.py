@@ -1,4 +1,4 @@
-"""Unit tests for p3rlib.switching: the transition polynomials of Sec. 5.
+"""Unit tests for p3rlib.p3r.switching: the transition polynomials of Sec. 5.
 
 Boundary conditions are checked at random inputs and a start time other than
 zero; the coefficients are compared with an independent numpy solve of the
@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
-from p3rlib import switching as sw
+from p3rlib.p3r import switching as sw
 
 RNG_SEED = 20240613
 

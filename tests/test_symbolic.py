@@ -1,4 +1,4 @@
-"""Unit tests for p3rlib.symbolic and p3rlib.conditioning (Eq. 9 to 11, singularities).
+"""Tests of kinematics.symbolic and studies.conditioning (Eq. 9 to 11, singularities).
 
 The symbolic N is compared with the numeric P3R.network_matrix (an independent
 float implementation), and the factored determinants with numpy.linalg.det.
@@ -11,20 +11,17 @@ import pytest
 import sympy as sp
 from numpy.testing import assert_allclose
 
-from p3rlib import symbolic
-from p3rlib.conditioning import (
-    model_conditions,
-    self_motion_scan,
-    singularity_factors,
-)
-from p3rlib.p3r import JOINTS, P3R
-from p3rlib.simulate import simulate
+from p3rlib.kinematics import symbolic
+from p3rlib.p3r import robot_symbols
+from p3rlib.p3r.robot import JOINTS, P3R
+from p3rlib.p3r.simulation import simulate
+from p3rlib.studies.conditioning import model_conditions, self_motion_scan, singularity_factors
 
 RNG_SEED = 20240614
 
 
 def _symbolic_N(robot):
-    s = symbolic.p3r_point_symbols()
+    s = robot_symbols.p3r_point_symbols()
     R, P = symbolic.revolute, symbolic.prismatic
     screws = {"A": P(1, 0), "B": R(s["x_B"], 0), "C": R(s["x_C"], s["y_C"]),
               "D": R(s["x_D"], s["y_D"]), "rz1": R(s["x_O"], s["y_O"]),
@@ -40,14 +37,14 @@ def test_symbolic_network_matrix_equals_numeric_at_random_configurations():
     rng = np.random.default_rng(RNG_SEED)
     for _ in range(10):
         q = robot.configuration([rng.uniform(0, 4), *rng.uniform(-np.pi, np.pi, 3)])
-        num = np.array(N.subs(symbolic.p3r_values(robot, q)), dtype=float)
+        num = np.array(N.subs(robot_symbols.p3r_values(robot, q)), dtype=float)
         assert_allclose(num, robot.network_matrix(q), atol=1e-12)
 
 
 def test_symbolic_determinants_factor_as_documented():
     robot = P3R()
     N = _symbolic_N(robot)
-    s = symbolic.p3r_point_symbols()
+    s = robot_symbols.p3r_point_symbols()
     idx2 = [JOINTS.index(j) for j in robot.model(2).secondaries]
     det2 = sp.factor(N[:, idx2].det())
     expected = (s["x_B"] - s["x_C"]) * ((s["x_D"] - s["x_C"]) * (s["y_O"] - s["y_C"])

@@ -1,4 +1,4 @@
-"""Unit tests for p3rlib.widgets: the pure figure callbacks and the LiveFigure wrapper.
+"""Unit tests for p3rlib.viz.widgets: the pure figure callbacks and the LiveFigure wrapper.
 
 Callbacks are called directly and checked on the figure they return (axes,
 labels, plotted data against an independent simulate call). LiveFigure is driven
@@ -12,9 +12,9 @@ import pytest
 from matplotlib.figure import Figure
 from numpy.testing import assert_allclose
 
-from p3rlib import widgets
-from p3rlib.scenario import Scenario
-from p3rlib.simulate import simulate
+from p3rlib.p3r.scenario import Scenario
+from p3rlib.p3r.simulation import simulate
+from p3rlib.viz import widgets
 
 
 def _lines(ax):

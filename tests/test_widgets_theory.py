@@ -14,11 +14,11 @@ from matplotlib.figure import Figure
 from matplotlib.patches import FancyArrowPatch
 from numpy.testing import assert_allclose
 
-from p3rlib.graph import Joint, MechanismGraph
-from p3rlib.mechanisms import FourBar, planar_arm, planar_arm_jacobian
-from p3rlib.p3r import P3R
-from p3rlib.plots import graph_figure
-from p3rlib.widgets import LiveFigure, fourbar_figure, velocity_field_figure
+from p3rlib.kinematics.graph import Joint, MechanismGraph
+from p3rlib.kinematics.mechanisms import FourBar, planar_arm, planar_arm_jacobian
+from p3rlib.p3r.robot import P3R
+from p3rlib.viz.plots import graph_figure
+from p3rlib.viz.widgets import LiveFigure, fourbar_figure, velocity_field_figure
 
 
 # --------------------------------------------------------------------------- notebook 01

@@ -30,7 +30,7 @@ Two choices are made explicit (both are switchable and measured in the tests):
   above 1000 m/s and loses the tool by half a metre.
 
 :func:`maciejewski_klein_run` integrates it with the time step and start pose of
-:func:`p3rlib.simulate.simulate` (explicit Euler with a closed-loop tool
+:func:`p3rlib.p3r.simulation.simulate` (explicit Euler with a closed-loop tool
 correction ``K e``); :func:`compare_methods` measures it next to the abrupt and
 smooth Davies runs. SI units (m, rad, s) throughout.
 """
@@ -41,17 +41,16 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from matplotlib.figure import Figure
-from matplotlib.patches import Patch
 
-from .plots import CONDITION_COLORS, METHOD_STYLE, shade_conditions
+from ..kinematics.screws import wrap_angle
+from ..p3r.scenario import Scenario, load_scenario
+from ..p3r.simulation import initial_configuration, robot_of, simulate
 from .redundancy import ROBOT_JOINTS, tool_jacobian
-from .scenario import Scenario, load_scenario
-from .simulate import Result, initial_configuration, robot_of, simulate
-from .switching import CONDITIONS
+from .tables import markdown_table
 
 __all__ = [
-    "MK_STYLE",
+    "MK_KEY",
+    "motion_series",
     "smooth_activation",
     "elbow_jacobian",
     "BaselineResult",
@@ -60,13 +59,10 @@ __all__ = [
     "comparison_runs",
     "compare_methods",
     "comparison_markdown",
-    "comparison_figure",
 ]
 
-#: Line style of the Maciejewski-Klein run, next to :data:`p3rlib.plots.METHOD_STYLE`.
-MK_STYLE = {"color": "#2e7d32", "ls": "-.", "lw": 1.5, "label": "Maciejewski-Klein"}
-_MK = "maciejewski_klein"
-_STYLES = {**METHOD_STYLE, _MK: MK_STYLE}
+#: Key of the Maciejewski-Klein run in :func:`comparison_runs`.
+MK_KEY = "maciejewski_klein"
 
 
 def smooth_activation(clearance, activation: float, full: float):
@@ -108,7 +104,7 @@ def elbow_jacobian(robot, robot_q) -> np.ndarray:
 
     Parameters
     ----------
-    robot : p3rlib.p3r.P3R
+    robot : p3rlib.p3r.robot.P3R
     robot_q : array_like, shape (4,)
 
     Returns
@@ -118,7 +114,7 @@ def elbow_jacobian(robot, robot_q) -> np.ndarray:
 
     Examples
     --------
-    >>> from p3rlib.p3r import P3R
+    >>> from p3rlib.p3r.robot import P3R
     >>> elbow_jacobian(P3R(), [0.0, np.pi / 2, 0.0, 0.0]).round(12) + 0.0
     array([[ 1., -2.,  0.,  0.],
            [ 0.,  0.,  0.,  0.]])
@@ -135,7 +131,7 @@ def elbow_jacobian(robot, robot_q) -> np.ndarray:
 
 @dataclass(frozen=True)
 class BaselineResult:
-    """One Maciejewski-Klein run, shaped like :class:`p3rlib.simulate.Result` (robot joints).
+    """One Maciejewski-Klein run, shaped like :class:`p3rlib.p3r.simulation.Result` (robot joints).
 
     Attributes
     ----------
@@ -211,7 +207,7 @@ def maciejewski_klein_run(scenario=None, gain: float = 0.5, activation: float = 
     Each step ``k``, at ``q_k``: tool error ``e = x_d(t_k) - x(q_k)``, commanded tool
     rate ``x_dot = x_dot_d(t_k) + K e``, joint rates from the formula in the module
     docstring, then ``q_{k+1} = q_k + dt q_dot``. Same ``dt`` and start pose
-    (:func:`p3rlib.simulate.initial_configuration`) as the Davies runs.
+    (:func:`p3rlib.p3r.simulation.initial_configuration`) as the Davies runs.
 
     Parameters
     ----------
@@ -262,7 +258,7 @@ def maciejewski_klein_run(scenario=None, gain: float = 0.5, activation: float = 
     for k in range(n):
         qf[:4] = q
         e = pose[k] - robot.tool_pose(qf)
-        e[2] = (e[2] + math.pi) % (2 * math.pi) - math.pi
+        e[2] = wrap_angle(e[2])
         x_dot = vel[k] + clik_gain * e
         J = tool_jacobian(robot, q)
         J_pinv = np.linalg.pinv(J)
@@ -285,11 +281,24 @@ def maciejewski_klein_run(scenario=None, gain: float = 0.5, activation: float = 
     qdd = np.gradient(QD, dt, axis=0)
     params = {"gain": gain, "activation": activation, "full": full, "damping": damping,
               "clik_gain": clik_gain, "avoidance": avoidance}
-    return BaselineResult(sc, _MK, t, Q, QD, qdd, clear, alpha, perr, aerr, params)
+    return BaselineResult(sc, MK_KEY, t, Q, QD, qdd, clear, alpha, perr, aerr, params)
 
 
-def _series(run) -> dict:
-    """Robot-joint series of a Result or BaselineResult, with clearance and tool errors."""
+def motion_series(run) -> dict:
+    """Robot-joint series of a Result or BaselineResult, with clearance and tool errors.
+
+    Returns
+    -------
+    dict
+        ``t``, ``q`` and ``qd`` (robot joints A-D only), ``clearance`` and the tool
+        errors, one row per sample.
+
+    Examples
+    --------
+    >>> from p3rlib.p3r.simulation import simulate
+    >>> sorted(motion_series(simulate(method="abrupt")))[:3]
+    ['angle_error', 'clearance', 'position_error']
+    """
     sc = run.scenario
     robot = robot_of(sc)
     q = np.asarray(run.q)[:, :4]
@@ -299,7 +308,7 @@ def _series(run) -> dict:
     clearance = np.array([robot.clearance(x) for x in full])
     tool = np.array([robot.tool_pose(x) for x in full])
     desired = sc.trajectory.pose(run.t).T
-    dphi = (tool[:, 2] - desired[:, 2] + math.pi) % (2 * math.pi) - math.pi
+    dphi = wrap_angle(tool[:, 2] - desired[:, 2])
     return {"t": run.t, "q": q, "qd": qd, "clearance": clearance,
             "position_error": np.hypot(*(tool[:, :2] - desired[:, :2]).T),
             "angle_error": np.abs(dphi)}
@@ -333,7 +342,7 @@ def motion_metrics(run) -> dict:
     >>> round(m["min_clearance"], 3), m["position_error"] < 1e-9
     (0.8, True)
     """
-    s = _series(run)
+    s = motion_series(run)
     dt = float(s["t"][1] - s["t"][0])
     qdd = np.gradient(s["qd"], dt, axis=0)
     jerk = np.gradient(qdd, dt, axis=0)
@@ -370,7 +379,7 @@ def comparison_runs(scenario=None, **mk_kwargs) -> dict:
     """
     sc = load_scenario(scenario)
     return {"abrupt": simulate(sc, "abrupt"), "smooth": simulate(sc, "smooth"),
-            _MK: maciejewski_klein_run(sc, **mk_kwargs)}
+            MK_KEY: maciejewski_klein_run(sc, **mk_kwargs)}
 
 
 def compare_methods(scenario=None, runs: dict | None = None, **mk_kwargs) -> list[dict]:
@@ -425,71 +434,9 @@ def comparison_markdown(rows: list[dict]) -> str:
     >>> print(comparison_markdown(rows).splitlines()[2])
     | minimum clearance | m | 1 |
     """
-    head = "| quantity | unit | " + " | ".join(r["method"].replace("_", "-") for r in rows) + " |"
-    lines = [head, "|---|---|" + "---|" * len(rows)]
-    for key, label, unit in _TABLE:
-        lines.append(f"| {label} | {unit} | " + " | ".join(f"{r[key]:.4g}" for r in rows) + " |")
-    return "\n".join(lines)
+    by_quantity = [{"quantity": label, "unit": unit, **{i: r[key] for i, r in enumerate(rows)}}
+                   for key, label, unit in _TABLE]
+    return markdown_table(by_quantity, [("quantity", "quantity", ""), ("unit", "unit", ""),
+                                        *[(i, r["method"].replace("_", "-"), ".4g")
+                                          for i, r in enumerate(rows)]])
 
-
-def comparison_figure(runs: dict) -> Figure:
-    """Clearance against time for the three methods (top), joint velocities A-D (below).
-
-    The background shades the conditions of the smooth run; the dotted lines are
-    the clearance limit and the MK activation distance. Abrupt-run velocity jumps
-    stay on scale (they are a few times the others).
-
-    Parameters
-    ----------
-    runs : dict
-        Output of :func:`comparison_runs`.
-
-    Returns
-    -------
-    Figure
-        Five axes: clearance, then q_dot of A, B, C, D.
-
-    Examples
-    --------
-    >>> fig = comparison_figure(comparison_runs())
-    >>> fig.axes[0].get_ylabel(), fig.axes[1].get_ylabel()
-    ('clearance (m)', '$\\\\dot q_{A}$ (m/s)')
-    """
-    fig = Figure(figsize=(9, 9), layout="constrained")
-    grid = fig.add_gridspec(3, 2, height_ratios=[1.2, 1, 1])
-    ax0 = fig.add_subplot(grid[0, :])
-    axes = [fig.add_subplot(grid[1 + i // 2, i % 2]) for i in range(4)]
-    smooth = next((r for r in runs.values() if isinstance(r, Result) and r.method == "smooth"),
-                  None)
-    sc = next(iter(runs.values())).scenario
-    mk = runs.get(_MK)
-    for ax in [ax0, *axes]:
-        if smooth is not None:
-            shade_conditions(ax, smooth)
-        ax.grid(alpha=0.3)
-        ax.set_xlabel("t (s)")
-    for name, r in runs.items():
-        s = _series(r)
-        ax0.plot(s["t"], s["clearance"], **_STYLES[name])
-        for ax, j in zip(axes, ROBOT_JOINTS, strict=True):
-            ax.plot(s["t"], s["qd"][:, ROBOT_JOINTS.index(j)], **_STYLES[name])
-    ax0.axhline(sc.clearance_limit, color="k", lw=0.8, ls=":",
-                label=f"clearance limit {sc.clearance_limit:g} m")
-    if mk is not None:
-        ax0.axhline(mk.params["activation"], color=MK_STYLE["color"], lw=0.8, ls=":",
-                    label=f"MK activation {mk.params['activation']:g} m")
-    ax0.set_ylabel("clearance (m)")
-    ax0.set_title("Elbow clearance from the obstacle's surface", fontsize=10)
-    handles, _ = ax0.get_legend_handles_labels()
-    if smooth is not None:
-        handles += [Patch(color=CONDITION_COLORS[c], label=f"smooth run: {c.replace('_', ' ')}")
-                    for c in CONDITIONS[1:]]
-    fig.legend(handles=handles, loc="outside lower center", ncol=4, fontsize=8, frameon=False)
-    for ax, j in zip(axes, ROBOT_JOINTS, strict=True):
-        unit = "m/s" if j == "A" else "rad/s"
-        ax.set_ylabel(f"$\\dot q_{{{j}}}$ ({unit})")
-    t_end = float(next(iter(runs.values())).t[-1])
-    for ax in [ax0, *axes]:
-        ax.set_xlim(0.0, t_end)
-    fig.suptitle("Maciejewski-Klein against abrupt and smooth switching (shading: smooth run)")
-    return fig

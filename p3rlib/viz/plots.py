@@ -11,9 +11,9 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Patch
 
-from . import switching as sw
-from .p3r import JOINTS
-from .simulate import Result, robot_of
+from ..p3r import switching as sw
+from ..p3r.robot import JOINTS
+from ..p3r.simulation import Result, robot_of
 
 __all__ = [
     "CONDITION_COLORS",
@@ -57,7 +57,7 @@ def shade_conditions(ax, result: Result, legend: bool = False) -> None:
     Examples
     --------
     >>> from matplotlib.figure import Figure
-    >>> from p3rlib.simulate import simulate
+    >>> from p3rlib.p3r.simulation import simulate
     >>> ax = Figure().subplots()
     >>> shade_conditions(ax, simulate(method="smooth"))
     >>> len(ax.patches)   # input transition, avoid collision, output transition
@@ -74,7 +74,7 @@ def shade_conditions(ax, result: Result, legend: bool = False) -> None:
         ax.legend(handles=handles, loc="upper right", fontsize=7, frameon=False)
 
 
-def _label(joint: str, kind: str) -> str:
+def axis_label(joint: str, kind: str) -> str:
     i, word = _KIND[kind]
     sym = {"q": "q", "qd": r"\dot q", "qdd": r"\ddot q"}[kind]
     return f"${sym}_{{{joint}}}$ ({UNITS[joint in _PRISMATIC][i]})"
@@ -89,7 +89,7 @@ def joint_figure(results: list[Result], joints, kind: str = "q", shade: Result |
     results : list of Result
         Runs to overlay (styled by their ``method``).
     joints : sequence of str
-        Joint names from :data:`p3rlib.p3r.JOINTS`.
+        Joint names from :data:`p3rlib.p3r.robot.JOINTS`.
     kind : {"q", "qd", "qdd"}
     shade : Result, optional
         Run whose conditions shade the background (default: the last smooth run).
@@ -100,7 +100,7 @@ def joint_figure(results: list[Result], joints, kind: str = "q", shade: Result |
 
     Examples
     --------
-    >>> from p3rlib.simulate import simulate
+    >>> from p3rlib.p3r.simulation import simulate
     >>> fig = joint_figure([simulate(method="smooth")], ["A", "pr"], "qd")
     >>> print(*[a.get_ylabel() for a in fig.axes[:2]], sep=", ")
     $\\dot q_{A}$ (m/s), $\\dot q_{pr}$ (m/s)
@@ -139,7 +139,7 @@ def joint_figure(results: list[Result], joints, kind: str = "q", shade: Result |
                                 bbox={"boxstyle": "round,pad=0.2", "fc": "white",
                                       "ec": "none", "alpha": 0.85}, zorder=5)
         ax.set_xlabel("t (s)")
-        ax.set_ylabel(_label(j, kind))
+        ax.set_ylabel(axis_label(j, kind))
         ax.set_xlim(shade.t[0], shade.t[-1])
         ax.grid(alpha=0.3)
     for ax in axes[len(joints):]:
@@ -158,7 +158,7 @@ def figure3_positions(abrupt: Result, smooth: Result) -> Figure:
 
     Examples
     --------
-    >>> from p3rlib.simulate import simulate
+    >>> from p3rlib.p3r.simulation import simulate
     >>> fig = figure3_positions(simulate(method="abrupt"), simulate(method="smooth"))
     >>> fig.axes[0].get_ylabel()
     '$q_{A}$ (m)'
@@ -172,7 +172,7 @@ def figure4_velocities(abrupt: Result, smooth: Result) -> Figure:
 
     Examples
     --------
-    >>> from p3rlib.simulate import simulate
+    >>> from p3rlib.p3r.simulation import simulate
     >>> fig = figure4_velocities(simulate(method="abrupt"), simulate(method="smooth"))
     >>> print(fig.axes[1].get_ylabel())
     $\\dot q_{B}$ (rad/s)
@@ -186,7 +186,7 @@ def figure5_accelerations(abrupt: Result, smooth: Result) -> Figure:
 
     Examples
     --------
-    >>> from p3rlib.simulate import simulate
+    >>> from p3rlib.p3r.simulation import simulate
     >>> fig = figure5_accelerations(simulate(method="abrupt"), simulate(method="smooth"))
     >>> "off scale" in fig.axes[0].texts[0].get_text()
     True
@@ -203,7 +203,7 @@ def figure6_pr(abrupt: Result, smooth: Result) -> Figure:
 
     Examples
     --------
-    >>> from p3rlib.simulate import simulate
+    >>> from p3rlib.p3r.simulation import simulate
     >>> fig = figure6_pr(simulate(method="abrupt"), simulate(method="smooth"))
     >>> print(*[a.get_ylabel() for a in fig.axes], sep=", ")
     $q_{pr}$ (m), $\\dot q_{pr}$ (m/s), $\\ddot q_{pr}$ (m/s$^2$)
@@ -222,7 +222,7 @@ def figure6_pr(abrupt: Result, smooth: Result) -> Figure:
             if m.any():
                 ax.plot(np.where(m, smooth.t, np.nan), np.where(m, y, np.nan), color=color,
                         ls=ls, lw=3.2, alpha=0.8, label=f"{name} segment", zorder=3)
-        ax.set_ylabel(_label("pr", kind))
+        ax.set_ylabel(axis_label("pr", kind))
         ax.grid(alpha=0.3)
     lim = smooth.scenario.clearance_limit
     axes[0].axhline(lim, color="k", lw=0.8, ls=":", label=f"clearance limit {lim:g} m")
@@ -253,7 +253,7 @@ def draw_robot(ax, result: Result, k: int, trail: bool = True) -> None:
     Examples
     --------
     >>> from matplotlib.figure import Figure
-    >>> from p3rlib.simulate import simulate
+    >>> from p3rlib.p3r.simulation import simulate
     >>> ax = Figure().subplots()
     >>> draw_robot(ax, simulate(method="smooth"), 400)
     >>> ax.get_title()[:20]
@@ -296,7 +296,7 @@ def robot_figure(result: Result, k: int) -> Figure:
 
     Examples
     --------
-    >>> from p3rlib.simulate import simulate
+    >>> from p3rlib.p3r.simulation import simulate
     >>> robot_figure(simulate(method="abrupt"), 0).axes[0].get_xlabel()
     'x (m)'
     """
@@ -314,11 +314,11 @@ def graph_figure(graph, positions=None, title: str = "", circuits=None) -> Figur
 
     Parameters
     ----------
-    graph : p3rlib.graph.MechanismGraph
+    graph : p3rlib.kinematics.graph.MechanismGraph
     positions : dict of str to (float, float), optional
         Where to draw each link; default: the links evenly on a circle, the base first.
     title : str
-    circuits : sequence of p3rlib.graph.Circuit, optional
+    circuits : sequence of p3rlib.kinematics.graph.Circuit, optional
         Circuits to mark: each gets a round arrow inside its loop showing the sense
         in which it is walked (see :func:`circuit_sense`), labelled with its name.
 
@@ -329,7 +329,7 @@ def graph_figure(graph, positions=None, title: str = "", circuits=None) -> Figur
 
     Examples
     --------
-    >>> from p3rlib.graph import Joint, MechanismGraph
+    >>> from p3rlib.kinematics.graph import Joint, MechanismGraph
     >>> g = MechanismGraph([Joint("a", "0", "1"), Joint("b", "1", "2"),
     ...                     Joint("c", "2", "0", kind="P")])
     >>> fig = graph_figure(g)
@@ -414,7 +414,7 @@ def circuit_links(graph, circuit) -> list[str]:
 
     Examples
     --------
-    >>> from p3rlib.graph import Joint, MechanismGraph
+    >>> from p3rlib.kinematics.graph import Joint, MechanismGraph
     >>> g = MechanismGraph([Joint("a", "0", "1"), Joint("b", "1", "2"),
     ...                     Joint("c", "2", "0")])
     >>> circuit_links(g, g.circuit_from_walk("k", ["a", "b", "c"]))
@@ -434,7 +434,7 @@ def circuit_sense(graph, circuit, positions) -> int:
 
     Examples
     --------
-    >>> from p3rlib.graph import Joint, MechanismGraph
+    >>> from p3rlib.kinematics.graph import Joint, MechanismGraph
     >>> g = MechanismGraph([Joint("a", "0", "1"), Joint("b", "1", "2"),
     ...                     Joint("c", "2", "0")])
     >>> where = {"0": (0, 0), "1": (1, 0), "2": (0, 1)}
@@ -451,7 +451,7 @@ def circuit_sense(graph, circuit, positions) -> int:
 
 
 def sweep_figure(result, joint: int = 0) -> Figure:
-    """Heat maps of a :class:`~p3rlib.sweep.SweepResult`: peak acceleration and clearance.
+    """Heat maps of a :class:`~p3rlib.studies.SweepResult`: peak acceleration, clearance.
 
     Left: peak |qdd| of robot joint ``joint`` (0 = A, m/s^2; 1-3 = B, C, D, rad/s^2)
     on a log colour scale. Right: the minimum clearance, with the clearance limit
@@ -460,7 +460,7 @@ def sweep_figure(result, joint: int = 0) -> Figure:
 
     Examples
     --------
-    >>> from p3rlib.sweep import sweep
+    >>> from p3rlib.studies.sensitivity import sweep
     >>> fig = sweep_figure(sweep(t_in=[0.2, 0.3], speed=[0.8, 1.0], workers=1,
     ...                          progress=False))
     >>> fig.axes[0].get_ylabel()

@@ -30,11 +30,12 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
-from matplotlib.figure import Figure
 
-from .p3r import JOINTS, P3R
-from .scenario import Scenario, load_scenario
-from .simulate import initial_configuration, robot_of
+from ..kinematics.screws import wrap_angle
+from ..p3r.robot import JOINTS, P3R
+from ..p3r.scenario import Scenario, load_scenario
+from ..p3r.simulation import initial_configuration, robot_of
+from .tables import markdown_table
 
 __all__ = [
     "ROBOT_JOINTS",
@@ -47,16 +48,8 @@ __all__ = [
     "davies_run",
     "UnitStudy",
     "unit_study",
-    "unit_figure",
 ]
 
-#: Line styles of the unit study: one colour per method, one dash per unit.
-UNIT_STYLE = {
-    ("pseudoinverse", 0): {"color": "#8e44ad", "ls": "-", "lw": 1.6},
-    ("pseudoinverse", 1): {"color": "#d35400", "ls": "--", "lw": 1.6},
-    ("davies", 0): {"color": "#1f4e79", "ls": "-", "lw": 2.6, "alpha": 0.5},
-    ("davies", 1): {"color": "#1f4e79", "ls": ":", "lw": 1.4},
-}
 
 #: Robot joints, the columns of every run here: A (m), B, C, D (rad).
 ROBOT_JOINTS: tuple[str, ...] = ("A", "B", "C", "D")
@@ -274,7 +267,7 @@ def _integrate(sc_si: Scenario, length_unit: str, clik_gain: float, rates, metho
     perr, aerr = np.empty(n), np.empty(n)
     for k in range(n):
         e = pose[k] - robot.tool_pose(_full(q))
-        e[2] = (e[2] + math.pi) % (2 * math.pi) - math.pi
+        e[2] = wrap_angle(e[2])
         qd = rates(robot, q, vel[k] + clik_gain * e)
         Q[k], QD[k] = q, qd
         perr[k], aerr[k] = math.hypot(e[0], e[1]), abs(e[2])
@@ -414,13 +407,12 @@ class UnitStudy:
         >>> print(unit_study().markdown().splitlines()[0])
         | method | joint | max difference of q | RMS difference of q | max difference of q_dot |
         """
-        lines = ["| method | joint | max difference of q | RMS difference of q "
-                 "| max difference of q_dot |", "|---|---|---|---|---|"]
-        for r in self.rows():
-            u = r["unit"]
-            lines.append(f"| {r['method']} | {r['joint']} | {r['max']:.3g} {u} "
-                         f"| {r['rms']:.3g} {u} | {r['max_rate']:.3g} {u}/s |")
-        return "\n".join(lines)
+        rows = [{**r, "max": f"{r['max']:.3g} {r['unit']}", "rms": f"{r['rms']:.3g} {r['unit']}",
+                 "max_rate": f"{r['max_rate']:.3g} {r['unit']}/s"} for r in self.rows()]
+        return markdown_table(rows, [("method", "method", ""), ("joint", "joint", ""),
+                                     ("max", "max difference of q", ""),
+                                     ("rms", "RMS difference of q", ""),
+                                     ("max_rate", "max difference of q_dot", "")])
 
 
 def unit_study(scenario=None, units=("m", "mm"), clik_gain: float = 20.0) -> UnitStudy:
@@ -458,42 +450,3 @@ def unit_study(scenario=None, units=("m", "mm"), clik_gain: float = 20.0) -> Uni
         mr[name] = {j: float(dr[:, i].max()) for i, j in enumerate(ROBOT_JOINTS)}
     return UnitStudy(tuple(units), runs, mx, rms, mr)
 
-
-def unit_figure(study: UnitStudy) -> Figure:
-    """Joint positions A-D of both methods, computed in each unit and shown in SI.
-
-    The two Davies curves lie on top of each other; the two pseudoinverse curves
-    do not.
-
-    Parameters
-    ----------
-    study : UnitStudy
-
-    Returns
-    -------
-    Figure
-        Four axes, one per joint, each with four curves (method x unit).
-
-    Examples
-    --------
-    >>> fig = unit_figure(unit_study())
-    >>> [ax.get_ylabel() for ax in fig.axes]
-    ['$q_A$ (m)', '$q_B$ (rad)', '$q_C$ (rad)', '$q_D$ (rad)']
-    >>> len(fig.axes[0].lines)
-    4
-    """
-    fig = Figure(figsize=(9, 6), layout="constrained")
-    axes = fig.subplots(2, 2).ravel()
-    for i, (ax, j) in enumerate(zip(axes, ROBOT_JOINTS, strict=True)):
-        for m, pair in study.runs.items():
-            for u, run in enumerate(pair):
-                ax.plot(run.t, run.q[:, i], **UNIT_STYLE[(m, u)],
-                        label=f"{m}, computed in {study.units[u]}")
-        ax.set_xlabel("t (s)")
-        ax.set_ylabel(f"$q_{j}$ ({'m' if j == 'A' else 'rad'})")
-        ax.set_xlim(run.t[0], run.t[-1])
-        ax.grid(alpha=0.3)
-    handles, labels = axes[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside lower center", ncol=4, fontsize=8, frameon=False)
-    fig.suptitle("Same task, two length units (all curves converted to SI)")
-    return fig

@@ -1,7 +1,7 @@
 """Reading and writing simulation results as CSV.
 
 Columns: ``t, condition``, then ``q_<j>``, ``qd_<j>`` and ``qdd_<j>`` for each joint
-``j`` in :data:`p3rlib.p3r.JOINTS` (SI units).
+``j`` in :data:`p3rlib.p3r.robot.JOINTS` (SI units).
 """
 
 from __future__ import annotations
@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .p3r import JOINTS
-from .simulate import Result
+from .robot import JOINTS
+from .simulation import Result
 
 __all__ = ["csv_header", "write_csv", "read_csv"]
 
@@ -37,7 +37,7 @@ def write_csv(result: Result, path) -> None:
     Examples
     --------
     >>> import tempfile, pathlib
-    >>> from p3rlib.simulate import simulate
+    >>> from p3rlib.p3r.simulation import simulate
     >>> path = pathlib.Path(tempfile.mkdtemp()) / "run.csv"
     >>> write_csv(simulate(method="smooth"), path)
     >>> path.read_text().splitlines()[0][:20]
@@ -60,7 +60,7 @@ def read_csv(path) -> dict[str, np.ndarray]:
     Examples
     --------
     >>> import tempfile, pathlib
-    >>> from p3rlib.simulate import simulate
+    >>> from p3rlib.p3r.simulation import simulate
     >>> run = simulate(method="abrupt")
     >>> path = pathlib.Path(tempfile.mkdtemp()) / "run.csv"
     >>> write_csv(run, path)

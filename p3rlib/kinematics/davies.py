@@ -41,8 +41,8 @@ class SingularNetworkError(ValueError):
 
     Examples
     --------
-    >>> from p3rlib.graph import Joint, MechanismGraph
-    >>> from p3rlib.screws import planar_revolute as R
+    >>> from p3rlib.kinematics.graph import Joint, MechanismGraph
+    >>> from p3rlib.kinematics.screws import planar_revolute as R
     >>> g = MechanismGraph([Joint("a", "0", "1"), Joint("b", "1", "2"),
     ...                     Joint("c", "2", "3"), Joint("d", "0", "3")])
     >>> toggle = {"a": R([0, 0]), "b": R([1, 0]), "c": R([2, 0]), "d": R([3, 0])}
@@ -67,7 +67,7 @@ class PrimaryChoiceError(ValueError):
 
     Examples
     --------
-    >>> from p3rlib.graph import Joint, MechanismGraph
+    >>> from p3rlib.kinematics.graph import Joint, MechanismGraph
     >>> g = MechanismGraph([Joint("a", "0", "1"), Joint("b", "1", "0")])
     >>> try:
     ...     DaviesModel(g, ["a"])
@@ -98,7 +98,7 @@ def network_matrix(graph: MechanismGraph, screws: Mapping[str, np.ndarray] | np.
 
     Examples
     --------
-    >>> from p3rlib.graph import Joint
+    >>> from p3rlib.kinematics.graph import Joint
     >>> g = MechanismGraph([Joint("a", "0", "1", screw=[1, 0, 0]),
     ...                     Joint("b", "1", "0", screw=[0, 1, 0])])
     >>> network_matrix(g)
@@ -168,8 +168,8 @@ class DaviesModel:
     --------
     A four-bar linkage driven at its crank ``a``:
 
-    >>> from p3rlib.graph import Joint
-    >>> from p3rlib.screws import planar_revolute as R
+    >>> from p3rlib.kinematics.graph import Joint
+    >>> from p3rlib.kinematics.screws import planar_revolute as R
     >>> g = MechanismGraph([Joint("a", "0", "1"), Joint("b", "1", "2"),
     ...                     Joint("c", "2", "3"), Joint("d", "0", "3")])
     >>> model = DaviesModel(g, ["a"])
@@ -251,7 +251,7 @@ class DaviesModel:
 
         Examples
         --------
-        >>> from p3rlib.graph import Joint
+        >>> from p3rlib.kinematics.graph import Joint
         >>> g = MechanismGraph([Joint("a", "0", "1"), Joint("b", "1", "2"),
         ...                     Joint("c", "2", "3"), Joint("d", "0", "3")])
         >>> e = DaviesModel(g, ["a"]).singular_error(np.zeros((3, 3)), "at rest")

@@ -21,11 +21,11 @@ from functools import lru_cache
 import numpy as np
 from matplotlib.figure import Figure
 
-from .mechanisms import FourBar
+from ..kinematics.mechanisms import FourBar
+from ..kinematics.screws import screw, velocity_at
+from ..p3r.scenario import Scenario
+from ..p3r.simulation import Result, simulate
 from .plots import METHOD_STYLE, draw_robot, shade_conditions
-from .scenario import Scenario
-from .screws import screw, velocity_at
-from .simulate import Result, simulate
 
 __all__ = [
     "test_mode",
@@ -189,7 +189,7 @@ def scenario_figure(q_A0: float = 2.4485, v_A: float = -0.0985, t_in: float = 0.
     >>> fig.axes[0].get_ylabel()
     '$q_{B}$ (rad)'
     """
-    from .plots import _label
+    from .plots import axis_label
     sc = (scenario or Scenario()).with_(q_A0=float(q_A0), v_A=float(v_A), t_in=float(t_in),
                                         t_out=float(t_out))
     a, s = _run(sc, "abrupt"), _run(sc, "smooth")
@@ -201,7 +201,7 @@ def scenario_figure(q_A0: float = 2.4485, v_A: float = -0.0985, t_in: float = 0.
         ys = s.column(j, k)
         pad = 0.15 * (ys.max() - ys.min() or 1)
         x.set_ylim(ys.min() - pad, ys.max() + pad)
-        x.set_ylabel(_label(j, k))
+        x.set_ylabel(axis_label(j, k))
         x.grid(alpha=0.3)
     bx.axhline(sc.clearance_limit, color="k", ls=":", lw=0.8)
     bx.set_xlabel("t (s)")
@@ -334,8 +334,8 @@ class LiveFigure:
 
 @lru_cache(maxsize=16)
 def _self_motion(scenario: Scenario, t: float):
-    from .conditioning import self_motion_scan
-    from .simulate import robot_of
+    from ..p3r.simulation import robot_of
+    from ..studies.conditioning import self_motion_scan
 
     robot = robot_of(scenario)
     pose = scenario.trajectory.pose(t)
@@ -358,8 +358,8 @@ def self_motion_figure_live(q_A: float = 2.4485, t: float = 0.0,
     """
     from matplotlib.patches import Circle
 
-    from .conditioning import singularity_factors
-    from .p3r import closed_form_configuration
+    from ..p3r.robot import closed_form_configuration
+    from ..studies.conditioning import singularity_factors
 
     sc = scenario or Scenario()
     robot, pose, scan = _self_motion(sc, float(t))

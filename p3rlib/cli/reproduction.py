@@ -6,18 +6,18 @@ import json
 import math
 from pathlib import Path
 
-from .analysis import (
+from ..p3r.io import write_csv
+from ..p3r.scenario import load_scenario
+from ..p3r.simulation import simulate
+from ..studies.convergence import dt_study
+from ..studies.fit import fit_reconstruction
+from ..studies.paper_comparison import (
     continuity_table,
-    dt_study,
-    fit_reconstruction,
     reconstruction_choices,
     scorecard,
     scorecard_markdown,
 )
-from .io import write_csv
-from .plots import figure3_positions, figure4_velocities, figure5_accelerations, figure6_pr
-from .scenario import load_scenario
-from .simulate import simulate
+from ..viz.plots import figure3_positions, figure4_velocities, figure5_accelerations, figure6_pr
 
 __all__ = ["reproduce", "FIGURES"]
 
@@ -45,7 +45,7 @@ def reproduce(out, scenario=None, fit: bool = True, progress: bool = True) -> di
     """Run the reproduction and write its files into the folder ``out``.
 
     Writes ``scenario.json`` (the fitted scenario, readable by
-    :func:`p3rlib.scenario.load_scenario`), ``abrupt.csv``, ``smooth.csv``,
+    :func:`p3rlib.p3r.scenario.load_scenario`), ``abrupt.csv``, ``smooth.csv``,
     ``scorecard.json``, ``scorecard.md`` and the four figures.
 
     Returns

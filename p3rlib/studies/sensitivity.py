@@ -25,8 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .scenario import Scenario, load_scenario
-from .simulate import simulate
+from ..p3r.scenario import Scenario, load_scenario
+from ..p3r.simulation import simulate
 
 __all__ = ["scaled", "run_metrics", "SweepResult", "sweep"]
 

@@ -14,9 +14,11 @@ their boundary conditions, and then evaluated with numpy.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, cached_property
 
 import numpy as np
+
+from ..kinematics.polynomials import Polynomial
 
 __all__ = [
     "MONITORING",
@@ -32,6 +34,7 @@ __all__ = [
     "input_transition",
     "output_transition",
     "undershoot_margin",
+    "boundary_values",
 ]
 
 MONITORING = "monitoring"
@@ -134,58 +137,22 @@ class Transition:
         """End time in s."""
         return self.t0 + self.duration
 
+    @cached_property
+    def polynomial(self) -> Polynomial:
+        """The same polynomial as a :class:`~p3rlib.kinematics.polynomials.Polynomial`."""
+        return Polynomial(self.coefficients, self.t0, self.duration)
+
     def at(self, t: float) -> tuple[float, float, float]:
         """``(q, qd, qdd)`` at one time (s), clamped to the interval; plain floats."""
-        tau = min(max(t - self.t0, 0.0), self.duration)
-        c, dc, ddc = self._horner
-        q = qd = qdd = 0.0
-        for x in c:  # Horner, highest power first
-            q = q * tau + x
-        for x in dc:
-            qd = qd * tau + x
-        for x in ddc:
-            qdd = qdd * tau + x
-        return q, qd, qdd
-
-    @property
-    def _horner(self):
-        """Coefficients of q, q' and q'' from the highest power down (cached)."""
-        h = self.__dict__.get("_h")
-        if h is None:
-            c = self.coefficients
-            h = (c[::-1], tuple(i * c[i] for i in range(len(c) - 1, 0, -1)),
-                 tuple(i * (i - 1) * c[i] for i in range(len(c) - 1, 1, -1)))
-            object.__setattr__(self, "_h", h)
-        return h
+        return self.polynomial.state(t, clamp=True)
 
     def minimum(self) -> tuple[float, float]:
         """Lowest point ``(t, q)`` of the polynomial on its interval (s, m), ends included."""
-        c = np.asarray(self.coefficients)
-        dc = c[1:] * np.arange(1, len(c))
-        taus = [0.0, self.duration]
-        if np.any(dc != 0):
-            r = np.roots(dc[::-1])
-            taus += [float(x.real) for x in r
-                     if abs(x.imag) < 1e-9 and 0.0 < x.real < self.duration]
-        qs = [self.at(self.t0 + x)[0] for x in taus]
-        i = int(np.argmin(qs))
-        return self.t0 + taus[i], qs[i]
+        return self.polynomial.minimum(self.t0, self.t_end)
 
     def evaluate(self, t):
         """``(q, qd, qdd)`` arrays at times ``t`` (s), clamped to the interval."""
-        t = np.asarray(t, dtype=float)
-        tau = np.clip(t - self.t0, 0.0, self.duration)
-        c = self.coefficients
-        q = np.zeros_like(tau)
-        qd = np.zeros_like(tau)
-        qdd = np.zeros_like(tau)
-        for i in range(len(c) - 1, -1, -1):
-            q = q * tau + c[i]
-        for i in range(len(c) - 1, 0, -1):
-            qd = qd * tau + i * c[i]
-        for i in range(len(c) - 1, 1, -1):
-            qdd = qdd * tau + i * (i - 1) * c[i]
-        return q, qd, qdd
+        return self.polynomial.evaluate(t, clamp=True)
 
 
 def _check_duration(duration: float, name: str) -> float:
@@ -195,7 +162,19 @@ def _check_duration(duration: float, name: str) -> float:
     return d
 
 
-def _floats(values, n: int, name: str) -> tuple[float, ...]:
+def boundary_values(values, n: int, name: str) -> tuple[float, ...]:
+    """``n`` finite boundary values (position, rate, acceleration) as floats.
+
+    Raises
+    ------
+    ValueError
+        Naming ``name`` when ``values`` are not ``n`` finite numbers.
+
+    Examples
+    --------
+    >>> boundary_values([0.8, -0.9, 4.2], 3, "start")
+    (0.8, -0.9, 4.2)
+    """
     try:
         out = tuple(float(x) for x in values)
     except (TypeError, ValueError):
@@ -216,7 +195,7 @@ def quintic(t0: float, duration: float, start, end) -> Transition:
     """
     d = _check_duration(duration, "duration")
     _, _, f = _derive(5)
-    c = f(*_floats(start, 3, "start"), *_floats(end, 3, "end"), d)
+    c = f(*boundary_values(start, 3, "start"), *boundary_values(end, 3, "end"), d)
     return Transition(float(t0), d, tuple(float(x) for x in c), "quintic")
 
 
@@ -231,7 +210,7 @@ def quartic(t0: float, duration: float, start, end) -> Transition:
     """
     d = _check_duration(duration, "duration")
     _, _, f = _derive(4)
-    c = f(*_floats(start, 3, "start"), *_floats(end, 2, "end"), d)
+    c = f(*boundary_values(start, 3, "start"), *boundary_values(end, 2, "end"), d)
     return Transition(float(t0), d, tuple(float(x) for x in c), "quartic")
 
 

@@ -26,11 +26,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import switching as sw
-from .davies import SingularNetworkError
-from .p3r import JOINTS
-from .scenario import load_scenario
-from .simulate import Result, simulate
+from ..kinematics.davies import SingularNetworkError
+from ..p3r import switching as sw
+from ..p3r.robot import JOINTS
+from ..p3r.scenario import load_scenario
+from ..p3r.simulation import Result, simulate
 
 __all__ = [
     "LIMITED_JOINTS",
@@ -110,7 +110,7 @@ class JointLimits:
 
     @property
     def joints(self) -> tuple[str, ...]:
-        """Joints with at least one bound, in the order of :data:`p3rlib.p3r.JOINTS`."""
+        """Joints with at least one bound, in the order of :data:`p3rlib.p3r.robot.JOINTS`."""
         named = set(self.velocity) | set(self.acceleration) | set(self.jerk)
         return tuple(j for j in JOINTS if j in named)
 
@@ -130,7 +130,7 @@ def peaks(result: Result, joints=LIMITED_JOINTS) -> dict[str, dict[str, float]]:
 
     Examples
     --------
-    >>> from p3rlib.simulate import simulate
+    >>> from p3rlib.p3r.simulation import simulate
     >>> p = peaks(simulate(method="smooth"))
     >>> round(p["A"]["velocity"], 2), round(p["pr"]["acceleration"], 2)
     (5.43, 9.71)
@@ -150,7 +150,7 @@ def violations(result: Result, limits: JointLimits) -> list[tuple[str, str, floa
 
     Examples
     --------
-    >>> from p3rlib.simulate import simulate
+    >>> from p3rlib.p3r.simulation import simulate
     >>> [(j, k, round(p, 2), b) for j, k, p, b in
     ...  violations(simulate(method="smooth"), JointLimits({"A": 5.0}, {"pr": 20.0}))]
     [('A', 'velocity', 5.43, 5.0)]
@@ -293,23 +293,13 @@ def shortest_t_out(scenario, limits: JointLimits, lo: float = 0.002, hi: float =
     return _search(scenario, limits, "t_out", lo, hi, tol)
 
 
-def _abs_max(c: np.ndarray, T: float) -> float:
-    """max |p(tau)| on [0, T] of the polynomial with coefficients c (ascending)."""
-    taus = [0.0, T]
-    d = c[1:] * np.arange(1, len(c))
-    if len(d) and np.any(d != 0):
-        taus += [float(x.real) for x in np.roots(np.trim_zeros(d[::-1], "f"))
-                 if abs(x.imag) < 1e-9 and 0.0 < x.real < T]
-    return float(max(abs(np.polyval(c[::-1], x)) for x in taus))
-
-
 def quintic_peaks(start, end, duration: float) -> dict[str, float]:
     """Largest ``|qd|``, ``|qdd|`` and ``|qddd|`` of the input quintic (exact extrema).
 
     Parameters
     ----------
     start, end : (q, qd, qdd)
-        Boundary values (m, m/s, m/s^2), as for :func:`p3rlib.switching.quintic`.
+        Boundary values (m, m/s, m/s^2), as for :func:`p3rlib.p3r.switching.quintic`.
     duration : float
         s.
 
@@ -324,12 +314,10 @@ def quintic_peaks(start, end, duration: float) -> dict[str, float]:
     >>> p["velocity"], round(p["acceleration"], 4), p["jerk"]
     (1.875, 5.7735, 60.0)
     """
-    c = np.asarray(sw.quintic(0.0, duration, start, end).coefficients)
-    c1 = c[1:] * np.arange(1, 6)
-    c2 = c1[1:] * np.arange(1, 5)
-    c3 = c2[1:] * np.arange(1, 4)
-    return {"velocity": _abs_max(c1, duration), "acceleration": _abs_max(c2, duration),
-            "jerk": _abs_max(c3, duration)}
+    v = sw.quintic(0.0, duration, start, end).polynomial.derivative()
+    a = v.derivative()
+    return {"velocity": v.abs_max(0.0, duration), "acceleration": a.abs_max(0.0, duration),
+            "jerk": a.derivative().abs_max(0.0, duration)}
 
 
 def shortest_quintic(start, end, v_max: float, a_max: float, j_max: float = math.inf,
@@ -452,8 +440,8 @@ def ruckig_profile(start, end, v_max: float, a_max: float, j_max: float,
     except ImportError:  # pragma: no cover - pinned in environment.txt
         raise ValueError("ruckig is not installed: python -m pip install ruckig==0.19.4"
                          ) from None
-    s = sw._floats(start, 3, "start")
-    e = sw._floats(end, 3, "end")
+    s = sw.boundary_values(start, 3, "start")
+    e = sw.boundary_values(end, 3, "end")
     inp = InputParameter(1)
     inp.current_position, inp.current_velocity, inp.current_acceleration = (
         [s[0]], [s[1]], [s[2]])

@@ -14,6 +14,8 @@ Lengths are in metres, angles in radians.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 __all__ = [
@@ -33,6 +35,7 @@ __all__ = [
     "log_pose",
     "adjoint",
     "pose_inverse",
+    "wrap_angle",
 ]
 
 _EPS = 1e-12
@@ -443,3 +446,16 @@ def pose_inverse(T) -> np.ndarray:
     out[:d, :d] = R.T
     out[:d, d] = -R.T @ T[:d, d]
     return out
+
+
+def wrap_angle(a):
+    """Angle(s) wrapped into ``[-pi, pi)`` (rad); floats stay floats, arrays stay arrays.
+
+    Examples
+    --------
+    >>> round(wrap_angle(3 * math.pi / 2), 12)
+    -1.570796326795
+    >>> wrap_angle(np.array([0.0, 2 * np.pi]))
+    array([0., 0.])
+    """
+    return (a + math.pi) % (2 * math.pi) - math.pi

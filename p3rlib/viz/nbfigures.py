@@ -6,42 +6,15 @@ Every function is pure: it takes measured rows or results and returns a
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
 from matplotlib.figure import Figure
 
+from ..p3r.simulation import Result
 from .plots import METHOD_STYLE, shade_conditions
-from .simulate import Result
 
-__all__ = ["markdown_table", "dt_study_figure", "output_end_figure", "convergence_figure"]
-
-
-def _cell(x, fmt: str) -> str:
-    if isinstance(x, str):
-        return x
-    if isinstance(x, float) and not math.isfinite(x):
-        return "n/a"
-    return format(x, fmt)
-
-
-def markdown_table(rows: Sequence[dict], columns: Sequence[tuple[str, str, str]]) -> str:
-    """A Markdown table of ``rows``; ``columns`` are ``(key, header, format)`` triples.
-
-    Examples
-    --------
-    >>> print(markdown_table([{"a": 1.23456, "b": "x"}], [("a", "A (m)", ".2f"), ("b", "B", "")]))
-    | A (m) | B |
-    |---|---|
-    | 1.23 | x |
-    """
-    out = ["| " + " | ".join(h for _, h, _ in columns) + " |",
-           "|" + "---|" * len(columns)]
-    for r in rows:
-        cells = [_cell(r[k], f).replace("|", "\\|") for k, _, f in columns]
-        out.append("| " + " | ".join(cells) + " |")
-    return "\n".join(out)
+__all__ = ["dt_study_figure", "output_end_figure", "convergence_figure"]
 
 
 def dt_study_figure(rows: Sequence[dict]) -> Figure:
@@ -52,7 +25,7 @@ def dt_study_figure(rows: Sequence[dict]) -> Figure:
 
     Examples
     --------
-    >>> from p3rlib.analysis import dt_study
+    >>> from p3rlib.studies import dt_study
     >>> fig = dt_study_figure(dt_study(None, dts=(0.002, 0.001)))
     >>> fig.axes[0].get_xscale(), fig.axes[0].get_yscale()
     ('log', 'log')
@@ -91,13 +64,13 @@ def output_end_figure(runs: dict[str, Result], joint: str = "A",
 
     Examples
     --------
-    >>> from p3rlib.scenario import Scenario
-    >>> from p3rlib.simulate import simulate
+    >>> from p3rlib.p3r.scenario import Scenario
+    >>> from p3rlib.p3r.simulation import simulate
     >>> runs = {e: simulate(Scenario(output_end=e), "smooth") for e in ("exit", "matched")}
     >>> len(output_end_figure(runs).axes) >= 1
     True
     """
-    from .plots import _label
+    from .plots import axis_label
 
     fig = Figure(figsize=(8, 3.6), layout="constrained")
     ax = fig.subplots()
@@ -111,7 +84,7 @@ def output_end_figure(runs: dict[str, Result], joint: str = "A",
                 label=f"output_end = '{label}'")
     ax.set_xlim(*window)
     ax.set_xlabel("t (s)")
-    ax.set_ylabel(_label(joint, "qd"))
+    ax.set_ylabel(axis_label(joint, "qd"))
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="lower left")
     return fig

@@ -1,7 +1,7 @@
 """Classic teaching mechanisms solved with the Davies method: four-bar, slider-crank, arms.
 
 Positions come from closed-form loop closure; screws from the joint positions;
-rates from :class:`~p3rlib.davies.DaviesModel`. These are the worked examples of
+rates from :class:`~p3rlib.kinematics.davies.DaviesModel`. These are the worked examples of
 the notebooks on the circulation law and on graphs.
 """
 

@@ -24,9 +24,10 @@ import numpy as np
 from scipy.linalg.lapack import dgetrf as _getrf
 from scipy.linalg.lapack import dgetrs as _getrs
 
+from ..kinematics.davies import COND_LIMIT
+from ..kinematics.screws import wrap_angle
 from . import switching as sw
-from .davies import COND_LIMIT
-from .p3r import JOINTS, P3R, GenericP3R
+from .robot import JOINTS, P3R, GenericP3R
 from .scenario import Scenario, load_scenario
 
 __all__ = ["Result", "simulate", "initial_configuration", "robot_of", "METHODS"]
@@ -51,7 +52,7 @@ class Result:
         Time in s.
     q, qd, qdd : numpy.ndarray, shape (n, 10)
         Joint displacements, rates and accelerations in the order of
-        :data:`p3rlib.p3r.JOINTS` (m or rad, per s, per s^2).
+        :data:`p3rlib.p3r.robot.JOINTS` (m or rad, per s, per s^2).
     condition : numpy.ndarray of str, shape (n,)
         Condition in force at each sample.
     monitor_rate : numpy.ndarray, shape (n,)
@@ -100,9 +101,9 @@ class Result:
 
 
 def robot_of(scenario: Scenario, kinematics: str = "fast") -> P3R:
-    """The :class:`~p3rlib.p3r.P3R` geometry of a scenario.
+    """The :class:`~p3rlib.p3r.robot.P3R` geometry of a scenario.
 
-    ``kinematics="generic"`` gives a :class:`~p3rlib.p3r.GenericP3R`, which
+    ``kinematics="generic"`` gives a :class:`~p3rlib.p3r.robot.GenericP3R`, which
     evaluates everything through the generic chain code (slow reference).
 
     Examples
@@ -217,7 +218,7 @@ def initial_configuration(scenario: Scenario) -> np.ndarray:
     heights = [robot.elbow(q)[1] for q in found]
     q = found[int(np.argmax(heights) if scenario.elbow == "up" else np.argmin(heights))]
     for j in ("B", "C", "D", "rz1", "rz2"):
-        q[_I[j]] = (q[_I[j]] + math.pi) % (2 * math.pi) - math.pi
+        q[_I[j]] = wrap_angle(q[_I[j]])
     q[_I["rz"]] = pose[2]
     if q[_PR] <= scenario.clearance_limit:
         raise ValueError(f"the start pose is already inside the clearance limit: clearance "
@@ -382,7 +383,7 @@ def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast") ->
     Parameters
     ----------
     scenario : Scenario, dict, path or None
-        Anything :func:`p3rlib.scenario.load_scenario` accepts; ``None`` gives the
+        Anything :func:`p3rlib.p3r.scenario.load_scenario` accepts; ``None`` gives the
         reconstructed paper scenario.
     method : {"abrupt", "smooth"}
     kinematics : {"fast", "generic"}
@@ -504,7 +505,7 @@ def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast") ->
         qdd = np.vstack([np.zeros((1, 10)), np.diff(qd_all, axis=0) / dt])
         qdd[0] = qdd[1] if n > 1 else 0.0
     dev = robot.tool_poses(q_all) - run.pose.T
-    dev[:, 2] = (dev[:, 2] + math.pi) % (2 * math.pi) - math.pi
+    dev[:, 2] = wrap_angle(dev[:, 2])
     names = np.array(sw.CONDITIONS)
     return Result(sc, method, t, q_all, qd_all, qdd, names[cond], mon, closure,
                   np.abs(dev).max(axis=1), tuple(transitions))
@@ -519,20 +520,14 @@ def _target(poly: sw.Transition, t: float) -> float:
     clamping there would freeze the clearance for a fraction of a step (a spurious
     kink); the continued quartic agrees with model 1 to third order.
     """
-    if poly.kind == "quintic" or t <= poly.t_end:
-        return poly.at(t)[0]
-    tau = t - poly.t0
-    q = 0.0
-    for c in reversed(poly.coefficients):
-        q = q * tau + c
-    return q
+    return poly.polynomial.value(t, clamp=poly.kind == "quintic" or t <= poly.t_end)
 
 
 def _dips_next(gap, rate, acc, dt, t_in):
     """Would the input quintic started one step from now dip below the limit?
 
     The clearance one step ahead is predicted by its Taylor terms; the test is the
-    closed-form :func:`p3rlib.switching.undershoot_margin` (no root finding).
+    closed-form :func:`p3rlib.p3r.switching.undershoot_margin` (no root finding).
     """
     return sw.undershoot_margin(gap + dt * (rate + 0.5 * dt * acc), rate + dt * acc, acc,
                                 t_in) < 0.0

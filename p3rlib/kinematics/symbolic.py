@@ -1,6 +1,6 @@
 """Planar screws and the network matrix in sympy, for showing Eq. (2) and (9) to (11).
 
-The numeric code (:mod:`p3rlib.p3r`) evaluates the same screws with floats; this
+The numeric code (:mod:`p3rlib.p3r.robot`) evaluates the same screws with floats; this
 module writes them with symbols, so a notebook can display ``N``, ``N_p`` and
 ``N_s`` as matrices and factor their determinants. The convention is the one
 used everywhere in p3rlib: a revolute at ``(x, y)`` is ``[1, y, -x]``, a
@@ -13,7 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-__all__ = ["revolute", "prismatic", "network_matrix", "p3r_point_symbols", "p3r_values"]
+__all__ = ["revolute", "prismatic", "network_matrix"]
 
 
 def revolute(x, y):
@@ -77,54 +77,3 @@ def network_matrix(circuit_matrix, screws: Sequence) -> object:
         for j, s in enumerate(screws):
             N[3 * c:3 * c + 3, j] = int(round(B[c, j])) * sp.Matrix(s)
     return N
-
-
-def p3r_point_symbols() -> dict:
-    """Sympy symbols for the points and the direction the P3R's screws depend on.
-
-    Keys: ``x_B`` (carriage; the rail is y = 0), ``x_C, y_C`` (elbow), ``x_D, y_D``
-    (wrist), ``x_T, y_T`` (tool point), ``x_O, y_O`` (obstacle centre) and
-    ``u_x, u_y`` (unit vector from the obstacle centre to the elbow).
-
-    Examples
-    --------
-    >>> sorted(p3r_point_symbols())[:3]
-    ['u_x', 'u_y', 'x_B']
-    """
-    import sympy as sp
-
-    names = "x_B x_C y_C x_D y_D x_T y_T x_O y_O u_x u_y"
-    return {str(s): s for s in sp.symbols(names, real=True)}
-
-
-def p3r_values(robot, q) -> dict:
-    """Numeric values of :func:`p3r_point_symbols` at a closed configuration ``q``.
-
-    Parameters
-    ----------
-    robot : p3rlib.p3r.P3R
-    q : array_like, shape (10,)
-        Joint vector in the order of :data:`p3rlib.p3r.JOINTS`.
-
-    Returns
-    -------
-    dict
-        Symbol -> float, ready for ``sympy.Matrix.subs``.
-
-    Examples
-    --------
-    >>> from p3rlib.p3r import P3R
-    >>> robot = P3R()
-    >>> v = p3r_values(robot, robot.configuration([0.5, np.pi / 2, -np.pi / 2, 0.0]))
-    >>> round(v[p3r_point_symbols()["y_C"]], 12)
-    2.0
-    """
-    s = p3r_point_symbols()
-    p = robot.points(q)
-    o = np.asarray(robot.obstacle_center, dtype=float)
-    u = p["C"] - o
-    u = u / np.linalg.norm(u)
-    vals = {"x_B": p["B"][0], "x_C": p["C"][0], "y_C": p["C"][1], "x_D": p["D"][0],
-            "y_D": p["D"][1], "x_T": p["tool"][0], "y_T": p["tool"][1], "x_O": o[0],
-            "y_O": o[1], "u_x": u[0], "u_y": u[1]}
-    return {s[k]: float(v) for k, v in vals.items()}

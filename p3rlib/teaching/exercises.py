@@ -34,6 +34,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..kinematics.polynomials import Polynomial
+
 __all__ = [
     "Feedback",
     "check_planar_screw",
@@ -651,16 +653,6 @@ def _ref_quartic(q0, v0, a0, v1, a1, T) -> np.ndarray:
     return np.linalg.solve(A, np.array([q0, v0, a0, v1, a1], dtype=float))
 
 
-def _poly_state(c, tau):
-    """(q, q', q'') of ``sum c_i tau^i`` at ``tau``."""
-    c = np.asarray(c, dtype=float)
-    i = np.arange(len(c))
-    q = float(np.sum(c * tau**i))
-    qd = float(np.sum((i * c)[1:] * tau ** (i[1:] - 1)))
-    qdd = float(np.sum((i * (i - 1) * c)[2:] * tau ** (i[2:] - 2)))
-    return q, qd, qdd
-
-
 def check_output_quartic(fn, *, verbose: bool = True) -> Feedback:
     """Check ``fn(q0, v0, a0, v1, a1, T)``: coefficients of the output quartic.
 
@@ -716,7 +708,7 @@ def check_output_quartic(fn, *, verbose: bool = True) -> Feedback:
         def judge(got):
             g = _as_float_array(got, (5,), "shape (5,): c0, c1, c2, c3, c4")
             want = {"q(0)": q0, "q'(0)": v0, "q''(0)": a0, "q'(T)": v1, "q''(T)": a1}
-            s0, sT = _poly_state(g, 0.0), _poly_state(g, T)
+            s0, sT = Polynomial(g).state(0.0), Polynomial(g).state(T)
             have = {"q(0)": s0[0], "q'(0)": s0[1], "q''(0)": s0[2], "q'(T)": sT[1],
                     "q''(T)": sT[2]}
             scale = max(1.0, *(abs(v) for v in want.values()))
@@ -801,7 +793,7 @@ _T_IN_CASES = (  # (q0, v0, a0, q_lim, a_max) and what each case tests
 def check_t_in(fn, *, verbose: bool = True) -> Feedback:
     """Check ``fn(q0, v0, a0, q_lim, a_max)``: the shortest feasible input transition.
 
-    The input transition is the quintic of :func:`p3rlib.switching.quintic` from
+    The input transition is the quintic of :func:`p3rlib.p3r.switching.quintic` from
     ``(q0, v0, a0)`` to ``(q_lim, 0, 0)`` over ``t_in`` seconds. The answer must be
     the shortest ``t_in`` for which ``|q''| <= a_max`` on the whole transition, or
     ``math.inf`` when none exists. Feasibility is checked by sampling that quintic
@@ -830,7 +822,7 @@ def check_t_in(fn, *, verbose: bool = True) -> Feedback:
     >>> fb.messages[-2]
     '1 of 7 cases passed.'
     """
-    from .switching import quintic  # the library's own polynomial, for sampling
+    from ..p3r.switching import quintic  # the library's own polynomial, for sampling
 
     title = "Exercise 5 (shortest t_in for an acceleration limit)"
     if (fb := _not_callable(title, fn, verbose)) is not None:

@@ -337,7 +337,7 @@ class ClosedMechanism:
 
         Newton iteration ``N_s dq_s = -e`` with the primaries held, where ``e`` is
         :meth:`closure_error`. Raises ``ValueError`` if it does not converge, and
-        :class:`~p3rlib.davies.SingularNetworkError` (a ``ValueError``) if ``N_s`` is
+        :class:`~p3rlib.kinematics.davies.SingularNetworkError` (a ``ValueError``) if ``N_s`` is
         exactly singular on the way.
 
         Returns

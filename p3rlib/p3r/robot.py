@@ -18,7 +18,7 @@ The joint vector, the columns of ``N`` and of every result are in the order
 :data:`JOINTS` = ``A B C D rz1 pr rz2 rz px py`` of Eq. (9).
 
 Two objects do the same kinematics: :meth:`P3R.mechanism` builds the generic
-:class:`~p3rlib.chains.ClosedMechanism` from the chains (product of exponentials,
+:class:`~p3rlib.kinematics.chains.ClosedMechanism` from the chains (product of exponentials,
 general but slow), and :class:`P3R` itself evaluates the same screws and closure
 errors from the joint positions with scalar arithmetic (fast, used by the
 simulation). Tests check that the two agree.
@@ -32,9 +32,15 @@ from functools import cached_property
 
 import numpy as np
 
-from .chains import ClosedMechanism, OpenChain, ppr_chain, rpr_chain
-from .davies import DaviesModel
-from .screws import check_vector, exp_twist, planar_prismatic, planar_revolute
+from ..kinematics.chains import ClosedMechanism, OpenChain, ppr_chain, rpr_chain
+from ..kinematics.davies import DaviesModel
+from ..kinematics.screws import (
+    check_vector,
+    exp_twist,
+    planar_prismatic,
+    planar_revolute,
+    wrap_angle,
+)
 
 __all__ = [
     "JOINTS",
@@ -58,10 +64,6 @@ _COMPONENTS = np.tile(np.arange(3), 2)  # screw component of each row of N
 def _floats(q) -> list[float]:
     """Joint vector as plain floats (numpy scalars are slow in scalar arithmetic)."""
     return q.tolist() if isinstance(q, np.ndarray) else [float(x) for x in q]
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
 
 
 @dataclass(frozen=True)
@@ -219,7 +221,7 @@ class P3R:
     def closure_error(self, q) -> np.ndarray:
         """Error-chain twists of circuits 1 and 2, stacked, shape (6,).
 
-        Same definition as :meth:`p3rlib.chains.ClosedMechanism.closure_error`.
+        Same definition as :meth:`p3rlib.kinematics.chains.ClosedMechanism.closure_error`.
         """
         return np.array(self.closure_tuple(q))
 
@@ -253,7 +255,7 @@ class P3R:
         rz1 = math.atan2(e[1] - oy, e[0] - ox)
         q[_I["rz1"]] = rz1
         q[_I["pr"]] = math.hypot(e[0] - ox, e[1] - oy) - self.obstacle_radius
-        q[_I["rz2"]] = _wrap(qB - rz1)
+        q[_I["rz2"]] = wrap_angle(qB - rz1)
         x, y, phi = self.tool_pose(q)
         q[_I["rz"]], q[_I["px"]], q[_I["py"]] = phi, x, y
         return q
@@ -261,7 +263,7 @@ class P3R:
 
 def _log_rel(fx, fy, fa, bx, by, ba) -> tuple[float, float, float]:
     """Planar ``log(T_f T_b^-1)`` for poses given as (x, y, angle)."""
-    w = _wrap(fa - ba)
+    w = wrap_angle(fa - ba)
     c, s = math.cos(w), math.sin(w)
     # T_f T_b^-1 = (R_w, p) with p = p_f - R_w p_b
     px = fx - (c * bx - s * by)
@@ -318,14 +320,14 @@ def closed_form_configuration(robot: P3R, pose, q_A: float, elbow: str = "up") -
     if elbow not in ("up", "down"):
         raise ValueError(f"elbow must be 'up' or 'down', got {elbow!r}")
     _, qB, qC = best
-    return robot.configuration([q_A, qB, qC, _wrap(phi - qB - qC)])
+    return robot.configuration([q_A, qB, qC, wrap_angle(phi - qB - qC)])
 
 
 class GenericP3R(P3R):
     """The same robot evaluated through the generic chain code (product of exponentials).
 
     Screws, the network matrix and closure errors come from
-    :attr:`P3R.mechanism` and :func:`p3rlib.davies.network_matrix`, rebuilt from
+    :attr:`P3R.mechanism` and :func:`p3rlib.kinematics.davies.network_matrix`, rebuilt from
     the chains at every call. Slow; the reference the fast :class:`P3R` is
     tested and benchmarked against.
 

@@ -108,7 +108,7 @@ class Scenario:
         paper, Sec. 5) when the clearance reaches ``clearance_limit`` while still
         approaching; ``"anticipate"`` one step before the quintic started from the
         current clearance, rate and acceleration would dip below the limit
-        (:func:`p3rlib.switching.undershoot_margin`), or at the limit, whichever is
+        (:func:`p3rlib.p3r.switching.undershoot_margin`), or at the limit, whichever is
         first. The abrupt method always switches at the limit.
 
     Examples

@@ -1,0 +1,43 @@
+"""Studies of the reproduction: numbers and tables, never figures.
+
+* :mod:`~p3rlib.studies.events`: event times on the grid, inside the step and by
+  root finding;
+* :mod:`~p3rlib.studies.reference`: the paper's reported numbers and the
+  stored sweep grid, shipped in the package;
+* :mod:`~p3rlib.studies.fit`: the fit of ``q_A0`` and ``v_A``;
+* :mod:`~p3rlib.studies.paper_comparison`: the scorecard and continuity table;
+* :mod:`~p3rlib.studies.convergence`: the dt study and the output kink;
+* :mod:`~p3rlib.studies.limits`, :mod:`~p3rlib.studies.sensitivity`,
+  :mod:`~p3rlib.studies.redundancy`, :mod:`~p3rlib.studies.baselines`,
+  :mod:`~p3rlib.studies.conditioning`: beyond the paper;
+* :mod:`~p3rlib.studies.tables`: the one Markdown table writer.
+"""
+
+from . import (
+               baselines,
+               conditioning,
+               convergence,
+               events,
+               fit,
+               limits,
+               paper_comparison,
+               redundancy,
+               reference,
+               sensitivity,
+               tables,
+)
+from .baselines import *  # noqa: F401,F403
+from .conditioning import *  # noqa: F401,F403
+from .convergence import *  # noqa: F401,F403
+from .events import *  # noqa: F401,F403
+from .fit import *  # noqa: F401,F403
+from .limits import *  # noqa: F401,F403
+from .paper_comparison import *  # noqa: F401,F403
+from .redundancy import *  # noqa: F401,F403
+from .reference import *  # noqa: F401,F403
+from .sensitivity import *  # noqa: F401,F403
+from .tables import *  # noqa: F401,F403
+
+__all__ = [*baselines.__all__, *conditioning.__all__, *convergence.__all__, *events.__all__,
+           *fit.__all__, *limits.__all__, *paper_comparison.__all__, *redundancy.__all__,
+           *reference.__all__, *sensitivity.__all__, *tables.__all__]

@@ -1,0 +1,234 @@
+"""The scorecard: every number the paper reports against ours, and why they differ.
+
+:func:`scorecard`, :func:`reconstruction_choices` and :func:`continuity_table`
+build the rows; :func:`scorecard_markdown` writes them as one document.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..p3r import switching as sw
+from ..p3r.robot import JOINTS
+from ..p3r.scenario import Scenario
+from ..p3r.simulation import Result, initial_configuration, simulate
+from .convergence import output_kink
+from .events import event_times, peak
+from .fit import FitResult
+from .reference import reported
+from .tables import markdown_table, short_number
+
+__all__ = ["scorecard", "reconstruction_choices", "continuity_table", "scorecard_markdown"]
+
+
+def scorecard(abrupt: Result, smooth: Result) -> list[dict]:
+    """Rows ``quantity, reported, reproduced, difference, unit, why`` for every reported number.
+
+    Parameters
+    ----------
+    abrupt, smooth : Result
+        Runs of the same scenario with the two methods.
+
+    Examples
+    --------
+    >>> from p3rlib.p3r.simulation import simulate
+    >>> rows = scorecard(simulate(method="abrupt"), simulate(method="smooth"))
+    >>> rows[0]["quantity"], rows[0]["reported"]
+    ('input transition starts', 0.276)
+    """
+    rep = reported()
+    ev = event_times(smooth)
+    dt = smooth.scenario.dt
+    rows = []
+    why_grid = (f"on the same {dt * 1e3:g} ms grid as the paper; q_A0 and v_A are fitted "
+                f"to the detection and exit times, so agreement here is by construction "
+                f"(the other two follow from t_in and t_out)")
+    for n, (key, label) in enumerate((("input_transition", "input transition starts"),
+                                      ("avoid_collision", "avoid collision starts"),
+                                      ("output_transition", "output transition starts"),
+                                      ("monitoring_again", "monitoring resumes"))):
+        rows.append(_row(label, rep["event_times_s"][key], ev[key], "s",
+                         why_grid if n == 0 else "as for the first event time"))
+    peak_c, t_peak = peak(abrupt, "pr")
+    peak_b = float(np.abs(np.diff(abrupt.column("pr", "qd"))).max() / abrupt.scenario.dt)
+    jump = float(np.abs(np.diff(abrupt.column("pr", "qd"))).max())
+    pr_q = abrupt.column("pr")
+    peak_pos = float(np.abs(np.gradient(np.gradient(pr_q, abrupt.scenario.dt),
+                                        abrupt.scenario.dt)).max())
+    h = 5e-4  # m: how the peak moves with the start position of the carriage
+    sens = (peak(simulate(abrupt.scenario.with_(q_A0=abrupt.scenario.q_A0 + h), "abrupt"),
+                  "pr")[0]
+            - peak(simulate(abrupt.scenario.with_(q_A0=abrupt.scenario.q_A0 - h), "abrupt"),
+                    "pr")[0]) / (2 * h) * 1e-3
+    rows.append(_row(
+        "abrupt peak pr acceleration", rep["abrupt_peak_pr_acceleration"]["value_m_s2"], peak_c,
+        "m/s^2",
+        f"the peak is a velocity jump of {jump:.3f} m/s divided by the differencing step: "
+        f"central differences (ours) give jump/(2 dt) = {peak_c:.1f}, a one-step backward "
+        f"difference would give {peak_b:.1f}, and differencing the positions twice "
+        f"(np.gradient) {peak_pos:.1f}. With Davies velocities the jump is the approach "
+        f"rate of the clearance at detection, so the peak moves only {sens:+.2f} m/s^2 per "
+        f"mm of q_A0; with position differences it depends on where the crossing falls "
+        f"inside its step"))
+    rows.append(_row(
+        "time of that peak", rep["abrupt_peak_pr_acceleration"]["time_s"], t_peak, "s",
+        "our peak sits on the detection step (central differences split it over the "
+        "samples either side); both runs are identical until detection, so a peak 3 ms "
+        "after the smooth run's detection would need a later abrupt trigger, which the "
+        "method as described does not have"))
+    held = smooth.column("pr")[smooth.condition == sw.AVOID_COLLISION]
+    held_a = abrupt.column("pr")[abrupt.condition == sw.AVOID_COLLISION]
+    rows.append(_row(
+        "held clearance (smooth)", rep["held_clearance_m"],
+        float(np.median(held)) if held.size else math.nan, "m",
+        "the quintic ends exactly on the limit and model 2 holds it"))
+    rows.append(_row(
+        "held clearance (abrupt)", rep["held_clearance_m"],
+        float(np.median(held_a)) if held_a.size else math.nan, "m",
+        "the abrupt switch holds the clearance of the first sample past the limit, "
+        "a little inside it"))
+    return rows
+
+
+def _row(quantity, rep_value, ours, unit, why):
+    diff = ours - rep_value if math.isfinite(ours) else math.nan
+    return {"quantity": quantity, "reported": rep_value, "reproduced": ours,
+            "difference": diff, "unit": unit, "why": why}
+
+
+def reconstruction_choices(scenario: Scenario, fit: FitResult | None = None) -> list[dict]:
+    """What the paper leaves out, what we chose, and the measured reason for each.
+
+    Examples
+    --------
+    >>> from p3rlib.p3r.scenario import Scenario
+    >>> reconstruction_choices(Scenario())[0]["parameter"]
+    'elbow branch'
+    """
+    sc = scenario
+    rows = []
+    down = sc.with_(elbow="down")
+    try:
+        r_down = simulate(down, "abrupt")
+        down_min = float(r_down.column("pr").min())
+        down_txt = f"with the elbow down the clearance never drops below {down_min:.2f} m"
+    except ValueError as e:
+        down_txt = f"the elbow-down start fails: {e}"
+    rows.append({"parameter": "elbow branch", "choice": sc.elbow,
+                 "reason": f"{down_txt}, so only 'up' can reach the 0.8 m limit"})
+    fast = sc.with_(trajectory={"rate": math.pi})
+    try:
+        ev_fast = event_times(simulate(fast, "smooth"))
+        fast_txt = ("with rate pi the smooth run switches at " + ", ".join(
+            f"{k} {v:.3f} s" for k, v in ev_fast.items() if math.isfinite(v)))
+    except ValueError as e:
+        fast_txt = f"with rate pi the run fails: {e}"
+    rows.append({"parameter": "trajectory rate (Eq. 12 typo)",
+                 "choice": f"{sc.trajectory.rate:.6f} rad/s (pi/2 on every term)",
+                 "reason": f"pi/2 is printed in the x term; {fast_txt}, which does not "
+                           f"match the reported times"})
+    rows.append({"parameter": "time step dt", "choice": f"{sc.dt} s",
+                 "reason": "the paper's times have three decimals and its acceleration "
+                           "peak has the size of a velocity jump over about 1 ms"})
+    if fit is not None:
+        rows.append({"parameter": "q_A0 and v_A",
+                     "choice": f"q_A0 = {fit.scenario.q_A0:.6f} m, v_A = "
+                               f"{fit.scenario.v_A:.6f} m/s",
+                     "reason": "least-squares fit of the detection and exit crossings; "
+                               "residuals " + ", ".join(
+                                   f"{k} {v * 1e3:+.4f} ms" for k, v in fit.residuals.items())
+                               + f" after {fit.evaluations} simulations"})
+    q0 = initial_configuration(sc)
+    rows.append({"parameter": "start pose",
+                 "choice": f"q = {np.round(q0[:4], 4).tolist()} (A m, B C D rad)",
+                 "reason": f"tool on Eq. (12) at t = 0 with the carriage at q_A0; clearance "
+                           f"{q0[5]:.3f} m, outside the limit"})
+    rows.append({"parameter": "accelerations", "choice": sc.differentiation + " differences",
+                 "reason": "of the Davies velocities; the paper does not say how it "
+                           "differentiated, and central differences come closest to its "
+                           "peak (see the scorecard)"})
+    try:
+        kink = output_kink(sc)
+        kink_txt = (f"the carriage velocity steps by {kink['exit']['jump']['A']:.3f} m/s in one "
+                    f"sample at t = {kink['exit']['time']:.3f} s, against "
+                    f"{kink['matched']['jump']['A']:.1e} m/s with 'matched'")
+    except ValueError as e:
+        kink_txt = f"the comparison could not be run: {e}"
+    rows.append({"parameter": "output-transition end", "choice": sc.output_end,
+                 "reason": "'matched' ends the quartic on the rate and acceleration model 1 "
+                           "has when it takes over, so nothing jumps; with 'exit' (model 1's "
+                           "values at the exit instant, the paper's literal reading) "
+                           + kink_txt})
+    return rows
+
+
+def continuity_table(abrupt: Result, smooth: Result) -> list[dict]:
+    """At every switching instant: the largest one-step velocity jump, per method and joint.
+
+    Each row has ``method``, ``time``, ``condition`` (entered), ``jumps`` (dict joint ->
+    |qd[k] - qd[k-1]|), and the run's peak |qdd| per joint in ``peaks``.
+
+    Examples
+    --------
+    >>> from p3rlib.p3r.simulation import simulate
+    >>> rows = continuity_table(simulate(method="abrupt"), simulate(method="smooth"))
+    >>> rows[0]["method"], rows[0]["condition"]
+    ('abrupt', 'avoid_collision')
+    """
+    rows = []
+    for res in (abrupt, smooth):
+        peaks = {j: float(np.abs(res.qdd[:, i]).max()) for i, j in enumerate(JOINTS)}
+        for t, c in res.events()[1:]:
+            k = int(round(t / res.scenario.dt))
+            jumps = {j: float(abs(res.qd[k, i] - res.qd[k - 1, i])) for i, j in enumerate(JOINTS)}
+            rows.append({"method": res.method, "time": t, "condition": c, "jumps": jumps,
+                         "peaks": peaks})
+    return rows
+
+
+def scorecard_markdown(score: list[dict], choices: list[dict], continuity: list[dict],
+                       dts: list[dict], fit: FitResult | None = None) -> str:
+    """The scorecard as a Markdown document.
+
+    Examples
+    --------
+    >>> scorecard_markdown([], [], [], []).splitlines()[0]
+    '# Scorecard: P3R smooth switching, paper against reproduction'
+    """
+    fmt = short_number
+    joints = ("A", "B", "C", "D", "pr")
+    out = ["# Scorecard: P3R smooth switching, paper against reproduction", "",
+           "## Reported numbers", "",
+           # the paper's numbers as printed (4 significant digits would turn 422.95 into 422.9)
+           markdown_table(score, [("quantity", "quantity", ""), ("reported", "reported", ".10g"),
+                                  ("reproduced", "reproduced", fmt),
+                                  ("difference", "difference", fmt), ("unit", "unit", ""),
+                                  ("why", "why", "")]),
+           "", "## What the paper leaves out, and what we chose", "",
+           markdown_table(choices, [("parameter", "parameter", ""), ("choice", "choice", ""),
+                                    ("reason", "reason", "")])]
+    if fit is not None:
+        out += ["", f"Fit: {fit.evaluations} simulations; residuals (s): "
+                + ", ".join(f"{k} {v:+.3e}" for k, v in fit.residuals.items()), ""]
+    out += ["", "## Continuity at the switching instants", "",
+            "Largest one-step change of a joint velocity |qd[k] - qd[k-1]| at the sample "
+            "where the condition changes (m/s or rad/s).", "",
+            markdown_table([{"method": r["method"], "time": r["time"], "condition": r["condition"],
+                             **r["jumps"]} for r in continuity],
+                           [("method", "method", ""), ("time", "t (s)", ".3f"),
+                            ("condition", "enters", ""), *[(j, j, fmt) for j in joints]])]
+    peaks = [{"method": m, **next(x for x in continuity if x["method"] == m)["peaks"]}
+             for m in ("abrupt", "smooth") if any(x["method"] == m for x in continuity)]
+    out += ["", "Peak |qdd| over the run (m/s^2 or rad/s^2):", "",
+            markdown_table(peaks, [("method", "method", ""), *[(j, j, fmt) for j in joints]])]
+    out += ["", "## Peak accelerations against the time step (not in the paper)", "",
+            markdown_table([{**r, "abrupt_x_dt": r["abrupt_peak_pr"] * r["dt"]} for r in dts],
+                           [("dt", "dt (s)", "g"), ("abrupt_peak_pr", "abrupt peak pr", fmt),
+                            ("abrupt_peak_any", "abrupt peak, any joint", fmt),
+                            ("abrupt_x_dt", "abrupt peak pr x dt", fmt),
+                            ("smooth_peak_pr", "smooth peak pr", fmt),
+                            ("smooth_peak_any", "smooth peak, any joint", fmt),
+                            ("smooth_max_step", "smooth max one-step change", fmt)])]
+    return "\n".join(out) + "\n"

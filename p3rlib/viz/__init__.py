@@ -1,0 +1,15 @@
+"""Every figure and widget: the only layer that imports matplotlib or ipywidgets.
+
+* :mod:`~p3rlib.viz.plots`: Figures 3-6 in one style, the robot, graphs, the sweep;
+* :mod:`~p3rlib.viz.nbfigures`: figures of the notebooks' studies;
+* :mod:`~p3rlib.viz.study_figures`: the baseline, conditioning and unit figures;
+* :mod:`~p3rlib.viz.widgets`: interactive figures for the notebooks.
+"""
+
+from . import nbfigures, plots, study_figures, widgets
+from .nbfigures import *  # noqa: F401,F403
+from .plots import *  # noqa: F401,F403
+from .study_figures import *  # noqa: F401,F403
+from .widgets import *  # noqa: F401,F403
+
+__all__ = [*nbfigures.__all__, *plots.__all__, *study_figures.__all__, *widgets.__all__]
