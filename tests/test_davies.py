@@ -254,7 +254,10 @@ class TestDaviesModel:
         S = four_bar_screws(1.1, (1.0, 2.5, 2.0, 3.0))
         model = DaviesModel(FOUR_BAR, ["a"])
         _, N_s = model.split(model.network_matrix(S))
-        assert model.check(N_s) == pytest.approx(np.linalg.cond(N_s), rel=1e-10)
+        # independently: scale the linear rows by 1/L and the prismatic columns by L
+        L = np.abs(N_s[1:]).max()
+        M = N_s / np.array([1.0, L, L])[:, None]
+        assert model.check(N_s) == pytest.approx(np.linalg.cond(M, 1), rel=1e-10)
 
     def test_explicit_circuits_are_used(self):
         g = FOUR_BAR

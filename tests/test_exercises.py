@@ -22,8 +22,10 @@ from p3rlib.kinematics.chains import ClosedMechanism, ppr_chain
 from p3rlib.kinematics.davies import SingularNetworkError, network_matrix
 from p3rlib.kinematics.graph import Joint, MechanismGraph
 from p3rlib.kinematics.mechanisms import FourBar, planar_arm
+from p3rlib.kinematics.polynomials import Polynomial
 from p3rlib.kinematics.screws import planar_prismatic, planar_revolute, screw
 from p3rlib.p3r.switching import quartic, quintic
+from p3rlib.teaching import checking
 from p3rlib.teaching import exercises as ex
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -188,8 +190,7 @@ def _t_in_endpoints_only(q0, v0, a0, q_lim, a_max):
         return math.inf
 
     def ok(T):
-        c = ex._ref_quintic(q0, v0, a0, q_lim, T)
-        end = 2 * c[2] + 6 * c[3] * T + 12 * c[4] * T**2 + 20 * c[5] * T**3
+        end = Polynomial(ex._ref_quintic(q0, v0, a0, q_lim, T)).state(T)[2]
         return max(abs(a0), abs(end)) <= a_max
 
     lo, hi = 1e-6, 1e3
@@ -304,6 +305,14 @@ def test_checks_never_raise_on_bad_student_code(check, bad):
     assert fb.messages and all(isinstance(m, str) and m for m in fb.messages)
 
 
+@pytest.mark.parametrize("value", [10**400, 1e-320, 1e300], ids=["huge int", "subnormal", "1e300"])
+def test_a_value_the_judge_cannot_use_is_feedback(value):
+    """float() of a huge int, or a t_in whose quintic overflows, used to escape the check."""
+    fb = ex.check_t_in(lambda *a: value, verbose=False)
+    assert not fb.passed
+    assert "which this check cannot use" in fb.messages[0]
+
+
 def test_exception_feedback_names_the_line():
     fb = ex.check_output_quartic(_zero_division, verbose=False)
     assert "ZeroDivisionError" in fb.messages[0] and "return 1 / 0" in fb.messages[0]
@@ -334,6 +343,99 @@ def test_at_most_max_details_cases_are_described():
     fb = ex.check_primaries_4r(lambda p, q, L: True, verbose=False)
     assert sum(m.startswith("is_admissible(") for m in fb.messages) == ex.MAX_DETAILS
     assert any(m.startswith("... and 44 more failing cases") for m in fb.messages)
+
+
+# -- the shared checking core ------------------------------------------------------------------
+def _halve_cases():
+    """Two cases of a toy check: ``halve(x)`` must return ``[x / 2, x / 2]``."""
+    for x in (2.0, 6.0):
+        ref = np.array([x / 2, x / 2])
+        yield checking.Case(f"halve({x:g})", (x,),
+                            checking.array_judge(ref, "shape (2,)", lambda g, r: "Halve it."))
+
+
+HALVE = checking.Check("Exercise 0 (halve)", "halve", _halve_cases, "Reminder: x / 2, twice.")
+
+
+def test_core_passes_a_right_answer_and_prints_only_when_verbose(capsys):
+    fb = HALVE.run(lambda x: [x / 2, x / 2], verbose=False)
+    assert fb == ex.Feedback("Exercise 0 (halve)", True, ("2 of 2 cases passed.",))
+    assert capsys.readouterr().out == ""
+    assert HALVE.run(lambda x: [x / 2, x / 2]).passed
+    assert capsys.readouterr().out == ("\N{CHECK MARK} Exercise 0 (halve): passed\n"
+                                       "  - 2 of 2 cases passed.\n")
+
+
+@pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning")
+@pytest.mark.parametrize(("student", "first"), [
+    (lambda x: [x / 2, x], "halve(2): expected [1., 1.], got [1., 2.]. Halve it."),
+    (lambda x: 1 / (x - 2.0),
+     "halve(2): your function raised ZeroDivisionError: float division by zero (line "),
+    (lambda x: [np.nan, x], "halve(2): your function returned non-finite values [nan,  2.] "
+                            "(nan or inf)"),
+    (lambda x: np.ones((2, 2)), "halve(2): your function returned shape (2, 2), expected (2,) "
+                                "(shape (2,))."),
+    (lambda x: np.ones(3), "halve(2): your function returned shape (3,), expected (2,) "
+                           "(shape (2,))."),
+    (lambda x: None, "halve(2): your function returned None; did you forget `return`? "
+                     "(shape (2,) expected)"),
+    (lambda x: "1, 1", "halve(2): your function returned '1, 1', which is not a real numeric "
+                       "array (shape (2,) expected)"),
+    (lambda x: x, "halve(2): your function returned shape (), expected (2,) (shape (2,))."),
+], ids=["wrong", "raises", "nan", "2-d", "too long", "None", "str", "scalar"])
+def test_core_turns_every_bad_return_into_feedback(student, first):
+    fb = HALVE.run(student, verbose=False)
+    assert not fb.passed
+    assert fb.messages[0].startswith(first)
+    assert fb.messages[-2:] == ("0 of 2 cases passed.", "Reminder: x / 2, twice.")
+
+
+def test_core_a_stub_stops_the_check_at_once():
+    calls = []
+
+    def half_done(x):
+        calls.append(x)
+        if x > 4:
+            raise NotImplementedError
+        return [x / 2, x / 2]
+
+    fb = HALVE.run(half_done, verbose=False)
+    assert calls == [2.0, 6.0] and not fb.passed
+    assert fb.messages == ("halve is not implemented yet (it raises NotImplementedError).",
+                           "Replace `raise NotImplementedError` with your code, then run this "
+                           "cell again.")
+
+
+def test_core_a_judge_that_raises_is_feedback_not_a_crash():
+    def fragile(got):
+        return None if got > 0 else "must be positive."   # TypeError on a list
+
+    check = checking.Check("Exercise 0", "f", lambda: [checking.Case("f()", (), fragile)])
+    assert check.run(lambda: 1, verbose=False).passed
+    fb = check.run(lambda: [1], verbose=False)
+    assert not fb.passed
+    assert fb.messages[0].startswith("f(): your function returned (1), which this check "
+                                     "cannot use (TypeError: ")
+
+
+def test_core_counts_failures_beyond_max_details():
+    cases = [checking.Case(f"f({i})", (i,), lambda got: "wrong.") for i in range(7)]
+    fb = checking.Check("Exercise 0", "f", lambda: cases).run(lambda i: i, verbose=False)
+    assert [m.split(":")[0] for m in fb.messages[:ex.MAX_DETAILS]] == ["f(0)", "f(1)", "f(2)",
+                                                                       "f(3)"]
+    assert fb.messages[ex.MAX_DETAILS:] == ("... and 3 more failing cases.", "0 of 7 cases passed.")
+
+
+def test_core_a_check_without_cases_does_not_pass():
+    fb = checking.Check("Exercise 0", "f", lambda: []).run(lambda: 1, verbose=False)
+    assert fb == ex.Feedback("Exercise 0", False, ("0 of 0 cases passed.",))
+
+
+def test_every_check_shares_the_documented_verbose_and_returns():
+    for check in CHECKS:
+        assert "{shared}" not in check.__doc__
+        assert "verbose : bool\n        Print the feedback" in check.__doc__
+        assert "Returns\n    -------\n    Feedback\n" in check.__doc__
 
 
 # -- the references agree with the rest of the library ------------------------------------

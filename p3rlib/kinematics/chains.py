@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .closure import close_circuits
 from .davies import DaviesModel, mobility
 from .graph import Joint, MechanismGraph
 from .screws import (
@@ -346,23 +347,13 @@ class ClosedMechanism:
             Corrected joint displacements.
         """
         model = self.model(primaries)
-        q = self._q(q).copy()
         s = model.secondary_index
-        for _ in range(max_iter):
-            e = self.closure_error(q)
-            if np.abs(e).max() <= tol:
-                return q
-            N = self.network_matrix(q)
-            _, N_s = model.split(N)
-            try:
-                q[s] -= np.linalg.solve(N_s, e)
-            except np.linalg.LinAlgError:
-                raise model.singular_error(N_s) from None
-        e = self.closure_error(q)
-        if np.abs(e).max() <= max(tol, 1e-9):
-            return q
-        raise ValueError(f"closure did not converge: error {np.abs(e).max():.3g} after "
-                         f"{max_iter} iterations (is the pose reachable?)")
+        q, _ = close_circuits(self._q(q).copy(), s, self.closure_error,
+                              lambda x: self.network_matrix(x)[:, s], tol=tol,
+                              max_iter=max_iter, accept=max(tol, 1e-9),
+                              singular=model.singular_error,
+                              what="closure did not converge (is the pose reachable?)")
+        return q
 
 
 @dataclass(frozen=True)

@@ -9,23 +9,141 @@ the joints into primaries (imposed) and secondaries (solved) gives
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
+from scipy.linalg.lapack import dgetrf as _getrf
+from scipy.linalg.lapack import dgetrs as _getrs
 
 from .graph import Circuit, MechanismGraph
 
 __all__ = [
     "SingularNetworkError",
     "PrimaryChoiceError",
+    "COND_LIMIT",
     "network_matrix",
     "mobility",
+    "unit_free_scaling",
+    "condition_number",
     "DaviesModel",
 ]
 
-#: Condition number of ``N_s`` above which a model counts as singular.
-COND_LIMIT = 1e10
+#: Unit-free condition number of ``N_s`` (:func:`condition_number`) at and above which a
+#: model counts as singular: secondary rates more than this many times the primary
+#: rates, in the mechanism's own length.
+COND_LIMIT = 1e7
+
+
+
+@lru_cache(maxsize=64)
+def _row_kinds(n_rows: int, lam: int) -> tuple[np.ndarray, np.ndarray]:
+    """Indices of the angular and of the linear rows of an ``N`` with ``n_rows`` rows."""
+    n_ang = 1 if lam == 3 else 3
+    r = np.arange(n_rows) % lam
+    return np.flatnonzero(r < n_ang), np.flatnonzero(r >= n_ang)
+
+
+def _scales(A: np.ndarray, lam: int) -> tuple[np.ndarray, np.ndarray]:
+    """Row and column scales of :func:`unit_free_scaling` from ``A = |N_s|``."""
+    ang, lin = _row_kinds(A.shape[0], lam)
+    rotating = A[ang].max(axis=0) > 0
+    L = float((A[lin].max(axis=0) * rotating).max()) if A.size else 0.0
+    if not 0.0 < L < math.inf:
+        L = 1.0
+    rows = np.ones(A.shape[0])
+    rows[lin] = 1.0 / L
+    return rows, np.where(rotating, 1.0, L)
+
+
+def unit_free_scaling(N_s, lam: int) -> tuple[np.ndarray, np.ndarray]:
+    """Row and column scales that make ``N_s`` independent of the length unit.
+
+    In each circuit's block of ``lam`` rows the angular rows are dimensionless and
+    the linear rows carry a length for revolute columns (``[1, y, -x]``) but not
+    for prismatic ones (``[0, u_x, u_y]``), so the plain condition number of
+    ``N_s`` changes when lengths are written in mm instead of m. With the
+    characteristic length ``L`` of the matrix itself (the largest linear entry of
+    a column that rotates), dividing the linear rows by ``L`` and multiplying the
+    purely translational columns by ``L`` gives the same matrix in any unit.
+
+    Parameters
+    ----------
+    N_s : array_like, shape (lam * l, m)
+    lam : {3, 6}
+        Screw dimension (planar or spatial).
+
+    Returns
+    -------
+    rows, cols : numpy.ndarray
+        ``rows[:, None] * N_s * cols[None, :]`` is unit-free. ``L = 1`` when no
+        rotating column has a linear part (nothing to compare lengths with).
+
+    Examples
+    --------
+    >>> from p3rlib.kinematics.screws import planar_prismatic as P, planar_revolute as R
+    >>> N_m = np.column_stack([R([2.0, 0.0]), R([0.0, 1.0]), P([1.0, 0.0])])
+    >>> N_mm = np.column_stack([R([2000.0, 0.0]), R([0.0, 1000.0]), P([1.0, 0.0])])
+    >>> (r_m, c_m), (r_mm, c_mm) = unit_free_scaling(N_m, 3), unit_free_scaling(N_mm, 3)
+    >>> bool(np.allclose(r_m[:, None] * N_m * c_m, r_mm[:, None] * N_mm * c_mm))
+    True
+    """
+    N_s = np.asarray(N_s, dtype=float)
+    if lam not in (3, 6):
+        raise ValueError(f"lam must be 3 (planar) or 6 (spatial), got {lam}")
+    if N_s.ndim != 2 or N_s.shape[0] % lam:
+        raise ValueError(f"N_s must have a multiple of {lam} rows, got shape {N_s.shape}")
+    return _scales(np.abs(N_s), lam)
+
+
+def condition_number(N_s, lam: int, inverse=None) -> float:
+    """Unit-free condition number of ``N_s``: the test of a singular model.
+
+    The 1-norm condition number ``||M||_1 ||M^-1||_1`` of ``M = rows N_s cols``
+    (:func:`unit_free_scaling`): the same in m and in mm, ``inf`` when ``N_s`` is
+    exactly singular. It bounds how much larger the secondary rates can be than
+    the primary rates' contribution, both measured in the mechanism's own length.
+
+    Parameters
+    ----------
+    N_s : array_like, shape (n, n)
+    lam : {3, 6}
+    inverse : array_like, optional
+        ``N_s^-1`` when it is already known (saves a factorization).
+
+    Examples
+    --------
+    >>> from p3rlib.kinematics.screws import planar_prismatic as P, planar_revolute as R
+    >>> N = np.column_stack([R([1.0, 0.0]), R([0.0, 1.0]), P([1.0, 0.0])])
+    >>> N_mm = np.column_stack([R([1000.0, 0.0]), R([0.0, 1000.0]), P([1.0, 0.0])])
+    >>> bool(np.isclose(condition_number(N, 3), condition_number(N_mm, 3)))
+    True
+    >>> condition_number(np.zeros((3, 3)), 3)
+    inf
+    """
+    N_s = np.asarray(N_s, dtype=float)
+    if N_s.ndim != 2 or N_s.shape[0] != N_s.shape[1] or N_s.shape[0] % lam:
+        raise ValueError(f"N_s must be square with a multiple of {lam} rows, "
+                         f"got shape {N_s.shape}")
+    if inverse is None:
+        try:
+            inverse = np.linalg.inv(N_s)
+        except np.linalg.LinAlgError:
+            return math.inf
+    return _conditioning(N_s, lam, np.asarray(inverse, dtype=float))
+
+
+def _conditioning(N_s: np.ndarray, lam: int, inverse: np.ndarray) -> float:
+    """:func:`condition_number` without the checks, for the time loop.
+
+    ``||M||_1 = max_j c_j (r @ |N_s|)_j`` and ``||M^-1||_1 = max_j ((1/c) @ |N_s^-1|)_j / r_j``.
+    """
+    A = np.abs(N_s)
+    rows, cols = _scales(A, lam)
+    c = float(((rows @ A) * cols).max() * (((1.0 / cols) @ np.abs(inverse)) / rows).max())
+    return c if c < math.inf else math.inf
 
 
 class SingularNetworkError(ValueError):
@@ -34,7 +152,8 @@ class SingularNetworkError(ValueError):
     Attributes
     ----------
     condition_number : float
-        2-norm condition number of ``N_s`` (``inf`` when exactly singular).
+        Unit-free condition number of ``N_s`` (:func:`condition_number`; ``inf`` when
+        exactly singular).
     joints : tuple of str
         Secondary joints that take part in the lost direction (the largest
         entries of the null vector of ``N_s``).
@@ -207,6 +326,7 @@ class DaviesModel:
         s_idx = np.array([i for i in range(len(names)) if i not in set(p_idx)], dtype=int)
         object.__setattr__(self, "_p", p_idx)
         object.__setattr__(self, "_s", s_idx)
+        object.__setattr__(self, "_eye", np.eye(len(s_idx)))
 
     @property
     def secondaries(self) -> tuple[str, ...]:
@@ -238,16 +358,27 @@ class DaviesModel:
         return N[:, self._p], N[:, self._s]
 
     def check(self, N_s: np.ndarray) -> float:
-        """Condition number of ``N_s``; raise :class:`SingularNetworkError` above the limit."""
-        sv = np.linalg.svd(N_s, compute_uv=False)
-        cond = np.inf if sv[-1] == 0 else sv[0] / sv[-1]
+        """Unit-free condition number of ``N_s`` (:func:`condition_number`).
+
+        Raises :class:`SingularNetworkError` at or above :data:`COND_LIMIT`.
+
+        Examples
+        --------
+        >>> from p3rlib.kinematics.graph import Joint
+        >>> g = MechanismGraph([Joint("a", "0", "1"), Joint("b", "1", "2"),
+        ...                     Joint("c", "2", "3"), Joint("d", "0", "3")])
+        >>> DaviesModel(g, ["a"]).check(np.eye(3)) == 1.0
+        True
+        """
+        cond = condition_number(N_s, self.lam)
         if not cond < COND_LIMIT:
             raise self.singular_error(N_s)
-        return float(cond)
+        return cond
 
     def singular_error(self, N_s: np.ndarray, detail: str = "") -> SingularNetworkError:
-        """The :class:`SingularNetworkError` for ``N_s``: its condition number and the
-        secondaries of its (near) null vector. ``detail`` is appended to the message.
+        """The :class:`SingularNetworkError` for ``N_s``: its unit-free condition number
+        and the secondaries of its (near) null vector. ``detail`` is appended to the
+        message.
 
         Examples
         --------
@@ -258,9 +389,11 @@ class DaviesModel:
         >>> e.condition_number, str(e).endswith("at rest")
         (inf, True)
         """
-        sv, vt = np.linalg.svd(N_s)[1:]
-        cond = np.inf if sv[-1] == 0 else sv[0] / sv[-1]
-        null = np.abs(vt[-1])
+        N_s = np.asarray(N_s, dtype=float)
+        rows, cols = unit_free_scaling(N_s, self.lam)
+        vt = np.linalg.svd(rows[:, None] * N_s * cols[None, :])[2]
+        cond = condition_number(N_s, self.lam)
+        null = np.abs(vt[-1])  # the lost direction, in unit-free rates
         sec = self.secondaries
         involved = [sec[i] for i in np.flatnonzero(null > 0.1 * null.max())]
         return SingularNetworkError(cond, involved, detail)
@@ -269,15 +402,74 @@ class DaviesModel:
         """Secondary rates ``-N_s^-1 (N_p q_dot_p + rhs)`` of Eq. (7), shape (n_s,).
 
         ``rhs`` (optional, shape ``(lam * l,)``) adds a known term, e.g. a closure error.
+
+        Examples
+        --------
+        >>> from p3rlib.kinematics.graph import Joint
+        >>> from p3rlib.kinematics.screws import planar_revolute as R
+        >>> g = MechanismGraph([Joint("a", "0", "1"), Joint("b", "1", "2"),
+        ...                     Joint("c", "2", "3"), Joint("d", "0", "3")])
+        >>> model = DaviesModel(g, ["a"])
+        >>> N = model.network_matrix({"a": R([0, 0]), "b": R([0, 1]), "c": R([2, 1]),
+        ...                           "d": R([2, 0])})
+        >>> np.round(model.solve(N, [1.0]), 6)
+        array([-1.,  1.,  1.])
         """
-        N_p, N_s = self.split(N)
+        N = np.asarray(N, dtype=float)
         qd_p = np.asarray(qd_p, dtype=float).reshape(-1)
         if qd_p.size != len(self.primaries):
             raise ValueError(f"qd_p must have {len(self.primaries)} entries "
                              f"({list(self.primaries)}), got {qd_p.size}")
-        b = N_p @ qd_p if rhs is None else N_p @ qd_p + rhs
-        self.check(N_s)
-        return np.linalg.solve(N_s, -b)
+        qd = np.zeros(N.shape[1])
+        qd[self._p] = qd_p
+        self.solve_in_place(N, qd, rhs=rhs)
+        return qd[self._s]
+
+    def solve_in_place(self, N: np.ndarray, qd: np.ndarray, rhs=None, detail: str = ""):
+        """Eq. (7) in place: ``qd[s] = -N_s^-1 (N qd + rhs)`` for a full joint vector.
+
+        ``qd`` (shape (n,)) holds the primary rates and zeros at the secondaries, so
+        ``N @ qd = N_p qd_p``. The singularity test is :meth:`check`'s
+        (:func:`condition_number` against :data:`COND_LIMIT`). LAPACK's ``getrf`` and
+        ``getrs`` are called directly: at 6 x 6 the wrappers cost more than the
+        arithmetic.
+
+        Returns
+        -------
+        (lu, piv)
+            The LU factors of ``N_s``, for further solves with the same matrix
+            (:func:`p3rlib.kinematics.closure.close_circuits` reuses them).
+
+        Raises
+        ------
+        SingularNetworkError
+            With ``detail`` appended to its message.
+
+        Examples
+        --------
+        >>> from p3rlib.kinematics.graph import Joint
+        >>> from p3rlib.kinematics.screws import planar_revolute as R
+        >>> g = MechanismGraph([Joint("a", "0", "1"), Joint("b", "1", "2"),
+        ...                     Joint("c", "2", "3"), Joint("d", "0", "3")])
+        >>> model = DaviesModel(g, ["a"])
+        >>> N = model.network_matrix({"a": R([0, 0]), "b": R([0, 1]), "c": R([2, 1]),
+        ...                           "d": R([2, 0])})
+        >>> qd = np.array([1.0, 0.0, 0.0, 0.0])
+        >>> _ = model.solve_in_place(N, qd)
+        >>> np.round(qd, 6)
+        array([ 1., -1.,  1.,  1.])
+        """
+        N_s = N[:, self._s]
+        lu, piv, info = _getrf(N_s)
+        cond = math.inf
+        if info == 0:
+            cond = _conditioning(N_s, self.lam, _getrs(lu, piv, self._eye)[0])
+        if not cond < COND_LIMIT:
+            raise self.singular_error(N_s, detail)
+        b = N @ qd if rhs is None else N @ qd + rhs
+        x, _ = _getrs(lu, piv, b)
+        qd[self._s] = -x
+        return lu, piv
 
     def rates(self, screws, qd_p) -> np.ndarray:
         """All joint rates (graph order) from the primary rates ``qd_p``.

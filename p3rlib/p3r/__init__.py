@@ -11,13 +11,14 @@
   P3R's points in sympy.
 """
 
-from . import io, robot, robot_symbols, scenario, simulation, switching
+from . import io, policy, robot, robot_symbols, scenario, simulation, switching
 from .io import *  # noqa: F401,F403
+from .policy import *  # noqa: F401,F403
 from .robot import *  # noqa: F401,F403
 from .robot_symbols import *  # noqa: F401,F403
 from .scenario import *  # noqa: F401,F403
 from .simulation import *  # noqa: F401,F403
 from .switching import *  # noqa: F401,F403
 
-__all__ = [*io.__all__, *robot.__all__, *robot_symbols.__all__, *scenario.__all__,
+__all__ = [*io.__all__, *policy.__all__, *robot.__all__, *robot_symbols.__all__, *scenario.__all__,
            *simulation.__all__, *switching.__all__]

@@ -33,6 +33,7 @@ from functools import cached_property
 import numpy as np
 
 from ..kinematics.chains import ClosedMechanism, OpenChain, ppr_chain, rpr_chain
+from ..kinematics.closure import close_circuits
 from ..kinematics.davies import DaviesModel
 from ..kinematics.screws import (
     check_vector,
@@ -136,11 +137,86 @@ class P3R:
              ("2", self.elbow_chain, rpr_chain(self.obstacle_center, self.obstacle_radius))],
             joint_order=JOINTS)
 
+    @cached_property
+    def _models(self) -> dict[int, tuple[DaviesModel, np.ndarray, np.ndarray]]:
+        """Each model with its primary and secondary indices, built once."""
+        out = {}
+        for which, prim in ((1, MODEL1_PRIMARIES), (2, MODEL2_PRIMARIES)):
+            m = self.mechanism.model(prim)
+            out[which] = (m, m.primary_index, m.secondary_index)
+        return out
+
     def model(self, which: int) -> DaviesModel:
         """Davies split of model 1 (Eq. 10) or model 2 (Eq. 11)."""
         if which not in (1, 2):
             raise ValueError(f"model must be 1 or 2, got {which!r}")
-        return self.mechanism.model(MODEL1_PRIMARIES if which == 1 else MODEL2_PRIMARIES)
+        return self._models[which][0]
+
+    def rates(self, which: int, N: np.ndarray, primary_rates, detail: str = ""):
+        """Joint rates of model ``which`` (Eq. 7) at the configuration of ``N``.
+
+        Parameters
+        ----------
+        which : {1, 2}
+        N : numpy.ndarray, shape (6, 10)
+            :meth:`network_matrix` at the configuration.
+        primary_rates : sequence of 4 floats
+            In the order of :data:`MODEL1_PRIMARIES` (``v_A`` and the tool rates
+            ``phi_dot, x_dot, y_dot``) or :data:`MODEL2_PRIMARIES` (tool rates and
+            the clearance rate).
+        detail : str
+            Appended to the message of a :class:`~p3rlib.kinematics.davies.SingularNetworkError`.
+
+        Returns
+        -------
+        qd : numpy.ndarray, shape (10,)
+            Rates of every joint (order :data:`JOINTS`).
+        lu : (lu, piv)
+            LU factors of ``N_s``, for :meth:`close`.
+
+        Examples
+        --------
+        >>> robot = P3R()
+        >>> q = robot.configuration([0.5, np.pi / 2, -np.pi / 2, 0.3])
+        >>> N = robot.network_matrix(q)
+        >>> qd, _ = robot.rates(1, N, [0.1, 0.0, 0.0, 0.0])   # carriage moves, tool still
+        >>> float(np.abs(N @ qd).max()) < 1e-12, round(float(qd[0]), 12)
+        (True, 0.1)
+        """
+        model, p, _ = self._models[which]
+        qd = np.zeros(10)
+        qd[p] = primary_rates
+        lu = model.solve_in_place(N, qd, detail=detail)
+        return qd, lu
+
+    def close(self, q: np.ndarray, which: int, *, tol: float = 1e-11, max_iter: int = 30,
+              accept: float = 1e-9, lu=None, chord_steps: int = 8,
+              max_step: float | None = None, detail: str = "") -> tuple[np.ndarray, float]:
+        """Close both circuits by moving the secondaries of model ``which`` (error chain).
+
+        :func:`p3rlib.kinematics.closure.close_circuits` with this robot's closure
+        error and ``N_s``; ``q`` is corrected in place. ``lu`` (from :meth:`rates`)
+        makes the first ``chord_steps`` steps chord Newton steps.
+
+        Returns
+        -------
+        q, error : numpy.ndarray, float
+
+        Examples
+        --------
+        >>> robot = P3R()
+        >>> q = robot.configuration([0.5, np.pi / 2, -np.pi / 2, 0.3])
+        >>> q[8] += 1e-3                  # move the tool target 1 mm in x
+        >>> q, err = robot.close(q, 1)
+        >>> err < 1e-11, abs(float(robot.tool_pose(q)[0] - q[8])) < 1e-11
+        (True, True)
+        """
+        model, _, s = self._models[which]
+        return close_circuits(
+            q, s, self.closure_tuple, lambda x: self.network_matrix(x)[:, s], tol=tol,
+            max_iter=max_iter, accept=accept, lu=lu, chord_steps=chord_steps,
+            max_step=max_step, singular=lambda J: model.singular_error(J, detail.strip()),
+            what=f"the circuits could not be closed{detail}")
 
     # -- fast evaluation of the same quantities ---------------------------------------
     def points(self, q) -> dict[str, np.ndarray]:

@@ -104,12 +104,8 @@ class _Resolver:
     """Closed configurations and model-1 rates at any time, by re-solving the closure."""
 
     def __init__(self, sc: Scenario):
-
         self.sc = sc
         self.robot = robot_of(sc)
-        m1, m2 = self.robot.model(1), self.robot.model(2)
-        self.p1, self.s1 = m1.primary_index, m1.secondary_index
-        self.s2 = m2.secondary_index
 
     def configuration(self, t, q_near, carriage=None, clearance=None):
         """Closure at time ``t`` with the carriage (model 1) or clearance (model 2) set."""
@@ -117,25 +113,17 @@ class _Resolver:
         x, y, phi = self.sc.trajectory.pose(t)
         q[_JOINT_INDEX["rz"]], q[_JOINT_INDEX["px"]], q[_JOINT_INDEX["py"]] = phi, x, y
         if clearance is None:
-            q[_JOINT_INDEX["A"]], s = carriage, self.s1
+            q[_JOINT_INDEX["A"]], which = carriage, 1
         else:
-            q[_JOINT_INDEX["pr"]], s = clearance, self.s2
-        for _ in range(50):
-            e = self.robot.closure_error(q)
-            if np.abs(e).max() < 1e-14:
-                break
-            q[s] -= np.linalg.solve(self.robot.network_matrix(q)[:, s], e)
-        return q
+            q[_JOINT_INDEX["pr"]], which = clearance, 2
+        return self.robot.close(q, which, tol=1e-14, max_iter=50, accept=math.inf,
+                                chord_steps=0)[0]
 
     def model1_rates(self, t, q):
         """Model-1 joint rates (Eq. 7 with the carriage velocity imposed) at ``q``, ``t``."""
-        N = self.robot.network_matrix(q)
         phid_x_y = self.sc.trajectory.velocity(t)
-        qd_p = np.array([self.sc.v_A, phid_x_y[2], phid_x_y[0], phid_x_y[1]])
-        qd = np.empty(10)
-        qd[self.p1] = qd_p
-        qd[self.s1] = -np.linalg.solve(N[:, self.s1], N[:, self.p1] @ qd_p)
-        return qd
+        return self.robot.rates(1, self.robot.network_matrix(q),
+                                (self.sc.v_A, phid_x_y[2], phid_x_y[0], phid_x_y[1]))[0]
 
 
 def _root_near(f, t_lo, t_hi, dt, t_min, t_max, xtol):

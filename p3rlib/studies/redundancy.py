@@ -339,16 +339,11 @@ def davies_run(scenario=None, length_unit: str = "m", clik_gain: float = 20.0) -
     True
     """
     sc = load_scenario(scenario)
-    cache = {}
 
     def rates(robot, q, x_dot):
-        if not cache:
-            cache["model"] = model = robot.model(1)
-            cache["rows"] = [model.secondaries.index(j) for j in ROBOT_JOINTS[1:]]
         N = robot.network_matrix(robot.configuration(q))
-        qd_p = [v_A, x_dot[2], x_dot[0], x_dot[1]]  # order A, rz, px, py (Eq. 10)
-        qd_s = cache["model"].solve(N, qd_p)
-        return np.array([v_A, *qd_s[cache["rows"]]])
+        # primaries A, rz, px, py (Eq. 10); the robot joints are the first four columns
+        return robot.rates(1, N, (v_A, x_dot[2], x_dot[0], x_dot[1]))[0][:4]
 
     v_A = scale_lengths(sc, _factor(length_unit)).v_A
     return _integrate(sc, length_unit, clik_gain, rates, "davies")

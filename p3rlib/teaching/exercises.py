@@ -20,21 +20,25 @@ check                               exercise
 :func:`check_output_quartic`        ex04, output-transition quartic (Sec. 5)
 :func:`check_t_in`                  ex05, shortest input transition (Sec. 5)
 ==================================  ==========================================
+
+Each check is a declaration on the shared core of :mod:`p3rlib.teaching.checking`
+(a :class:`~p3rlib.teaching.checking.Check` of
+:class:`~p3rlib.teaching.checking.Case` objects): its cases, their references
+and the hints its judges give for the typical mistakes.
 """
 
 from __future__ import annotations
 
-import copy
 import functools
 import itertools
 import math
-import traceback
-from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 
 from ..kinematics.polynomials import Polynomial
+from ..p3r.switching import quintic  # the library's own transition, to sample a student's t_in
+from .checking import MAX_DETAILS as MAX_DETAILS  # re-exported: the limit on described cases
+from .checking import Case, Check, Feedback, array_judge, fmt, near, with_shared_doc
 
 __all__ = [
     "Feedback",
@@ -47,181 +51,10 @@ __all__ = [
     "check_t_in",
 ]
 
-#: At most this many failing cases are described in full; the rest are counted.
-MAX_DETAILS = 4
 
-_PASS, _FAIL = "\N{CHECK MARK}", "\N{BALLOT X}"
-
-
-# -- the result ---------------------------------------------------------------------
-@dataclass(frozen=True, repr=False)
-class Feedback:
-    """Outcome of one check: whether it passed, and what to tell the student.
-
-    Attributes
-    ----------
-    title : str
-        Which exercise was checked.
-    passed : bool
-        ``True`` only if every case matched the reference.
-    messages : tuple of str
-        One line per failing case (input, expected, got, hint) and a summary.
-
-    Examples
-    --------
-    >>> fb = Feedback("Exercise 0", False, ("case 1 failed", "1 of 2 cases passed"))
-    >>> fb
-    Feedback('Exercise 0', passed=False, 2 messages)
-    >>> print(fb)
-    ✗ Exercise 0: not passed yet
-      - case 1 failed
-      - 1 of 2 cases passed
-    """
-
-    title: str
-    passed: bool
-    messages: tuple[str, ...] = ()
-
-    def __str__(self) -> str:
-        head = (f"{_PASS} {self.title}: passed" if self.passed
-                else f"{_FAIL} {self.title}: not passed yet")
-        body = []
-        for m in self.messages:
-            lines = str(m).splitlines() or [""]
-            body.append("  - " + lines[0])
-            body.extend("    " + x for x in lines[1:])
-        return "\n".join([head, *body])
-
-    def __repr__(self) -> str:
-        return f"Feedback({self.title!r}, passed={self.passed}, {len(self.messages)} messages)"
-
-
-# -- helpers: calling student code safely ---------------------------------------------
-class _NotImplemented(Exception):
-    """The student's function is still the stub."""
-
-
-class _StudentError(Exception):
-    """The student's function raised; ``args[0]`` describes where."""
-
-
-def _fmt(x) -> str:
-    """Short text for a number, array or other value."""
-    if isinstance(x, np.ndarray):
-        return np.array2string(x, precision=5, suppress_small=True, separator=", ",
-                               max_line_width=90)
-    if isinstance(x, float):
-        return f"{x:.6g}"
-    if isinstance(x, (tuple, list)) and all(isinstance(v, (int, float, str)) for v in x):
-        return "(" + ", ".join(_fmt(v) if isinstance(v, float) else repr(v) for v in x) + ")"
-    text = repr(x)
-    return text if len(text) <= 120 else text[:117] + "..."
-
-
-def _call(fn, *args):
-    """Call ``fn`` on copies of ``args``; turn any exception into ``_StudentError``."""
-    try:
-        return fn(*copy.deepcopy(args))
-    except NotImplementedError:
-        raise _NotImplemented from None
-    except Exception as e:  # noqa: BLE001 - every student mistake becomes feedback
-        frames = traceback.extract_tb(e.__traceback__)[1:]
-        where = ""
-        if frames:
-            f = frames[-1]
-            where = f" (line {f.lineno}" + (f": {f.line.strip()}" if f.line else "") + ")"
-        raise _StudentError(f"raised {type(e).__name__}: {e}{where}") from None
-
-
-def _as_float_array(value, shape: tuple[int, ...], what: str) -> np.ndarray:
-    """``value`` as a finite float array of ``shape``, or ``ValueError`` saying why not."""
-    if value is None:
-        raise ValueError(f"returned None; did you forget `return`? ({what} expected)")
-    try:
-        if np.iscomplexobj(value):
-            raise TypeError
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"returned {_fmt(value)}, which is not a real numeric array "
-                         f"({what} expected)") from None
-    if arr.shape != shape:
-        extra = ""
-        if arr.shape == shape[::-1] and len(shape) == 2:
-            extra = " It looks transposed: rows should be twist components, columns joints."
-        raise ValueError(f"returned shape {arr.shape}, expected {shape} ({what}).{extra}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"returned non-finite values {_fmt(arr)} (nan or inf)")
-    return arr
-
-
-class _Report:
-    """Collects case results and builds the :class:`Feedback`."""
-
-    def __init__(self, title: str, fn_name: str):
-        self.title, self.fn_name = title, fn_name
-        self.n_pass = self.n_fail = 0
-        self.details: list[str] = []
-        self.stub = False
-
-    def ok(self):
-        self.n_pass += 1
-
-    def fail(self, text: str):
-        self.n_fail += 1
-        if len(self.details) < MAX_DETAILS:
-            self.details.append(text)
-
-    def run(self, label: str, fn, args, judge: Callable) -> bool:
-        """Call ``fn(*args)``, pass the value to ``judge``; ``judge`` returns a failure
-        text or ``None``. Returns ``False`` when the student's code is still a stub."""
-        try:
-            got = _call(fn, *args)
-            problem = judge(got)
-        except _NotImplemented:
-            self.stub = True
-            return False
-        except _StudentError as e:
-            problem = f"your function {e.args[0]}"
-        except ValueError as e:
-            problem = f"your function {e}"
-        if problem is None:
-            self.ok()
-        else:
-            self.fail(f"{label}: {problem}")
-        return True
-
-    def feedback(self, verbose: bool, advice: str = "") -> Feedback:
-        if self.stub:
-            msgs = (f"{self.fn_name} is not implemented yet (it raises NotImplementedError).",
-                    "Replace `raise NotImplementedError` with your code, then run this cell again.")
-            fb = Feedback(self.title, False, msgs)
-        else:
-            total = self.n_pass + self.n_fail
-            msgs = list(self.details)
-            if self.n_fail > len(self.details):
-                msgs.append(f"... and {self.n_fail - len(self.details)} more failing cases.")
-            msgs.append(f"{self.n_pass} of {total} cases passed.")
-            if self.n_fail and advice:
-                msgs.append(advice)
-            fb = Feedback(self.title, self.n_fail == 0 and total > 0, tuple(msgs))
-        if verbose:
-            print(fb)
-        return fb
-
-
-def _not_callable(title: str, fn, verbose: bool) -> Feedback | None:
-    if callable(fn):
-        return None
-    fb = Feedback(title, False, (f"expected a function, got {_fmt(fn)}. Pass the function "
-                                 "itself, without calling it: check(my_function).",))
-    if verbose:
-        print(fb)
-    return fb
-
-
-def _close(got: np.ndarray, ref: np.ndarray, rtol: float = 1e-9) -> bool:
-    scale = max(1.0, float(np.abs(ref).max(initial=0.0)))
-    return bool(np.allclose(got, ref, rtol=rtol, atol=rtol * scale))
+def _direction(v: np.ndarray) -> np.ndarray:
+    """``v`` scaled to unit length (a zero vector stays zero)."""
+    return v / max(float(np.linalg.norm(v)), 1e-300)
 
 
 # -- exercise 1: screws (Eq. 2) ---------------------------------------------------------
@@ -233,6 +66,36 @@ def _ref_planar_screw(vector, kind: str) -> np.ndarray:
     return np.array([0.0, u[0], u[1]])
 
 
+def _planar_screw_hint(g, ref, *, vector, kind) -> str:
+    if kind == "R":
+        x, y = vector
+        if near(g, np.array([1.0, -y, x])):
+            return "The linear part has the wrong sign: that is s x s0; Eq. (2) uses s0 x s."
+        if g[0] != 1.0:
+            return "A revolute screw has omega_z = 1 (unit rate)."
+        return ("Hint: v is the velocity of the body point at the origin when the body turns "
+                "at 1 rad/s about (x, y).")
+    if abs(g[0]) > 1e-12:
+        return "A prismatic joint does not rotate: omega_z must be 0."
+    if near(_direction(g[1:]), ref[1:]):
+        return "Right direction, wrong length: normalise the direction."
+    return "Hint: the linear part is the unit vector along the slide."
+
+
+def _planar_screw_cases():
+    rng = np.random.default_rng(20240101)
+    cases = [("R", [2.0, 0.5]), ("R", [0.0, 0.0]), ("R", [-1.5, 3.0]),
+             *(("R", list(rng.uniform(-3, 3, 2))) for _ in range(2)),
+             ("P", [3.0, 4.0]), ("P", [0.0, -2.0]), ("P", [1.0, 0.0]),
+             *(("P", list(rng.uniform(-3, 3, 2))) for _ in range(2))]
+    for kind, vector in cases:
+        v = np.array(vector)
+        yield Case(f"planar_screw({fmt(v)}, {kind!r})", (v, kind),
+                   array_judge(_ref_planar_screw(vector, kind), "shape (3,): [omega_z, v_x, v_y]",
+                               functools.partial(_planar_screw_hint, vector=vector, kind=kind)))
+
+
+@with_shared_doc
 def check_planar_screw(fn, *, verbose: bool = True) -> Feedback:
     """Check ``fn(vector, kind)``: the planar normalized screw ``[omega_z, v_x, v_y]``.
 
@@ -245,12 +108,7 @@ def check_planar_screw(fn, *, verbose: bool = True) -> Feedback:
     ----------
     fn : callable
         ``fn(vector: numpy.ndarray, kind: str) -> numpy.ndarray`` of shape (3,).
-    verbose : bool
-        Print the feedback (default ``True``).
-
-    Returns
-    -------
-    Feedback
+    {shared}
 
     Examples
     --------
@@ -268,47 +126,9 @@ def check_planar_screw(fn, *, verbose: bool = True) -> Feedback:
       - planar_screw is not implemented yet (it raises NotImplementedError).
       - Replace `raise NotImplementedError` with your code, then run this cell again.
     """
-    title = "Exercise 1a (planar screw)"
-    if (fb := _not_callable(title, fn, verbose)) is not None:
-        return fb
-    rng = np.random.default_rng(20240101)
-    cases = [("R", [2.0, 0.5]), ("R", [0.0, 0.0]), ("R", [-1.5, 3.0]),
-             *(("R", list(rng.uniform(-3, 3, 2))) for _ in range(2)),
-             ("P", [3.0, 4.0]), ("P", [0.0, -2.0]), ("P", [1.0, 0.0]),
-             *(("P", list(rng.uniform(-3, 3, 2))) for _ in range(2))]
-    rep = _Report(title, "planar_screw")
-
-    def judge_for(vector, kind):
-        ref = _ref_planar_screw(vector, kind)
-
-        def judge(got):
-            g = _as_float_array(got, (3,), "shape (3,): [omega_z, v_x, v_y]")
-            if _close(g, ref):
-                return None
-            msg = f"expected {_fmt(ref)}, got {_fmt(g)}."
-            x, y = vector
-            if kind == "R":
-                if _close(g, np.array([1.0, -y, x])):
-                    return msg + (" The linear part has the wrong sign: that is s x s0; "
-                                  "Eq. (2) uses s0 x s.")
-                if g[0] != 1.0:
-                    return msg + " A revolute screw has omega_z = 1 (unit rate)."
-                return msg + (" Hint: v is the velocity of the body point at the origin "
-                              "when the body turns at 1 rad/s about (x, y).")
-            if abs(g[0]) > 1e-12:
-                return msg + " A prismatic joint does not rotate: omega_z must be 0."
-            if _close(g[1:] / max(np.hypot(*g[1:]), 1e-300), ref[1:]):
-                return msg + " Right direction, wrong length: normalise the direction."
-            return msg + " Hint: the linear part is the unit vector along the slide."
-
-        return judge
-
-    for kind, vector in cases:
-        label = f"planar_screw({_fmt(np.array(vector))}, {kind!r})"
-        if not rep.run(label, fn, (np.array(vector), kind), judge_for(vector, kind)):
-            break
-    return rep.feedback(verbose, "Reminder: planar twists are [omega_z, v_x, v_y] "
-                                 "(paper Eq. 2 written in the plane).")
+    return Check("Exercise 1a (planar screw)", "planar_screw", _planar_screw_cases,
+                 "Reminder: planar twists are [omega_z, v_x, v_y] (paper Eq. 2 written in "
+                 "the plane).").run(fn, verbose)
 
 
 def _ref_spatial_screw(axis, point, pitch) -> np.ndarray:
@@ -322,6 +142,44 @@ def _ref_spatial_screw(axis, point, pitch) -> np.ndarray:
     return np.concatenate([s, moment + pitch * s])
 
 
+def _spatial_screw_hint(g, ref, *, pitch) -> str:
+    if math.isinf(pitch):
+        return ("pitch = inf is a prismatic joint: the screw is [0, 0, 0, s] with s the unit "
+                "direction; handle it before using the pitch.")
+    s, moment = ref[:3], ref[3:] - pitch * ref[:3]
+    if not near(g[:3], s):
+        if near(_direction(g[:3]), s):
+            return "Normalise the axis first: s must be a unit vector."
+        return "The angular part should be the unit axis s."
+    if near(g, np.concatenate([s, -moment + pitch * s])):
+        return "The moment has the wrong sign: use s0 x s, not s x s0."
+    if pitch != 0 and near(g[3:], moment):
+        return "The pitch term h s is missing from the linear part."
+    return "Hint: linear part = s0 x s + h s (Eq. 2)."
+
+
+def _spatial_screw_cases():
+    rng = np.random.default_rng(20240102)
+    axis_r = rng.normal(size=3)
+    cases = [([0, 0, 1], [1, 2, 0], 0.0), ([1, 0, 0], [0, 0, 1], 0.0),
+             ([0, 0, 2], [1, 0, 0], 0.0),                 # non-unit axis
+             ([0, 0, 1], [1, 2, 5], 0.0),                 # same axis as case 1, other point
+             ([0, 3, 0], [4, 5, 6], math.inf),            # prismatic: the point is irrelevant
+             ([0, 0, 1], [1, 0, 0], 0.25),                # helical
+             (list(axis_r), list(rng.uniform(-2, 2, 3)), 0.0),
+             (list(axis_r), list(rng.uniform(-2, 2, 3)), -0.1),
+             (list(rng.normal(size=3)), list(rng.uniform(-2, 2, 3)), math.inf)]
+    prismatic = ("pitch = inf is a prismatic joint: handle it before using the pitch; the "
+                 "screw is [0, 0, 0, s].")
+    for axis, point, pitch in cases:
+        a, p = np.array(axis, float), np.array(point, float)
+        yield Case(f"spatial_screw({fmt(a)}, {fmt(p)}, {pitch})", (a, p, float(pitch)),
+                   array_judge(_ref_spatial_screw(axis, point, pitch), "shape (6,): [omega; v_O]",
+                               functools.partial(_spatial_screw_hint, pitch=pitch),
+                               nonfinite=prismatic if math.isinf(pitch) else ""))
+
+
+@with_shared_doc
 def check_spatial_screw(fn, *, verbose: bool = True) -> Feedback:
     """Check ``fn(axis, point, pitch)``: the spatial normalized screw of Eq. (2).
 
@@ -335,12 +193,7 @@ def check_spatial_screw(fn, *, verbose: bool = True) -> Feedback:
     ----------
     fn : callable
         ``fn(axis: ndarray (3,), point: ndarray (3,), pitch: float) -> ndarray (6,)``.
-    verbose : bool
-        Print the feedback (default ``True``).
-
-    Returns
-    -------
-    Feedback
+    {shared}
 
     Examples
     --------
@@ -355,67 +208,15 @@ def check_spatial_screw(fn, *, verbose: bool = True) -> Feedback:
     >>> check_spatial_screw(wrong, verbose=False).passed
     False
     """
-    title = "Exercise 1b (spatial screw)"
-    if (fn_fb := _not_callable(title, fn, verbose)) is not None:
-        return fn_fb
-    rng = np.random.default_rng(20240102)
-    axis_r = rng.normal(size=3)
-    cases = [([0, 0, 1], [1, 2, 0], 0.0), ([1, 0, 0], [0, 0, 1], 0.0),
-             ([0, 0, 2], [1, 0, 0], 0.0),                 # non-unit axis
-             ([0, 0, 1], [1, 2, 5], 0.0),                 # same axis as case 1, other point
-             ([0, 3, 0], [4, 5, 6], math.inf),            # prismatic: the point is irrelevant
-             ([0, 0, 1], [1, 0, 0], 0.25),                # helical
-             (list(axis_r), list(rng.uniform(-2, 2, 3)), 0.0),
-             (list(axis_r), list(rng.uniform(-2, 2, 3)), -0.1),
-             (list(rng.normal(size=3)), list(rng.uniform(-2, 2, 3)), math.inf)]
-    rep = _Report(title, "spatial_screw")
-
-    def judge_for(axis, point, pitch):
-        ref = _ref_spatial_screw(axis, point, pitch)
-
-        def judge(got):
-            try:
-                g = _as_float_array(got, (6,), "shape (6,): [omega; v_O]")
-            except ValueError as e:
-                if math.isinf(pitch) and "non-finite" in str(e):
-                    return (f"your function {e}. pitch = inf is a prismatic joint: handle it "
-                            "before using the pitch; the screw is [0, 0, 0, s].")
-                raise
-            if _close(g, ref):
-                return None
-            msg = f"expected {_fmt(ref)}, got {_fmt(g)}."
-            if math.isinf(pitch):
-                return msg + (" pitch = inf is a prismatic joint: the screw is [0, 0, 0, s] "
-                              "with s the unit direction; handle it before using the pitch.")
-            s = np.asarray(axis, float) / np.linalg.norm(axis)
-            if not _close(g[:3], s):
-                if _close(g[:3] / max(np.linalg.norm(g[:3]), 1e-300), s):
-                    return msg + " Normalise the axis first: s must be a unit vector."
-                return msg + " The angular part should be the unit axis s."
-            flipped = np.concatenate([s, -(ref[3:] - pitch * s) + pitch * s])
-            if _close(g, flipped):
-                return msg + " The moment has the wrong sign: use s0 x s, not s x s0."
-            if pitch != 0 and _close(g[3:], ref[3:] - pitch * s):
-                return msg + " The pitch term h s is missing from the linear part."
-            return msg + " Hint: linear part = s0 x s + h s (Eq. 2)."
-
-        return judge
-
-    for axis, point, pitch in cases:
-        label = (f"spatial_screw({_fmt(np.array(axis, float))}, "
-                 f"{_fmt(np.array(point, float))}, {pitch})")
-        args = (np.array(axis, float), np.array(point, float), float(pitch))
-        if not rep.run(label, fn, args, judge_for(axis, point, pitch)):
-            break
-    return rep.feedback(verbose, "Reminder: spatial screws are [s; s0 x s + h s] with s a "
-                                 "unit vector (paper Eq. 2).")
+    return Check("Exercise 1b (spatial screw)", "spatial_screw", _spatial_screw_cases,
+                 "Reminder: spatial screws are [s; s0 x s + h s] with s a unit vector "
+                 "(paper Eq. 2).").run(fn, verbose)
 
 
 # -- exercise 2: network matrix of a four-bar (Eq. 5) -----------------------------------
 def _ref_fourbar_network(joints, orientation: int) -> np.ndarray:
-    P = np.asarray(joints, dtype=float)
-    S = np.stack([np.ones(4), P[:, 1], -P[:, 0]])             # columns a, b, c, d
-    signs = orientation * np.array([1.0, 1.0, 1.0, -1.0])     # arc d runs 0 -> 3
+    S = np.column_stack([_ref_planar_screw(p, "R") for p in joints])  # columns a, b, c, d
+    signs = orientation * np.array([1.0, 1.0, 1.0, -1.0])              # arc d runs 0 -> 3
     return S * signs
 
 
@@ -430,6 +231,39 @@ def _fourbar_points(theta: float, ground=2.0, crank=0.8, coupler=2.2, rocker=1.4
     return np.array([[0.0, 0.0], a, b, o4])
 
 
+def _fourbar_hint(g, ref, *, orientation) -> str:
+    if near(g, -ref):
+        return ("Every sign is flipped: check which way the circuit is walked for "
+                f"orientation={orientation:+d}.")
+    if near(g[:, ::-1], ref) or near(g[:, ::-1], -ref):
+        return "The columns are in the wrong order: use a, b, c, d."
+    if near(g * [[1], [-1], [-1]], ref):
+        return ("The linear rows have the wrong sign: a revolute at (x, y) is [1, y, -x] "
+                "(s0 x s, Eq. 2).")
+    same = [near(g[:, k], ref[:, k]) for k in range(4)]
+    flip = [near(g[:, k], -ref[:, k]) for k in range(4)]
+    if all(s or f for s, f in zip(same, flip, strict=True)):
+        bad = ["abcd"[k] for k in range(4) if flip[k]]
+        return (f"The screws are right but the sign of column(s) {bad} is wrong: +1 when the "
+                "arc points along the walk, -1 against it.")
+    return "Hint: column k is (sign of joint k in the circuit) times its planar screw [1, y, -x]."
+
+
+def _fourbar_cases():
+    rng = np.random.default_rng(20240103)
+    cases = [(_fourbar_points(math.pi / 3), 1), (_fourbar_points(math.pi / 3), -1),
+             (_fourbar_points(2.0), 1), (_fourbar_points(-0.7), -1),
+             (_fourbar_points(1.0) + [0.5, -1.0], 1)]
+    cases += [(rng.uniform(-3, 3, (4, 2)), int(o)) for o in (1, -1, 1)]
+    for P, orientation in cases:
+        yield Case(f"fourbar_network(joints={fmt(np.round(P, 4))}, orientation={orientation:+d})",
+                   (P, orientation),
+                   array_judge(_ref_fourbar_network(P, orientation),
+                               "3 twist rows x 4 joint columns a, b, c, d",
+                               functools.partial(_fourbar_hint, orientation=orientation)))
+
+
+@with_shared_doc
 def check_fourbar_network(fn, *, verbose: bool = True) -> Feedback:
     """Check ``fn(joints, orientation)``: the 3x4 network matrix ``N`` of a four-bar.
 
@@ -447,12 +281,7 @@ def check_fourbar_network(fn, *, verbose: bool = True) -> Feedback:
     ----------
     fn : callable
         ``fn(joints: ndarray (4, 2), orientation: int) -> ndarray (3, 4)``.
-    verbose : bool
-        Print the feedback (default ``True``).
-
-    Returns
-    -------
-    Feedback
+    {shared}
 
     Examples
     --------
@@ -466,50 +295,9 @@ def check_fourbar_network(fn, *, verbose: bool = True) -> Feedback:
     >>> "looks transposed" in fb.messages[0]
     True
     """
-    title = "Exercise 2 (four-bar network matrix)"
-    if (fb := _not_callable(title, fn, verbose)) is not None:
-        return fb
-    rng = np.random.default_rng(20240103)
-    cases = [(_fourbar_points(math.pi / 3), 1), (_fourbar_points(math.pi / 3), -1),
-             (_fourbar_points(2.0), 1), (_fourbar_points(-0.7), -1),
-             (_fourbar_points(1.0) + [0.5, -1.0], 1)]
-    cases += [(rng.uniform(-3, 3, (4, 2)), int(o)) for o in (1, -1, 1)]
-    rep = _Report(title, "fourbar_network")
-    names = "abcd"
-
-    def judge_for(P, orientation):
-        ref = _ref_fourbar_network(P, orientation)
-
-        def judge(got):
-            g = _as_float_array(got, (3, 4), "3 twist rows x 4 joint columns a, b, c, d")
-            if _close(g, ref):
-                return None
-            msg = f"expected\n{_fmt(ref)}\ngot\n{_fmt(g)}\n"
-            if _close(g, -ref):
-                return msg + ("Every sign is flipped: check which way the circuit is walked "
-                              f"for orientation={orientation:+d}.")
-            if _close(g[:, ::-1], ref) or _close(g[:, [3, 2, 1, 0]], -ref):
-                return msg + "The columns are in the wrong order: use a, b, c, d."
-            if _close(g * [[1], [-1], [-1]], ref):
-                return msg + ("The linear rows have the wrong sign: a revolute at (x, y) "
-                              "is [1, y, -x] (s0 x s, Eq. 2).")
-            same = [_close(g[:, k], ref[:, k]) for k in range(4)]
-            flip = [_close(g[:, k], -ref[:, k]) for k in range(4)]
-            if all(s or f for s, f in zip(same, flip, strict=True)):
-                bad = [names[k] for k in range(4) if flip[k]]
-                return msg + (f"The screws are right but the sign of column(s) {bad} is "
-                              "wrong: +1 when the arc points along the walk, -1 against it.")
-            return msg + ("Hint: column k is (sign of joint k in the circuit) times its planar "
-                          "screw [1, y, -x].")
-
-        return judge
-
-    for P, orientation in cases:
-        label = f"fourbar_network(joints={_fmt(np.round(P, 4))}, orientation={orientation:+d})"
-        if not rep.run(label, fn, (P.copy(), orientation), judge_for(P, orientation)):
-            break
-    return rep.feedback(verbose, "Reminder: the circulation law (Eq. 3) adds signed twists "
-                                 "around the circuit; N collects them as columns (Eq. 5).")
+    return Check("Exercise 2 (four-bar network matrix)", "fourbar_network", _fourbar_cases,
+                 "Reminder: the circulation law (Eq. 3) adds signed twists around the circuit; "
+                 "N collects them as columns (Eq. 5).").run(fn, verbose)
 
 
 # -- exercise 3: primaries of a 4R arm closed by a PPR chain (Eq. 6 and 7) ----------------
@@ -527,10 +315,9 @@ def _ref_4r_network(q, lengths) -> np.ndarray:
     phi = np.cumsum(q)
     pts = np.vstack([[0.0, 0.0], np.cumsum(L[:, None] * np.c_[np.cos(phi), np.sin(phi)],
                                            axis=0)])
-    arm = [np.array([1.0, y, -x]) for x, y in pts[:4]]
-    tool = pts[4]
-    ppr = [np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0]),
-           np.array([1.0, tool[1], -tool[0]])]
+    arm = [_ref_planar_screw(p, "R") for p in pts[:4]]
+    ppr = [_ref_planar_screw((1.0, 0.0), "P"), _ref_planar_screw((0.0, 1.0), "P"),
+           _ref_planar_screw(pts[4], "R")]
     # the circuit goes out along the arm (+) and home along the PPR chain (-)
     return np.column_stack(arm + [-s for s in ppr])
 
@@ -567,6 +354,40 @@ def _4r_configurations():
             ("a random pose", rng.uniform(-np.pi, np.pi, 4), rng.uniform(0.3, 1.2, 4))]
 
 
+def _admissible_judge(got, *, ref) -> str | None:
+    want, why = ref
+    if not isinstance(got, (bool, np.bool_)):
+        return (f"returned {fmt(got)} ({type(got).__name__}); return True or False "
+                "(e.g. bool(...)).")
+    if bool(got) == want:
+        return None
+    if want:
+        hint = "Use the columns of the secondaries (the joints NOT in primaries)."
+    elif "singular" in why:
+        hint = ("Decide with a tolerance (numpy.linalg.matrix_rank or the condition number), "
+                "not det == 0: rounding hides exact singularities.")
+    else:
+        hint = "Check the count, repeats and names before building N_s."
+    return f"expected {want}, got {bool(got)}: {why}. {hint}"
+
+
+def _primaries_cases():
+    rng = np.random.default_rng(20240105)
+    configs = _4r_configurations()
+    cases = [(label, tuple(rng.permutation(prim)) if k == 4 else prim, q, L)
+             for k, (label, q, L) in enumerate(configs)
+             for prim in itertools.combinations(FOURR_JOINTS, 4)]
+    label, q, L = configs[0]
+    cases += [(label, prim, q, L) for prim in [("px", "py", "rz"), ("j1", "j1", "px", "py"),
+                                               ("j1", "px", "py", "rz", "j2"),
+                                               ("j1", "j2", "px", "x9")]]
+    for label, prim, q, L in cases:
+        yield Case(f"is_admissible({prim}, q={fmt(np.round(q, 4))}) at {label}",
+                   (tuple(prim), q, L),
+                   functools.partial(_admissible_judge, ref=_ref_admissible(prim, q, L)))
+
+
+@with_shared_doc
 def check_primaries_4r(fn, *, verbose: bool = True) -> Feedback:
     """Check ``fn(primaries, q, lengths)``: is this choice of primaries admissible?
 
@@ -586,12 +407,7 @@ def check_primaries_4r(fn, *, verbose: bool = True) -> Feedback:
     ----------
     fn : callable
         ``fn(primaries: tuple of str, q: ndarray (4,), lengths: ndarray (4,)) -> bool``.
-    verbose : bool
-        Print the feedback (default ``True``).
-
-    Returns
-    -------
-    Feedback
+    {shared}
 
     Examples
     --------
@@ -600,59 +416,79 @@ def check_primaries_4r(fn, *, verbose: bool = True) -> Feedback:
     >>> fb.passed, fb.messages[-2]
     (False, '131 of 179 cases passed.')
     """
-    title = "Exercise 3 (admissible primaries)"
-    if (fb := _not_callable(title, fn, verbose)) is not None:
-        return fb
-    rng = np.random.default_rng(20240105)
-    cases = []
-    for k, (label, q, L) in enumerate(_4r_configurations()):
-        for prim in itertools.combinations(FOURR_JOINTS, 4):
-            if k == 4:
-                prim = tuple(rng.permutation(prim))
-            cases.append((label, prim, q, L))
-    q, L = np.array([0.3, 0.5, -0.4, 0.7]), np.array([1.0, 0.8, 0.6, 0.4])
-    for prim in [("px", "py", "rz"), ("j1", "j1", "px", "py"), ("j1", "px", "py", "rz", "j2"),
-                 ("j1", "j2", "px", "x9")]:
-        cases.append(("a general pose", prim, q, L))
-    rep = _Report(title, "is_admissible")
-
-    def judge_for(prim, q, L):
-        want, why = _ref_admissible(prim, q, L)
-
-        def judge(got):
-            if not isinstance(got, (bool, np.bool_)):
-                return (f"returned {_fmt(got)} ({type(got).__name__}); return True or False "
-                        "(e.g. bool(...)).")
-            if bool(got) == want:
-                return None
-            hint = ("Decide with a tolerance (numpy.linalg.matrix_rank or the condition "
-                    "number), not det == 0: rounding hides exact singularities."
-                    if not want and "singular" in why else
-                    "Check the count, repeats and names before building N_s." if not want
-                    else "Use the columns of the secondaries (the joints NOT in primaries).")
-            return f"expected {want}, got {bool(got)}: {why}. {hint}"
-
-        return judge
-
-    for label, prim, q, L in cases:
-        case = f"is_admissible({prim}, q={_fmt(np.round(q, 4))}) at {label}"
-        if not rep.run(case, fn, (tuple(prim), q.copy(), L.copy()), judge_for(prim, q, L)):
-            break
-    return rep.feedback(verbose, "Reminder: Eq. (7) needs N_s to be square and invertible "
-                                 "to solve the secondary rates.")
+    return Check("Exercise 3 (admissible primaries)", "is_admissible", _primaries_cases,
+                 "Reminder: Eq. (7) needs N_s to be square and invertible to solve the "
+                 "secondary rates.").run(fn, verbose)
 
 
-# -- exercise 4: the output-transition quartic (Sec. 5) --------------------------------
+# -- exercises 4 and 5: transition polynomials (Sec. 5) ---------------------------------
+def _ref_transition(start, T: float, end: dict[int, float]) -> np.ndarray:
+    """Ascending coefficients of the polynomial with ``q, q', q'' = start`` at 0 and
+    ``d^k q / dtau^k = end[k]`` at ``T``: c0..c2 from the start, the rest by a linear solve."""
+    q0, v0, a0 = start
+    head = np.array([q0, v0, a0 / 2])
+    rows = np.array([[math.perm(i, k) * T ** max(i - k, 0) for i in range(3 + len(end))]
+                     for k in end])                      # d^k/dtau^k of tau^i at T
+    tail = np.linalg.solve(rows[:, 3:], np.array(list(end.values()), float) - rows[:, :3] @ head)
+    return np.concatenate([head, tail])
+
+
 def _ref_quartic(q0, v0, a0, v1, a1, T) -> np.ndarray:
-    """Coefficients c0..c4 from the five boundary conditions, by a linear solve."""
-    A = np.array([[1.0, 0, 0, 0, 0],
-                  [0, 1.0, 0, 0, 0],
-                  [0, 0, 2.0, 0, 0],
-                  [0, 1.0, 2 * T, 3 * T**2, 4 * T**3],
-                  [0, 0, 2.0, 6 * T, 12 * T**2]])
-    return np.linalg.solve(A, np.array([q0, v0, a0, v1, a1], dtype=float))
+    """Coefficients c0..c4 of the output quartic: (q0, v0, a0) at 0, only (v1, a1) at T."""
+    return _ref_transition((q0, v0, a0), T, {1: v1, 2: a1})
 
 
+def _ref_quintic(q0, v0, a0, q1, T) -> np.ndarray:
+    """Coefficients c0..c5 of the input quintic from (q0, v0, a0) to (q1, 0, 0) over T."""
+    return _ref_transition((q0, v0, a0), T, {0: q1, 1: 0.0, 2: 0.0})
+
+
+_QUARTIC_CONDITIONS = ("q(0)", "q'(0)", "q''(0)", "q'(T)", "q''(T)")
+
+
+def _quartic_unmet(g, args) -> dict[str, tuple[float, float]]:
+    """The boundary conditions the coefficients ``g`` miss: name -> (value, wanted)."""
+    *want, T = args
+    p = Polynomial(g)
+    have = (*p.state(0.0), *p.state(T)[1:])
+    scale = max(1.0, *(abs(w) for w in want))
+    return {k: (h, w) for k, h, w in zip(_QUARTIC_CONDITIONS, have, want, strict=True)
+            if abs(h - w) > 1e-7 * scale}
+
+
+def _quartic_hint(g, ref, *, args) -> str:
+    if near(g[::-1], ref, 1e-7):
+        return ("These are in descending order (numpy.polyval's order); return ascending "
+                "powers, c0 first.")
+    bad = _quartic_unmet(g, args)
+    text = "Not met: " + ", ".join(f"{k} = {h:.6g} (should be {w:.6g})"
+                                   for k, (h, w) in bad.items()) + ". " if bad else ""
+    a0, scale = args[2], max(1.0, *(abs(w) for w in args[:5]))
+    if "q''(0)" in bad and abs(g[2] - a0) < 1e-9 * scale and a0 != 0:
+        return text + "q''(0) = 2 c2, so c2 = a0 / 2."
+    if bad and all(k.endswith("(T)") for k in bad):
+        return text + ("The start is right; solve the two end conditions for c3 and c4 "
+                       "(a 2x2 linear system) with this T.")
+    return text + "Hint: write q'(tau) and q''(tau), then impose the five conditions."
+
+
+def _quartic_cases():
+    rng = np.random.default_rng(20240106)
+    cases = [(0.0, 0.0, 0.0, 1.0, 0.0, 1.0), (0.0, 0.0, 0.0, 0.0, 0.0, 0.5),
+             (0.8, 0.0, 0.0, 0.9, -2.0, 0.033), (0.8, 0.1, 3.0, 1.2, -5.0, 0.2),
+             (1.0, -0.5, 2.0, 0.4, 0.0, 2.5), (0.8, 0.3, -1.0, 0.35, 0.5, 1e-3),
+             (0.5, 1.0, 0.0, 1.0, 0.0, 10.0)]
+    cases += [tuple(float(x) for x in rng.uniform(-2, 2, 5)) + (float(rng.uniform(0.05, 2)),)
+              for _ in range(2)]
+    for args in cases:
+        yield Case("output_quartic(" + ", ".join(f"{x:.6g}" for x in args) + ")", args,
+                   array_judge(_ref_quartic(*args), "shape (5,): c0, c1, c2, c3, c4",
+                               functools.partial(_quartic_hint, args=args),
+                               accept=lambda g, ref, args=args: (
+                                   not _quartic_unmet(g, args) and near(g, ref, 1e-7))))
+
+
+@with_shared_doc
 def check_output_quartic(fn, *, verbose: bool = True) -> Feedback:
     """Check ``fn(q0, v0, a0, v1, a1, T)``: coefficients of the output quartic.
 
@@ -669,12 +505,7 @@ def check_output_quartic(fn, *, verbose: bool = True) -> Feedback:
     fn : callable
         ``fn(q0, v0, a0, v1, a1, T) -> ndarray (5,)``, ascending powers
         (``c0`` first); floats in m, m/s, m/s^2, s.
-    verbose : bool
-        Print the feedback (default ``True``).
-
-    Returns
-    -------
-    Feedback
+    {shared}
 
     Examples
     --------
@@ -689,69 +520,15 @@ def check_output_quartic(fn, *, verbose: bool = True) -> Feedback:
     >>> fb.passed, "ascending" in fb.messages[0]
     (False, True)
     """
-    title = "Exercise 4 (output-transition quartic)"
-    if (fb := _not_callable(title, fn, verbose)) is not None:
-        return fb
-    rng = np.random.default_rng(20240106)
-    cases = [(0.0, 0.0, 0.0, 1.0, 0.0, 1.0), (0.0, 0.0, 0.0, 0.0, 0.0, 0.5),
-             (0.8, 0.0, 0.0, 0.9, -2.0, 0.033), (0.8, 0.1, 3.0, 1.2, -5.0, 0.2),
-             (1.0, -0.5, 2.0, 0.4, 0.0, 2.5), (0.8, 0.3, -1.0, 0.35, 0.5, 1e-3),
-             (0.5, 1.0, 0.0, 1.0, 0.0, 10.0)]
-    cases += [tuple(float(x) for x in rng.uniform(-2, 2, 5)) + (float(rng.uniform(0.05, 2)),)
-              for _ in range(2)]
-    rep = _Report(title, "output_quartic")
-
-    def judge_for(args):
-        q0, v0, a0, v1, a1, T = args
-        ref = _ref_quartic(*args)
-
-        def judge(got):
-            g = _as_float_array(got, (5,), "shape (5,): c0, c1, c2, c3, c4")
-            want = {"q(0)": q0, "q'(0)": v0, "q''(0)": a0, "q'(T)": v1, "q''(T)": a1}
-            s0, sT = Polynomial(g).state(0.0), Polynomial(g).state(T)
-            have = {"q(0)": s0[0], "q'(0)": s0[1], "q''(0)": s0[2], "q'(T)": sT[1],
-                    "q''(T)": sT[2]}
-            scale = max(1.0, *(abs(v) for v in want.values()))
-            bad = [k for k in want if abs(have[k] - want[k]) > 1e-7 * scale]
-            if not bad and _close(g, ref, 1e-7):
-                return None
-            msg = f"expected {_fmt(ref)}, got {_fmt(g)}."
-            if _close(g[::-1], ref, 1e-7):
-                return msg + (" These are in descending order (numpy.polyval's order); "
-                              "return ascending powers, c0 first.")
-            if bad:
-                msg += " Not met: " + ", ".join(
-                    f"{k} = {have[k]:.6g} (should be {want[k]:.6g})" for k in bad) + "."
-            if "q''(0)" in bad and abs(g[2] - a0) < 1e-9 * scale and a0 != 0:
-                return msg + " q''(0) = 2 c2, so c2 = a0 / 2."
-            if bad and all(k.endswith("(T)") for k in bad):
-                return msg + (" The start is right; solve the two end conditions for c3 "
-                              "and c4 (a 2x2 linear system) with this T.")
-            return msg + " Hint: write q'(tau) and q''(tau), then impose the five conditions."
-
-        return judge
-
-    for args in cases:
-        label = "output_quartic(" + ", ".join(f"{x:.6g}" for x in args) + ")"
-        if not rep.run(label, fn, args, judge_for(args)):
-            break
-    return rep.feedback(verbose, "Reminder: the output transition fixes q, q', q'' at the "
-                                 "start and only q', q'' at the end (Sec. 5).")
+    return Check("Exercise 4 (output-transition quartic)", "output_quartic", _quartic_cases,
+                 "Reminder: the output transition fixes q, q', q'' at the start and only q', "
+                 "q'' at the end (Sec. 5).").run(fn, verbose)
 
 
 # -- exercise 5: shortest input transition for an acceleration limit (Sec. 5) ----------
-def _ref_quintic(q0, v0, a0, q1, T) -> np.ndarray:
-    """Coefficients c0..c5 from (q0, v0, a0) to (q1, 0, 0) over T, by a linear solve."""
-    A = np.array([[T**3, T**4, T**5], [3 * T**2, 4 * T**3, 5 * T**4],
-                  [6 * T, 12 * T**2, 20 * T**3]])
-    b = np.array([q1 - q0 - v0 * T - a0 * T**2 / 2, -v0 - a0 * T, -a0])
-    return np.concatenate([[q0, v0, a0 / 2], np.linalg.solve(A, b)])
-
-
 def _ref_peak_acceleration(q0, v0, a0, q1, T) -> float:
     """Exact max |q''| on [0, T]: q'' is a cubic, so check the ends and its extrema."""
-    c = _ref_quintic(q0, v0, a0, q1, T)
-    acc = np.polynomial.Polynomial([2 * c[2], 6 * c[3], 12 * c[4], 20 * c[5]])
+    acc = np.polynomial.Polynomial(_ref_quintic(q0, v0, a0, q1, T)).deriv(2)
     taus = [0.0, T] + [r.real for r in acc.deriv().roots()
                        if abs(r.imag) < 1e-9 * max(1.0, abs(r)) and 0 < r.real < T]
     return float(max(abs(acc(t)) for t in taus))
@@ -790,6 +567,40 @@ _T_IN_CASES = (  # (q0, v0, a0, q_lim, a_max) and what each case tests
 )
 
 
+def _t_in_judge(got, *, args, ref) -> str | None:
+    q0, v0, a0, q_lim, a_max = args
+    try:
+        T = float(got)
+    except (TypeError, ValueError):
+        return f"returned {fmt(got)}; return a number of seconds (a float)."
+    if math.isinf(ref):
+        if math.isinf(T) and T > 0:
+            return None
+        return (f"expected math.inf, got {T:.6g}: q''(0) = a0 = {a0:g} already "
+                f"exceeds a_max = {a_max:g}, and no t_in changes the start.")
+    if math.isnan(T) or T <= 0 or math.isinf(T):
+        return (f"expected {ref:.6g} s, got {T}. A transition that satisfies the "
+                "limit exists here.")
+    p = quintic(0.0, T, (q0, v0, a0), (q_lim, 0.0, 0.0))
+    peak = float(np.abs(p.evaluate(np.linspace(0.0, T, 4001))[2]).max())
+    if peak > a_max * (1 + 1e-3):
+        return (f"expected {ref:.6g} s, got {T:.6g} s, where the peak |q''| is "
+                f"{peak:.6g} > a_max = {a_max:g}: too short. Check the whole "
+                "interval, not only its ends: q'' is a cubic in tau.")
+    if T > ref * (1 + 1e-3):
+        return (f"expected {ref:.6g} s, got {T:.6g} s: feasible (peak {peak:.6g}) "
+                "but not the shortest. Refine your search (bisection) closer to "
+                "the limit" + ("; and does your answer use v0 and a0?" if v0 or a0 else "."))
+    return None
+
+
+def _t_in_cases():
+    for args, what in _T_IN_CASES:
+        yield Case("shortest_t_in(" + ", ".join(f"{x:g}" for x in args) + f") [{what}]", args,
+                   functools.partial(_t_in_judge, args=args, ref=_ref_shortest_t_in(*args)))
+
+
+@with_shared_doc
 def check_t_in(fn, *, verbose: bool = True) -> Feedback:
     """Check ``fn(q0, v0, a0, q_lim, a_max)``: the shortest feasible input transition.
 
@@ -805,12 +616,7 @@ def check_t_in(fn, *, verbose: bool = True) -> Feedback:
     ----------
     fn : callable
         ``fn(q0, v0, a0, q_lim, a_max) -> float`` in s; inputs in m, m/s, m/s^2.
-    verbose : bool
-        Print the feedback (default ``True``).
-
-    Returns
-    -------
-    Feedback
+    {shared}
 
     Examples
     --------
@@ -822,52 +628,6 @@ def check_t_in(fn, *, verbose: bool = True) -> Feedback:
     >>> fb.messages[-2]
     '1 of 7 cases passed.'
     """
-    from ..p3r.switching import quintic  # the library's own polynomial, for sampling
-
-    title = "Exercise 5 (shortest t_in for an acceleration limit)"
-    if (fb := _not_callable(title, fn, verbose)) is not None:
-        return fb
-    rep = _Report(title, "shortest_t_in")
-
-    def sampled_peak(args, T):
-        q0, v0, a0, q_lim, _ = args
-        p = quintic(0.0, T, (q0, v0, a0), (q_lim, 0.0, 0.0))
-        return float(np.abs(p.evaluate(np.linspace(0.0, T, 4001))[2]).max())
-
-    def judge_for(args):
-        q0, v0, a0, q_lim, a_max = args
-        ref = _ref_shortest_t_in(*args)
-
-        def judge(got):
-            try:
-                T = float(got)
-            except (TypeError, ValueError):
-                return f"returned {_fmt(got)}; return a number of seconds (a float)."
-            if math.isinf(ref):
-                if math.isinf(T) and T > 0:
-                    return None
-                return (f"expected math.inf, got {T:.6g}: q''(0) = a0 = {a0:g} already "
-                        f"exceeds a_max = {a_max:g}, and no t_in changes the start.")
-            if math.isnan(T) or T <= 0 or math.isinf(T):
-                return (f"expected {ref:.6g} s, got {T}. A transition that satisfies the "
-                        "limit exists here.")
-            peak = sampled_peak(args, T)
-            if peak > a_max * (1 + 1e-3):
-                return (f"expected {ref:.6g} s, got {T:.6g} s, where the peak |q''| is "
-                        f"{peak:.6g} > a_max = {a_max:g}: too short. Check the whole "
-                        "interval, not only its ends: q'' is a cubic in tau.")
-            if T > ref * (1 + 1e-3):
-                return (f"expected {ref:.6g} s, got {T:.6g} s: feasible (peak {peak:.6g}) "
-                        "but not the shortest. Refine your search (bisection) closer to "
-                        "the limit" + ("; and does your answer use v0 and a0?" if v0 or a0
-                                       else "."))
-            return None
-
-        return judge
-
-    for args, what in _T_IN_CASES:
-        label = "shortest_t_in(" + ", ".join(f"{x:g}" for x in args) + f") [{what}]"
-        if not rep.run(label, fn, args, judge_for(args)):
-            break
-    return rep.feedback(verbose, "Reminder: sample q'' of the quintic over [0, t_in] for each "
-                                 "candidate t_in, and search t_in (scan, then bisect).")
+    return Check("Exercise 5 (shortest t_in for an acceleration limit)", "shortest_t_in",
+                 _t_in_cases, "Reminder: sample q'' of the quintic over [0, t_in] for each "
+                 "candidate t_in, and search t_in (scan, then bisect).").run(fn, verbose)

@@ -1,0 +1,114 @@
+"""The error virtual chain (Sec. 4.1): closing every circuit by Newton steps on ``N_s``.
+
+Integrating Eq. (8) leaves a small closure error ``e`` in each circuit: the twist
+that would carry one chain's end onto the other's. The error virtual chain removes
+it by moving the secondaries with ``N_s dq_s = e`` until ``e`` vanishes, with the
+primaries held. :func:`close_circuits` is that iteration, the one used by the
+closed mechanisms, the P3R's time loop, its start pose and the event studies.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+from scipy.linalg.lapack import dgetrs as _getrs
+
+__all__ = ["ClosureError", "close_circuits"]
+
+
+class ClosureError(ValueError):
+    """The circuits could not be closed (the pose is out of reach, or ``N_s`` singular).
+
+    Examples
+    --------
+    >>> issubclass(ClosureError, ValueError)
+    True
+    """
+
+
+def close_circuits(q: np.ndarray, secondaries, closure: Callable[[np.ndarray], Sequence[float]],
+                   jacobian: Callable[[np.ndarray], np.ndarray], *, tol: float = 1e-12,
+                   max_iter: int = 50, accept: float = 1e-9, lu=None, chord_steps: int = 0,
+                   max_step: float | None = None,
+                   singular: Callable[[np.ndarray], Exception] | None = None,
+                   what: str = "the circuits could not be closed") -> tuple[np.ndarray, float]:
+    """Newton iteration of the error virtual chain, in place on ``q``.
+
+    Each step evaluates the closure error ``e = closure(q)`` (the stacked error
+    twists of the circuits) and moves the secondaries by ``-N_s^-1 e`` until
+    ``max |e| <= tol``.
+
+    Parameters
+    ----------
+    q : numpy.ndarray, shape (n,)
+        Joint vector; its ``secondaries`` are corrected in place.
+    secondaries : array of int
+        Indices of the secondaries in ``q``.
+    closure : callable
+        ``closure(q)``: the closure error, shape (lambda * l,).
+    jacobian : callable
+        ``jacobian(q)``: ``N_s`` at ``q``, shape (lambda * l, lambda * l).
+    tol : float
+        Closure error at which the iteration stops (m or rad).
+    max_iter : int
+        Newton steps at the most.
+    accept : float
+        After ``max_iter`` steps, an error up to ``accept`` is still returned; above
+        it :class:`ClosureError` is raised. ``math.inf`` never raises.
+    lu : (lu, piv), optional
+        LAPACK LU factors of a nearby ``N_s`` (from
+        :meth:`~p3rlib.kinematics.davies.DaviesModel.solve_in_place`): the first
+        ``chord_steps`` steps reuse them (chord Newton), the rest refactor.
+    chord_steps : int
+    max_step : float, optional
+        Damping: a step whose largest component exceeds this is shortened to it.
+    singular : callable, optional
+        ``singular(N_s)`` returns the exception to raise when ``N_s`` is exactly
+        singular (default: :class:`ClosureError`).
+    what : str
+        Start of the error message.
+
+    Returns
+    -------
+    q, error : numpy.ndarray, float
+        The corrected ``q`` (the same array) and its largest closure error.
+
+    Raises
+    ------
+    ClosureError
+        If the error stays above ``accept``.
+
+    Examples
+    --------
+    Close a circle ``x^2 + y^2 = 1`` in ``y`` with ``x`` held at 0.6:
+
+    >>> q = np.array([0.6, 1.0])
+    >>> q, err = close_circuits(q, [1], lambda q: [q[0] ** 2 + q[1] ** 2 - 1.0],
+    ...                         lambda q: np.array([[2 * q[1]]]))
+    >>> round(float(q[1]), 12), bool(err < 1e-12)
+    (0.8, True)
+    """
+    s = secondaries
+    for it in range(max_iter):
+        e = closure(q)
+        err = max(map(abs, e))
+        if err <= tol:
+            return q, err
+        if lu is not None and it < chord_steps:
+            dq = _getrs(lu[0], lu[1], e)[0]
+        else:
+            J = jacobian(q)
+            try:
+                dq = np.linalg.solve(J, e)
+            except np.linalg.LinAlgError:
+                if singular is not None:
+                    raise singular(J) from None
+                raise ClosureError(f"{what}: N_s is singular") from None
+        if max_step is not None:
+            dq = dq / max(1.0, float(np.abs(dq).max()) / max_step)
+        q[s] -= dq
+    err = max(map(abs, closure(q)))
+    if err <= accept:
+        return q, err
+    raise ClosureError(f"{what}: closure error {err:.3g} after {max_iter} Newton steps")

@@ -1,0 +1,235 @@
+"""Switching policies: which condition is in force, and what it imposes (Sec. 4.3 and 5).
+
+A :class:`Condition` says which Davies model runs and which primary it drives:
+model 1 imposes the carriage velocity ``v_A`` (monitoring), model 2 imposes the
+clearance ``q_pr`` (held in avoid collision, along a quintic or quartic in the
+transitions). A policy looks at the state at ``t_k`` and returns the condition
+for the step from ``t_k`` to ``t_k+1``:
+
+* :class:`AbruptPolicy` (Sec. 4.3): monitoring until the clearance reaches the
+  limit while approaching, then avoid collision until model 1 would move the
+  elbow away again;
+* :class:`SmoothPolicy` (Sec. 5): the four conditions, with the input quintic
+  and the output quartic, either trigger and either output end.
+
+The time loop (:func:`p3rlib.p3r.simulation.simulate`) asks the policy once a
+step; everything that decides lives here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from . import switching as sw
+from .robot import JOINTS
+
+if TYPE_CHECKING:  # pragma: no cover - types only
+    from .simulation import Stepper
+
+__all__ = ["Condition", "SwitchingPolicy", "AbruptPolicy", "SmoothPolicy", "policy_for"]
+
+_PR = JOINTS.index("pr")
+
+
+@dataclass(frozen=True)
+class Condition:
+    """One of the four conditions of Sec. 5 and the motion it imposes.
+
+    Attributes
+    ----------
+    name : str
+        One of :data:`p3rlib.p3r.switching.CONDITIONS`.
+    transition : Transition or None
+        The quintic or quartic of an input or output transition.
+    hold : float or None
+        The clearance held in avoid collision (m).
+
+    Examples
+    --------
+    >>> Condition(sw.MONITORING).model, Condition(sw.AVOID_COLLISION, hold=0.8).model
+    (1, 2)
+    >>> Condition(sw.AVOID_COLLISION, hold=0.8).clearance_target(0.5)
+    0.8
+    """
+
+    name: str
+    transition: sw.Transition | None = None
+    hold: float | None = None
+
+    @property
+    def model(self) -> int:
+        """The Davies model in use: 1 in monitoring, 2 otherwise."""
+        return 1 if self.name == sw.MONITORING else 2
+
+    def clearance_rate(self, t: float) -> float:
+        """Clearance rate model 2 imposes at ``t`` (m/s): 0 while holding."""
+        if self.name == sw.AVOID_COLLISION:
+            return 0.0
+        return self.transition.at(t)[1]
+
+    def clearance_target(self, t: float) -> float:
+        """Clearance model 2 puts ``q_pr`` on at ``t`` (m).
+
+        The input quintic is clamped after its end (it ends at rest on the limit,
+        which avoid collision then holds). The output quartic is continued past its
+        end: when ``t_out`` is not a multiple of ``dt`` the last step overshoots the
+        end, and clamping there would freeze the clearance for a fraction of a step
+        (a spurious kink); the continued quartic agrees with model 1 to third order.
+        """
+        if self.name == sw.AVOID_COLLISION:
+            return self.hold
+        p = self.transition
+        return p.polynomial.value(t, clamp=p.kind == "quintic" or t <= p.t_end)
+
+
+MONITORING = Condition(sw.MONITORING)
+
+
+class SwitchingPolicy:
+    """Decides the condition of each step from the state at ``t_k``.
+
+    Subclasses implement :meth:`next`; :attr:`method` names them in results.
+
+    Examples
+    --------
+    >>> policy_for(None, "abrupt").start().name
+    'monitoring'
+    """
+
+    method = ""
+
+    def start(self) -> Condition:
+        """The condition at ``t = 0``: monitoring."""
+        return MONITORING
+
+    def next(self, cond: Condition, k: int, q, monitor_rate: float, run: Stepper
+             ) -> Condition:
+        """The condition for the step from sample ``k``; ``cond`` itself when unchanged.
+
+        Parameters
+        ----------
+        cond : Condition
+            The condition of the previous step.
+        k : int
+            Sample index.
+        q : numpy.ndarray, shape (10,)
+            State at ``t_k``.
+        monitor_rate : float
+            Clearance rate model 1 gives at ``t_k`` (m/s): the exit test.
+        run : Stepper
+            The time loop, for the rate history and to look ahead.
+        """
+        raise NotImplementedError
+
+
+class AbruptPolicy(SwitchingPolicy):
+    """Sec. 4.3: switch models at the limit and back when model 1 moves away.
+
+    Examples
+    --------
+    >>> AbruptPolicy(0.8).method
+    'abrupt'
+    """
+
+    method = "abrupt"
+
+    def __init__(self, clearance_limit: float):
+        self.clearance_limit = float(clearance_limit)
+
+    def next(self, cond, k, q, monitor_rate, run):
+        """Monitoring -> avoid collision (hold the clearance reached) -> monitoring."""
+        if cond.name == sw.MONITORING:
+            if monitor_rate < 0 and q[_PR] <= self.clearance_limit:
+                return Condition(sw.AVOID_COLLISION, hold=q[_PR])
+        elif cond.name == sw.AVOID_COLLISION and monitor_rate > 0:
+            return MONITORING
+        return cond
+
+
+class SmoothPolicy(SwitchingPolicy):
+    """Sec. 5: monitoring, input quintic, avoid collision, output quartic.
+
+    Parameters
+    ----------
+    clearance_limit, t_in, t_out : float
+        ``q_lim`` (m) and the two transition times (s).
+    trigger : {"limit", "anticipate"}
+        Start the input transition at the limit (the paper), or one step before
+        the quintic started from the current state would dip below it.
+    output_end : {"matched", "exit"}
+        End rate and acceleration of the quartic: solved so that they equal model
+        1's at the end of the transition, or model 1's at the exit instant.
+
+    Examples
+    --------
+    >>> SmoothPolicy(0.8, 0.333, 0.033).method
+    'smooth'
+    """
+
+    method = "smooth"
+
+    def __init__(self, clearance_limit: float, t_in: float, t_out: float,
+                 trigger: str = "limit", output_end: str = "matched"):
+        self.clearance_limit = float(clearance_limit)
+        self.t_in, self.t_out = float(t_in), float(t_out)
+        self.trigger, self.output_end = trigger, output_end
+
+    def next(self, cond, k, q, monitor_rate, run):
+        """The four-condition cycle of Sec. 5."""
+        t, dt, qd = run.t, run.dt, run.qd
+        name = cond.name
+        if name == sw.MONITORING:
+            v0 = monitor_rate
+            if v0 < 0 and (q[_PR] <= self.clearance_limit or (
+                    self.trigger == "anticipate" and self._dips_next(
+                        q[_PR], v0, (v0 - qd[k - 1, _PR]) / dt if k else 0.0, dt))):
+                a0 = (v0 - qd[k - 1, _PR]) / dt if k else 0.0
+                return Condition(sw.INPUT_TRANSITION, sw.quintic(
+                    t[k], self.t_in, (q[_PR], v0, a0), (self.clearance_limit, 0.0, 0.0)))
+        elif name == sw.AVOID_COLLISION:
+            if monitor_rate > 0:
+                v0 = qd[k - 1, _PR]
+                a0 = (v0 - qd[k - 2, _PR]) / dt if k > 1 else 0.0
+                start = (q[_PR], v0, a0)
+                mon = run.monitor
+                guess = (mon[k], (mon[k] - mon[k - 1]) / dt)
+                if self.output_end == "matched":
+                    poly = run.matched_quartic(q, k, start, guess,
+                                               rates=qd[k - 3:k] if k >= 3 else None)
+                else:
+                    poly = sw.quartic(t[k], self.t_out, start, guess)
+                return Condition(sw.OUTPUT_TRANSITION, poly)
+        elif t[k] >= cond.transition.t_end - 1e-9:
+            if name == sw.INPUT_TRANSITION:
+                return Condition(sw.AVOID_COLLISION, hold=cond.transition.at(t[k])[0])
+            return MONITORING
+        return cond
+
+    def _dips_next(self, clearance, rate, acc, dt):
+        """Would the input quintic started one step from now dip below the limit?
+
+        The clearance one step ahead is predicted by its Taylor terms; the test is
+        the closed form :func:`p3rlib.p3r.switching.undershoot_margin`.
+        """
+        gap = clearance - self.clearance_limit
+        return sw.undershoot_margin(gap + dt * (rate + 0.5 * dt * acc), rate + dt * acc, acc,
+                                    self.t_in) < 0.0
+
+
+def policy_for(scenario, method: str) -> SwitchingPolicy:
+    """The policy of ``method`` (``"abrupt"`` or ``"smooth"``) for a scenario.
+
+    Examples
+    --------
+    >>> type(policy_for(None, "smooth")).__name__
+    'SmoothPolicy'
+    """
+    from .scenario import load_scenario
+
+    sc = load_scenario(scenario)
+    if method == "abrupt":
+        return AbruptPolicy(sc.clearance_limit)
+    if method == "smooth":
+        return SmoothPolicy(sc.clearance_limit, sc.t_in, sc.t_out, sc.trigger, sc.output_end)
+    raise ValueError(f"method must be 'abrupt' or 'smooth', got {method!r}")
