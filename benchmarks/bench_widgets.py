@@ -51,15 +51,15 @@ def main(argv=None) -> int:
             widgets.transition_figure,
             [{"t_in": 0.2 + 0.01 * i, "t_out": 0.033, "clearance_limit": 0.8 - 0.002 * i}
              for i in range(n)],
-            lambda kw: [(base.with_(t_in=kw["t_in"], clearance_limit=kw["clearance_limit"]),
+            lambda kw: [(base.replace(t_in=kw["t_in"], clearance_limit=kw["clearance_limit"]),
                          "smooth"),
-                        (base.with_(clearance_limit=kw["clearance_limit"]), "abrupt")]),
+                        (base.replace(clearance_limit=kw["clearance_limit"]), "abrupt")]),
         "scenario_figure": (
             widgets.scenario_figure,
             [{"q_A0": 2.40 + 0.003 * i, "v_A": -0.1, "joint": "A", "kind": "qd"}
              for i in range(n)],
-            lambda kw: [(base.with_(q_A0=kw["q_A0"], v_A=kw["v_A"]), "abrupt"),
-                        (base.with_(q_A0=kw["q_A0"], v_A=kw["v_A"]), "smooth")]),
+            lambda kw: [(base.replace(q_A0=kw["q_A0"], v_A=kw["v_A"]), "abrupt"),
+                        (base.replace(q_A0=kw["q_A0"], v_A=kw["v_A"]), "smooth")]),
     }
     rows = {}
     for name, (fn, sets, sims) in cases.items():

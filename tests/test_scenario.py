@@ -59,9 +59,9 @@ def test_trajectory_is_eq12():
 def test_n_steps_and_with():
     sc = Scenario()
     assert sc.n_steps == 1001
-    assert sc.with_(dt=0.002).n_steps == 501
-    assert sc.with_(dt=0.0003).n_steps == math.floor(1 / 0.0003) + 1
-    s2 = sc.with_(q_A0=1.0, trajectory={"rate": 2.0})
+    assert sc.replace(dt=0.002).n_steps == 501
+    assert sc.replace(dt=0.0003).n_steps == math.floor(1 / 0.0003) + 1
+    s2 = sc.replace(q_A0=1.0, trajectory={"rate": 2.0})
     assert s2.q_A0 == 1.0 and s2.trajectory.rate == 2.0
     assert s2.trajectory.center == sc.trajectory.center
     assert sc.q_A0 == Scenario().q_A0  # frozen, unchanged
@@ -187,7 +187,7 @@ def test_trigger_key_default_round_trip_and_validation():
     d = sc.to_dict()
     assert d["trigger"] == "anticipate" and json.loads(json.dumps(d)) == d
     assert load_scenario(d) == sc and load_scenario(d).to_dict() == d
-    assert _custom().with_(trigger="anticipate").to_dict()["trigger"] == "anticipate"
+    assert _custom().replace(trigger="anticipate").to_dict()["trigger"] == "anticipate"
     assert PAPER_DEFAULTS["trigger"] == "limit"
     with pytest.raises(ValueError, match=r"^trigger must be 'limit' or 'anticipate', "
                                          r"got 'early'$"):

@@ -61,12 +61,12 @@ def first_change(r: Result, into: str) -> float:
 @pytest.fixture(scope="module")
 def runs():
     sc = Scenario()
-    half = sc.with_(dt=sc.dt / 2)
+    half = sc.replace(dt=sc.dt / 2)
     return {
         "smooth": simulate(sc, "smooth"), "abrupt": simulate(sc, "abrupt"),
         "smooth_half": simulate(half, "smooth"), "abrupt_half": simulate(half, "abrupt"),
-        "exit": simulate(sc.with_(output_end="exit"), "smooth"),
-        "exit_half": simulate(half.with_(output_end="exit"), "smooth"),
+        "exit": simulate(sc.replace(output_end="exit"), "smooth"),
+        "exit_half": simulate(half.replace(output_end="exit"), "smooth"),
     }
 
 
@@ -350,7 +350,7 @@ def test_bad_scenario_is_reported_by_simulate():
 
 def test_initial_configuration_picks_the_elbow_branch():
     sc = Scenario()
-    up, down = initial_configuration(sc), initial_configuration(sc.with_(elbow="down"))
+    up, down = initial_configuration(sc), initial_configuration(sc.replace(elbow="down"))
     robot = robot_of(sc)
     assert robot.elbow(up)[1] > robot.elbow(down)[1]
     for q, branch in ((up, "up"), (down, "down")):
@@ -380,7 +380,7 @@ def test_result_shapes(runs):
 def anticipated():
     sc = Scenario(trigger="anticipate")
     return {"smooth": simulate(sc, "smooth"), "abrupt": simulate(sc, "abrupt"),
-            "smooth_half": simulate(sc.with_(dt=sc.dt / 2), "smooth")}
+            "smooth_half": simulate(sc.replace(dt=sc.dt / 2), "smooth")}
 
 
 def test_the_papers_trigger_dips_about_52_mm_inside_the_limit(runs):

@@ -2,7 +2,7 @@
 
 Every key is optional; missing keys take the paper's values (Sec. 7, Eq. 12) or,
 where the paper is silent, our reconstruction: each choice and its measured reason
-is listed by :func:`p3rlib.analysis.reconstruction_choices` and in the scorecard
+is listed by :func:`p3rlib.studies.reconstruction_choices` and in the scorecard
 that ``python -m p3rlib reproduce`` writes. ``q_A0`` and ``v_A`` default to round
 values inside the windows that reproduce the paper's event times; ``reproduce`` fits
 them. SI units throughout.
@@ -166,12 +166,14 @@ class Scenario:
         """Number of samples ``round(duration / dt) + 1`` (t = 0 included)."""
         return int(math.floor(self.duration / self.dt + 1e-9)) + 1
 
-    def with_(self, **changes) -> Scenario:
-        """A copy with some fields changed (``trajectory`` may be a dict of its fields).
+    def replace(self, **changes) -> Scenario:
+        """A copy with some fields replaced (``trajectory`` may be a dict of its fields).
+
+        Like :func:`dataclasses.replace`, and the new values are validated the same way.
 
         Examples
         --------
-        >>> Scenario().with_(dt=0.002).n_steps
+        >>> Scenario().replace(dt=0.002).n_steps
         501
         """
         tr = changes.get("trajectory")

@@ -43,13 +43,18 @@ _CODES = {c: i for i, c in enumerate(sw.CONDITIONS)}
 class JointColumns:
     """``column(joint, kind)`` for results whose ``q``, ``qd``, ``qdd`` have joint columns.
 
-    A subclass names its columns in :attr:`joints` (default :data:`JOINTS`).
+    A subclass names its columns in :attr:`joints` (default :data:`JOINTS`) and the
+    arrays it has in :attr:`kinds`. Every run type of the library (a simulation, a
+    baseline run, a redundancy run) shares this one accessor.
 
     Examples
     --------
     >>> simulate(method="abrupt").column("pr", "qd").shape
     (1001,)
     """
+
+    #: The arrays of joint values this result has.
+    kinds: tuple[str, ...] = ("q", "qd", "qdd")
 
     @property
     def joints(self) -> tuple[str, ...]:
@@ -58,8 +63,10 @@ class JointColumns:
 
     def column(self, joint: str, kind: str = "q") -> np.ndarray:
         """One joint's column of ``q``, ``qd`` or ``qdd``."""
-        if kind not in ("q", "qd", "qdd"):
-            raise ValueError(f"kind must be 'q', 'qd' or 'qdd', got {kind!r}")
+        if kind not in self.kinds:
+            names = [repr(k) for k in self.kinds]
+            raise ValueError(f"kind must be {', '.join(names[:-1])} or {names[-1]}, "
+                             f"got {kind!r}")
         joints = self.joints
         if joint not in joints:
             raise ValueError(f"unknown joint {joint!r}; joints are {list(joints)}")

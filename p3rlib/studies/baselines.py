@@ -44,7 +44,7 @@ import numpy as np
 
 from ..kinematics.screws import wrap_angle
 from ..p3r.scenario import Scenario, load_scenario
-from ..p3r.simulation import initial_configuration, robot_of, simulate
+from ..p3r.simulation import JointColumns, initial_configuration, robot_of, simulate
 from .redundancy import ROBOT_JOINTS, tool_jacobian
 from .tables import markdown_table
 
@@ -130,8 +130,8 @@ def elbow_jacobian(robot, robot_q) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class BaselineResult:
-    """One Maciejewski-Klein run, shaped like :class:`p3rlib.p3r.simulation.Result` (robot joints).
+class BaselineResult(JointColumns):
+    """One Maciejewski-Klein run, shaped like :class:`p3rlib.p3r.Result` (robot joints).
 
     Attributes
     ----------
@@ -175,20 +175,6 @@ class BaselineResult:
     def joints(self) -> tuple[str, ...]:
         """Column names of ``q``, ``qd`` and ``qdd``: ``A B C D``."""
         return ROBOT_JOINTS
-
-    def column(self, joint: str, kind: str = "q") -> np.ndarray:
-        """One joint's column of ``q``, ``qd`` or ``qdd``.
-
-        Examples
-        --------
-        >>> float(maciejewski_klein_run().column("A")[0])
-        2.44
-        """
-        if kind not in ("q", "qd", "qdd"):
-            raise ValueError(f"kind must be 'q', 'qd' or 'qdd', got {kind!r}")
-        if joint not in ROBOT_JOINTS:
-            raise ValueError(f"unknown joint {joint!r}; joints are {list(ROBOT_JOINTS)}")
-        return getattr(self, kind)[:, ROBOT_JOINTS.index(joint)]
 
 
 def _dls(A: np.ndarray, r: np.ndarray, damping: float) -> np.ndarray:

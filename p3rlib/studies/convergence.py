@@ -42,7 +42,7 @@ def dt_study(scenario, dts=(0.002, 0.001, 0.0005, 0.00025), progress: bool = Fal
         it = tqdm(dts, desc="dt study", unit="dt", leave=False)
     rows = []
     for dt in it:
-        s = sc.with_(dt=float(dt))
+        s = sc.replace(dt=float(dt))
         a, m = simulate(s, "abrupt"), simulate(s, "smooth")
         rows.append({
             "dt": float(dt),
@@ -102,7 +102,7 @@ def output_kink(scenario=None, joints=_KINK_JOINTS) -> dict:
     sc = load_scenario(scenario)
     out = {"dt": sc.dt}
     for setting in ("exit", "matched"):
-        r = simulate(sc.with_(output_end=setting), "smooth")
+        r = simulate(sc.replace(output_end=setting), "smooth")
         k = _end_of_output(r)
         if k < 2:
             raise ValueError("the output transition ends before the third sample")
@@ -139,7 +139,7 @@ def output_kink_study(scenario=None, dts=(0.002, 0.001, 0.0005, 0.00025),
     if len(dts) < 2:
         raise ValueError(f"need at least two time steps, got {list(dts)}")
     sc = load_scenario(scenario)
-    rows = [output_kink(sc.with_(dt=dt), joints) for dt in dts]
+    rows = [output_kink(sc.replace(dt=dt), joints) for dt in dts]
     order = {}
     for setting in ("exit", "matched"):
         order[setting] = {}

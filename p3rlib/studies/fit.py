@@ -95,7 +95,7 @@ def fit_reconstruction(scenario=None, progress: bool = True) -> FitResult:
         count[0] += 1
         if bar is not None:
             bar.update(1)
-        trial = sc.with_(q_A0=float(x[0]), v_A=float(x[1]))
+        trial = sc.replace(q_A0=float(x[0]), v_A=float(x[1]))
         try:
             r = simulate(trial, "smooth")
         except ValueError:
@@ -113,7 +113,7 @@ def fit_reconstruction(scenario=None, progress: bool = True) -> FitResult:
     finally:
         if bar is not None:
             bar.close()
-    fitted = sc.with_(q_A0=float(sol.x[0]), v_A=float(sol.x[1]))
+    fitted = sc.replace(q_A0=float(sol.x[0]), v_A=float(sol.x[1]))
     run = simulate(fitted, "smooth")
     ach = crossing_times(run)
     return FitResult(fitted, targets, ach, {k: ach[k] - targets[k] for k in targets},

@@ -215,7 +215,7 @@ def _search(scenario, limits: JointLimits, parameter: str, lo: float, hi: float,
     def trial(x):
         count[0] += 1
         try:
-            r = simulate(sc.with_(**{parameter: float(x)}), "smooth")
+            r = simulate(sc.replace(**{parameter: float(x)}), "smooth")
         except (ValueError, SingularNetworkError) as e:
             return None, [("run", "failed", math.nan, math.nan)], str(e)
         return r, violations(r, limits), ""

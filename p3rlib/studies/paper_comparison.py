@@ -58,9 +58,9 @@ def scorecard(abrupt: Result, smooth: Result) -> list[dict]:
     peak_pos = float(np.abs(np.gradient(np.gradient(pr_q, abrupt.scenario.dt),
                                         abrupt.scenario.dt)).max())
     h = 5e-4  # m: how the peak moves with the start position of the carriage
-    sens = (peak(simulate(abrupt.scenario.with_(q_A0=abrupt.scenario.q_A0 + h), "abrupt"),
+    sens = (peak(simulate(abrupt.scenario.replace(q_A0=abrupt.scenario.q_A0 + h), "abrupt"),
                   "pr")[0]
-            - peak(simulate(abrupt.scenario.with_(q_A0=abrupt.scenario.q_A0 - h), "abrupt"),
+            - peak(simulate(abrupt.scenario.replace(q_A0=abrupt.scenario.q_A0 - h), "abrupt"),
                     "pr")[0]) / (2 * h) * 1e-3
     rows.append(_row(
         "abrupt peak pr acceleration", rep["abrupt_peak_pr_acceleration"]["value_m_s2"], peak_c,
@@ -109,7 +109,7 @@ def reconstruction_choices(scenario: Scenario, fit: FitResult | None = None) -> 
     """
     sc = scenario
     rows = []
-    down = sc.with_(elbow="down")
+    down = sc.replace(elbow="down")
     try:
         r_down = simulate(down, "abrupt")
         down_min = float(r_down.column("pr").min())
@@ -118,7 +118,7 @@ def reconstruction_choices(scenario: Scenario, fit: FitResult | None = None) -> 
         down_txt = f"the elbow-down start fails: {e}"
     rows.append({"parameter": "elbow branch", "choice": sc.elbow,
                  "reason": f"{down_txt}, so only 'up' can reach the 0.8 m limit"})
-    fast = sc.with_(trajectory={"rate": math.pi})
+    fast = sc.replace(trajectory={"rate": math.pi})
     try:
         ev_fast = event_times(simulate(fast, "smooth"))
         fast_txt = ("with rate pi the smooth run switches at " + ", ".join(

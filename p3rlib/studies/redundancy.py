@@ -34,7 +34,7 @@ import numpy as np
 from ..kinematics.screws import wrap_angle
 from ..p3r.robot import JOINTS, P3R
 from ..p3r.scenario import Scenario, load_scenario
-from ..p3r.simulation import initial_configuration, robot_of
+from ..p3r.simulation import JointColumns, initial_configuration, robot_of
 from .tables import markdown_table
 
 __all__ = [
@@ -182,7 +182,7 @@ def pseudoinverse_rates(J, x_dot, weights=None) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class RedundancyRun:
+class RedundancyRun(JointColumns):
     """One integrated run of the robot joints, in the length unit it was computed in.
 
     Attributes
@@ -208,6 +208,8 @@ class RedundancyRun:
     ('m', 2440.0, 2.44)
     """
 
+    kinds = ("q", "qd")
+
     method: str
     length_unit: str
     t: np.ndarray
@@ -229,19 +231,10 @@ class RedundancyRun:
         return replace(self, length_unit="m", q=self.q * scale, qd=self.qd * scale,
                        position_error=self.position_error / f)
 
-    def column(self, joint: str, kind: str = "q") -> np.ndarray:
-        """One joint's column of ``q`` or ``qd``.
-
-        Examples
-        --------
-        >>> davies_run().column("A", "qd")[:2]
-        array([-0.1, -0.1])
-        """
-        if kind not in ("q", "qd"):
-            raise ValueError(f"kind must be 'q' or 'qd', got {kind!r}")
-        if joint not in ROBOT_JOINTS:
-            raise ValueError(f"unknown joint {joint!r}; joints are {list(ROBOT_JOINTS)}")
-        return getattr(self, kind)[:, ROBOT_JOINTS.index(joint)]
+    @property
+    def joints(self) -> tuple[str, ...]:
+        """Column names of ``q`` and ``qd``: ``A B C D``."""
+        return ROBOT_JOINTS
 
 
 def _start(sc_si: Scenario, f: float) -> np.ndarray:

@@ -22,13 +22,14 @@ import os
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from ..p3r.scenario import Scenario, load_scenario
 from ..p3r.simulation import simulate
 
-__all__ = ["scaled", "run_metrics", "SweepResult", "sweep"]
+__all__ = ["scaled", "RunMetrics", "run_metrics", "SweepResult", "sweep"]
 
 _ROBOT = slice(0, 4)  # A B C D
 _PR = 5
@@ -46,15 +47,15 @@ def scaled(scenario: Scenario, factor: float) -> Scenario:
     f = float(factor)
     if not math.isfinite(f) or f <= 0:
         raise ValueError(f"speed factor must be a positive number, got {factor!r}")
-    return scenario.with_(duration=scenario.duration / f, v_A=scenario.v_A * f,
+    return scenario.replace(duration=scenario.duration / f, v_A=scenario.v_A * f,
                           trajectory={"rate": scenario.trajectory.rate * f})
 
 
-def run_metrics(scenario: Scenario) -> tuple[float, np.ndarray, float, str]:
-    """Metrics of one smooth run: approach rate, peak |qdd| per robot joint, min clearance.
+class RunMetrics(NamedTuple):
+    """What :func:`run_metrics` measures of one smooth run.
 
-    Returns
-    -------
+    Attributes
+    ----------
     approach : float
         |clearance rate| at detection in m/s (NaN when the limit is never reached).
     peaks : numpy.ndarray, shape (4,)
@@ -66,18 +67,33 @@ def run_metrics(scenario: Scenario) -> tuple[float, np.ndarray, float, str]:
 
     Examples
     --------
-    >>> approach, peaks, low, status = run_metrics(Scenario())
-    >>> status, round(approach, 2), peaks.shape, bool(low < 0.8)
+    >>> RunMetrics(0.9, np.zeros(4), 0.75, "ok").status
+    'ok'
+    """
+
+    approach: float
+    peaks: np.ndarray
+    min_clearance: float
+    status: str
+
+
+def run_metrics(scenario: Scenario) -> RunMetrics:
+    """Metrics of one smooth run: approach rate, peak |qdd| per robot joint, min clearance.
+
+    Examples
+    --------
+    >>> m = run_metrics(Scenario())
+    >>> m.status, round(m.approach, 2), m.peaks.shape, bool(m.min_clearance < 0.8)
     ('ok', 0.9, (4,), True)
     """
     try:
         r = simulate(scenario, "smooth")
     except ValueError as e:
-        return math.nan, np.full(4, math.nan), math.nan, str(e)
+        return RunMetrics(math.nan, np.full(4, math.nan), math.nan, str(e))
     ks = np.flatnonzero(r.condition != "monitoring")
     approach = abs(float(r.monitor_rate[ks[0]])) if ks.size else math.nan
     peaks = np.abs(r.qdd[:, _ROBOT]).max(axis=0)
-    return approach, peaks, float(r.q[:, _PR].min()), "ok"
+    return RunMetrics(approach, peaks, float(r.q[:, _PR].min()), "ok")
 
 
 def _chunk(args):
@@ -85,7 +101,7 @@ def _chunk(args):
     base = load_scenario(sc_dict)
     out = []
     for i, j, t_in, f in jobs:
-        out.append((i, j, *run_metrics(scaled(base.with_(t_in=t_in), f))))
+        out.append((i, j, *run_metrics(scaled(base.replace(t_in=t_in), f))))
     return out
 
 
@@ -111,6 +127,8 @@ class SweepResult:
         Wall time of the sweep.
     workers : int
         Processes used.
+    clearance_limit : float
+        ``q_lim`` of the base scenario, m (the contour of the clearance map).
 
     Examples
     --------
@@ -127,6 +145,7 @@ class SweepResult:
     failures: dict
     seconds: float
     workers: int
+    clearance_limit: float = Scenario.clearance_limit
 
     @property
     def runs(self) -> int:
@@ -137,14 +156,17 @@ class SweepResult:
         """Write the grid to a ``.npz`` file."""
         np.savez_compressed(path, t_in=self.t_in, speed=self.speed, approach=self.approach,
                             peaks=self.peaks, min_clearance=self.min_clearance,
-                            seconds=self.seconds, workers=self.workers)
+                            seconds=self.seconds, workers=self.workers,
+                            clearance_limit=self.clearance_limit)
 
     @classmethod
     def load(cls, path) -> SweepResult:
         """Read a grid written by :meth:`save`."""
         d = np.load(path)
+        limit = float(d["clearance_limit"]) if "clearance_limit" in d.files else (
+            Scenario.clearance_limit)  # grids saved before the limit was stored
         return cls(d["t_in"], d["speed"], d["approach"], d["peaks"], d["min_clearance"], {},
-                   float(d["seconds"]), int(d["workers"]))
+                   float(d["seconds"]), int(d["workers"]), limit)
 
 
 def sweep(scenario=None, t_in=None, speed=None, workers: int | None = None,
@@ -217,4 +239,4 @@ def sweep(scenario=None, t_in=None, speed=None, workers: int | None = None,
         if workers > 1:
             pool.shutdown(cancel_futures=True)
     return SweepResult(t_in, speed, approach, peaks, low, failures,
-                       time.perf_counter() - t0, workers)
+                       time.perf_counter() - t0, workers, base.clearance_limit)

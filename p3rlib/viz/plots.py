@@ -26,6 +26,7 @@ __all__ = [
     "figure5_accelerations",
     "figure6_pr",
     "draw_robot",
+    "set_workspace_limits",
     "robot_figure",
     "graph_figure",
     "circuit_links",
@@ -280,15 +281,42 @@ def draw_robot(ax, result: Result, k: int, trail: bool = True) -> None:
             ms=5)
     ax.plot(*pts["B"], "s", color="k", ms=9)
     ax.plot([o[0], pts["C"][0]], [o[1], pts["C"][1]], ":", color="#e67e22", lw=1.2)
-    ax.set_aspect("equal")
-    ax.set_xlim(-0.5, 6.0)
-    ax.set_ylim(-0.8, 4.6)
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
+    sampled = [robot.points(x) for x in result.q[::10]]
+    set_workspace_limits(ax, sc, [p[j] for p in sampled for j in ("B", "C", "D", "tool")])
     c = result.condition[k].replace("_", " ")
     ax.set_title(f"{result.method}, t = {result.t[k]:.3f} s, {c}, clearance "
                  f"{result.q[k, JOINTS.index('pr')]:.3f} m", fontsize=9)
     ax.set_facecolor(CONDITION_COLORS[result.condition[k]])
+
+
+def set_workspace_limits(ax, scenario, points=()) -> None:
+    """Equal-aspect axes (m) around the rail, the obstacle with its limit circle, and ``points``.
+
+    The limits come from the scenario's geometry and the robot points given (for
+    instance every joint of a run), with a margin of 5 % of the larger span, so
+    they follow the scenario instead of the paper's numbers.
+
+    Examples
+    --------
+    >>> from matplotlib.figure import Figure
+    >>> from p3rlib.p3r import Scenario
+    >>> ax = Figure().subplots()
+    >>> set_workspace_limits(ax, Scenario(), [(0.0, 0.0), (4.5, 0.9)])
+    >>> lo, hi = ax.get_xlim()
+    >>> bool(lo < 0.0 and hi > 4.5)
+    True
+    """
+    o, r = scenario.obstacle_center, scenario.obstacle_radius + scenario.clearance_limit
+    pts = np.array([*points, (o[0] - r, o[1] - r), (o[0] + r, o[1] + r)], dtype=float)
+    pts = pts.reshape(-1, 2)
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    lo[1], hi[1] = min(lo[1], 0.0), max(hi[1], 0.0)  # the rail y = 0 stays in view
+    pad = 0.05 * float((hi - lo).max())
+    ax.set_aspect("equal")
+    ax.set_xlim(lo[0] - pad, hi[0] + pad)
+    ax.set_ylim(lo[1] - pad, hi[1] + pad)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
 
 
 def robot_figure(result: Result, k: int) -> Figure:
@@ -490,8 +518,8 @@ def sweep_figure(result, joint: int = 0) -> Figure:
                        shading="nearest")
     fig.colorbar(m2, ax=bx, label="minimum clearance (m)")
     if np.isfinite(low).sum() > 3:
-        cs = bx.contour(x, result.t_in, np.ma.masked_invalid(low), levels=[0.8], colors="w",
-                        linewidths=1.2)
+        cs = bx.contour(x, result.t_in, np.ma.masked_invalid(low),
+                        levels=[result.clearance_limit], colors="w", linewidths=1.2)
         bx.clabel(cs, fmt="limit %.1f m", fontsize=7)
     for a in (ax, bx):
         a.set_xlabel("approach rate of the clearance at detection (m/s)")

@@ -12,6 +12,7 @@ environment variable; it only shortens animations, never a computed number.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import statistics
 import time
@@ -25,7 +26,7 @@ from ..kinematics.mechanisms import FourBar
 from ..kinematics.screws import screw, velocity_at
 from ..p3r.scenario import Scenario
 from ..p3r.simulation import Result, simulate
-from .plots import METHOD_STYLE, draw_robot, shade_conditions
+from .plots import METHOD_STYLE, draw_robot, set_workspace_limits, shade_conditions
 
 __all__ = [
     "test_mode",
@@ -128,11 +129,26 @@ def _cached(scenario: Scenario, method: str) -> Result:
 
 
 def _run(scenario: Scenario, method: str) -> Result:
-    """Cached simulation; the abrupt run does not depend on the transition times."""
-    if method == "abrupt":
-        d = Scenario()
-        scenario = scenario.with_(t_in=d.t_in, t_out=d.t_out, output_end=d.output_end)
-    return _cached(scenario, method)
+    """Cached simulation of ``scenario`` itself.
+
+    The abrupt run does not depend on the transition settings, so abrupt runs that
+    differ only there share one cache entry; the result still carries the scenario
+    it was asked for.
+    """
+    if method != "abrupt":
+        return _cached(scenario, method)
+    d = Scenario()
+    key = scenario.replace(t_in=d.t_in, t_out=d.t_out, output_end=d.output_end,
+                           trigger=d.trigger)
+    r = _cached(key, method)
+    return r if key == scenario else dataclasses.replace(r, scenario=scenario)
+
+
+def _given(scenario: Scenario | None, **values) -> Scenario:
+    """``scenario`` (default :class:`Scenario`) with the slider values that are given."""
+    sc = scenario or Scenario()
+    changes = {k: float(v) for k, v in values.items() if v is not None}
+    return sc.replace(**changes) if changes else sc
 
 
 def _live_figure(figsize, rows=1, cols=1, **kw):
@@ -143,9 +159,12 @@ def _live_figure(figsize, rows=1, cols=1, **kw):
     return fig, axes
 
 
-def transition_figure(t_in: float = 0.333, t_out: float = 0.033, clearance_limit: float = 0.8,
+def transition_figure(t_in: float | None = None, t_out: float | None = None,
+                      clearance_limit: float | None = None,
                       scenario: Scenario | None = None) -> Figure:
     """Re-simulate the smooth run with new transition times and limit; plot pr and qd_A.
+
+    Each value left at ``None`` is the scenario's own (default :class:`Scenario`).
 
     Examples
     --------
@@ -153,8 +172,7 @@ def transition_figure(t_in: float = 0.333, t_out: float = 0.033, clearance_limit
     >>> [a.get_ylabel() for a in fig.axes[:2]]
     ['$q_{pr}$ (m)', '$\\\\dot q_A$ (m/s)']
     """
-    sc = (scenario or Scenario()).with_(t_in=float(t_in), t_out=float(t_out),
-                                        clearance_limit=float(clearance_limit))
+    sc = _given(scenario, t_in=t_in, t_out=t_out, clearance_limit=clearance_limit)
     r = _run(sc, "smooth")
     a = _run(sc, "abrupt")
     fig, (ax, bx) = _live_figure((9, 5), 2, 1, sharex=True)
@@ -171,17 +189,19 @@ def transition_figure(t_in: float = 0.333, t_out: float = 0.033, clearance_limit
     bx.set_ylim(y.min() - pad, y.max() + pad)
     bx.set_xlabel("t (s)")
     dip = sc.clearance_limit - r.column("pr").min()
-    ax.set_title(f"t_in = {t_in:.3f} s, t_out = {t_out:.3f} s: clearance dips "
+    ax.set_title(f"t_in = {sc.t_in:.3f} s, t_out = {sc.t_out:.3f} s: clearance dips "
                  f"{dip * 1e3:.1f} mm below the limit; peak |qdd_A| = "
                  f"{np.abs(r.column('A', 'qdd')).max():.1f} m/s$^2$", fontsize=9)
     ax.legend(fontsize=8, loc="upper right")
     return fig
 
 
-def scenario_figure(q_A0: float = 2.4485, v_A: float = -0.0985, t_in: float = 0.333,
-                    t_out: float = 0.033, joint: str = "A", kind: str = "qd",
-                    scenario: Scenario | None = None) -> Figure:
+def scenario_figure(q_A0: float | None = None, v_A: float | None = None,
+                    t_in: float | None = None, t_out: float | None = None, joint: str = "A",
+                    kind: str = "qd", scenario: Scenario | None = None) -> Figure:
     """Re-simulate both methods for new scenario parameters; plot one joint and pr.
+
+    Each value left at ``None`` is the scenario's own (default :class:`Scenario`).
 
     Examples
     --------
@@ -190,8 +210,7 @@ def scenario_figure(q_A0: float = 2.4485, v_A: float = -0.0985, t_in: float = 0.
     '$q_{B}$ (rad)'
     """
     from .plots import axis_label
-    sc = (scenario or Scenario()).with_(q_A0=float(q_A0), v_A=float(v_A), t_in=float(t_in),
-                                        t_out=float(t_out))
+    sc = _given(scenario, q_A0=q_A0, v_A=v_A, t_in=t_in, t_out=t_out)
     a, s = _run(sc, "abrupt"), _run(sc, "smooth")
     fig, (ax, bx) = _live_figure((9, 5), 2, 1, sharex=True)
     for x, j, k in ((ax, joint, kind), (bx, "pr", "q")):
@@ -342,9 +361,11 @@ def _self_motion(scenario: Scenario, t: float):
     return robot, pose, self_motion_scan(robot, pose, np.linspace(0.3, 3.9, 181))
 
 
-def self_motion_figure_live(q_A: float = 2.4485, t: float = 0.0,
+def self_motion_figure_live(q_A: float | None = None, t: float = 0.0,
                             scenario: Scenario | None = None) -> Figure:
     """The robot with its tool held on the pose of time ``t`` and the carriage at ``q_A``.
+
+    ``q_A`` defaults to the scenario's start position ``q_A0``.
 
     Left: the robot, obstacle and clearance-limit circle. Right: ``det N_s1`` and
     ``det N_s2`` along the whole self-motion (carriage from 0.3 to 3.9 m, elbow
@@ -362,6 +383,7 @@ def self_motion_figure_live(q_A: float = 2.4485, t: float = 0.0,
     from ..studies.conditioning import singularity_factors
 
     sc = scenario or Scenario()
+    q_A = sc.q_A0 if q_A is None else float(q_A)
     robot, pose, scan = _self_motion(sc, float(t))
     fig, (ax, bx) = _live_figure((10, 4.2), 1, 2, width_ratios=[1.1, 1])
     fig.subplots_adjust(left=0.07, right=0.98, top=0.88, bottom=0.13, wspace=0.25)
@@ -370,11 +392,8 @@ def self_motion_figure_live(q_A: float = 2.4485, t: float = 0.0,
     ax.add_patch(Circle(o, sc.obstacle_radius + sc.clearance_limit, fill=False, ls="--",
                         color="#7f8c8d", lw=1))
     ax.axhline(0.0, color="k", lw=2, alpha=0.5)
-    ax.set_aspect("equal")
-    ax.set_xlim(-0.5, 6.0)
-    ax.set_ylim(-0.8, 4.6)
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
+    reach = [robot.points(x) for x in scan["q"] if np.isfinite(x).all()]
+    set_workspace_limits(ax, sc, [p[j] for p in reach for j in ("B", "C", "D", "tool")])
     try:
         q = closed_form_configuration(robot, pose, float(q_A), "up")
     except ValueError:
