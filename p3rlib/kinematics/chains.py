@@ -310,9 +310,13 @@ class ClosedMechanism:
             S[bi] = b.screws(q[bi])
         return S
 
-    def model(self, primaries: Sequence[str]) -> DaviesModel:
-        """The Davies split of this mechanism for the given primary joints."""
-        return DaviesModel(self.graph, tuple(primaries), tuple(self.circuits), self.lam)
+    def model(self, primaries: Sequence[str], length: float | None = None) -> DaviesModel:
+        """The Davies split of this mechanism for the given primary joints.
+
+        ``length``: the characteristic length of its singularity test (see
+        :class:`~p3rlib.kinematics.davies.DaviesModel`).
+        """
+        return DaviesModel(self.graph, tuple(primaries), tuple(self.circuits), self.lam, length)
 
     def network_matrix(self, q) -> np.ndarray:
         """Network matrix ``N(q)`` of shape (lambda * l, n)."""

@@ -282,6 +282,11 @@ class DaviesModel:
         Circuits to use (default: the graph's fundamental circuits).
     lam : int
         Screw dimension, 3 (planar) or 6 (spatial).
+    length : float, optional
+        Characteristic length of the mechanism (m, or whatever unit its screws
+        use), for the unit-free singularity test: linear rows of ``N_s`` are
+        divided by it and prismatic columns multiplied by it. ``None`` takes the
+        length from each ``N_s`` (:func:`unit_free_scaling`).
 
     Examples
     --------
@@ -301,6 +306,7 @@ class DaviesModel:
     primaries: tuple[str, ...]
     circuits: tuple[Circuit, ...] | None = None
     lam: int = 3
+    length: float | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "primaries", tuple(self.primaries))
@@ -327,6 +333,17 @@ class DaviesModel:
         object.__setattr__(self, "_p", p_idx)
         object.__setattr__(self, "_s", s_idx)
         object.__setattr__(self, "_eye", np.eye(len(s_idx)))
+        scale = None
+        if self.length is not None:
+            L = float(self.length)
+            if not 0.0 < L < math.inf:
+                raise ValueError(f"length must be a positive finite length, got {self.length}")
+            _, lin = _row_kinds(rows, self.lam)
+            r = np.ones(rows)
+            r[lin] = 1.0 / L
+            c = np.array([L if self.graph.joint(names[i]).kind == "P" else 1.0 for i in s_idx])
+            scale = (r, c, 1.0 / c)
+        object.__setattr__(self, "_scale", scale)
 
     @property
     def secondaries(self) -> tuple[str, ...]:
@@ -370,10 +387,23 @@ class DaviesModel:
         >>> DaviesModel(g, ["a"]).check(np.eye(3)) == 1.0
         True
         """
-        cond = condition_number(N_s, self.lam)
+        N_s = np.asarray(N_s, dtype=float)
+        try:
+            inverse = np.linalg.inv(N_s)
+        except np.linalg.LinAlgError:
+            raise self.singular_error(N_s) from None
+        cond = self._measure(N_s, inverse)
         if not cond < COND_LIMIT:
             raise self.singular_error(N_s)
         return cond
+
+    def _measure(self, N_s: np.ndarray, inverse: np.ndarray) -> float:
+        """The unit-free 1-norm condition number, with this model's scaling."""
+        if self._scale is None:
+            return _conditioning(N_s, self.lam, inverse)
+        r, c, ic = self._scale
+        v = float(((r @ np.abs(N_s)) * c).max() * ((ic @ np.abs(inverse)) / r).max())
+        return v if v < math.inf else math.inf
 
     def singular_error(self, N_s: np.ndarray, detail: str = "") -> SingularNetworkError:
         """The :class:`SingularNetworkError` for ``N_s``: its unit-free condition number
@@ -390,9 +420,13 @@ class DaviesModel:
         (inf, True)
         """
         N_s = np.asarray(N_s, dtype=float)
-        rows, cols = unit_free_scaling(N_s, self.lam)
+        rows, cols = (unit_free_scaling(N_s, self.lam) if self._scale is None
+                      else self._scale[:2])
         vt = np.linalg.svd(rows[:, None] * N_s * cols[None, :])[2]
-        cond = condition_number(N_s, self.lam)
+        try:
+            cond = self._measure(N_s, np.linalg.inv(N_s))
+        except np.linalg.LinAlgError:
+            cond = math.inf
         null = np.abs(vt[-1])  # the lost direction, in unit-free rates
         sec = self.secondaries
         involved = [sec[i] for i in np.flatnonzero(null > 0.1 * null.max())]
@@ -405,15 +439,14 @@ class DaviesModel:
 
         Examples
         --------
-        >>> from p3rlib.kinematics.graph import Joint
-        >>> from p3rlib.kinematics.screws import planar_revolute as R
-        >>> g = MechanismGraph([Joint("a", "0", "1"), Joint("b", "1", "2"),
-        ...                     Joint("c", "2", "3"), Joint("d", "0", "3")])
-        >>> model = DaviesModel(g, ["a"])
-        >>> N = model.network_matrix({"a": R([0, 0]), "b": R([0, 1]), "c": R([2, 1]),
-        ...                           "d": R([2, 0])})
-        >>> np.round(model.solve(N, [1.0]), 6)
-        array([-1.,  1.,  1.])
+        The four-bar of :class:`~p3rlib.kinematics.mechanisms.FourBar`, driven at ``a``:
+
+        >>> from p3rlib.kinematics.mechanisms import FourBar
+        >>> fb = FourBar()
+        >>> model = fb.model()
+        >>> qd_s = model.solve(model.network_matrix(fb.screws(1.0)), [1.0])
+        >>> bool(np.allclose(qd_s, [fb.rates(1.0, 1.0)[j] for j in "bcd"]))
+        True
         """
         N = np.asarray(N, dtype=float)
         qd_p = np.asarray(qd_p, dtype=float).reshape(-1)
@@ -447,23 +480,19 @@ class DaviesModel:
 
         Examples
         --------
-        >>> from p3rlib.kinematics.graph import Joint
-        >>> from p3rlib.kinematics.screws import planar_revolute as R
-        >>> g = MechanismGraph([Joint("a", "0", "1"), Joint("b", "1", "2"),
-        ...                     Joint("c", "2", "3"), Joint("d", "0", "3")])
-        >>> model = DaviesModel(g, ["a"])
-        >>> N = model.network_matrix({"a": R([0, 0]), "b": R([0, 1]), "c": R([2, 1]),
-        ...                           "d": R([2, 0])})
-        >>> qd = np.array([1.0, 0.0, 0.0, 0.0])
-        >>> _ = model.solve_in_place(N, qd)
-        >>> np.round(qd, 6)
-        array([ 1., -1.,  1.,  1.])
+        >>> from p3rlib.kinematics.mechanisms import FourBar
+        >>> fb = FourBar()
+        >>> N = fb.model().network_matrix(fb.screws(1.0))
+        >>> qd = np.array([1.0, 0.0, 0.0, 0.0])        # crank a at 1 rad/s, b c d unknown
+        >>> lu = fb.model().solve_in_place(N, qd)
+        >>> float(np.abs(N @ qd).max()) < 1e-12
+        True
         """
         N_s = N[:, self._s]
         lu, piv, info = _getrf(N_s)
         cond = math.inf
         if info == 0:
-            cond = _conditioning(N_s, self.lam, _getrs(lu, piv, self._eye)[0])
+            cond = self._measure(N_s, _getrs(lu, piv, self._eye)[0])
         if not cond < COND_LIMIT:
             raise self.singular_error(N_s, detail)
         b = N @ qd if rhs is None else N @ qd + rhs

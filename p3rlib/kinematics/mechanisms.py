@@ -21,6 +21,13 @@ from .screws import exp_twist, planar_prismatic, planar_revolute
 __all__ = ["FourBar", "SliderCrank", "planar_arm", "planar_arm_jacobian"]
 
 
+def _single_loop(kinds: str) -> MechanismGraph:
+    """Graph of a four-link loop: ``a`` 0-1, ``b`` 1-2, ``c`` 2-3, ``d`` 0-3, of the given kinds."""
+    links = (("0", "1"), ("1", "2"), ("2", "3"), ("0", "3"))
+    return MechanismGraph([Joint(n, *ab, kind=k) for n, ab, k in zip("abcd", links, kinds,
+                                                                     strict=True)])
+
+
 def _circle_intersection(p, r1, q, r2, branch: float):
     d = math.dist(p, q)
     if d == 0 or d > r1 + r2 or d < abs(r1 - r2):
@@ -59,8 +66,7 @@ class FourBar:
     @cached_property
     def graph(self) -> MechanismGraph:
         """Mechanism graph: one circuit through the four joints."""
-        return MechanismGraph([Joint("a", "0", "1"), Joint("b", "1", "2"),
-                               Joint("c", "2", "3"), Joint("d", "0", "3")])
+        return _single_loop("RRRR")
 
     def model(self, primaries=("a",)) -> DaviesModel:
         """Davies split with the given primary joint (default: the crank)."""
@@ -125,9 +131,8 @@ class SliderCrank:
 
     @cached_property
     def graph(self) -> MechanismGraph:
-        """Mechanism graph: one circuit."""
-        return MechanismGraph([Joint("a", "0", "1"), Joint("b", "1", "2"),
-                               Joint("c", "2", "3"), Joint("d", "0", "3", kind="P")])
+        """Mechanism graph: one circuit; the slider ``d`` is prismatic."""
+        return _single_loop("RRRP")
 
     def points(self, theta: float) -> dict[str, np.ndarray]:
         """Joint positions (O, A, B) for crank angle ``theta``."""

@@ -141,8 +141,9 @@ class P3R:
     def _models(self) -> dict[int, tuple[DaviesModel, np.ndarray, np.ndarray]]:
         """Each model with its primary and secondary indices, built once."""
         out = {}
+        reach = sum(self.links)  # the arm's own length makes the singularity test unit-free
         for which, prim in ((1, MODEL1_PRIMARIES), (2, MODEL2_PRIMARIES)):
-            m = self.mechanism.model(prim)
+            m = self.mechanism.model(prim, length=reach)
             out[which] = (m, m.primary_index, m.secondary_index)
         return out
 

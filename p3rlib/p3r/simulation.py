@@ -119,14 +119,6 @@ class Result(JointColumns):
     tool_error: np.ndarray
     transitions: tuple = field(default=())
 
-    def column(self, joint: str, kind: str = "q") -> np.ndarray:
-        """One joint's column of ``q``, ``qd`` or ``qdd``."""
-        if kind not in ("q", "qd", "qdd"):
-            raise ValueError(f"kind must be 'q', 'qd' or 'qdd', got {kind!r}")
-        if joint not in _I:
-            raise ValueError(f"unknown joint {joint!r}; joints are {list(JOINTS)}")
-        return getattr(self, kind)[:, _I[joint]]
-
     def events(self) -> list[tuple[float, str]]:
         """``(time, condition entered)`` at every change of condition, first sample included."""
         c = self.condition
