@@ -13,6 +13,7 @@ import os
 import pkgutil
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -66,9 +67,10 @@ def test_subpackages_re_export_their_modules(sub):
 
 
 def _lint_imports(cwd: Path) -> subprocess.CompletedProcess:
-    exe = shutil.which("lint-imports")
-    if exe is None:
-        pytest.skip("import-linter is not installed (pip install -r environment.txt)")
+    # the console script next to this interpreter (pip puts it there), else on PATH
+    exe = Path(sys.executable).with_name("lint-imports")
+    exe = str(exe) if exe.exists() else shutil.which("lint-imports")
+    assert exe, "import-linter is not installed: python -m pip install -r environment.txt"
     env = {**os.environ, "PYTHONPATH": str(cwd)}
     return subprocess.run([exe, "--no-cache"], cwd=cwd, env=env, capture_output=True,
                           text=True, timeout=300)

@@ -24,6 +24,8 @@ from functools import lru_cache
 import numpy as np
 from scipy.linalg.lapack import dgetrs as _getrs
 
+from ..kinematics.closure import ClosureError
+from ..kinematics.davies import SingularNetworkError
 from ..kinematics.screws import wrap_angle
 from . import switching as sw
 from .policy import MONITORING, Condition, SwitchingPolicy, policy_for
@@ -251,10 +253,13 @@ class Stepper:
             See :meth:`p3rlib.p3r.robot.P3R.rates`.
         """
         N = self.robot.network_matrix(q) if N is None else N
-        at = f"model {cond.model} at t = {self.t[k]:.4f} s"
-        if cond.model == 1:
-            return self.robot.rates(1, N, (self.sc.v_A, *self.V[k]), at)
-        return self.robot.rates(2, N, (*self.V[k], cond.clearance_rate(self.t[k])), at)
+        try:
+            if cond.model == 1:
+                return self.robot.rates(1, N, (self.sc.v_A, *self.V[k]))
+            return self.robot.rates(2, N, (*self.V[k], cond.clearance_rate(self.t[k])))
+        except SingularNetworkError as e:  # say where (formatted only when it happens)
+            raise SingularNetworkError(e.condition_number, e.joints,
+                                       f"model {cond.model} at t = {self.t[k]:.4f} s") from None
 
     def monitor_rate(self, N, lu, qd, k: int, cond: Condition) -> float:
         """Clearance rate model 1 gives at sample ``k`` (m/s), whichever model is in force.
@@ -297,8 +302,14 @@ class Stepper:
             q_next[_A] = q[_A] + self.sc.v_A * self.dt
         else:
             q_next[_PR] = cond.clearance_target(t1)
-        return self.robot.close(q_next, cond.model, lu=lu,
-                                detail=f" at t = {t1:.4f} s (the pose left the robot's reach)")
+        try:
+            return self.robot.close(q_next, cond.model, lu=lu)
+        except SingularNetworkError as e:
+            raise SingularNetworkError(e.condition_number, e.joints,
+                                       f"closing the circuits at t = {t1:.4f} s") from None
+        except ClosureError as e:
+            raise ClosureError(f"{e} at t = {t1:.4f} s (the pose left the robot's reach)"
+                               ) from None
 
     def history(self, k: int):
         """Rates at samples k-3 to k for the Adams-Bashforth predictor (None before k = 3)."""
