@@ -310,3 +310,33 @@ def test_exact_event_times_abrupt_and_without_events(dt_runs):
     assert a["monitoring_again"] == pytest.approx(s["exit"], abs=1e-9)  # held at q_lim
     none = an.exact_event_times(simulate(Scenario(duration=0.1), "smooth"))
     assert all(math.isnan(v) for v in none.values())
+
+
+# -- a fit that cannot reach its targets says so (issue 10, 4) -------------------------
+def test_a_fit_that_never_meets_the_obstacle_raises_instead_of_reporting_nan():
+    with pytest.raises(an.FitError, match="never reaches the limit.*--no-fit"):
+        an.fit_reconstruction({"obstacle_center": [2.1, 9.0]}, progress=False)
+
+
+def test_a_fit_that_misses_its_target_by_more_than_half_a_step_raises():
+    from p3rlib.studies import fit as fit_module
+
+    targets = {"detection": 0.2755, "exit": 0.7545}
+    fit_module._check_reached(targets, {"detection": 0.27551, "exit": 0.75449}, 1e-3, 9)
+    with pytest.raises(an.FitError, match="misses the paper's exit time"):
+        fit_module._check_reached(targets, {"detection": 0.2755, "exit": 0.7600}, 1e-3, 9)
+
+
+def test_the_scorecard_never_calls_an_unreached_event_an_agreement():
+    sc = {"obstacle_center": [2.1, 9.0]}
+    rows = an.scorecard(simulate(sc, "abrupt"), simulate(sc, "smooth"), fitted=False)
+    for r in rows[:4]:
+        assert math.isnan(r["reproduced"])
+        assert r["why"].startswith("not reached") and "construction" not in r["why"]
+    fitted_rows = an.scorecard(simulate(None, "abrupt"), simulate(None, "smooth"))
+    assert "by construction" in fitted_rows[0]["why"]
+
+
+def test_a_duration_too_short_for_the_dt_study_names_the_duration():
+    with pytest.raises(ValueError, match="duration 0.0015 s is too short"):
+        an.dt_study({"duration": 0.0015, "dt": 0.0005})

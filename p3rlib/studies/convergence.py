@@ -36,6 +36,11 @@ def dt_study(scenario, dts=(0.002, 0.001, 0.0005, 0.00025), progress: bool = Fal
     True
     """
     sc = load_scenario(scenario)
+    too_coarse = [float(dt) for dt in dts if not float(dt) < sc.duration]
+    if too_coarse:
+        raise ValueError(f"duration {sc.duration:g} s is too short for the dt study, whose "
+                         f"steps go up to {max(too_coarse):g} s: give a duration longer "
+                         f"than {max(float(d) for d in dts):g} s")
     it = dts
     if progress:
         from tqdm.auto import tqdm

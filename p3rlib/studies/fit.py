@@ -18,7 +18,17 @@ from ..p3r.simulation import simulate
 from .events import crossing_times, event_times
 from .reference import reported
 
-__all__ = ["FitResult", "fit_reconstruction"]
+__all__ = ["FitError", "FitResult", "fit_reconstruction"]
+
+
+class FitError(ValueError):
+    """The fit cannot bring the scenario's event times onto the paper's.
+
+    Examples
+    --------
+    >>> issubclass(FitError, ValueError)
+    True
+    """
 
 
 @dataclass(frozen=True)
@@ -75,6 +85,13 @@ def fit_reconstruction(scenario=None, progress: bool = True) -> FitResult:
     -------
     FitResult
 
+    Raises
+    ------
+    FitError
+        When the fitted run does not cross the limit, or does not leave it, or
+        misses either target by more than ``dt / 2``: the reconstruction then does
+        not reproduce the paper's times, and saying so beats reporting NaN.
+
     Examples
     --------
     >>> fit = fit_reconstruction(progress=False)
@@ -114,7 +131,36 @@ def fit_reconstruction(scenario=None, progress: bool = True) -> FitResult:
         if bar is not None:
             bar.close()
     fitted = sc.replace(q_A0=float(sol.x[0]), v_A=float(sol.x[1]))
-    run = simulate(fitted, "smooth")
+    try:
+        run = simulate(fitted, "smooth")
+    except ValueError as e:
+        raise FitError(f"the fit of q_A0 and v_A ended on a scenario that cannot run "
+                       f"({e}); {_AS_GIVEN}") from None
     ach = crossing_times(run)
+    _check_reached(targets, ach, sc.dt, count[0])
     return FitResult(fitted, targets, ach, {k: ach[k] - targets[k] for k in targets},
                      event_times(run), count[0])
+
+
+_AS_GIVEN = "run the scenario as given instead (fit=False; CLI: --no-fit)"
+
+
+def _check_reached(targets: dict, achieved: dict, dt: float, evaluations: int) -> None:
+    """Raise :class:`FitError` unless both crossings land within half a step of the targets.
+
+    Within ``dt / 2`` the grid event times equal the paper's; further away, or
+    never crossing at all, the reconstruction does not reproduce them.
+    """
+    what = {"detection": "the clearance never reaches the limit (no detection: the elbow "
+                         "never comes close enough to the obstacle)",
+            "exit": "the elbow never leaves the obstacle's limit again (no exit)"}
+    for key, target in targets.items():
+        got = achieved[key]
+        if not math.isfinite(got):
+            raise FitError(f"the fit of q_A0 and v_A cannot reach the paper's {key} time "
+                           f"{target:.4f} s: {what[key]} after {evaluations} simulations; "
+                           f"{_AS_GIVEN}")
+        if abs(got - target) > dt / 2:
+            raise FitError(f"the fit of q_A0 and v_A misses the paper's {key} time: "
+                           f"{got:.4f} s instead of {target:.4f} s (more than dt/2 = "
+                           f"{dt / 2:g} s) after {evaluations} simulations; {_AS_GIVEN}")

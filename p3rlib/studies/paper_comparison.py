@@ -23,13 +23,17 @@ from .tables import markdown_table, short_number
 __all__ = ["scorecard", "reconstruction_choices", "continuity_table", "scorecard_markdown"]
 
 
-def scorecard(abrupt: Result, smooth: Result) -> list[dict]:
+def scorecard(abrupt: Result, smooth: Result, fitted: bool = True) -> list[dict]:
     """Rows ``quantity, reported, reproduced, difference, unit, why`` for every reported number.
 
     Parameters
     ----------
     abrupt, smooth : Result
         Runs of the same scenario with the two methods.
+    fitted : bool
+        Whether ``q_A0`` and ``v_A`` were fitted to the paper's event times (then
+        their agreement is by construction, and the rows say so). An event the run
+        never reaches is reported as not reached, never as agreeing.
 
     Examples
     --------
@@ -42,15 +46,24 @@ def scorecard(abrupt: Result, smooth: Result) -> list[dict]:
     ev = event_times(smooth)
     dt = smooth.scenario.dt
     rows = []
-    why_grid = (f"on the same {dt * 1e3:g} ms grid as the paper; q_A0 and v_A are fitted "
-                f"to the detection and exit times, so agreement here is by construction "
-                f"(the other two follow from t_in and t_out)")
-    for n, (key, label) in enumerate((("input_transition", "input transition starts"),
-                                      ("avoid_collision", "avoid collision starts"),
-                                      ("output_transition", "output transition starts"),
-                                      ("monitoring_again", "monitoring resumes"))):
-        rows.append(_row(label, rep["event_times_s"][key], ev[key], "s",
-                         why_grid if n == 0 else "as for the first event time"))
+    if fitted:
+        why_grid = (f"on the same {dt * 1e3:g} ms grid as the paper; q_A0 and v_A are "
+                    f"fitted to the detection and exit times, so agreement here is by "
+                    f"construction (the other two follow from t_in and t_out)")
+    else:
+        why_grid = (f"on the same {dt * 1e3:g} ms grid as the paper, with q_A0 and v_A as "
+                    f"given (not fitted)")
+    first = True
+    for key, label in (("input_transition", "input transition starts"),
+                       ("avoid_collision", "avoid collision starts"),
+                       ("output_transition", "output transition starts"),
+                       ("monitoring_again", "monitoring resumes")):
+        if not math.isfinite(ev[key]):
+            why = ("not reached: the smooth run never enters this condition within the "
+                   "experiment time, so the paper's time cannot be compared")
+        else:
+            why, first = (why_grid if first else "as for the first event time"), False
+        rows.append(_row(label, rep["event_times_s"][key], ev[key], "s", why))
     peak_c, t_peak = peak(abrupt, "pr")
     peak_b = float(np.abs(np.diff(abrupt.column("pr", "qd"))).max() / abrupt.scenario.dt)
     jump = float(np.abs(np.diff(abrupt.column("pr", "qd"))).max())
