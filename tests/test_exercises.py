@@ -305,12 +305,20 @@ def test_checks_never_raise_on_bad_student_code(check, bad):
     assert fb.messages and all(isinstance(m, str) and m for m in fb.messages)
 
 
-@pytest.mark.parametrize("value", [10**400, 1e-320, 1e300], ids=["huge int", "subnormal", "1e300"])
-def test_a_value_the_judge_cannot_use_is_feedback(value):
-    """float() of a huge int, or a t_in whose quintic overflows, used to escape the check."""
+@pytest.mark.parametrize(("value", "said"), [
+    (10**400, "which this check cannot use"),
+    (1e-320, "peak |q''| overflows (far above a_max = 10): too short"),
+    (1e300, "feasible but not the shortest"),
+], ids=["huge int", "subnormal", "1e300"])
+def test_an_extreme_t_in_is_judged_not_a_crash(value, said):
+    """float() of a huge int, or a t_in whose quintic overflows, used to escape the check.
+
+    A huge int cannot be used at all; a subnormal t_in is too short (its peak
+    overflows) and 1e300 s too long: both are judged like any other number.
+    """
     fb = ex.check_t_in(lambda *a: value, verbose=False)
     assert not fb.passed
-    assert "which this check cannot use" in fb.messages[0]
+    assert said in fb.messages[0]
 
 
 def test_exception_feedback_names_the_line():

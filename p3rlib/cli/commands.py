@@ -1,25 +1,33 @@
 """Command line: ``python -m p3rlib reproduce``, ``simulate`` and ``sweep``.
 
 Bad input ends with a one-line message on stderr and exit code 2; outputs are
-written to a temporary place first and moved into position only when complete.
+checked before any computation, written to a staging folder on the target's file
+system and moved into position only when complete, all or nothing (the rules are
+in :mod:`p3rlib.cli.files`). Ctrl-C ends with ``interrupted`` and exit code 130,
+SIGTERM (and SIGHUP) with ``terminated`` and 128 + the signal number; neither
+leaves a file behind.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import os
-import shutil
+import signal
 import sys
-import tempfile
+import threading
 from pathlib import Path
 
 from ..kinematics.davies import SingularNetworkError
+from .files import OutputFiles
 
 __all__ = ["main", "USAGE_ERROR"]
 
 #: Exit code of every user mistake (bad arguments, bad scenario, unwritable output).
 USAGE_ERROR = 2
+#: Exit code after Ctrl-C (128 + SIGINT, as a shell reports it).
+INTERRUPTED = 130
+#: Largest ``sweep --n`` (n*n runs).
+MAX_N = 200
 
 
 class _UsageError(ValueError):
@@ -58,48 +66,16 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _make_parents(path: Path) -> list[Path]:
-    """Create the missing folders above ``path``; return them, deepest first."""
-    missing = [p for p in path.absolute().parents if not p.exists()]
-    path.parent.mkdir(parents=True, exist_ok=True)
-    return missing
-
-
-def _remove_empty(folders: list[Path]) -> None:
-    for p in folders:  # deepest first
-        try:
-            p.rmdir()
-        except OSError:
-            break
-
-
-def _atomic_file(path: Path, write) -> None:
-    created = _make_parents(path)
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-        os.close(fd)
-        try:
-            write(Path(tmp))
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-    except BaseException:
-        _remove_empty(created)
-        raise
-
-
 def _simulate(args) -> int:
     from ..p3r.io import write_csv
     from ..p3r.scenario import load_scenario
     from ..p3r.simulation import simulate
 
-    out = Path(args.out)
-    if out.exists() and out.is_dir():
-        raise ValueError(f"--out {out} is a folder; give a CSV file name")
-    sc = load_scenario(args.scenario)
-    result = simulate(sc, args.method)
-    _atomic_file(out, lambda p: write_csv(result, p))
+    out = args.out
+    with OutputFiles([out]) as staged:  # checks --out before computing
+        sc = load_scenario(args.scenario)
+        result = simulate(sc, args.method)
+        write_csv(result, staged[out])
     print(f"wrote {out} ({len(result.t)} samples, {args.method} switching)")
     return 0
 
@@ -107,22 +83,26 @@ def _simulate(args) -> int:
 def _sweep(args) -> int:
     import numpy as np
 
-    from ..studies.sensitivity import sweep
+    from ..studies.sensitivity import sweep, usable_cpus
 
-    if args.n < 2:
-        raise ValueError(f"--n must be at least 2, got {args.n}")
-    out = Path(args.out)
-    if out.suffix != ".npz":
+    if not 2 <= args.n <= MAX_N:
+        raise ValueError(f"--n must be between 2 and {MAX_N}, got {args.n} (n*n runs of "
+                         f"about 0.1 s each: n = {MAX_N} is already about an hour on one core)")
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers must be at least 1, got {args.workers}")
+    out = args.out
+    if Path(out).suffix != ".npz":
         raise ValueError(f"--out must end in .npz, got {out}")
-    r = sweep(args.scenario, t_in=np.linspace(0.05, 0.6, args.n),
-              speed=np.linspace(0.5, 2.0, args.n), workers=args.workers,
-              progress=not args.quiet)
-    def write(path):
-        with path.open("wb") as f:  # a file object: numpy would append .npz to a name
+    with OutputFiles([out]) as staged:  # checks --out before computing
+        r = sweep(args.scenario, t_in=np.linspace(0.05, 0.6, args.n),
+                  speed=np.linspace(0.5, 2.0, args.n), workers=args.workers,
+                  progress=not args.quiet)
+        with staged[out].open("wb") as f:  # a file object: numpy would append .npz to a name
             r.save(f)
-
-    _atomic_file(out, write)
-    print(f"wrote {out}: {r.runs} runs in {r.seconds:.1f} s on {r.workers} workers "
+    asked = usable_cpus() if args.workers is None else args.workers
+    cap = (f" (capped from {asked}: {r.runs} runs, {usable_cpus()} CPUs)"
+           if r.workers < asked else "")
+    print(f"wrote {out}: {r.runs} runs in {r.seconds:.1f} s on {r.workers} workers{cap} "
           f"({len(r.failures)} left the robot's reach)")
     return 0
 
@@ -130,26 +110,27 @@ def _sweep(args) -> int:
 def _reproduce(args) -> int:
     from .reproduction import reproduce
 
+    summary = reproduce(args.out, scenario=args.scenario, fit=not args.no_fit,
+                        progress=not args.quiet)
     out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"--out {out} exists and is not a folder")
-    created = _make_parents(out)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
-        summary = reproduce(tmp, scenario=args.scenario, fit=not args.no_fit,
-                            progress=not args.quiet)
-        out.mkdir(exist_ok=True)
-        for f in sorted(tmp.iterdir()):
-            os.replace(f, out / f.name)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        _remove_empty(created)  # leave nothing behind, not even the parent folders
-        raise
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
-    print(json.dumps(summary, indent=2))
+    print(json.dumps(summary, indent=2, allow_nan=False))
     print(f"wrote {out}/: " + ", ".join(sorted(summary["files"])))
     return 0
+
+
+class _Terminated(BaseException):
+    """Raised in the main thread by SIGTERM or SIGHUP, so every clean-up runs."""
+
+    def __init__(self, signum):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _on_signal(signum, frame):
+    raise _Terminated(signum)
+
+
+_SIGNALS = [s for s in ("SIGTERM", "SIGHUP") if hasattr(signal, s)]
 
 
 def main(argv=None) -> int:
@@ -169,15 +150,29 @@ def main(argv=None) -> int:
     if args.command is None:
         parser.print_help()
         return 0
+    handlers = {}
+    if threading.current_thread() is threading.main_thread():
+        for name in _SIGNALS:
+            sig = getattr(signal, name)
+            handlers[sig] = signal.signal(sig, _on_signal)
     try:
         return {"reproduce": _reproduce, "simulate": _simulate, "sweep": _sweep}[
             args.command](args)
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return INTERRUPTED
+    except _Terminated as e:
+        print(f"terminated ({signal.Signals(e.signum).name})", file=sys.stderr)
+        return 128 + e.signum
     except SingularNetworkError as e:
         print(f"error: singular model: {e}", file=sys.stderr)
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
     except OSError as e:
         print(f"error: {e.strerror or e}: {e.filename or ''}".rstrip(": "), file=sys.stderr)
+    finally:
+        for sig, old in handlers.items():
+            signal.signal(sig, old)
     return USAGE_ERROR
 
 

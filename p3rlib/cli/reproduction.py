@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from pathlib import Path
 
 from ..p3r.io import write_csv
@@ -18,8 +19,9 @@ from ..studies.paper_comparison import (
     scorecard_markdown,
 )
 from ..viz.plots import figure3_positions, figure4_velocities, figure5_accelerations, figure6_pr
+from .files import OutputError, OutputFiles
 
-__all__ = ["reproduce", "FIGURES"]
+__all__ = ["reproduce", "FIGURES", "FILES"]
 
 #: File name -> figure function.
 FIGURES = {
@@ -28,6 +30,10 @@ FIGURES = {
     "fig5_accelerations.png": figure5_accelerations,
     "fig6_pr.png": figure6_pr,
 }
+
+#: Every file :func:`reproduce` writes, in the order it writes them.
+FILES = ("scenario.json", "abrupt.csv", "smooth.csv", "scorecard.json", "scorecard.md",
+         *FIGURES)
 
 
 def _clean(x):
@@ -46,7 +52,16 @@ def reproduce(out, scenario=None, fit: bool = True, progress: bool = True) -> di
 
     Writes ``scenario.json`` (the fitted scenario, readable by
     :func:`p3rlib.p3r.scenario.load_scenario`), ``abrupt.csv``, ``smooth.csv``,
-    ``scorecard.json``, ``scorecard.md`` and the four figures.
+    ``scorecard.json``, ``scorecard.md`` and the four figures (:data:`FILES`).
+    All or nothing, by the rules of :mod:`p3rlib.cli.files`: every target is
+    checked before the computation starts, and the files replace those in
+    ``out`` only once all of them are written; on an error ``out`` is as it was.
+    Other files in ``out`` are left alone.
+
+    Raises
+    ------
+    p3rlib.cli.files.OutputError
+        ``out`` is not a folder, or one of the files cannot be written there.
 
     Returns
     -------
@@ -61,25 +76,32 @@ def reproduce(out, scenario=None, fit: bool = True, progress: bool = True) -> di
     ['abrupt.csv', 'fig3_positions.png', 'fig4_velocities.png']
     """
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    if os.path.lexists(out) and not out.is_dir():
+        raise OutputError(f"--out {out} exists and is not a folder")
+    with OutputFiles([out / name for name in FILES]) as staged:
+        return _reproduce(out, {name: staged[out / name] for name in FILES}, scenario, fit,
+                          progress)
+
+
+def _reproduce(out, paths, scenario, fit, progress):
     sc = load_scenario(scenario)
     fr = fit_reconstruction(sc, progress=progress) if fit else None
     if fr is not None:
         sc = fr.scenario
     abrupt, smooth = simulate(sc, "abrupt"), simulate(sc, "smooth")
-    score = scorecard(abrupt, smooth)
+    score = scorecard(abrupt, smooth, fitted=fr is not None)
     choices = reconstruction_choices(sc, fr)
     cont = continuity_table(abrupt, smooth)
     dts = dt_study(sc, progress=progress)
     files = []
 
     def put(name, text):
-        (out / name).write_text(text, encoding="utf-8")
+        paths[name].write_text(text, encoding="utf-8")
         files.append(name)
 
     put("scenario.json", json.dumps(sc.to_dict(), indent=2) + "\n")
     for name, res in (("abrupt.csv", abrupt), ("smooth.csv", smooth)):
-        write_csv(res, out / name)
+        write_csv(res, paths[name])
         files.append(name)
     card = {"scorecard": score, "reconstruction": choices, "continuity": cont,
             "dt_study": dts,
@@ -90,8 +112,9 @@ def reproduce(out, scenario=None, fit: bool = True, progress: bool = True) -> di
     put("scorecard.json", json.dumps(_clean(card), indent=2) + "\n")
     put("scorecard.md", scorecard_markdown(score, choices, cont, dts, fr))
     for name, fn in FIGURES.items():
-        fn(abrupt, smooth).savefig(out / name, dpi=110)
+        fn(abrupt, smooth).savefig(paths[name], dpi=110)
         files.append(name)
-    return {"q_A0": sc.q_A0, "v_A": sc.v_A,
-            "events": {r["quantity"]: r["reproduced"] for r in score[:4]},
-            "abrupt_peak_pr_acceleration": score[4]["reproduced"], "files": files}
+    # JSON-safe: an event the run never reaches is null, never a bare NaN
+    return _clean({"q_A0": sc.q_A0, "v_A": sc.v_A, "fitted": fr is not None,
+                   "events": {r["quantity"]: r["reproduced"] for r in score[:4]},
+                   "abrupt_peak_pr_acceleration": score[4]["reproduced"], "files": files})

@@ -23,15 +23,18 @@ import numpy as np
 
 from .closure import close_circuits
 from .davies import DaviesModel, mobility
-from .graph import Joint, MechanismGraph
+from .graph import JOINT_KINDS, Joint, MechanismGraph, names_tuple
 from .screws import (
-    adjoint,
+    _adjoint,
+    _check_pose,
+    _exp_twist,
+    _log_pose,
+    _pose_inverse,
+    check_scalar,
     check_vector,
     exp_twist,
-    log_pose,
     planar_prismatic,
     planar_revolute,
-    pose_inverse,
     prismatic,
     revolute,
 )
@@ -61,7 +64,13 @@ class OpenChain:
     home_pose : array, shape (lambda', lambda')
         Pose of the last link's frame when every displacement is zero (3x3 or 4x4).
     kinds : tuple of str
-        ``"R"`` or ``"P"`` for each joint.
+        ``"R"``, ``"P"`` or ``"H"`` for each joint.
+
+    Raises
+    ------
+    ValueError
+        On screws or a pose of the wrong shape, non-finite values, a pose that is
+        not rigid, empty or repeated joint names, or an unknown kind.
 
     Examples
     --------
@@ -79,18 +88,31 @@ class OpenChain:
     kinds: tuple[str, ...]
 
     def __post_init__(self):
-        S = np.asarray(self.home_screws, dtype=float)
-        object.__setattr__(self, "joints", tuple(self.joints))
-        object.__setattr__(self, "kinds", tuple(self.kinds))
+        object.__setattr__(self, "joints", names_tuple(self.joints, "joints"))
+        object.__setattr__(self, "kinds", names_tuple(self.kinds, "kinds", unique=False))
+        try:
+            S = np.asarray(self.home_screws, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError("home_screws must be an array of numbers, shape "
+                             f"({len(self.joints)}, 3 or 6)") from None
         if S.ndim != 2 or S.shape[0] != len(self.joints) or S.shape[1] not in (3, 6):
             raise ValueError(f"home_screws must have shape ({len(self.joints)}, 3 or 6), "
                              f"got {S.shape}")
-        M = np.asarray(self.home_pose, dtype=float)
+        if not np.all(np.isfinite(S)):
+            raise ValueError("home_screws must be finite")
+        try:
+            M = np.asarray(self.home_pose, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError("home_pose must be a homogeneous matrix of numbers") from None
         d = 3 if S.shape[1] == 3 else 4
         if M.shape != (d, d):
             raise ValueError(f"home_pose must be {d}x{d} for lambda={S.shape[1]}, got {M.shape}")
         if len(self.kinds) != len(self.joints):
             raise ValueError("kinds needs one entry per joint")
+        bad = [k for k in self.kinds if k not in JOINT_KINDS]
+        if bad:
+            raise ValueError(f"kinds must each be one of {list(JOINT_KINDS)}, got {bad[0]!r}")
+        M = _check_pose(M, "home_pose")
         object.__setattr__(self, "home_screws", S)
         object.__setattr__(self, "home_pose", M)
 
@@ -107,7 +129,8 @@ class OpenChain:
         q = self._check_q(q)
         out = [np.eye(self.home_pose.shape[0])]
         for S, qi in zip(self.home_screws, q, strict=True):
-            out.append(out[-1] @ exp_twist(S, qi))
+            t = S * qi  # both finite; only an overflow to inf needs the checked path
+            out.append(out[-1] @ (_exp_twist(t) if np.isfinite(t).all() else exp_twist(S, qi)))
         return out
 
     def pose(self, q) -> np.ndarray:
@@ -117,15 +140,15 @@ class OpenChain:
     def point(self, q, home_point) -> np.ndarray:
         """Where a point of the last link is now; ``home_point`` is its base-frame position
         when every displacement is zero (m)."""
-        p = np.asarray(home_point, dtype=float)
         T = self.transforms(q)[-1]
         d = T.shape[0] - 1
+        p = check_vector(home_point, "home_point", d)
         return T[:d, :d] @ p + T[:d, d]
 
     def screws(self, q) -> np.ndarray:
         """Current normalized screws of the joints in the base frame, shape (k, lambda)."""
         Ts = self.transforms(q)
-        return np.array([adjoint(T) @ S for T, S in zip(Ts[:-1], self.home_screws, strict=True)])
+        return np.array([_adjoint(T) @ S for T, S in zip(Ts[:-1], self.home_screws, strict=True)])
 
     def joint_objects(self, links: Sequence[str]) -> list[Joint]:
         """Graph arcs for this chain, joint ``i`` moving ``links[i+1]`` relative to ``links[i]``."""
@@ -169,8 +192,10 @@ def rpr_chain(fixed_point, offset: float = 0.0, names: Sequence[str] = ("rz1", "
     array([1.  , 1.75])
     """
     o = check_vector(fixed_point, "fixed_point", 2)
-    if not np.isfinite(offset) or offset < 0:
-        raise ValueError(f"offset must be a finite length >= 0, got {offset}")
+    try:
+        offset = check_scalar(offset, "offset", positive=True, allow_zero=True)
+    except ValueError:
+        raise ValueError(f"offset must be a finite length >= 0, got {offset!r}") from None
     S = [planar_revolute(o), planar_prismatic([1, 0]), planar_revolute(o + [offset, 0.0])]
     # home frame of the last link: at the far end of the prismatic joint, axes aligned
     M = np.eye(3)
@@ -229,8 +254,15 @@ class ClosedMechanism:
 
     def __init__(self, circuits: Sequence[tuple[str, OpenChain, OpenChain]],
                  joint_order: Sequence[str] | None = None):
-        if not circuits:
-            raise ValueError("a closed mechanism needs at least one circuit")
+        if isinstance(circuits, (str, bytes)) or not isinstance(circuits, Sequence) \
+                or not circuits:
+            raise ValueError("a closed mechanism needs at least one circuit: circuits must be "
+                             "a non-empty sequence of (name, forward chain, back chain)")
+        for i, c in enumerate(circuits):
+            if not (isinstance(c, (tuple, list)) and len(c) == 3
+                    and isinstance(c[1], OpenChain) and isinstance(c[2], OpenChain)):
+                raise ValueError(f"circuits[{i}] must be (name, OpenChain, OpenChain), "
+                                 f"got {type(c).__name__}")
         self.chains = [(str(n), f, b) for n, f, b in circuits]
         lams = {c.lam for _, f, b in self.chains for c in (f, b)}
         if len(lams) != 1:
@@ -251,6 +283,7 @@ class ClosedMechanism:
                         home[n] = (S, k, prefix)
                         order.append(n)
         if joint_order is not None:
+            joint_order = names_tuple(joint_order, "joint_order")
             if sorted(joint_order) != sorted(order):
                 raise ValueError(f"joint_order must be a permutation of {order}")
             order = list(joint_order)
@@ -292,6 +325,7 @@ class ClosedMechanism:
 
     def index(self, names: Sequence[str]) -> np.ndarray:
         """Positions of joints ``names`` in the joint vector."""
+        names = names_tuple(names, "names", unique=False, allow_empty=True)
         try:
             return np.array([self._index[n] for n in names], dtype=int)
         except KeyError as e:
@@ -316,7 +350,7 @@ class ClosedMechanism:
         ``length``: the characteristic length of its singularity test (see
         :class:`~p3rlib.kinematics.davies.DaviesModel`).
         """
-        return DaviesModel(self.graph, tuple(primaries), tuple(self.circuits), self.lam, length)
+        return DaviesModel(self.graph, primaries, tuple(self.circuits), self.lam, length)
 
     def network_matrix(self, q) -> np.ndarray:
         """Network matrix ``N(q)`` of shape (lambda * l, n)."""
@@ -333,7 +367,7 @@ class ClosedMechanism:
         q = self._q(q)
         out = []
         for (_, f, b), (fi, bi) in zip(self.chains, self._chain_idx, strict=True):
-            out.append(log_pose(f.pose(q[fi]) @ pose_inverse(b.pose(q[bi]))))
+            out.append(_log_pose(f.pose(q[fi]) @ _pose_inverse(b.pose(q[bi]))))
         return np.concatenate(out)
 
     def close(self, q, primaries: Sequence[str], tol: float = 1e-12, max_iter: int = 50

@@ -9,6 +9,7 @@ closed mechanisms, the P3R's time loop, its start pose and the event studies.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -89,6 +90,17 @@ def close_circuits(q: np.ndarray, secondaries, closure: Callable[[np.ndarray], S
     >>> round(float(q[1]), 12), bool(err < 1e-12)
     (0.8, True)
     """
+    if not isinstance(q, np.ndarray) or q.ndim != 1 or q.dtype.kind != "f":
+        raise ValueError(f"q must be a 1-D float numpy array (it is corrected in place), "
+                         f"got {type(q).__name__}"
+                         f"{'' if not isinstance(q, np.ndarray) else f' {q.dtype} {q.shape}'}")
+    if not math.isfinite(q.sum()):
+        bad = np.flatnonzero(~np.isfinite(q))
+        raise ClosureError(f"{what}: q must be finite, but q[{', '.join(map(str, bad[:10]))}"
+                           f"{', ...' if bad.size > 10 else ''}] are not")
+    if isinstance(max_iter, (bool, np.bool_)) or not isinstance(max_iter, (int, np.integer)) \
+            or max_iter < 0:
+        raise ValueError(f"max_iter must be an integer >= 0, got {max_iter!r}")
     s = secondaries
     for it in range(max_iter):
         e = closure(q)

@@ -18,7 +18,8 @@ import numpy as np
 from scipy.linalg.lapack import dgetrf as _getrf
 from scipy.linalg.lapack import dgetrs as _getrs
 
-from .graph import Circuit, MechanismGraph
+from .graph import Circuit, MechanismGraph, names_tuple
+from .screws import check_scalar, check_vector, describe_value
 
 __all__ = [
     "SingularNetworkError",
@@ -90,12 +91,27 @@ def unit_free_scaling(N_s, lam: int) -> tuple[np.ndarray, np.ndarray]:
     >>> bool(np.allclose(r_m[:, None] * N_m * c_m, r_mm[:, None] * N_mm * c_mm))
     True
     """
-    N_s = np.asarray(N_s, dtype=float)
-    if lam not in (3, 6):
-        raise ValueError(f"lam must be 3 (planar) or 6 (spatial), got {lam}")
+    N_s = _matrix(N_s, "N_s")
+    _check_lam(lam)
     if N_s.ndim != 2 or N_s.shape[0] % lam:
         raise ValueError(f"N_s must have a multiple of {lam} rows, got shape {N_s.shape}")
     return _scales(np.abs(N_s), lam)
+
+
+def _check_lam(lam) -> None:
+    if isinstance(lam, (bool, np.bool_)) or lam not in (3, 6):
+        raise ValueError(f"lam must be 3 (planar) or 6 (spatial), got {lam!r}")
+
+
+def _matrix(M, name: str) -> np.ndarray:
+    """``M`` as a finite float array, else a ``ValueError`` naming ``name``."""
+    try:
+        M = np.asarray(M, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a matrix of numbers, got {describe_value(M)}") from None
+    if not np.all(np.isfinite(M)):
+        raise ValueError(f"{name} must be finite")
+    return M
 
 
 def condition_number(N_s, lam: int, inverse=None) -> float:
@@ -123,7 +139,8 @@ def condition_number(N_s, lam: int, inverse=None) -> float:
     >>> condition_number(np.zeros((3, 3)), 3)
     inf
     """
-    N_s = np.asarray(N_s, dtype=float)
+    N_s = _matrix(N_s, "N_s")
+    _check_lam(lam)
     if N_s.ndim != 2 or N_s.shape[0] != N_s.shape[1] or N_s.shape[0] % lam:
         raise ValueError(f"N_s must be square with a multiple of {lam} rows, "
                          f"got shape {N_s.shape}")
@@ -132,7 +149,10 @@ def condition_number(N_s, lam: int, inverse=None) -> float:
             inverse = np.linalg.inv(N_s)
         except np.linalg.LinAlgError:
             return math.inf
-    return _conditioning(N_s, lam, np.asarray(inverse, dtype=float))
+    inverse = _matrix(inverse, "inverse")
+    if inverse.shape != N_s.shape:
+        raise ValueError(f"inverse must have the shape of N_s {N_s.shape}, got {inverse.shape}")
+    return _conditioning(N_s, lam, inverse)
 
 
 def _conditioning(N_s: np.ndarray, lam: int, inverse: np.ndarray) -> float:
@@ -232,8 +252,15 @@ def network_matrix(graph: MechanismGraph, screws: Mapping[str, np.ndarray] | np.
 
 
 def _screw_array(graph: MechanismGraph, screws) -> np.ndarray:
+    if not isinstance(graph, MechanismGraph):
+        raise ValueError(f"graph must be a MechanismGraph, got {type(graph).__name__}")
     if screws is not None and not isinstance(screws, Mapping):
-        S = np.asarray(screws, dtype=float)
+        try:
+            S = np.asarray(screws, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"screws must be a mapping name -> screw or an array of shape "
+                             f"({len(graph.joints)}, 3 or 6), got {describe_value(screws)}"
+                             ) from None
         if S.ndim != 2 or S.shape[0] != len(graph.joints) or S.shape[1] not in (3, 6):
             raise ValueError(f"screws must have shape ({len(graph.joints)}, 3 or 6), "
                              f"got {S.shape}")
@@ -246,10 +273,14 @@ def _screw_array(graph: MechanismGraph, screws) -> np.ndarray:
         raise ValueError(f"screws given for unknown joints {sorted(unknown)}")
     rows = []
     for j in graph.joints:
-        s = screws.get(j.name, j.screw)
-        if s is None:
+        if j.name in screws:  # Joint.screw is checked by Joint itself
+            s = check_vector(screws[j.name], f"screws[{j.name!r}] (3 planar or 6 spatial "
+                                             f"components)", (3, 6))
+        elif j.screw is None:
             raise ValueError(f"joint {j.name!r} has no screw")
-        rows.append(np.asarray(s, dtype=float))
+        else:
+            s = j.screw
+        rows.append(s)
     sizes = {r.size for r in rows}
     if len(sizes) != 1:
         raise ValueError("all screws must be planar (3) or all spatial (6)")
@@ -263,8 +294,22 @@ def mobility(N: np.ndarray, tol: float | None = None) -> tuple[int, int]:
     --------
     >>> mobility(np.array([[1.0, 1.0, 0.0], [0.0, 0.0, 1.0]]))
     (2, 1)
+    >>> mobility([1.0, 2.0])
+    Traceback (most recent call last):
+    ...
+    ValueError: N must be a 2-D matrix (rows: circuit equations, columns: joints), got shape (2,)
     """
-    N = np.asarray(N, dtype=float)
+    try:
+        N = np.asarray(N, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"N must be a 2-D matrix of numbers, got {describe_value(N)}") from None
+    if N.ndim != 2:
+        raise ValueError(f"N must be a 2-D matrix (rows: circuit equations, columns: joints), "
+                         f"got shape {N.shape}")
+    if not np.all(np.isfinite(N)):
+        raise ValueError("N must be finite")
+    if tol is not None:
+        tol = check_scalar(tol, "tol", positive=True, allow_zero=True)
     r = int(np.linalg.matrix_rank(N, tol=tol))
     return r, N.shape[1] - r
 
@@ -309,9 +354,23 @@ class DaviesModel:
     length: float | None = None
 
     def __post_init__(self):
-        object.__setattr__(self, "primaries", tuple(self.primaries))
-        if self.lam not in (3, 6):
-            raise ValueError(f"lam must be 3 (planar) or 6 (spatial), got {self.lam}")
+        if not isinstance(self.graph, MechanismGraph):
+            raise ValueError(f"graph must be a MechanismGraph, got {type(self.graph).__name__}")
+        try:
+            primaries = names_tuple(self.primaries, "primaries", unique=False, allow_empty=True)
+        except ValueError as e:
+            raise PrimaryChoiceError(str(e)) from None
+        object.__setattr__(self, "primaries", primaries)
+        if isinstance(self.lam, (bool, np.bool_)) or self.lam not in (3, 6):
+            raise ValueError(f"lam must be 3 (planar) or 6 (spatial), got {self.lam!r}")
+        object.__setattr__(self, "lam", int(self.lam))
+        if self.circuits is not None:
+            if isinstance(self.circuits, (str, bytes, Circuit)):
+                raise ValueError(f"circuits must be a sequence of Circuit, got "
+                                 f"{type(self.circuits).__name__}")
+            for i, c in enumerate(self.circuits):
+                if not isinstance(c, Circuit):
+                    raise ValueError(f"circuits[{i}] must be a Circuit, got {type(c).__name__}")
         circuits = tuple(self.graph.circuits() if self.circuits is None else self.circuits)
         object.__setattr__(self, "circuits", circuits)
         names = self.graph.joint_names
@@ -335,9 +394,11 @@ class DaviesModel:
         object.__setattr__(self, "_eye", np.eye(len(s_idx)))
         scale = None
         if self.length is not None:
-            L = float(self.length)
-            if not 0.0 < L < math.inf:
-                raise ValueError(f"length must be a positive finite length, got {self.length}")
+            try:
+                L = check_scalar(self.length, "length", positive=True)
+            except ValueError:
+                raise ValueError(f"length must be a positive finite length, "
+                                 f"got {describe_value(self.length)}") from None
             _, lin = _row_kinds(rows, self.lam)
             r = np.ones(rows)
             r[lin] = 1.0 / L
@@ -369,9 +430,23 @@ class DaviesModel:
         B = self._B
         return (B[:, None, :] * S.T[None, :, :]).reshape(B.shape[0] * self.lam, S.shape[0])
 
+    def _check_N(self, N) -> np.ndarray:
+        """``N`` as a finite float matrix of this model's shape, else ``ValueError``."""
+        shape = (self.lam * len(self.circuits), len(self.graph.joints))
+        try:
+            N = np.asarray(N, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"N must be a matrix of numbers of shape {shape}") from None
+        if N.shape != shape:
+            raise ValueError(f"N must have shape {shape} (lam * circuits, joints), "
+                             f"got {N.shape}")
+        if not np.all(np.isfinite(N)):
+            raise ValueError("N must be finite")
+        return N
+
     def split(self, N: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(N_p, N_s)`` of Eq. (6): the primary and secondary columns of ``N``."""
-        N = np.asarray(N, dtype=float)
+        N = self._check_N(N)
         return N[:, self._p], N[:, self._s]
 
     def check(self, N_s: np.ndarray) -> float:
@@ -387,7 +462,15 @@ class DaviesModel:
         >>> DaviesModel(g, ["a"]).check(np.eye(3)) == 1.0
         True
         """
-        N_s = np.asarray(N_s, dtype=float)
+        n = len(self._s)
+        try:
+            N_s = np.asarray(N_s, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"N_s must be a {n}x{n} matrix of numbers") from None
+        if N_s.shape != (n, n):
+            raise ValueError(f"N_s must have shape ({n}, {n}), got {N_s.shape}")
+        if not np.all(np.isfinite(N_s)):
+            raise ValueError("N_s must be finite")
         try:
             inverse = np.linalg.inv(N_s)
         except np.linalg.LinAlgError:
@@ -448,11 +531,19 @@ class DaviesModel:
         >>> bool(np.allclose(qd_s, [fb.rates(1.0, 1.0)[j] for j in "bcd"]))
         True
         """
-        N = np.asarray(N, dtype=float)
-        qd_p = np.asarray(qd_p, dtype=float).reshape(-1)
+        N = self._check_N(N)
+        try:
+            qd_p = np.asarray(qd_p, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise ValueError(f"qd_p must be {len(self.primaries)} numbers "
+                             f"({list(self.primaries)}), got {describe_value(qd_p)}") from None
         if qd_p.size != len(self.primaries):
             raise ValueError(f"qd_p must have {len(self.primaries)} entries "
                              f"({list(self.primaries)}), got {qd_p.size}")
+        if not np.all(np.isfinite(qd_p)):
+            raise ValueError(f"qd_p must be finite, got {qd_p.tolist()}")
+        if rhs is not None:
+            rhs = check_vector(rhs, "rhs", N.shape[0])
         qd = np.zeros(N.shape[1])
         qd[self._p] = qd_p
         self.solve_in_place(N, qd, rhs=rhs)

@@ -17,7 +17,63 @@ import numpy as np
 
 from .screws import check_vector
 
-__all__ = ["Joint", "Circuit", "MechanismGraph"]
+__all__ = ["JOINT_KINDS", "Joint", "Circuit", "MechanismGraph", "names_tuple"]
+
+#: Kinds of joint: revolute, prismatic, helical.
+JOINT_KINDS: tuple[str, ...] = ("R", "P", "H")
+
+
+def names_tuple(names, what: str, *, unique: bool = True, allow_empty: bool = False
+                ) -> tuple[str, ...]:
+    """``names`` as a tuple of non-empty strings, or a ``ValueError`` naming ``what``.
+
+    A bare string is refused: ``"ab"`` could mean one joint ``"ab"`` or the two
+    joints ``"a"`` and ``"b"``.
+
+    Parameters
+    ----------
+    names : sequence of str
+    what : str
+        Argument name used in the error message.
+    unique : bool
+        Refuse a name given twice.
+    allow_empty : bool
+        Accept an empty sequence.
+
+    Returns
+    -------
+    tuple of str
+
+    Examples
+    --------
+    >>> names_tuple(["a", "b"], "primaries")
+    ('a', 'b')
+    >>> names_tuple("ab", "primaries")
+    Traceback (most recent call last):
+    ...
+    ValueError: primaries must be a sequence of names, not the string 'ab': give \
+['a', 'b'] or ['ab']
+    """
+    if isinstance(names, (str, bytes)):
+        raise ValueError(f"{what} must be a sequence of names, not the string {names!r}: "
+                         f"give {list(names) if isinstance(names, str) else names!r} "
+                         f"or [{names!r}]")
+    if isinstance(names, np.ndarray):
+        names = names.tolist()
+    try:
+        out = tuple(names)
+    except TypeError:
+        raise ValueError(f"{what} must be a sequence of names, got "
+                         f"{type(names).__name__}") from None
+    for n in out:
+        if not isinstance(n, str) or not n:
+            raise ValueError(f"{what} must hold non-empty strings, got {n!r}")
+    if not out and not allow_empty:
+        raise ValueError(f"{what} must name at least one joint, got an empty sequence")
+    if unique and len(set(out)) != len(out):
+        twice = sorted({n for n in out if out.count(n) > 1})
+        raise ValueError(f"{what}: {twice} given more than once")
+    return out
 
 
 @dataclass(frozen=True)
@@ -50,9 +106,14 @@ class Joint:
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name:
             raise ValueError(f"joint name must be a non-empty string, got {self.name!r}")
+        for role in ("parent", "child"):
+            link = getattr(self, role)
+            if not isinstance(link, str) or not link:
+                raise ValueError(f"joint {self.name!r}: {role} must be a non-empty link name "
+                                 f"(str), got {link!r}")
         if self.parent == self.child:
             raise ValueError(f"joint {self.name!r} connects link {self.parent!r} to itself")
-        if self.kind not in ("R", "P", "H"):
+        if not isinstance(self.kind, str) or self.kind not in JOINT_KINDS:
             raise ValueError(f"joint {self.name!r}: kind must be 'R', 'P' or 'H', "
                              f"got {self.kind!r}")
         if self.screw is not None:
@@ -87,12 +148,28 @@ class Circuit:
     signs: tuple[int, ...]
 
     def __post_init__(self):
+        if not isinstance(self.name, str):
+            raise ValueError(f"circuit name must be a string, got {self.name!r}")
+        object.__setattr__(self, "joints", names_tuple(self.joints, f"circuit {self.name!r} "
+                                                                    "joints", unique=False,
+                                                                    allow_empty=True))
+        if isinstance(self.signs, (str, bytes)):
+            raise ValueError(f"circuit signs must be a sequence of +1 or -1, got {self.signs!r}")
+        try:
+            signs = tuple(self.signs)
+        except TypeError:
+            raise ValueError(f"circuit signs must be a sequence of +1 or -1, "
+                             f"got {self.signs!r}") from None
+        if any(isinstance(s, (bool, np.bool_)) for s in signs):
+            raise ValueError(f"circuit signs must be +1 or -1, got {signs}")
+        object.__setattr__(self, "signs", signs)
         if len(self.joints) != len(self.signs):
             raise ValueError("a circuit needs one sign per joint")
         if len(set(self.joints)) != len(self.joints):
             raise ValueError(f"circuit {self.name!r} passes a joint twice: {self.joints}")
         if any(s not in (1, -1) for s in self.signs):
             raise ValueError(f"circuit signs must be +1 or -1, got {self.signs}")
+        object.__setattr__(self, "signs", tuple(int(s) for s in self.signs))
 
     def sign(self, joint: str) -> int:
         """Sign of ``joint`` in this circuit, ``0`` if the circuit does not pass it."""
@@ -137,9 +214,18 @@ class MechanismGraph:
 
     def __init__(self, joints: Iterable[Joint], links: Sequence[str] | None = None,
                  base: str | None = None):
-        self.joints: tuple[Joint, ...] = tuple(joints)
+        if isinstance(joints, (str, bytes, Joint)):
+            raise ValueError(f"joints must be a sequence of Joint, got {type(joints).__name__}")
+        try:
+            self.joints: tuple[Joint, ...] = tuple(joints)
+        except TypeError:
+            raise ValueError(f"joints must be a sequence of Joint, got "
+                             f"{type(joints).__name__}") from None
         if not self.joints:
             raise ValueError("a mechanism graph needs at least one joint")
+        for i, j in enumerate(self.joints):
+            if not isinstance(j, Joint):
+                raise ValueError(f"joints[{i}] must be a Joint, got {type(j).__name__}")
         names = [j.name for j in self.joints]
         seen = set()
         for n in names:
@@ -153,7 +239,7 @@ class MechanismGraph:
                     if link not in ordered:
                         ordered.append(link)
             links = ordered
-        self.links: tuple[str, ...] = tuple(links)
+        self.links: tuple[str, ...] = names_tuple(links, "links", unique=False)
         if len(set(self.links)) != len(self.links):
             raise ValueError(f"duplicate link name in {self.links}")
         known = set(self.links)
@@ -195,6 +281,7 @@ class MechanismGraph:
 
     def index(self, names: Iterable[str]) -> np.ndarray:
         """Column indices of the named joints, in the given order."""
+        names = names_tuple(names, "names", unique=False, allow_empty=True)
         return np.array([self._index[self.joint(n).name] for n in names], dtype=int)
 
     # -- circuits ------------------------------------------------------------------
@@ -241,7 +328,8 @@ class MechanismGraph:
         if self.n_circuits < 1:
             raise ValueError("the mechanism graph has no circuit: it is an open (tree) chain")
         root = self.base if root is None else root
-        tree_set = set(self.spanning_tree(root) if tree is None else tree)
+        tree_set = set(self.spanning_tree(root) if tree is None
+                       else names_tuple(tree, "tree", unique=False, allow_empty=True))
         for n in tree_set:
             self.joint(n)
         parent_arc, reached = self._bfs_tree(root, tree_set)
@@ -305,6 +393,7 @@ class MechanismGraph:
         >>> g.circuit_from_walk("k", ["a", "b", "c"]).signs
         (1, 1, -1)
         """
+        joints = names_tuple(joints, "joints", unique=False, allow_empty=True)
         if len(joints) < 2:
             raise ValueError("a circuit needs at least two joints")
         arcs = [self.joint(n) for n in joints]

@@ -15,8 +15,8 @@ import numpy as np
 
 from .chains import OpenChain
 from .davies import DaviesModel
-from .graph import Joint, MechanismGraph
-from .screws import exp_twist, planar_prismatic, planar_revolute
+from .graph import Joint, MechanismGraph, names_tuple
+from .screws import check_scalar, describe_value, exp_twist, planar_prismatic, planar_revolute
 
 __all__ = ["FourBar", "SliderCrank", "planar_arm", "planar_arm_jacobian"]
 
@@ -26,6 +26,24 @@ def _single_loop(kinds: str) -> MechanismGraph:
     links = (("0", "1"), ("1", "2"), ("2", "3"), ("0", "3"))
     return MechanismGraph([Joint(n, *ab, kind=k) for n, ab, k in zip("abcd", links, kinds,
                                                                      strict=True)])
+
+
+def _length(value, name: str) -> float:
+    """A link length: a finite number > 0 (m)."""
+    try:
+        return check_scalar(value, name, positive=True)
+    except ValueError:
+        raise ValueError(f"{name} must be a positive finite length in m, "
+                         f"got {describe_value(value)}") from None
+
+
+def _branch(value) -> float:
+    """The assembly branch: +1 or -1."""
+    b = check_scalar(value, "branch")
+    if b not in (1.0, -1.0):
+        raise ValueError(f"branch must be +1 or -1 (the two assemblies), "
+                         f"got {describe_value(value)}")
+    return b
 
 
 def _circle_intersection(p, r1, q, r2, branch: float):
@@ -63,6 +81,11 @@ class FourBar:
     rocker: float = 1.4
     branch: float = 1.0
 
+    def __post_init__(self):
+        for name in ("ground", "crank", "coupler", "rocker"):
+            object.__setattr__(self, name, _length(getattr(self, name), name))
+        object.__setattr__(self, "branch", _branch(self.branch))
+
     @cached_property
     def graph(self) -> MechanismGraph:
         """Mechanism graph: one circuit through the four joints."""
@@ -74,6 +97,7 @@ class FourBar:
 
     def points(self, theta: float) -> dict[str, np.ndarray]:
         """Joint positions for crank angle ``theta`` (rad): keys O2, A, B, O4."""
+        theta = check_scalar(theta, "theta")
         o2, o4 = np.zeros(2), np.array([self.ground, 0.0])
         a = self.crank * np.array([math.cos(theta), math.sin(theta)])
         b = _circle_intersection(a, self.coupler, o4, self.rocker, self.branch)
@@ -129,6 +153,11 @@ class SliderCrank:
     rod: float = 1.5
     offset: float = 0.0
 
+    def __post_init__(self):
+        for name in ("crank", "rod"):
+            object.__setattr__(self, name, _length(getattr(self, name), name))
+        object.__setattr__(self, "offset", check_scalar(self.offset, "offset"))
+
     @cached_property
     def graph(self) -> MechanismGraph:
         """Mechanism graph: one circuit; the slider ``d`` is prismatic."""
@@ -136,6 +165,7 @@ class SliderCrank:
 
     def points(self, theta: float) -> dict[str, np.ndarray]:
         """Joint positions (O, A, B) for crank angle ``theta``."""
+        theta = check_scalar(theta, "theta")
         a = self.crank * np.array([math.cos(theta), math.sin(theta)])
         dy = self.offset - a[1]
         if abs(dy) > self.rod:
@@ -171,10 +201,21 @@ def planar_arm(lengths, names=None) -> OpenChain:
     >>> np.round(arm.pose([np.pi / 2, -np.pi / 2])[:2, 2], 12)
     array([1., 1.])
     """
-    lengths = [float(x) for x in lengths]
-    if not lengths or min(lengths) <= 0:
+    if isinstance(lengths, (str, bytes)) or not hasattr(lengths, "__len__") \
+            or np.ndim(lengths) != 1:
+        raise ValueError(f"lengths must be a sequence of positive lengths, "
+                         f"got {describe_value(lengths)}")
+    try:
+        lengths = [check_scalar(x, "lengths", positive=True) for x in lengths]
+    except ValueError:
+        raise ValueError(f"lengths must be positive finite lengths in m, "
+                         f"got {describe_value(lengths)}") from None
+    if not lengths:
         raise ValueError(f"lengths must be positive, got {lengths}")
-    names = tuple(names or (f"j{i + 1}" for i in range(len(lengths))))
+    if names is None or (isinstance(names, (list, tuple)) and not names):
+        names = tuple(f"j{i + 1}" for i in range(len(lengths)))
+    else:
+        names = names_tuple(names, "names")
     if len(names) != len(lengths):
         raise ValueError("one name per link is needed")
     x = np.concatenate([[0.0], np.cumsum(lengths)])
@@ -208,10 +249,18 @@ def planar_arm_jacobian(lengths, q) -> np.ndarray:
            [ 1.,  0.],
            [ 1.,  1.]])
     """
-    lengths = np.asarray(lengths, dtype=float)
-    q = np.asarray(q, dtype=float)
+    try:
+        lengths = np.asarray(lengths, dtype=float)
+        q = np.asarray(q, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError("lengths and q must be sequences of numbers") from None
+    if lengths.ndim != 1 or not np.all(np.isfinite(lengths)) or np.any(lengths <= 0):
+        raise ValueError(f"lengths must be a sequence of positive finite lengths in m, "
+                         f"got {lengths.tolist()}")
     if q.shape != lengths.shape:
         raise ValueError(f"q must have one angle per link ({lengths.size}), got shape {q.shape}")
+    if not np.all(np.isfinite(q)):
+        raise ValueError(f"q must be finite, got {q.tolist()}")
     a = np.cumsum(q)
     lx, ly = lengths * np.cos(a), lengths * np.sin(a)
     # joint i moves every link from i on: sum the link vectors outboard of it

@@ -8,11 +8,12 @@ through it.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+
+from .screws import check_scalar, describe_value
 
 __all__ = ["Polynomial"]
 
@@ -45,15 +46,20 @@ class Polynomial:
     duration: float | None = None
 
     def __post_init__(self):
-        c = tuple(float(x) for x in self.coefficients)
+        if isinstance(self.coefficients, (str, bytes)) or np.ndim(self.coefficients) != 1:
+            raise ValueError(f"coefficients must be a sequence of numbers, "
+                             f"got {describe_value(self.coefficients)}")
+        c = tuple(check_scalar(x, "coefficients") for x in self.coefficients)
         if not c:
             raise ValueError("a polynomial needs at least one coefficient")
         object.__setattr__(self, "coefficients", c)
-        object.__setattr__(self, "t0", float(self.t0))
+        object.__setattr__(self, "t0", check_scalar(self.t0, "t0"))
         if self.duration is not None:
-            d = float(self.duration)
-            if not math.isfinite(d) or d <= 0:
-                raise ValueError(f"duration must be a positive time in s, got {self.duration}")
+            try:
+                d = check_scalar(self.duration, "duration", positive=True)
+            except ValueError:
+                raise ValueError(f"duration must be a positive time in s, "
+                                 f"got {describe_value(self.duration)}") from None
             object.__setattr__(self, "duration", d)
 
     def _tau(self, t, clamp: bool):

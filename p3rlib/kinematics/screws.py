@@ -15,11 +15,13 @@ Lengths are in metres, angles in radians.
 from __future__ import annotations
 
 import math
+import numbers
 
 import numpy as np
 
 __all__ = [
     "check_vector",
+    "check_scalar",
     "screw",
     "revolute",
     "prismatic",
@@ -36,6 +38,7 @@ __all__ = [
     "adjoint",
     "pose_inverse",
     "wrap_angle",
+    "describe_value",
 ]
 
 _EPS = 1e-12
@@ -79,6 +82,112 @@ def check_vector(value, name: str, size: int | tuple[int, ...]) -> np.ndarray:
     return arr
 
 
+def describe_value(value) -> str:
+    """A one-line ``repr`` of a rejected value, for error messages (huge integers by their
+    digit count, long texts cut at 80 characters).
+
+    Examples
+    --------
+    >>> describe_value(10**400), describe_value(0.5)
+    ('an integer of 401 digits', '0.5')
+    """
+    if isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_)):
+        bits = int(value).bit_length()
+        if bits > 14000:  # str() refuses more than 4300 digits
+            return f"an integer of about {int(bits * math.log10(2)) + 1} digits"
+        if bits > 128:  # repr would run to dozens or thousands of digits
+            return f"an integer of {len(str(abs(int(value))))} digits"
+    text = repr(value)
+    if len(text) > 80 or "\n" in text:
+        text = " ".join(text.split())
+        text = text[:77] + "..." if len(text) > 80 else text
+    return text
+
+
+def check_scalar(value, name: str, *, positive: bool = False, allow_zero: bool = False,
+                 allow_inf: bool = False) -> float:
+    """Return ``value`` as a float, or raise ``ValueError`` naming ``name``.
+
+    Python and numpy real numbers are accepted (``np.float32(0.001)``, ``np.int64(2)``);
+    ``bool`` and ``numpy.bool_``, strings, ``None``, arrays of more than one value
+    and NaN are not. A numpy float narrower than float64 is read as the decimal it
+    prints as (``np.float32(0.001)`` gives ``0.001``, not ``0.0010000000474974513``).
+
+    Parameters
+    ----------
+    value : real number
+        The candidate.
+    name : str
+        Argument name used in the error message.
+    positive : bool
+        Require ``value > 0`` (``>= 0`` with ``allow_zero``).
+    allow_zero : bool
+        With ``positive``, accept 0 too.
+    allow_inf : bool
+        Accept ``+inf`` and ``-inf`` (NaN is always rejected).
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> check_scalar(np.float32(0.001), "dt")
+    0.001
+    >>> check_scalar(True, "theta")
+    Traceback (most recent call last):
+    ...
+    ValueError: theta must be a finite number, got True
+    >>> check_scalar(-1.0, "ground", positive=True)
+    Traceback (most recent call last):
+    ...
+    ValueError: ground must be > 0, got -1.0
+    """
+    x = value
+    if isinstance(x, np.ndarray) and x.ndim == 0:
+        x = x[()]
+    if isinstance(x, (bool, np.bool_)) or not isinstance(x, numbers.Real):
+        raise ValueError(f"{name} must be a finite number, got {describe_value(value)}")
+    try:
+        if isinstance(x, np.floating) and x.dtype.itemsize < 8:
+            out = float(str(x))  # the decimal the narrow float stands for
+        else:
+            out = float(x)
+    except (OverflowError, ValueError, TypeError):
+        raise ValueError(f"{name} must be a finite number, got {describe_value(value)}") from None
+    if math.isnan(out) or (math.isinf(out) and not allow_inf):
+        raise ValueError(f"{name} must be a finite number, got {describe_value(value)}")
+    if positive and (out < 0 or (out == 0 and not allow_zero)):
+        raise ValueError(f"{name} must be {'>= 0' if allow_zero else '> 0'}, got {out!r}")
+    return out
+
+
+def _check_pose(T, name: str = "T", tol: float = 1e-9) -> np.ndarray:
+    """``T`` as a finite rigid homogeneous matrix (3x3 or 4x4), else ``ValueError``."""
+    try:
+        T = np.asarray(T, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a 3x3 or 4x4 homogeneous matrix of numbers, "
+                         f"got {describe_value(T)}") from None
+    if T.shape not in ((3, 3), (4, 4)):
+        raise ValueError(f"{name} must be a 3x3 or 4x4 homogeneous matrix, got shape {T.shape}")
+    if not np.all(np.isfinite(T)):
+        raise ValueError(f"{name} must be finite, got {T.tolist()}")
+    d = T.shape[0] - 1
+    bottom = np.zeros(d + 1)
+    bottom[d] = 1.0
+    if np.abs(T[d] - bottom).max() > tol:
+        raise ValueError(f"{name} must be homogeneous: its last row must be {bottom.tolist()}, "
+                         f"got {T[d].tolist()}")
+    R = T[:d, :d]
+    off = float(np.abs(R.T @ R - np.eye(d)).max())
+    if off > tol or np.linalg.det(R) < 0:
+        raise ValueError(f"{name} must be a rigid displacement: its rotation part must be "
+                         f"orthonormal with determinant +1 (|R^T R - I| = {off:.3g}, "
+                         f"det R = {np.linalg.det(R):.6g})")
+    return T
+
+
 def _unit(axis, name: str, size: int | tuple[int, ...]) -> np.ndarray:
     s = check_vector(axis, name, size)
     norm = np.linalg.norm(s)
@@ -114,9 +223,10 @@ def screw(axis, point=(0.0, 0.0, 0.0), pitch: float = 0.0) -> np.ndarray:
     """
     s = _unit(axis, "axis", 3)
     s0 = check_vector(point, "point", 3)
-    h = float(pitch)
-    if np.isnan(h):
-        raise ValueError("pitch must be a number or inf, got nan")
+    try:
+        h = check_scalar(pitch, "pitch", allow_inf=True)
+    except ValueError:
+        raise ValueError(f"pitch must be a number or inf, got {describe_value(pitch)}") from None
     if np.isinf(h):
         return np.concatenate([np.zeros(3), s])
     return np.concatenate([s, np.cross(s0, s) + h * s])
@@ -152,9 +262,14 @@ def helical(axis, point, pitch: float) -> np.ndarray:
     >>> helical([0, 0, 1], [0, 0, 0], 0.01)
     array([0.  , 0.  , 1.  , 0.  , 0.  , 0.01])
     """
-    if not np.isfinite(pitch) or pitch == 0:
-        raise ValueError(f"pitch of a helical screw must be finite and non-zero, got {pitch}")
-    return screw(axis, point, pitch)
+    try:
+        h = check_scalar(pitch, "pitch")
+    except ValueError:
+        h = 0.0
+    if h == 0:
+        raise ValueError(f"pitch of a helical screw must be finite and non-zero, "
+                         f"got {describe_value(pitch)}")
+    return screw(axis, point, h)
 
 
 def planar_revolute(point) -> np.ndarray:
@@ -196,10 +311,12 @@ def twist(normalized_screw, magnitude: float) -> np.ndarray:
     array([ 2.,  0., -2.])
     """
     s = check_vector(normalized_screw, "normalized_screw", (3, 6))
-    m = float(magnitude)
-    if not np.isfinite(m):
-        raise ValueError(f"magnitude must be finite, got {magnitude}")
-    return s * m
+    m = check_scalar(magnitude, "magnitude")
+    with np.errstate(over="ignore"):
+        out = s * m
+    if not np.all(np.isfinite(out)):
+        raise ValueError(f"magnitude {m!r} times normalized_screw {s.tolist()} overflows")
+    return out
 
 
 def pitch(twist_or_screw) -> float:
@@ -274,10 +391,16 @@ def velocity_at(twist_, points) -> np.ndarray:
            [0., 0.]])
     """
     t = check_vector(twist_, "twist", (3, 6))
-    p = np.asarray(points, dtype=float)
+    try:
+        p = np.asarray(points, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"points must be an array of numbers, got {describe_value(points)}"
+                         ) from None
     dim = 2 if t.size == 3 else 3
-    if p.shape[-1] != dim:
+    if p.ndim == 0 or p.shape[-1] != dim:
         raise ValueError(f"points must have last dimension {dim}, got shape {p.shape}")
+    if not np.all(np.isfinite(p)):
+        raise ValueError("points must be finite")
     if t.size == 3:
         w, v = t[0], t[1:]
         return v + w * np.stack([-p[..., 1], p[..., 0]], axis=-1)
@@ -313,7 +436,17 @@ def exp_twist(twist_, theta: float = 1.0) -> np.ndarray:
            [ 0., -1.,  0.],
            [ 0.,  0.,  1.]])
     """
-    t = check_vector(twist_, "twist", (3, 6)) * float(theta)
+    t = check_vector(twist_, "twist", (3, 6))
+    th = check_scalar(theta, "theta")
+    with np.errstate(over="ignore"):
+        t = t * th
+    if not np.all(np.isfinite(t)):
+        raise ValueError(f"theta {theta!r} times twist overflows: twist * theta = {t.tolist()}")
+    return _exp_twist(t)
+
+
+def _exp_twist(t: np.ndarray) -> np.ndarray:
+    """:func:`exp_twist` of the finite twist ``t`` (times theta already), without checks."""
     if t.size == 3:
         w, v = t[0], t[1:]
         c, s = np.cos(w), np.sin(w)
@@ -356,8 +489,21 @@ def log_pose(T) -> np.ndarray:
     >>> S = np.array([0.3, 1.0, -2.0])
     >>> np.allclose(log_pose(exp_twist(S)), S)
     True
+
+    ``T`` must be a rigid displacement (orthonormal rotation part of determinant +1
+    and last row ``[0, ..., 0, 1]``, to 1e-9):
+
+    >>> log_pose(np.diag([2.0, 1.0, 1.0]))
+    Traceback (most recent call last):
+    ...
+    ValueError: T must be a rigid displacement: its rotation part must be orthonormal \
+with determinant +1 (|R^T R - I| = 3, det R = 2)
     """
-    T = np.asarray(T, dtype=float)
+    return _log_pose(_check_pose(T))
+
+
+def _log_pose(T: np.ndarray) -> np.ndarray:
+    """:func:`log_pose` without the checks (``T`` a float 3x3 or 4x4 array)."""
     if T.shape == (3, 3):
         w = np.arctan2(T[1, 0], T[0, 0])
         p = T[:2, 2]
@@ -412,7 +558,11 @@ def adjoint(T) -> np.ndarray:
     >>> adjoint(T) @ planar_revolute([0.0, 0.0])
     array([ 1.,  0., -2.])
     """
-    T = np.asarray(T, dtype=float)
+    return _adjoint(_check_pose(T))
+
+
+def _adjoint(T: np.ndarray) -> np.ndarray:
+    """:func:`adjoint` without the checks (``T`` a float 3x3 or 4x4 array)."""
     if T.shape == (3, 3):
         Ad = np.eye(3)
         Ad[1:, 1:] = T[:2, :2]
@@ -437,9 +587,11 @@ def pose_inverse(T) -> np.ndarray:
     >>> np.allclose(pose_inverse(T) @ T, np.eye(3))
     True
     """
-    T = np.asarray(T, dtype=float)
-    if T.shape not in ((3, 3), (4, 4)):
-        raise ValueError(f"T must be a 3x3 or 4x4 homogeneous matrix, got shape {T.shape}")
+    return _pose_inverse(_check_pose(T))
+
+
+def _pose_inverse(T: np.ndarray) -> np.ndarray:
+    """:func:`pose_inverse` without the checks (``T`` a float 3x3 or 4x4 array)."""
     d = T.shape[0] - 1
     out = np.eye(d + 1)
     R = T[:d, :d]

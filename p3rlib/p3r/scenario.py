@@ -17,10 +17,26 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Trajectory", "Scenario", "load_scenario", "PAPER_DEFAULTS", "TRIGGERS"]
+from ..kinematics.screws import check_scalar, describe_value
+
+__all__ = ["Trajectory", "Scenario", "load_scenario", "PAPER_DEFAULTS", "TRIGGERS",
+           "MAX_STEPS", "MIN_DT", "MAX_TRANSITION"]
 
 #: Values of :attr:`Scenario.trigger`: the paper's trigger at the limit, or anticipating.
 TRIGGERS: tuple[str, ...] = ("limit", "anticipate")
+
+#: Most samples (:attr:`Scenario.n_steps`) a scenario may ask for. A run keeps
+#: several arrays of 10 joint columns per sample (``q``, ``qd``, ``qdd``, ...), each
+#: 80 MB at this length; the paper's run has 1001 samples.
+MAX_STEPS: int = 10**6
+
+#: Smallest time step in s. Below it the transition polynomials (coefficients in
+#: ``1 / t^5``) leave the range of floats long before anything physical happens.
+MIN_DT: float = 1e-9
+
+#: Longest transition (``t_in``, ``t_out``) in s: the polynomials' ``t^5`` must stay
+#: a float (it overflows near 1e61 s); 1e6 s is eleven days.
+MAX_TRANSITION: float = 1e6
 
 
 @dataclass(frozen=True)
@@ -54,6 +70,10 @@ class Trajectory:
     rate: float = math.pi / 2
     phi0: float = math.pi / 3
     phi_amp: float = 0.4
+
+    def __post_init__(self):
+        for k, v in _trajectory_fields(asdict(self)).items():
+            object.__setattr__(self, k, v)
 
     def pose(self, t):
         """Desired ``(x, y, phi)`` at time(s) ``t`` in s; shape ``(3,)`` or ``(3, n)``."""
@@ -96,6 +116,7 @@ class Scenario:
     elbow : str
         ``"up"`` or ``"down"``: the elbow solution with the larger / smaller y at t = 0.
     trajectory : Trajectory
+        A dict of some of its fields is accepted too (the rest keep their defaults).
     differentiation : str
         How reported accelerations come from the Davies velocities: ``"central"``
         (numpy.gradient) or ``"backward"`` (one-step difference).
@@ -111,11 +132,25 @@ class Scenario:
         (:func:`p3rlib.p3r.switching.undershoot_margin`), or at the limit, whichever is
         first. The abrupt method always switches at the limit.
 
+    Raises
+    ------
+    ValueError
+        For a field of the wrong type or out of range, with a one-line message that
+        names it. Numbers may be Python or numpy numbers (not ``bool``); they are
+        stored as floats. ``duration / dt`` may ask for at most :data:`MAX_STEPS`
+        samples, ``dt`` is at least :data:`MIN_DT`, and ``t_in`` and ``t_out`` last at
+        least one step ``dt``: a shorter transition has no sample inside it.
+
     Examples
     --------
     >>> sc = Scenario()
     >>> sc.n_steps, sc.obstacle_center, round(sc.t_in, 3)
     (1001, (2.1, 3.5), 0.333)
+    >>> Scenario(t_out=0.0005)
+    Traceback (most recent call last):
+    ...
+    ValueError: t_out (0.0005 s) must be at least dt (0.001 s): a transition shorter \
+than one time step has no sample inside it
     """
 
     duration: float = 1.0
@@ -135,36 +170,12 @@ class Scenario:
     trigger: str = "limit"
 
     def __post_init__(self):
-        _positive(self.duration, "duration")
-        _positive(self.dt, "dt")
-        if self.dt > self.duration:
-            raise ValueError(f"dt ({self.dt} s) must not exceed duration ({self.duration} s)")
-        for name in ("t_in", "t_out", "obstacle_radius"):
-            _positive(getattr(self, name), name, allow_zero=(name == "obstacle_radius"))
-        _finite(self.clearance_limit, "clearance_limit")
-        if self.clearance_limit <= 0:
-            raise ValueError(f"clearance_limit must be > 0 m, got {self.clearance_limit}")
-        _finite(self.q_A0, "q_A0")
-        _finite(self.v_A, "v_A")
-        if self.elbow not in ("up", "down"):
-            raise ValueError(f"elbow must be 'up' or 'down', got {self.elbow!r}")
-        if self.differentiation not in ("central", "backward"):
-            raise ValueError(f"differentiation must be 'central' or 'backward', "
-                             f"got {self.differentiation!r}")
-        if self.output_end not in ("exit", "matched"):
-            raise ValueError(f"output_end must be 'exit' or 'matched', got {self.output_end!r}")
-        if self.trigger not in TRIGGERS:
-            raise ValueError(f"trigger must be 'limit' or 'anticipate', got {self.trigger!r}")
-        object.__setattr__(self, "links", _tuple(self.links, 3, "links"))
-        if min(self.links) <= 0:
-            raise ValueError(f"links must be positive lengths in m, got {list(self.links)}")
-        object.__setattr__(self, "obstacle_center", _tuple(self.obstacle_center, 2,
-                                                           "obstacle_center"))
+        _validate(self)
 
     @property
     def n_steps(self) -> int:
         """Number of samples ``round(duration / dt) + 1`` (t = 0 included)."""
-        return int(math.floor(self.duration / self.dt + 1e-9)) + 1
+        return _n_steps(self.duration, self.dt)
 
     def replace(self, **changes) -> Scenario:
         """A copy with some fields replaced (``trajectory`` may be a dict of its fields).
@@ -176,6 +187,10 @@ class Scenario:
         >>> Scenario().replace(dt=0.002).n_steps
         501
         """
+        unknown = set(changes) - set(_TYPES)
+        if unknown:
+            raise ValueError(f"unknown scenario key(s) {sorted(unknown, key=str)}; allowed: "
+                             f"{sorted(_TYPES)}")
         tr = changes.get("trajectory")
         if isinstance(tr, dict):
             changes["trajectory"] = replace(self.trajectory, **_trajectory_fields(tr))
@@ -194,23 +209,90 @@ class Scenario:
         return d
 
 
-def _finite(x, name):
-    if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
-        raise ValueError(f"{name} must be a finite number, got {x!r}")
+# -- the one validation layer: every field of a Scenario or Trajectory passes here -------
+def _finite(x, name) -> float:
+    """A finite real number (Python or numpy, not bool) as a float."""
+    return check_scalar(x, name)
 
 
-def _positive(x, name, allow_zero=False):
-    _finite(x, name)
-    if x < 0 or (x == 0 and not allow_zero):
-        raise ValueError(f"{name} must be {'>= 0' if allow_zero else '> 0'}, got {x!r}")
+def _positive(x, name, allow_zero=False) -> float:
+    return check_scalar(x, name, positive=True, allow_zero=allow_zero)
 
 
-def _tuple(v, n, name):
+def _tuple(v, n, name) -> tuple[float, ...]:
+    if isinstance(v, np.ndarray) and v.ndim == 1:
+        v = v.tolist()
     if not isinstance(v, (list, tuple)) or len(v) != n:
-        raise ValueError(f"{name} must be a list of {n} numbers, got {v!r}")
-    for x in v:
-        _finite(x, name)
-    return tuple(float(x) for x in v)
+        raise ValueError(f"{name} must be a list of {n} numbers, got {describe_value(v)}")
+    return tuple(_finite(x, name) for x in v)
+
+
+def _choice(v, name, allowed) -> str:
+    if not isinstance(v, str):
+        raise ValueError(f"{name} must be a string, got {describe_value(v)}")
+    if v not in allowed:
+        names = [repr(a) for a in allowed]
+        raise ValueError(f"{name} must be {', '.join(names[:-1])} or {names[-1]}, got {v!r}")
+    return str(v)
+
+
+def _n_steps(duration: float, dt: float) -> int:
+    """``floor(duration / dt) + 1`` samples, at most :data:`MAX_STEPS`."""
+    ratio = duration / dt
+    if not ratio + 1e-9 < MAX_STEPS:  # also inf (1e308 / 1e-3) and nan
+        mb = MAX_STEPS * 10 * 8 / 1e6
+        raise ValueError(f"duration / dt = {duration:g} s / {dt:g} s asks for {ratio + 1:.3g} "
+                         f"steps; at most {MAX_STEPS:,} steps are allowed ({mb:.0f} MB for "
+                         f"each array of 10 joint columns, and a run keeps several): raise "
+                         f"dt or shorten duration")
+    return int(math.floor(ratio + 1e-9)) + 1
+
+
+_CHOICES = {"elbow": ("up", "down"), "differentiation": ("central", "backward"),
+            "output_end": ("exit", "matched"), "trigger": TRIGGERS}
+
+
+def _validate(sc: Scenario) -> None:
+    """Check and normalize every field of ``sc`` in place (numbers become floats)."""
+    def put(name, value):
+        object.__setattr__(sc, name, value)
+
+    put("duration", _positive(sc.duration, "duration"))
+    put("dt", _positive(sc.dt, "dt"))
+    if sc.dt > sc.duration:
+        raise ValueError(f"dt ({sc.dt} s) must not exceed duration ({sc.duration} s)")
+    if sc.dt < MIN_DT:
+        raise ValueError(f"dt must be at least {MIN_DT:g} s, got {sc.dt!r}")
+    _n_steps(sc.duration, sc.dt)  # before anything is allocated for the run
+    for name in ("t_in", "t_out", "obstacle_radius"):
+        put(name, _positive(getattr(sc, name), name, allow_zero=(name == "obstacle_radius")))
+    for name in ("t_in", "t_out"):
+        if getattr(sc, name) < sc.dt:
+            raise ValueError(f"{name} ({getattr(sc, name)} s) must be at least dt ({sc.dt} s): "
+                             f"a transition shorter than one time step has no sample "
+                             f"inside it")
+        if getattr(sc, name) > MAX_TRANSITION:
+            raise ValueError(f"{name} must be at most {MAX_TRANSITION:g} s (its polynomial "
+                             f"has terms in {name}^5), got {getattr(sc, name)!r}")
+    put("clearance_limit", _finite(sc.clearance_limit, "clearance_limit"))
+    if sc.clearance_limit <= 0:
+        raise ValueError(f"clearance_limit must be > 0 m, got {sc.clearance_limit}")
+    put("q_A0", _finite(sc.q_A0, "q_A0"))
+    put("v_A", _finite(sc.v_A, "v_A"))
+    for name, allowed in _CHOICES.items():
+        put(name, _choice(getattr(sc, name), name, allowed))
+    put("links", _tuple(sc.links, 3, "links"))
+    if min(sc.links) <= 0:
+        raise ValueError(f"links must be positive lengths in m, got {list(sc.links)}")
+    if not math.isfinite(sum(sc.links)):
+        raise ValueError(f"links are too long: their sum overflows, got {list(sc.links)}")
+    put("obstacle_center", _tuple(sc.obstacle_center, 2, "obstacle_center"))
+    tr = sc.trajectory
+    if isinstance(tr, dict):
+        put("trajectory", Trajectory(**_trajectory_fields(tr)))
+    elif not isinstance(tr, Trajectory):
+        raise ValueError(f"trajectory must be a Trajectory or a dict of its fields "
+                         f"{sorted(_TRAJ_KEYS)}, got {describe_value(tr)}")
 
 
 _TRAJ_KEYS = {"center", "semi_axes", "rate", "phi0", "phi_amp"}
@@ -223,16 +305,31 @@ _TYPES = {"duration": float, "dt": float, "links": list, "obstacle_center": list
 def _trajectory_fields(d: dict) -> dict:
     unknown = set(d) - _TRAJ_KEYS
     if unknown:
-        raise ValueError(f"unknown trajectory key(s) {sorted(unknown)}; allowed: "
+        raise ValueError(f"unknown trajectory key(s) {sorted(unknown, key=str)}; allowed: "
                          f"{sorted(_TRAJ_KEYS)}")
     out = {}
     for k, v in d.items():
         if k in ("center", "semi_axes"):
             out[k] = _tuple(v, 2, f"trajectory.{k}")
         else:
-            _finite(v, f"trajectory.{k}")
-            out[k] = float(v)
+            out[k] = _finite(v, f"trajectory.{k}")
     return out
+
+
+class _HugeInteger:
+    """An integer literal too long for :class:`int` (over 4300 digits): read, then refused."""
+
+    def __init__(self, digits: int):
+        self.digits = digits
+
+    def __repr__(self) -> str:
+        return f"an integer of {self.digits} digits"
+
+
+def _json_int(text: str):
+    """``parse_int`` of :func:`json.loads`: Python refuses to convert over 4300 digits."""
+    digits = len(text.lstrip("-"))
+    return int(text) if digits <= 4000 else _HugeInteger(digits)
 
 
 #: The scenario dictionary of the defaults, for reference and for the CLI.
@@ -278,13 +375,21 @@ def load_scenario(source=None) -> Scenario:
             text = path.read_text(encoding="utf-8")
         except FileNotFoundError:
             raise ValueError(f"scenario file not found: {path}") from None
+        except UnicodeDecodeError as e:
+            raise ValueError(f"scenario file {path} is not UTF-8 text (byte {e.start})") from None
         except OSError as e:
             raise ValueError(f"cannot read scenario file {path}: {e.strerror}") from None
         try:
-            data = json.loads(text)
+            data = json.loads(text, parse_int=_json_int)
         except json.JSONDecodeError as e:
             raise ValueError(f"scenario file {path} is not valid JSON: {e.msg} at line "
                              f"{e.lineno} column {e.colno}") from None
+        except RecursionError:
+            raise ValueError(f"scenario file {path} is nested too deeply to read (a "
+                             f"scenario is one object of numbers, strings and lists)") from None
+        except ValueError as e:  # e.g. an integer literal of more than 4300 digits
+            raise ValueError(f"scenario file {path} cannot be read: "
+                             f"{' '.join(str(e).split())}") from None
     elif isinstance(source, dict):
         data = source
     else:
@@ -293,24 +398,12 @@ def load_scenario(source=None) -> Scenario:
         raise ValueError(f"a scenario must be a JSON object, got {type(data).__name__}")
     unknown = set(data) - set(_TYPES)
     if unknown:
-        raise ValueError(f"unknown scenario key(s) {sorted(unknown)}; allowed: {sorted(_TYPES)}")
-    kwargs = {}
-    for k, v in data.items():
-        want = _TYPES[k]
-        if want is float:
-            _finite(v, k)
-            kwargs[k] = float(v)
-        elif want is str:
-            if not isinstance(v, str):
-                raise ValueError(f"{k} must be a string, got {v!r}")
-            kwargs[k] = v
-        elif want is list:
-            kwargs[k] = v  # checked by Scenario
-        elif want is dict:
-            if not isinstance(v, dict):
-                raise ValueError(f"{k} must be an object, got {v!r}")
-            kwargs[k] = Trajectory(**_trajectory_fields(v))
-    return Scenario(**kwargs)
+        raise ValueError(f"unknown scenario key(s) {sorted(unknown, key=str)}; allowed: "
+                         f"{sorted(_TYPES)}")
+    tr = data.get("trajectory")
+    if "trajectory" in data and not isinstance(tr, (dict, Trajectory)):
+        raise ValueError(f"trajectory must be an object, got {describe_value(tr)}")
+    return Scenario(**data)  # Scenario checks and converts every field
 
 
 PAPER_DEFAULTS.update(Scenario().to_dict())

@@ -12,13 +12,21 @@ by it, so the geometry of the motion is unchanged and every velocity scales by
 ``f`` (the approach rate at detection too).
 
 Runs are spread over processes with :mod:`concurrent.futures`; a progress bar
-(tqdm) follows them.
+(tqdm) follows them. The workers are capped by the number of runs and of usable
+CPUs, they ignore Ctrl-C (the parent handles it), they are terminated when the
+sweep ends with an exception (Ctrl-C, SIGTERM turned into an exception by the
+command line), and they end themselves when their parent dies (``kill -9``):
+``PR_SET_PDEATHSIG`` on Linux, and a check of the parent between runs elsewhere.
 """
 
 from __future__ import annotations
 
+import ctypes
+import json
 import math
 import os
+import signal
+import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -29,7 +37,12 @@ import numpy as np
 from ..p3r.scenario import Scenario, load_scenario
 from ..p3r.simulation import simulate
 
-__all__ = ["scaled", "RunMetrics", "run_metrics", "SweepResult", "sweep"]
+__all__ = ["scaled", "RunMetrics", "run_metrics", "SweepResult", "sweep", "usable_cpus",
+           "MAX_RUNS"]
+
+#: Largest grid :func:`sweep` accepts: a run takes about 0.1 s on one core, so a
+#: million runs is more than a day of computing; a larger grid is a typo.
+MAX_RUNS = 1_000_000
 
 _ROBOT = slice(0, 4)  # A B C D
 _PR = 5
@@ -96,13 +109,67 @@ def run_metrics(scenario: Scenario) -> RunMetrics:
     return RunMetrics(approach, peaks, float(r.q[:, _PR].min()), "ok")
 
 
+def usable_cpus() -> int:
+    """CPUs this process may run on (its affinity mask where known, else ``os.cpu_count``).
+
+    Examples
+    --------
+    >>> usable_cpus() >= 1
+    True
+    """
+    if hasattr(os, "sched_getaffinity"):
+        return max(1, len(os.sched_getaffinity(0)))
+    return os.cpu_count() or 1
+
+
+_PARENT = None  # in a worker: the pid of the process that started it
+
+
+def _worker_init(parent: int) -> None:
+    """Pool initializer: die with the parent; leave Ctrl-C and SIGTERM to it."""
+    global _PARENT
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the parent's handler (forked)
+    if sys.platform.startswith("linux"):
+        try:  # SIGKILL this worker when its parent dies, even by kill -9
+            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+    _PARENT = parent
+    if os.getppid() != parent:  # the parent died before prctl
+        os._exit(1)
+
+
+def _orphaned() -> bool:
+    return _PARENT is not None and os.getppid() != _PARENT
+
+
 def _chunk(args):
     sc_dict, jobs = args
     base = load_scenario(sc_dict)
     out = []
     for i, j, t_in, f in jobs:
+        if _orphaned():  # the parent is gone (no PDEATHSIG on this system)
+            os._exit(1)
         out.append((i, j, *run_metrics(scaled(base.replace(t_in=t_in), f))))
     return out
+
+
+def _stop(pool: ProcessPoolExecutor) -> None:
+    """Shut the pool down now: cancel what is queued, terminate the running workers."""
+    terminate = getattr(pool, "terminate_workers", None)  # Python 3.14
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    if terminate is not None:
+        try:
+            terminate()
+        except Exception:  # noqa: BLE001 - already shut down
+            pass
+    for p in procs:
+        if p.is_alive():
+            p.terminate()
+    for p in procs:
+        p.join(5)
 
 
 @dataclass(frozen=True)
@@ -122,11 +189,11 @@ class SweepResult:
     min_clearance : numpy.ndarray, shape (m, k)
         Smallest clearance, m.
     failures : dict
-        ``(i, j) -> message`` for runs that raised.
+        ``(i, j) -> message`` for runs that raised (saved and loaded with the grid).
     seconds : float
         Wall time of the sweep.
     workers : int
-        Processes used.
+        Processes used (after the cap by runs and CPUs).
     clearance_limit : float
         ``q_lim`` of the base scenario, m (the contour of the clearance map).
 
@@ -153,20 +220,25 @@ class SweepResult:
         return self.t_in.size * self.speed.size
 
     def save(self, path) -> None:
-        """Write the grid to a ``.npz`` file."""
+        """Write the grid to a ``.npz`` file (the failures as a JSON string)."""
+        failures = json.dumps([[int(i), int(j), str(m)]
+                               for (i, j), m in sorted(self.failures.items())])
         np.savez_compressed(path, t_in=self.t_in, speed=self.speed, approach=self.approach,
                             peaks=self.peaks, min_clearance=self.min_clearance,
                             seconds=self.seconds, workers=self.workers,
-                            clearance_limit=self.clearance_limit)
+                            clearance_limit=self.clearance_limit,
+                            failures=np.array(failures))
 
     @classmethod
     def load(cls, path) -> SweepResult:
-        """Read a grid written by :meth:`save`."""
-        d = np.load(path)
-        limit = float(d["clearance_limit"]) if "clearance_limit" in d.files else (
-            Scenario.clearance_limit)  # grids saved before the limit was stored
-        return cls(d["t_in"], d["speed"], d["approach"], d["peaks"], d["min_clearance"], {},
-                   float(d["seconds"]), int(d["workers"]), limit)
+        """Read a grid written by :meth:`save` (older files without failures too)."""
+        with np.load(path) as d:
+            limit = float(d["clearance_limit"]) if "clearance_limit" in d.files else (
+                Scenario.clearance_limit)  # grids saved before the limit was stored
+            failures = ({(i, j): m for i, j, m in json.loads(str(d["failures"]))}
+                        if "failures" in d.files else {})  # saved before failures were
+            return cls(d["t_in"], d["speed"], d["approach"], d["peaks"], d["min_clearance"],
+                       failures, float(d["seconds"]), int(d["workers"]), limit)
 
 
 def sweep(scenario=None, t_in=None, speed=None, workers: int | None = None,
@@ -182,7 +254,9 @@ def sweep(scenario=None, t_in=None, speed=None, workers: int | None = None,
     speed : sequence of float, optional
         Speed factors (default: 50 values from 0.5 to 2).
     workers : int, optional
-        Processes (default: the number of CPUs); 1 runs in this process.
+        Processes (default: the number of CPUs); 1 runs in this process. Capped
+        at the number of runs and of usable CPUs (:func:`usable_cpus`); the
+        result's ``workers`` says how many ran.
     progress : bool
         Show a tqdm progress bar.
 
@@ -203,9 +277,14 @@ def sweep(scenario=None, t_in=None, speed=None, workers: int | None = None,
         raise ValueError("t_in and speed must be non-empty 1-D sequences")
     if np.any(t_in <= 0) or np.any(speed <= 0):
         raise ValueError("t_in and speed values must be positive")
-    workers = os.cpu_count() or 1 if workers is None else int(workers)
+    runs = t_in.size * speed.size
+    if runs > MAX_RUNS:
+        raise ValueError(f"{runs} runs is more than the {MAX_RUNS} a sweep accepts "
+                         "(about 0.1 s of CPU each)")
+    workers = usable_cpus() if workers is None else int(workers)
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
+    workers = min(workers, runs, usable_cpus())
     jobs = [(i, j, float(a), float(f)) for i, a in enumerate(t_in) for j, f in enumerate(speed)]
     # chunks of about 20 runs: few enough messages, fine enough for the progress bar
     size = max(1, min(20, len(jobs) // (4 * workers) or 1))
@@ -219,12 +298,13 @@ def sweep(scenario=None, t_in=None, speed=None, workers: int | None = None,
         from tqdm.auto import tqdm
         bar = tqdm(total=len(jobs), desc="sweep", unit="run")
     t0 = time.perf_counter()
+    pool = None
     try:
         if workers == 1:
             results = map(_chunk, chunks)
-            pool = None
         else:
-            pool = ProcessPoolExecutor(max_workers=workers)
+            pool = ProcessPoolExecutor(max_workers=workers, initializer=_worker_init,
+                                       initargs=(os.getpid(),))
             results = pool.map(_chunk, chunks)
         for chunk in results:
             for i, j, a, p, m, status in chunk:
@@ -233,10 +313,15 @@ def sweep(scenario=None, t_in=None, speed=None, workers: int | None = None,
                     failures[(i, j)] = status
             if bar is not None:
                 bar.update(len(chunk))
+    except BaseException:
+        if pool is not None:  # Ctrl-C, SIGTERM, a failed run: no worker outlives this
+            _stop(pool)
+            pool = None
+        raise
     finally:
         if bar is not None:
             bar.close()
-        if workers > 1:
+        if pool is not None:
             pool.shutdown(cancel_futures=True)
     return SweepResult(t_in, speed, approach, peaks, low, failures,
                        time.perf_counter() - t0, workers, base.clearance_limit)

@@ -7,8 +7,14 @@ back with a reference computed here independently of the rest of
 feedback: which input failed, what was expected, what came back and a hint.
 
 A check never raises because of the student's code. A stub that still raises
-``NotImplementedError``, an exception inside the student's function, a wrong
-shape, a ``None`` or a string all become feedback with ``passed=False``.
+``NotImplementedError``, an exception inside the student's function (even
+``sys.exit()``), a wrong shape, a ``None``, a string, NaN or inf, a number too
+large or too small to use, or an object whose ``__array__`` or ``__repr__``
+raises all become feedback with ``passed=False``. Each case has a time limit
+(``timeout=5.0`` seconds by default): code that loops forever is stopped and the
+feedback says so. The feedback stays short whatever the student's function
+returns. :mod:`p3rlib.teaching.checking` documents how (and how a real Ctrl-C
+still interrupts a check).
 
 ==================================  ==========================================
 check                               exercise
@@ -32,13 +38,23 @@ from __future__ import annotations
 import functools
 import itertools
 import math
+import numbers
 
 import numpy as np
 
 from ..kinematics.polynomials import Polynomial
 from ..p3r.switching import quintic  # the library's own transition, to sample a student's t_in
+from .checking import (
+    DEFAULT_TIMEOUT,
+    Case,
+    Check,
+    Feedback,
+    array_judge,
+    fmt,
+    near,
+    with_shared_doc,
+)
 from .checking import MAX_DETAILS as MAX_DETAILS  # re-exported: the limit on described cases
-from .checking import Case, Check, Feedback, array_judge, fmt, near, with_shared_doc
 
 __all__ = [
     "Feedback",
@@ -96,7 +112,8 @@ def _planar_screw_cases():
 
 
 @with_shared_doc
-def check_planar_screw(fn, *, verbose: bool = True) -> Feedback:
+def check_planar_screw(fn, *, verbose: bool = True,
+                       timeout: float | None = DEFAULT_TIMEOUT) -> Feedback:
     """Check ``fn(vector, kind)``: the planar normalized screw ``[omega_z, v_x, v_y]``.
 
     ``kind="R"``: a revolute joint at the point ``vector = (x, y)`` (m).
@@ -128,7 +145,7 @@ def check_planar_screw(fn, *, verbose: bool = True) -> Feedback:
     """
     return Check("Exercise 1a (planar screw)", "planar_screw", _planar_screw_cases,
                  "Reminder: planar twists are [omega_z, v_x, v_y] (paper Eq. 2 written in "
-                 "the plane).").run(fn, verbose)
+                 "the plane).").run(fn, verbose, timeout)
 
 
 def _ref_spatial_screw(axis, point, pitch) -> np.ndarray:
@@ -180,7 +197,8 @@ def _spatial_screw_cases():
 
 
 @with_shared_doc
-def check_spatial_screw(fn, *, verbose: bool = True) -> Feedback:
+def check_spatial_screw(fn, *, verbose: bool = True,
+                        timeout: float | None = DEFAULT_TIMEOUT) -> Feedback:
     """Check ``fn(axis, point, pitch)``: the spatial normalized screw of Eq. (2).
 
     The result is ``[s; s0 x s + h s]`` with ``s`` the *unit* axis, ``s0`` any
@@ -210,7 +228,7 @@ def check_spatial_screw(fn, *, verbose: bool = True) -> Feedback:
     """
     return Check("Exercise 1b (spatial screw)", "spatial_screw", _spatial_screw_cases,
                  "Reminder: spatial screws are [s; s0 x s + h s] with s a unit vector "
-                 "(paper Eq. 2).").run(fn, verbose)
+                 "(paper Eq. 2).").run(fn, verbose, timeout)
 
 
 # -- exercise 2: network matrix of a four-bar (Eq. 5) -----------------------------------
@@ -264,7 +282,8 @@ def _fourbar_cases():
 
 
 @with_shared_doc
-def check_fourbar_network(fn, *, verbose: bool = True) -> Feedback:
+def check_fourbar_network(fn, *, verbose: bool = True,
+                          timeout: float | None = DEFAULT_TIMEOUT) -> Feedback:
     """Check ``fn(joints, orientation)``: the 3x4 network matrix ``N`` of a four-bar.
 
     The four-bar has links 0 (ground), 1, 2, 3 and revolute joints ``a`` (0 -> 1),
@@ -297,7 +316,7 @@ def check_fourbar_network(fn, *, verbose: bool = True) -> Feedback:
     """
     return Check("Exercise 2 (four-bar network matrix)", "fourbar_network", _fourbar_cases,
                  "Reminder: the circulation law (Eq. 3) adds signed twists around the circuit; "
-                 "N collects them as columns (Eq. 5).").run(fn, verbose)
+                 "N collects them as columns (Eq. 5).").run(fn, verbose, timeout)
 
 
 # -- exercise 3: primaries of a 4R arm closed by a PPR chain (Eq. 6 and 7) ----------------
@@ -388,7 +407,8 @@ def _primaries_cases():
 
 
 @with_shared_doc
-def check_primaries_4r(fn, *, verbose: bool = True) -> Feedback:
+def check_primaries_4r(fn, *, verbose: bool = True,
+                       timeout: float | None = DEFAULT_TIMEOUT) -> Feedback:
     """Check ``fn(primaries, q, lengths)``: is this choice of primaries admissible?
 
     The mechanism is a planar 4R arm (joints ``j1..j4``, relative angles ``q`` in
@@ -418,7 +438,7 @@ def check_primaries_4r(fn, *, verbose: bool = True) -> Feedback:
     """
     return Check("Exercise 3 (admissible primaries)", "is_admissible", _primaries_cases,
                  "Reminder: Eq. (7) needs N_s to be square and invertible to solve the "
-                 "secondary rates.").run(fn, verbose)
+                 "secondary rates.").run(fn, verbose, timeout)
 
 
 # -- exercises 4 and 5: transition polynomials (Sec. 5) ---------------------------------
@@ -453,7 +473,7 @@ def _quartic_unmet(g, args) -> dict[str, tuple[float, float]]:
     have = (*p.state(0.0), *p.state(T)[1:])
     scale = max(1.0, *(abs(w) for w in want))
     return {k: (h, w) for k, h, w in zip(_QUARTIC_CONDITIONS, have, want, strict=True)
-            if abs(h - w) > 1e-7 * scale}
+            if not abs(h - w) <= 1e-7 * scale}       # NaN-safe: a NaN is never met
 
 
 def _quartic_hint(g, ref, *, args) -> str:
@@ -489,7 +509,8 @@ def _quartic_cases():
 
 
 @with_shared_doc
-def check_output_quartic(fn, *, verbose: bool = True) -> Feedback:
+def check_output_quartic(fn, *, verbose: bool = True,
+                         timeout: float | None = DEFAULT_TIMEOUT) -> Feedback:
     """Check ``fn(q0, v0, a0, v1, a1, T)``: coefficients of the output quartic.
 
     ``q(tau) = c0 + c1 tau + c2 tau^2 + c3 tau^3 + c4 tau^4`` on ``0 <= tau <= T``
@@ -522,7 +543,7 @@ def check_output_quartic(fn, *, verbose: bool = True) -> Feedback:
     """
     return Check("Exercise 4 (output-transition quartic)", "output_quartic", _quartic_cases,
                  "Reminder: the output transition fixes q, q', q'' at the start and only q', "
-                 "q'' at the end (Sec. 5).").run(fn, verbose)
+                 "q'' at the end (Sec. 5).").run(fn, verbose, timeout)
 
 
 # -- exercise 5: shortest input transition for an acceleration limit (Sec. 5) ----------
@@ -567,28 +588,72 @@ _T_IN_CASES = (  # (q0, v0, a0, q_lim, a_max) and what each case tests
 )
 
 
-def _t_in_judge(got, *, args, ref) -> str | None:
-    q0, v0, a0, q_lim, a_max = args
+#: Relative tolerance of the t_in check: on the sampled peak (slack) and on t_in itself.
+_T_IN_RTOL = 1e-3
+
+
+def _sampled_peak(args, T: float) -> float:
+    """max |q''| of the library's quintic over ``[0, T]``, sampled at 4001 points.
+
+    ``math.inf`` when it cannot be computed (a ``T`` so short or so long that the
+    coefficients overflow, underflow to a division by zero, or give NaN): NaN is
+    never a feasible peak.
+    """
+    q0, v0, a0, q_lim, _ = args
     try:
-        T = float(got)
-    except (TypeError, ValueError):
+        with np.errstate(all="ignore"):
+            p = quintic(0.0, T, (q0, v0, a0), (q_lim, 0.0, 0.0))
+            peak = float(np.abs(p.evaluate(np.linspace(0.0, T, 4001))[2]).max())
+    except (ArithmeticError, ValueError, np.linalg.LinAlgError):
+        return math.inf
+    return peak if math.isfinite(peak) else math.inf
+
+
+def _exact_peak(args, T: float) -> float:
+    """:func:`_ref_peak_acceleration`, or ``math.inf`` when ``T`` makes it overflow."""
+    try:
+        with np.errstate(all="ignore"):
+            peak = _ref_peak_acceleration(*args[:4], T)
+    except (ArithmeticError, ValueError, np.linalg.LinAlgError):
+        return math.inf
+    return peak if math.isfinite(peak) else math.inf
+
+
+def _t_in_judge(got, *, args, ref) -> str | None:
+    """Right when ``got`` is a real number within 0.1 % of ``ref`` whose transition is feasible.
+
+    Every comparison is written so that NaN fails it. Feasibility is judged on
+    the sampled quintic with 0.1 % slack on the peak; but since the feasible
+    set is ``[ref, inf)``, an answer more than 0.1 % below ``ref`` is too short
+    whatever the samples show.
+    """
+    q0, v0, a0, q_lim, a_max = args
+    if isinstance(got, (str, bytes)) or not (
+            isinstance(got, numbers.Real)
+            or (isinstance(got, np.ndarray) and got.shape == () and got.dtype.kind in "iuf")):
         return f"returned {fmt(got)}; return a number of seconds (a float)."
+    T = float(got)  # OverflowError for a huge int: "which this check cannot use"
     if math.isinf(ref):
         if math.isinf(T) and T > 0:
             return None
         return (f"expected math.inf, got {T:.6g}: q''(0) = a0 = {a0:g} already "
                 f"exceeds a_max = {a_max:g}, and no t_in changes the start.")
-    if math.isnan(T) or T <= 0 or math.isinf(T):
+    if not (0 < T < math.inf):  # NaN-safe
         return (f"expected {ref:.6g} s, got {T}. A transition that satisfies the "
                 "limit exists here.")
-    p = quintic(0.0, T, (q0, v0, a0), (q_lim, 0.0, 0.0))
-    peak = float(np.abs(p.evaluate(np.linspace(0.0, T, 4001))[2]).max())
-    if peak > a_max * (1 + 1e-3):
-        return (f"expected {ref:.6g} s, got {T:.6g} s, where the peak |q''| is "
-                f"{peak:.6g} > a_max = {a_max:g}: too short. Check the whole "
+    peak = _sampled_peak(args, T)
+    long_enough = T >= ref * (1 - _T_IN_RTOL)
+    short_enough = T <= ref * (1 + _T_IN_RTOL)
+    feasible = peak <= a_max * (1 + _T_IN_RTOL)  # False for inf (NaN became inf)
+    if not long_enough or (short_enough and not feasible):
+        worst = max(peak, _exact_peak(args, T))
+        where = (f"where the peak |q''| is {worst:.6g} > a_max = {a_max:g}" if worst < math.inf
+                 else f"where the peak |q''| overflows (far above a_max = {a_max:g})")
+        return (f"expected {ref:.6g} s, got {T:.6g} s, {where}: too short. Check the whole "
                 "interval, not only its ends: q'' is a cubic in tau.")
-    if T > ref * (1 + 1e-3):
-        return (f"expected {ref:.6g} s, got {T:.6g} s: feasible (peak {peak:.6g}) "
+    if not short_enough:
+        shown = f" (peak {peak:.6g})" if feasible else ""
+        return (f"expected {ref:.6g} s, got {T:.6g} s: feasible{shown} "
                 "but not the shortest. Refine your search (bisection) closer to "
                 "the limit" + ("; and does your answer use v0 and a0?" if v0 or a0 else "."))
     return None
@@ -601,7 +666,8 @@ def _t_in_cases():
 
 
 @with_shared_doc
-def check_t_in(fn, *, verbose: bool = True) -> Feedback:
+def check_t_in(fn, *, verbose: bool = True,
+               timeout: float | None = DEFAULT_TIMEOUT) -> Feedback:
     """Check ``fn(q0, v0, a0, q_lim, a_max)``: the shortest feasible input transition.
 
     The input transition is the quintic of :func:`p3rlib.p3r.switching.quintic` from
@@ -610,7 +676,9 @@ def check_t_in(fn, *, verbose: bool = True) -> Feedback:
     ``math.inf`` when none exists. Feasibility is checked by sampling that quintic
     densely (0.1 % slack); shortness against a brute-force search that uses an
     independent quintic and the exact peak of its cubic acceleration (0.1 %
-    tolerance on ``t_in``).
+    tolerance on ``t_in``). An answer more than 0.1 % below that reference is too
+    short even where the samples miss the peak, and a peak that overflows or is
+    NaN (an absurdly short ``t_in``) counts as infeasible, never as a pass.
 
     Parameters
     ----------
@@ -630,4 +698,5 @@ def check_t_in(fn, *, verbose: bool = True) -> Feedback:
     """
     return Check("Exercise 5 (shortest t_in for an acceleration limit)", "shortest_t_in",
                  _t_in_cases, "Reminder: sample q'' of the quintic over [0, t_in] for each "
-                 "candidate t_in, and search t_in (scan, then bisect).").run(fn, verbose)
+                 "candidate t_in, and search t_in (scan, then bisect)."
+                 ).run(fn, verbose, timeout)
