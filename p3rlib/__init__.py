@@ -6,7 +6,7 @@ for redundant robots performing secondary tasks* (the P3R experiment).
 Subpackages, lowest layer first; each imports only those before it (import-linter
 contracts in ``pyproject.toml`` check it in CI)::
 
-    kinematics -> p3r -> studies -> viz -> teaching, cli
+    files -> kinematics -> p3r -> studies -> viz -> teaching, cli
 
 The most used names are re-exported here::
 

@@ -1,7 +1,7 @@
 """Hostile input to the command line: every case is one line on stderr, exit code 2,
 no traceback and nothing written, replaced or left behind.
 
-The rules being tested are those of :mod:`p3rlib.cli.files`. Every case runs
+The rules being tested are those of :mod:`p3rlib.files`. Every case runs
 :func:`p3rlib.cli.main` in-process and fails before any computation; the cases
 that succeed (umask, kept modes, symlinks followed, all-or-nothing rollback)
 replace the expensive computation by a stub where they can.
@@ -17,9 +17,9 @@ import subprocess
 import numpy as np
 import pytest
 
-from p3rlib.cli import files as cli_files
+from p3rlib import files as cli_files
 from p3rlib.cli import main, reproduction
-from p3rlib.cli.files import OutputError, OutputFiles, remove_stale, write_file
+from p3rlib.files import OutputError, OutputFiles, remove_stale, write_file
 from p3rlib.studies.sensitivity import SweepResult
 
 ROOT = os.geteuid() == 0

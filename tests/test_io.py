@@ -71,3 +71,35 @@ def test_header_only_file_reads_as_empty_columns(tmp_path):
     cols = read_csv(path)
     assert list(cols) == csv_header()
     assert all(v.size == 0 for v in cols.values())
+
+
+# -- the library's writers go through p3rlib.files too (issue 10, 2) -------------------
+def test_write_csv_refuses_a_fifo_and_keeps_a_symlink_a_link(tmp_path):
+    import os
+
+    from p3rlib.p3r import simulate as run
+
+    result = run({"duration": 0.02}, "abrupt")
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    with pytest.raises(ValueError, match="pipe"):
+        write_csv(result, fifo)
+    assert fifo.is_fifo()
+    target = tmp_path / "real.csv"
+    target.write_text("old")
+    link = tmp_path / "link.csv"
+    link.symlink_to(target)
+    write_csv(result, link)
+    assert link.is_symlink() and target.read_text().startswith("t,condition")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link.csv", "pipe", "real.csv"]
+
+
+def test_sweep_save_to_a_path_is_atomic_and_round_trips(tmp_path):
+    from p3rlib.studies.sensitivity import SweepResult, sweep
+
+    r = sweep({"duration": 0.4}, t_in=[0.2, 0.3], speed=[1.0], workers=1, progress=False)
+    path = tmp_path / "grid.npz"
+    r.save(path)
+    back = SweepResult.load(path)
+    assert back.runs == r.runs and back.failures == r.failures
+    assert [p.name for p in tmp_path.iterdir()] == ["grid.npz"]

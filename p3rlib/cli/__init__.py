@@ -2,13 +2,11 @@
 
 ``python -m p3rlib reproduce | simulate | sweep`` (:func:`main`), and
 :func:`reproduce`, which fits, simulates and writes every figure, CSV and the
-scorecard into one folder; :mod:`~p3rlib.cli.files` is the one way they write
+scorecard into one folder; :mod:`p3rlib.files` is the one way they write
 files (checked before the work, staged next to the target, all or nothing).
 """
 
 from .commands import USAGE_ERROR, main
-from .files import OutputError, OutputFiles, remove_stale, write_file
 from .reproduction import FIGURES, FILES, reproduce
 
-__all__ = ["main", "USAGE_ERROR", "reproduce", "FIGURES", "FILES", "OutputError",
-           "OutputFiles", "write_file", "remove_stale"]
+__all__ = ["main", "USAGE_ERROR", "reproduce", "FIGURES", "FILES"]

@@ -3,7 +3,7 @@
 Bad input ends with a one-line message on stderr and exit code 2; outputs are
 checked before any computation, written to a staging folder on the target's file
 system and moved into position only when complete, all or nothing (the rules are
-in :mod:`p3rlib.cli.files`). Ctrl-C ends with ``interrupted`` and exit code 130,
+in :mod:`p3rlib.files`). Ctrl-C ends with ``interrupted`` and exit code 130,
 SIGTERM (and SIGHUP) with ``terminated`` and 128 + the signal number; neither
 leaves a file behind.
 """
@@ -17,8 +17,8 @@ import sys
 import threading
 from pathlib import Path
 
+from ..files import OutputFiles
 from ..kinematics.davies import SingularNetworkError
-from .files import OutputFiles
 
 __all__ = ["main", "USAGE_ERROR"]
 
@@ -75,7 +75,8 @@ def _simulate(args) -> int:
     with OutputFiles([out]) as staged:  # checks --out before computing
         sc = load_scenario(args.scenario)
         result = simulate(sc, args.method)
-        write_csv(result, staged[out])
+        with staged[out].open("w", newline="", encoding="utf-8") as f:  # already staged
+            write_csv(result, f)
     print(f"wrote {out} ({len(result.t)} samples, {args.method} switching)")
     return 0
 

@@ -7,6 +7,7 @@ import math
 import os
 from pathlib import Path
 
+from ..files import OutputError, OutputFiles
 from ..p3r.io import write_csv
 from ..p3r.scenario import load_scenario
 from ..p3r.simulation import simulate
@@ -19,7 +20,6 @@ from ..studies.paper_comparison import (
     scorecard_markdown,
 )
 from ..viz.plots import figure3_positions, figure4_velocities, figure5_accelerations, figure6_pr
-from .files import OutputError, OutputFiles
 
 __all__ = ["reproduce", "FIGURES", "FILES"]
 
@@ -53,14 +53,14 @@ def reproduce(out, scenario=None, fit: bool = True, progress: bool = True) -> di
     Writes ``scenario.json`` (the fitted scenario, readable by
     :func:`p3rlib.p3r.scenario.load_scenario`), ``abrupt.csv``, ``smooth.csv``,
     ``scorecard.json``, ``scorecard.md`` and the four figures (:data:`FILES`).
-    All or nothing, by the rules of :mod:`p3rlib.cli.files`: every target is
+    All or nothing, by the rules of :mod:`p3rlib.files`: every target is
     checked before the computation starts, and the files replace those in
     ``out`` only once all of them are written; on an error ``out`` is as it was.
     Other files in ``out`` are left alone.
 
     Raises
     ------
-    p3rlib.cli.files.OutputError
+    p3rlib.files.OutputError
         ``out`` is not a folder, or one of the files cannot be written there.
 
     Returns
@@ -101,7 +101,8 @@ def _reproduce(out, paths, scenario, fit, progress):
 
     put("scenario.json", json.dumps(sc.to_dict(), indent=2) + "\n")
     for name, res in (("abrupt.csv", abrupt), ("smooth.csv", smooth)):
-        write_csv(res, paths[name])
+        with paths[name].open("w", newline="", encoding="utf-8") as f:  # already staged
+            write_csv(res, f)
         files.append(name)
     card = {"scorecard": score, "reconstruction": choices, "continuity": cont,
             "dt_study": dts,

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..files import write_file
 from .robot import JOINTS
 from .simulation import Result
 
@@ -34,6 +35,10 @@ def csv_header() -> list[str]:
 def write_csv(result: Result, path) -> None:
     """Write ``result`` to ``path`` (full float precision, ``repr`` of each value).
 
+    A path is written by the rules of :mod:`p3rlib.files` (staged next to the
+    target, replaced atomically, regular files only); an open text file is
+    written to directly.
+
     Examples
     --------
     >>> import tempfile, pathlib
@@ -43,15 +48,26 @@ def write_csv(result: Result, path) -> None:
     >>> path.read_text().splitlines()[0][:20]
     't,condition,q_A,qd_A'
     """
-    with Path(path).open("w", newline="", encoding="utf-8") as f:
-        w = csv.writer(f)
-        w.writerow(csv_header())
-        for k in range(len(result.t)):
-            row = [repr(float(result.t[k])), result.condition[k]]
-            for i in range(len(JOINTS)):
-                row += [repr(float(result.q[k, i])), repr(float(result.qd[k, i])),
-                        repr(float(result.qdd[k, i]))]
-            w.writerow(row)
+    if hasattr(path, "write"):
+        _write_rows(result, path)
+        return
+
+    def write(staged: Path) -> None:
+        with staged.open("w", newline="", encoding="utf-8") as f:
+            _write_rows(result, f)
+
+    write_file(path, write)
+
+
+def _write_rows(result: Result, f) -> None:
+    w = csv.writer(f)
+    w.writerow(csv_header())
+    for k in range(len(result.t)):
+        row = [repr(float(result.t[k])), result.condition[k]]
+        for i in range(len(JOINTS)):
+            row += [repr(float(result.q[k, i])), repr(float(result.qd[k, i])),
+                    repr(float(result.qdd[k, i]))]
+        w.writerow(row)
 
 
 def read_csv(path) -> dict[str, np.ndarray]:

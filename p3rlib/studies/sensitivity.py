@@ -34,6 +34,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..files import write_file
 from ..p3r.scenario import Scenario, load_scenario
 from ..p3r.simulation import simulate
 
@@ -220,7 +221,17 @@ class SweepResult:
         return self.t_in.size * self.speed.size
 
     def save(self, path) -> None:
-        """Write the grid to a ``.npz`` file (the failures as a JSON string)."""
+        """Write the grid to a ``.npz`` file (the failures as a JSON string).
+
+        A path is written by the rules of :mod:`p3rlib.files`; an open binary file
+        is written to directly.
+        """
+        if not hasattr(path, "write"):
+            def write(staged):
+                with open(staged, "wb") as f:  # a file object: numpy would append .npz
+                    self.save(f)
+            write_file(path, write)
+            return
         failures = json.dumps([[int(i), int(j), str(m)]
                                for (i, j), m in sorted(self.failures.items())])
         np.savez_compressed(path, t_in=self.t_in, speed=self.speed, approach=self.approach,

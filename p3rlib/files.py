@@ -1,8 +1,10 @@
-"""The one way the command line writes files: staged, checked first, all or nothing.
+"""The one way p3rlib writes files: staged, checked first, all or nothing.
 
-Every file that ``python -m p3rlib`` writes (the CSV of ``simulate``, the
-``.npz`` of ``sweep``, the nine files of ``reproduce``) goes through
-:class:`OutputFiles` (or :func:`write_file`, its one-file form). The rules:
+Every file that the library or ``python -m p3rlib`` writes (a run's CSV,
+:meth:`p3rlib.studies.SweepResult.save`, the nine files of ``reproduce``) goes
+through :class:`OutputFiles` (or :func:`write_file`, its one-file form). It
+imports nothing of p3rlib, so every layer may use it (the import contracts in
+``pyproject.toml`` keep it at the bottom). The rules:
 
 * **Checked before any work.** Every target is checked when the ``with`` block
   is entered, before anything is computed: an empty placeholder for each file
