@@ -1,0 +1,24 @@
+"""nbgrader configuration of the P3R course (read by every `nbgrader` command run here).
+
+The course root is this folder, wherever it is copied to: source/ holds the
+instructor's notebooks (with solutions and hidden tests); release/, submitted/,
+autograded/, feedback/ and gradebook.db are made by nbgrader and stay out of git.
+See README.md for the workflow.
+"""
+
+import os
+
+c = get_config()  # noqa: F821 - provided by nbgrader when it loads this file
+
+c.CourseDirectory.course_id = "p3r_course"
+c.CourseDirectory.root = os.path.dirname(os.path.abspath(__file__))
+c.CourseDirectory.db_url = "sqlite:///" + os.path.join(c.CourseDirectory.root, "gradebook.db")
+
+# Every cell of a submission gets this many seconds, then the kernel is interrupted,
+# the cell gets a CellTimeoutError and autograding goes on with the next cell and
+# the next student. The model solution of ex01 runs each cell in well under 1 s.
+c.ExecutePreprocessor.timeout = 30
+
+# A submission that deleted a test (or read-only) cell gets it back from the
+# gradebook before it is run, so its points are still graded, not silently lost.
+c.OverwriteCells.add_missing_cells = True
