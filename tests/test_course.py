@@ -1,10 +1,13 @@
-"""The nbgrader course (notebooks/course): an up-to-date release, no leaks, robust grading.
+"""The nbgrader course (notebooks/course): up-to-date releases, no leaks, robust grading.
 
-In a temporary copy of the course, the README's commands generate the release,
-autograde a batch of submissions (the model solution, the blank release, typical
-wrong answers and hostile ones), generate the feedback and export grades.csv.
-nbgrader runs as a subprocess, with this interpreter's bin/ on PATH (nbgrader
-calls ``alembic`` by name to set up its gradebook).
+Every assignment under ``notebooks/course/source/`` is covered by the same tests. In
+one temporary copy of the course, the README's commands generate the releases,
+autograde a batch of submissions per assignment (the model solution, the blank
+release and typical wrong answers of each; for ex01 also the hostile ones: a loop
+that never ends, ``sys.exit()``, odd return values, deleted test cells), generate the
+feedback and export grades.csv. nbgrader runs as a subprocess, with this
+interpreter's bin/ on PATH (nbgrader calls ``alembic`` by name to set up its
+gradebook).
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ import csv
 import json
 import os
 import re
+import shlex
 import shutil
 import subprocess
 import sys
@@ -24,32 +28,55 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 COURSE = ROOT / "notebooks" / "course"
-ASSIGNMENT = "ex01_compute_a_screw"
-SOURCE = COURSE / "source" / ASSIGNMENT / f"{ASSIGNMENT}.ipynb"
-EXERCISE = ROOT / "notebooks" / "exercises" / f"{ASSIGNMENT}.ipynb"
-#: the points of ex01: 4 graded cases of planar_screw, 6 of spatial_screw
-POINTS = {"test_planar_screw": 4.0, "test_spatial_screw": 6.0}
-MAX_SCORE = sum(POINTS.values())
+#: every assignment of the course: the folders of source/ that hold their notebook
+ASSIGNMENTS = sorted(p.name for p in (COURSE / "source").iterdir()
+                     if (p / f"{p.name}.ipynb").is_file())
+#: the points of each test cell of each assignment (1 point per graded case)
+POINTS = {
+    "ex01_compute_a_screw": {"test_planar_screw": 4.0, "test_spatial_screw": 6.0},
+    "ex02_fourbar_network": {"test_fourbar_network": 6.0},
+    "ex03_choose_primaries": {"test_is_admissible": 5.0},
+    "ex04_output_quartic": {"test_output_quartic": 5.0},
+    "ex05_tune_t_in": {"test_shortest_t_in": 5.0},
+}
+MAX_SCORE = {a: sum(p.values()) for a, p in POINTS.items()}
+#: the assignment that also gets the hostile submissions (once for the whole course)
+HOSTILE = "ex01_compute_a_screw"
 #: the per-cell time limit of the temporary course (the real one has 30 s)
 CELL_TIMEOUT = 10
 GRADES_COLUMNS = ["assignment", "duedate", "timestamp", "student_id", "last_name",
                   "first_name", "email", "raw_score", "late_submission_penalty", "score",
                   "max_score"]
 #: the commands of the README's workflow, in order (test_readme_gives_these_commands)
-GENERATE = f"nbgrader generate_assignment {ASSIGNMENT} --force"
-AUTOGRADE = f"nbgrader autograde {ASSIGNMENT}"
-FEEDBACK = f"nbgrader generate_feedback {ASSIGNMENT}"
+GENERATE = f"nbgrader generate_assignment {HOSTILE} --force"
+AUTOGRADE = f"nbgrader autograde {HOSTILE}"
+FEEDBACK = f"nbgrader generate_feedback {HOSTILE}"
 EXPORT = "nbgrader export --to grades.csv"
+#: the same for every assignment at once (a quoted glob, as the README gives it)
+GENERATE_ALL = 'nbgrader generate_assignment "*" --force'
+FEEDBACK_ALL = 'nbgrader generate_feedback "*"'
 
 pytestmark = pytest.mark.skipif(shutil.which("nbgrader", path=os.path.dirname(sys.executable))
                                 is None, reason="nbgrader is not installed (environment.txt)")
+
+
+def source(assignment: str) -> Path:
+    return COURSE / "source" / assignment / f"{assignment}.ipynb"
+
+
+def exercise(assignment: str) -> Path:
+    return ROOT / "notebooks" / "exercises" / f"{assignment}.ipynb"
+
+
+def released(course: Path, assignment: str) -> Path:
+    return course / "release" / assignment / f"{assignment}.ipynb"
 
 
 def nbgrader(course: Path, command: str, timeout: float = 300) -> subprocess.CompletedProcess:
     """Run ``nbgrader ...`` (a README command) in ``course``; fail with its log on error."""
     env = dict(os.environ)
     env["PATH"] = os.path.dirname(sys.executable) + os.pathsep + env.get("PATH", "")
-    args = [sys.executable, "-m", "nbgrader", *command.split()[1:]]
+    args = [sys.executable, "-m", "nbgrader", *shlex.split(command)[1:]]
     done = subprocess.run(args, cwd=course, env=env, capture_output=True, text=True,
                           timeout=timeout, check=False)
     assert done.returncode == 0, f"{command} failed:\n{done.stdout}\n{done.stderr}"
@@ -98,80 +125,127 @@ def _hidden_lines(nb) -> list[str]:
 
 @pytest.fixture(scope="module")
 def course(tmp_path_factory) -> Path:
-    """A temporary copy of the course with its release generated (the README's first step)."""
+    """A temporary copy of the course with every release generated (the README's first step)."""
     path = copy_course(tmp_path_factory.mktemp("course") / "p3r_course", CELL_TIMEOUT)
-    nbgrader(path, GENERATE)
+    start = time.perf_counter()
+    nbgrader(path, GENERATE_ALL)  # one start-up of nbgrader instead of one per assignment
+    print(f"generate_assignment: {len(ASSIGNMENTS)} assignments "
+          f"{time.perf_counter() - start:.1f} s")
     return path
 
 
-# -- the release ----------------------------------------------------------------------------
-def test_committed_exercise_is_the_generated_release(course):
-    """notebooks/exercises/ex01 is the release of the source; regenerate it when this fails.
+# -- the releases ---------------------------------------------------------------------------
+def test_every_assignment_has_its_points_here():
+    assert ASSIGNMENTS and set(ASSIGNMENTS) == set(POINTS)
+    assert set(ASSIGNMENTS) == set(WRONG) and HOSTILE in ASSIGNMENTS
 
-    (cd notebooks/course && nbgrader generate_assignment ex01_compute_a_screw --force
-    && cp release/ex01_compute_a_screw/ex01_compute_a_screw.ipynb ../exercises/)
+
+@pytest.mark.parametrize("assignment", ASSIGNMENTS)
+def test_committed_exercise_is_the_generated_release(course, assignment):
+    """notebooks/exercises/<assignment> is the release of the source; regenerate it when this fails.
+
+    (cd notebooks/course && nbgrader generate_assignment <assignment> --force
+    && cp release/<assignment>/<assignment>.ipynb ../exercises/)
     """
-    released = nbformat.read(course / "release" / ASSIGNMENT / f"{ASSIGNMENT}.ipynb", 4)
-    committed = nbformat.read(EXERCISE, 4)
-    assert _comparable(committed) == _comparable(released), (
-        "notebooks/exercises/ex01_compute_a_screw.ipynb is out of date with the source in "
+    generated = nbformat.read(released(course, assignment), 4)
+    committed = nbformat.read(exercise(assignment), 4)
+    assert _comparable(committed) == _comparable(generated), (
+        f"notebooks/exercises/{assignment}.ipynb is out of date with the source in "
         "notebooks/course/source/: regenerate the release (see notebooks/course/README.md)")
 
 
+#: lines of each model answer or hidden test, spelled out, that must not be released
+SPELLED_OUT = {
+    "ex01_compute_a_screw": ("np.cross(s0, s)", "math.hypot(x, y)", "np.array([1.0, y, -x])",
+                             "_graded(", "_planar_revolute", "_prismatic("),
+    "ex02_fourbar_network": ("orientation * np.array([1, 1, 1, -1])", "np.column_stack(",
+                             "_graded(", "_network_from_the_graph", "[0.6, 1.3]"),
+    "ex03_choose_primaries": ("-np.array([1.0, y_t, -x_t])", "if n not in primaries",
+                              "_graded(", "_admissible_by_hadamard", "[0.4, -0.6, 0.9, 0.2]"),
+    "ex04_output_quartic": ("a0 / 2", "(T * da - 2 * dv)", "_graded(",
+                            "_quartic_from_the_conditions", "1.5, -3.0, 0.4"),
+    "ex05_tune_t_in": ("np.geomspace(1e-5, 1e4, 451)", "peak_acceleration", "_graded(",
+                       "_exact_peak", "0.95, 0.0, 0.0, 0.8, 20.0"),
+}
+
+
 @pytest.mark.parametrize("which", ["generated", "committed"])
-def test_release_contains_no_solution_and_no_hidden_test(course, which):
-    path = (course / "release" / ASSIGNMENT / f"{ASSIGNMENT}.ipynb" if which == "generated"
-            else EXERCISE)
+@pytest.mark.parametrize("assignment", ASSIGNMENTS)
+def test_release_contains_no_solution_and_no_hidden_test(course, assignment, which):
+    path = released(course, assignment) if which == "generated" else exercise(assignment)
     text = _sources(nbformat.read(path, 4))
     raw = path.read_text(encoding="utf-8")
     for marker in ("BEGIN HIDDEN TESTS", "END HIDDEN TESTS", "BEGIN SOLUTION", "END SOLUTION"):
         assert marker not in raw, f"{marker} in the release"
-    secret = _hidden_lines(nbformat.read(SOURCE, 4))
+    src = nbformat.read(source(assignment), 4)
+    secret = _hidden_lines(src)
     assert len(secret) > 30, "the source's solution and hidden-test lines were not found"
     leaked = [line for line in secret if line in text]
     assert not leaked, f"solution or hidden-test lines in the release: {leaked}"
-    # the distinctive lines of the model answers, spelled out
-    for line in ("np.cross(s0, s)", "math.hypot(x, y)", "np.array([1.0, y, -x])",
-                 "_graded(", "_planar_revolute", "_prismatic("):
-        assert line not in text
-    assert text.count("raise NotImplementedError()") == 2
+    for line in SPELLED_OUT[assignment]:
+        assert line not in text, line
+    n_answers = sum(bool(c.metadata.get("nbgrader", {}).get("solution")) for c in src.cells)
+    assert n_answers == len(_answer_cells(src)) >= 1
+    assert text.count("raise NotImplementedError()") == n_answers
 
 
-def test_source_notebook_metadata():
-    nb = nbformat.read(SOURCE, 4)
+@pytest.mark.parametrize("assignment", ASSIGNMENTS)
+def test_source_notebook_metadata(assignment):
+    nb = nbformat.read(source(assignment), 4)
     graded = {c.metadata["nbgrader"]["grade_id"]: c.metadata["nbgrader"]["points"]
               for c in nb.cells if c.metadata.get("nbgrader", {}).get("grade")}
-    assert graded == POINTS
+    assert graded == POINTS[assignment]
     for cell in nb.cells:
         meta = cell.metadata.get("nbgrader")
         if meta and meta["grade"]:
             assert meta["locked"] and "### BEGIN HIDDEN TESTS" in cell.source
+            # the visible line gives the diagnostic feedback; the hidden block the grade,
+            # from its own expected values (never from the visible checks' references)
+            assert "= exercises.check_" in cell.source
+            hidden = cell.source.split("### BEGIN HIDDEN TESTS", 2)[2]
+            assert "_ref_" not in hidden and "_graded(" in hidden
         if meta and meta["solution"]:
             assert "### BEGIN SOLUTION" in cell.source
 
 
 def test_readme_gives_these_commands():
     readme = (COURSE / "README.md").read_text(encoding="utf-8")
-    for command in (GENERATE, AUTOGRADE, FEEDBACK, EXPORT):
+    for command in (GENERATE, GENERATE_ALL, AUTOGRADE, FEEDBACK, FEEDBACK_ALL, EXPORT):
         assert command in readme, command
+    for assignment in ASSIGNMENTS:
+        assert f"`{assignment}` | **converted**" in readme, assignment
     config = (COURSE / "nbgrader_config.py").read_text(encoding="utf-8")
     assert "c.ExecutePreprocessor.timeout" in config
     ignored = (ROOT / ".gitignore").read_text(encoding="utf-8")
     assert "notebooks/course/gradebook.db" in ignored
 
 
-# -- autograding a batch of submissions -------------------------------------------------------
+# -- the submissions ----------------------------------------------------------------------
 def _answer_cells(nb) -> dict[str, nbformat.NotebookNode]:
     return {c.metadata["nbgrader"]["grade_id"]: c for c in nb.cells
             if c.metadata.get("nbgrader", {}).get("solution")}
 
 
-def _with_answers(release, planar: str, spatial: str):
+def _with_answers(release, **answers: str):
     nb = nbformat.from_dict(json.loads(json.dumps(release)))
     cells = _answer_cells(nb)
-    cells["planar_screw"].source = planar
-    cells["spatial_screw"].source = spatial
+    for grade_id, answer in answers.items():
+        cells[grade_id].source = answer
     return nb
+
+
+def _model_answer(assignment: str, grade_id: str) -> str:
+    """The model answer of one answer cell of the source, without the solution markers."""
+    cell = _answer_cells(nbformat.read(source(assignment), 4))[grade_id]
+    return "\n".join(line for line in cell.source.split("\n")
+                     if not re.search(r"### (BEGIN|END) SOLUTION", line))
+
+
+def _mutant(assignment: str, grade_id: str, old: str, new: str) -> str:
+    """The model answer with one deliberate mistake."""
+    answer = _model_answer(assignment, grade_id)
+    assert answer.count(old) == 1, f"{old!r} not found once in the model {grade_id}"
+    return answer.replace(old, new)
 
 
 PLANAR_OK = '''def planar_screw(vector, kind):
@@ -184,86 +258,168 @@ SPATIAL_OK = '''def spatial_screw(axis, point, pitch):
     if math.isinf(pitch):
         return np.concatenate([np.zeros(3), s])
     return np.concatenate([s, np.cross(point, s) + pitch * s])'''
+T_IN_ENDS_ONLY = '''def shortest_t_in(q0, v0, a0, q_lim, a_max):
+    # a bisection that never tests feasibility: it looks at q'' only at the two ends
+    if abs(a0) >= a_max:
+        return math.inf
+    lo, hi = 1e-4, 1e3
+    for _ in range(100):
+        mid = math.sqrt(lo * hi)
+        end = quintic(0.0, mid, (q0, v0, a0), (q_lim, 0.0, 0.0)).evaluate(mid)[2]
+        lo, hi = (lo, mid) if max(abs(a0), abs(end)) <= a_max else (mid, hi)
+    return hi'''
 
-
-def _submissions(course: Path) -> dict[str, nbformat.NotebookNode]:
-    release = nbformat.read(course / "release" / ASSIGNMENT / f"{ASSIGNMENT}.ipynb", 4)
-    deleted = nbformat.read(SOURCE, 4)
-    deleted.cells = [c for c in deleted.cells
-                     if not c.metadata.get("nbgrader", {}).get("grade")]
-    return {
-        "model": nbformat.read(SOURCE, 4),
-        "blank": release,
+#: typical wrong answers of each assignment: student -> (answers by grade_id, points
+#: expected, a phrase of the visible check's diagnosis that the feedback must show)
+WRONG = {
+    "ex01_compute_a_screw": {
         # s x s0 instead of s0 x s, in both functions
-        "sign_flip": _with_answers(
-            release, PLANAR_OK.replace("[1.0, y, -x]", "[1.0, -y, x]"),
-            SPATIAL_OK.replace("np.cross(point, s)", "np.cross(s, point)")),
-        # a function that loops forever, and a cell that loops forever
-        "loops": _with_answers(
-            release, "def planar_screw(vector, kind):\n    while True:\n        pass",
-            "while True:\n    pass\n\n" + SPATIAL_OK),
-        # sys.exit() inside a function, and at the top level of a cell
-        "exits": _with_answers(
-            release, "import sys\n\n\ndef planar_screw(vector, kind):\n    sys.exit()",
-            SPATIAL_OK + "\n\n\nimport sys\n\nsys.exit(1)"),
-        # NaN, 10**400, a string and a wrong shape
-        "odd_values": _with_answers(
-            release, "def planar_screw(vector, kind):\n"
-                     "    return np.full(3, np.nan) if kind == 'R' else 10**400",
-            "def spatial_screw(axis, point, pitch):\n"
-            "    return 'a screw' if pitch == np.inf else np.zeros(5)"),
-        # the model solution with both test cells deleted
-        "deleted_tests": deleted,
-    }
+        "sign_flip": (lambda: {
+            "planar_screw": PLANAR_OK.replace("[1.0, y, -x]", "[1.0, -y, x]"),
+            "spatial_screw": SPATIAL_OK.replace("np.cross(point, s)", "np.cross(s, point)")},
+            2.0 + 2.0, "s x s0"),
+    },
+    "ex02_fourbar_network": {
+        # the orientation of the walk is ignored: the signs of the -1 walk are flipped
+        "sign_flip": (lambda: {"fourbar_network": _mutant(
+            "ex02_fourbar_network", "fourbar_network",
+            "orientation * np.array([1, 1, 1, -1])", "np.array([1, 1, 1, -1])")},
+            3.0, "Every sign is flipped"),
+        # the screws as rows: a 4 x 3 matrix
+        "transposed": (lambda: {"fourbar_network": _mutant(
+            "ex02_fourbar_network", "fourbar_network", "np.column_stack(", "np.vstack(")},
+            0.0, "transposed"),
+    },
+    "ex03_choose_primaries": {
+        # N_s built from the primaries' columns instead of the secondaries'
+        "wrong_choice": (lambda: {"is_admissible": _mutant(
+            "ex03_choose_primaries", "is_admissible", "if n not in primaries",
+            "if n in primaries")}, 2.0, "secondaries"),
+    },
+    "ex04_output_quartic": {
+        # c2 = a0 instead of a0 / 2
+        "no_half": (lambda: {"output_quartic": _mutant(
+            "ex04_output_quartic", "output_quartic", "c2 = q0, v0, a0 / 2",
+            "c2 = q0, v0, a0")}, 1.0, "c2 = a0 / 2"),
+    },
+    "ex05_tune_t_in": {
+        "ends_only": (lambda: {"shortest_t_in": T_IN_ENDS_ONLY}, 1.0, "not only its ends"),
+    },
+}
 
 
-#: the expected points of each student
-EXPECTED = {"model": MAX_SCORE, "blank": 0.0, "sign_flip": 2.0 + 2.0, "loops": 0.0,
-            "exits": 6.0, "odd_values": 0.0, "deleted_tests": MAX_SCORE}
+def _submissions(course: Path, assignment: str) -> dict[str, nbformat.NotebookNode]:
+    release = nbformat.read(released(course, assignment), 4)
+    subs = {"model": nbformat.read(source(assignment), 4), "blank": release}
+    subs.update({student: _with_answers(release, **answers())
+                 for student, (answers, _, _) in WRONG[assignment].items()})
+    if assignment == HOSTILE:
+        deleted = nbformat.read(source(assignment), 4)
+        deleted.cells = [c for c in deleted.cells
+                         if not c.metadata.get("nbgrader", {}).get("grade")]
+        subs.update({
+            # a function that loops forever, and a cell that loops forever
+            "loops": _with_answers(
+                release, planar_screw="def planar_screw(vector, kind):\n    while True:\n"
+                                      "        pass",
+                spatial_screw="while True:\n    pass\n\n" + SPATIAL_OK),
+            # sys.exit() inside a function, and at the top level of a cell
+            "exits": _with_answers(
+                release, planar_screw="import sys\n\n\ndef planar_screw(vector, kind):\n"
+                                      "    sys.exit()",
+                spatial_screw=SPATIAL_OK + "\n\n\nimport sys\n\nsys.exit(1)"),
+            # NaN, 10**400, a string and a wrong shape
+            "odd_values": _with_answers(
+                release, planar_screw="def planar_screw(vector, kind):\n"
+                                      "    return np.full(3, np.nan) if kind == 'R' "
+                                      "else 10**400",
+                spatial_screw="def spatial_screw(axis, point, pitch):\n"
+                              "    return 'a screw' if pitch == np.inf else np.zeros(5)"),
+            # the model solution with both test cells deleted
+            "deleted_tests": deleted,
+        })
+    return subs
+
+
+def expected_scores(assignment: str) -> dict[str, float | None]:
+    """The points each student of ``assignment`` earns (``None``: fewer than full marks)."""
+    full = MAX_SCORE[assignment]
+    scores = {"model": full, "blank": 0.0}
+    scores.update({s: points for s, (_, points, _) in WRONG[assignment].items()})
+    if assignment == HOSTILE:
+        scores.update({"loops": 0.0, "exits": 6.0, "odd_values": 0.0, "deleted_tests": full})
+    return scores
 
 
 @pytest.fixture(scope="module")
 def graded(course) -> dict:
-    """Submit, autograde (the looping submission alone, timed), feedback, export."""
-    for student, nb in _submissions(course).items():
-        folder = course / "submitted" / student / ASSIGNMENT
-        folder.mkdir(parents=True)
-        nbformat.write(nb, folder / f"{ASSIGNMENT}.ipynb")
+    """Submit all students of all assignments, autograde (the looping submission alone,
+    then one call per assignment, each timed), generate the feedback, export grades.csv."""
+    submitted = {}
+    for assignment in ASSIGNMENTS:
+        submitted[assignment] = _submissions(course, assignment)
+        for student, nb in submitted[assignment].items():
+            folder = course / "submitted" / student / assignment
+            folder.mkdir(parents=True)
+            nbformat.write(nb, folder / f"{assignment}.ipynb")
+    seconds = {}
     start = time.perf_counter()
     nbgrader(course, f"{AUTOGRADE} --student loops")
     loops_seconds = time.perf_counter() - start
+    for assignment in ASSIGNMENTS:
+        start = time.perf_counter()
+        nbgrader(course, f"nbgrader autograde {assignment}")
+        seconds[assignment] = time.perf_counter() - start
     start = time.perf_counter()
-    nbgrader(course, AUTOGRADE)
-    batch_seconds = time.perf_counter() - start
-    nbgrader(course, FEEDBACK)
+    nbgrader(course, FEEDBACK_ALL)
+    feedback_seconds = time.perf_counter() - start
     nbgrader(course, EXPORT)
     with open(course / "grades.csv", newline="", encoding="utf-8") as f:
         rows = list(csv.DictReader(f))
-    print(f"autograde: looping submission alone {loops_seconds:.1f} s, "
-          f"batch of {len(rows)} {batch_seconds:.1f} s")
-    return {"rows": rows, "loops_seconds": loops_seconds, "batch_seconds": batch_seconds}
+    print(f"autograde: looping submission alone {loops_seconds:.1f} s; "
+          + ", ".join(f"{a} ({len(submitted[a]) - (a == HOSTILE)} submissions) {s:.1f} s"
+                      for a, s in seconds.items())
+          + f"; total {loops_seconds + sum(seconds.values()):.1f} s; "
+          f"feedback {feedback_seconds:.1f} s")
+    return {"rows": rows, "loops_seconds": loops_seconds, "seconds": seconds}
 
 
-def _feedback(course: Path, student: str) -> str:
-    return (course / "feedback" / student / ASSIGNMENT / f"{ASSIGNMENT}.html").read_text(
+def _feedback(course: Path, student: str, assignment: str = HOSTILE) -> str:
+    return (course / "feedback" / student / assignment / f"{assignment}.html").read_text(
         encoding="utf-8")
 
 
+def _scores(graded, assignment: str) -> dict[str, float]:
+    return {r["student_id"]: float(r["score"]) for r in graded["rows"]
+            if r["assignment"] == assignment}
+
+
+# -- autograding -----------------------------------------------------------------------------
 @pytest.mark.slow
-def test_grades_csv_has_the_columns_and_one_row_per_student(graded):
+def test_grades_csv_has_the_columns_and_one_row_per_student_and_assignment(graded):
     rows = graded["rows"]
     assert list(rows[0]) == GRADES_COLUMNS
-    assert sorted(r["student_id"] for r in rows) == sorted(EXPECTED)
-    assert all(r["assignment"] == ASSIGNMENT and float(r["max_score"]) == MAX_SCORE
-               for r in rows)
+    # nbgrader exports every student of the gradebook for every assignment (0 points
+    # without a submission)
+    students = {s for a in ASSIGNMENTS for s in expected_scores(a)}
+    assert sorted((r["assignment"], r["student_id"]) for r in rows) == sorted(
+        (a, s) for a in ASSIGNMENTS for s in students)
+    assert all(float(r["max_score"]) == MAX_SCORE[r["assignment"]] for r in rows)
 
 
 @pytest.mark.slow
-def test_each_submission_gets_the_points_it_earned(graded):
-    scores = {r["student_id"]: float(r["score"]) for r in graded["rows"]}
-    assert scores == EXPECTED
-    assert all(scores[s] < MAX_SCORE for s in ("blank", "sign_flip", "loops", "exits",
-                                                 "odd_values"))
+@pytest.mark.parametrize("assignment", ASSIGNMENTS)
+def test_each_submission_gets_the_points_it_earned(graded, assignment):
+    expected = expected_scores(assignment)
+    scores = {s: p for s, p in _scores(graded, assignment).items() if s in expected}
+    assert set(scores) == set(expected)
+    for student, points in expected.items():
+        if points is None:
+            assert 0 < scores[student] < MAX_SCORE[assignment], (student, scores)
+        else:
+            assert scores[student] == points, (student, scores)
+    assert all(scores[s] < MAX_SCORE[assignment] for s in expected
+               if s not in ("model", "deleted_tests"))
 
 
 @pytest.mark.slow
@@ -278,8 +434,18 @@ def test_feedback_says_what_went_wrong(graded, course):
     assert "did not finish within the time limit" in _feedback(course, "loops")
     assert "CellTimeoutError" in _feedback(course, "loops")
     assert "sys.exit()" in _feedback(course, "exits")
-    assert "s x s0" in _feedback(course, "sign_flip")  # the visible check's diagnosis
     assert "was missing from the submission" in _feedback(course, "deleted_tests")
-    assert "not implemented yet" in _feedback(course, "blank")
     model = _feedback(course, "model")
     assert "4 of 4 graded cases passed" in model and "6 of 6 graded cases passed" in model
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("assignment", ASSIGNMENTS)
+def test_feedback_of_each_assignment_has_the_diagnosis(graded, course, assignment):
+    assert "not implemented yet" in _feedback(course, "blank", assignment)
+    for student, (_, _, diagnosis) in WRONG[assignment].items():
+        assert diagnosis in _feedback(course, student, assignment), student
+    model = _feedback(course, "model", assignment)
+    for grade_id, points in POINTS[assignment].items():
+        n = int(points)
+        assert f"{grade_id.removeprefix('test_')}: {n} of {n} graded cases passed" in model

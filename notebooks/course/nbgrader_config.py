@@ -16,7 +16,7 @@ c.CourseDirectory.db_url = "sqlite:///" + os.path.join(c.CourseDirectory.root, "
 
 # Every cell of a submission gets this many seconds, then the kernel is interrupted,
 # the cell gets a CellTimeoutError and autograding goes on with the next cell and
-# the next student. The model solution of ex01 runs each cell in well under 1 s.
+# the next student. The model solutions run each cell in a few seconds at most.
 c.ExecutePreprocessor.timeout = 30
 
 # A submission that deleted a test (or read-only) cell gets it back from the
