@@ -38,6 +38,7 @@ POINTS = {
     "ex03_choose_primaries": {"test_is_admissible": 5.0},
     "ex04_output_quartic": {"test_output_quartic": 5.0},
     "ex05_tune_t_in": {"test_shortest_t_in": 5.0},
+    "ex06_p3r_network_matrix": {"test_p3r_network": 4.0, "test_split_models": 4.0},
 }
 MAX_SCORE = {a: sum(p.values()) for a, p in POINTS.items()}
 #: the assignment that also gets the hostile submissions (once for the whole course)
@@ -166,6 +167,9 @@ SPELLED_OUT = {
                             "_quartic_from_the_conditions", "1.5, -3.0, 0.4"),
     "ex05_tune_t_in": ("np.geomspace(1e-5, 1e4, 451)", "peak_acceleration", "_graded(",
                        "_exact_peak", "0.95, 0.0, 0.0, 0.8, 20.0"),
+    "ex06_p3r_network_matrix": ("sign * screws[joint]", "np.array([1.0, y, -x])", "_graded(",
+                                "_expected_network", "_p3r_pose(0.9, 0.7, 0.5, -1.2)",
+                                '2: ["rz", "px", "py", "pr"]'),
 }
 
 
@@ -201,7 +205,9 @@ def test_source_notebook_metadata(assignment):
             assert meta["locked"] and "### BEGIN HIDDEN TESTS" in cell.source
             # the visible line gives the diagnostic feedback; the hidden block the grade,
             # from its own expected values (never from the visible checks' references)
-            assert "= exercises.check_" in cell.source
+            # (ex06 has no check in p3rlib.teaching.exercises: its visible checks are
+            # defined in its read-only set-up cell)
+            assert re.search(r"= (exercises\.)?check_", cell.source)
             hidden = cell.source.split("### BEGIN HIDDEN TESTS", 2)[2]
             assert "_ref_" not in hidden and "_graded(" in hidden
         if meta and meta["solution"]:
@@ -304,6 +310,26 @@ WRONG = {
     },
     "ex05_tune_t_in": {
         "ends_only": (lambda: {"shortest_t_in": T_IN_ENDS_ONLY}, 1.0, "not only its ends"),
+    },
+    "ex06_p3r_network_matrix": {
+        # the virtual chains' screws not flipped: every sign of the circuits ignored
+        "no_signs": (lambda: {"p3r_network": _mutant(
+            "ex06_p3r_network_matrix", "p3r_network", "sign * screws[joint]",
+            "screws[joint]"),
+            "split_models": _model_answer("ex06_p3r_network_matrix", "split_models")},
+            4.0, "some signs are not"),
+        # s x s0 instead of s0 x s
+        "s_cross_s0": (lambda: {"p3r_network": _mutant(
+            "ex06_p3r_network_matrix", "p3r_network", "np.array([1.0, y, -x])",
+            "np.array([1.0, -y, x])"),
+            "split_models": _model_answer("ex06_p3r_network_matrix", "split_models")},
+            4.0, "That is s x s0"),
+        # the primaries of model 2 in the wrong order (pr first)
+        "wrong_order": (lambda: {
+            "p3r_network": _model_answer("ex06_p3r_network_matrix", "p3r_network"),
+            "split_models": _mutant(
+                "ex06_p3r_network_matrix", "split_models", '2: ["rz", "px", "py", "pr"]',
+                '2: ["pr", "rz", "px", "py"]')}, 6.0, "Right columns, wrong order"),
     },
 }
 

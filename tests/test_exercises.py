@@ -41,6 +41,9 @@ ASSIGNMENTS = [
     ("ex04_output_quartic", "output_quartic", ex.check_output_quartic),
     ("ex05_tune_t_in", "shortest_t_in", ex.check_t_in),
 ]
+#: Exercises whose visible checks are defined in the notebook itself (no library check);
+#: their grading is tested by tests/test_course.py (model, blank, typical mistakes).
+NOTEBOOK_CHECKED = {"ex06_p3r_network_matrix"}
 CHECKS = sorted({c for _, _, c in ASSIGNMENTS}, key=lambda c: c.__name__)
 IDS = [f"{nb}:{fn}" for nb, fn, _ in ASSIGNMENTS]
 
@@ -574,12 +577,15 @@ def test_solution_is_the_exercise_with_answers_filled_in(notebook):
         elif e.cell_type == "code" and "raise NotImplementedError" in e.source:
             assert "raise NotImplementedError" not in s.source
     assert solution.cells[-1].source.startswith("assert ")
+    marker = "check_" if notebook in NOTEBOOK_CHECKED else "exercises.check_"
     checks = [c.source for c in exercise.cells
-              if c.cell_type == "code" and "exercises.check_" in c.source]
+              if c.cell_type == "code" and marker in c.source
+              and "def check_" not in c.source]
     assert checks, "every exercise has a check cell"
     assert not any("assert" in c for c in checks), "exercise check cells must not raise"
 
 
 def test_every_exercise_notebook_is_covered_here():
-    assert {p.stem for p in EXERCISES.glob("*.ipynb")} == {nb for nb, _, _ in ASSIGNMENTS}
-    assert {p.stem for p in SOLUTIONS.glob("*.ipynb")} == {nb for nb, _, _ in ASSIGNMENTS}
+    covered = {nb for nb, _, _ in ASSIGNMENTS} | NOTEBOOK_CHECKED
+    assert {p.stem for p in EXERCISES.glob("*.ipynb")} == covered
+    assert {p.stem for p in SOLUTIONS.glob("*.ipynb")} == covered
