@@ -192,10 +192,8 @@ def rpr_chain(fixed_point, offset: float = 0.0, names: Sequence[str] = ("rz1", "
     array([1.  , 1.75])
     """
     o = check_vector(fixed_point, "fixed_point", 2)
-    try:
-        offset = check_scalar(offset, "offset", positive=True, allow_zero=True)
-    except ValueError:
-        raise ValueError(f"offset must be a finite length >= 0, got {offset!r}") from None
+    offset = check_scalar(offset, "offset", positive=True, allow_zero=True,
+                          expected="a finite length >= 0")
     S = [planar_revolute(o), planar_prismatic([1, 0]), planar_revolute(o + [offset, 0.0])]
     # home frame of the last link: at the far end of the prismatic joint, axes aligned
     M = np.eye(3)

@@ -394,11 +394,8 @@ class DaviesModel:
         object.__setattr__(self, "_eye", np.eye(len(s_idx)))
         scale = None
         if self.length is not None:
-            try:
-                L = check_scalar(self.length, "length", positive=True)
-            except ValueError:
-                raise ValueError(f"length must be a positive finite length, "
-                                 f"got {describe_value(self.length)}") from None
+            L = check_scalar(self.length, "length", positive=True,
+                             expected="a positive finite length")
             _, lin = _row_kinds(rows, self.lam)
             r = np.ones(rows)
             r[lin] = 1.0 / L

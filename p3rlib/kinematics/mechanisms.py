@@ -30,11 +30,7 @@ def _single_loop(kinds: str) -> MechanismGraph:
 
 def _length(value, name: str) -> float:
     """A link length: a finite number > 0 (m)."""
-    try:
-        return check_scalar(value, name, positive=True)
-    except ValueError:
-        raise ValueError(f"{name} must be a positive finite length in m, "
-                         f"got {describe_value(value)}") from None
+    return check_scalar(value, name, positive=True, expected="a positive finite length in m")
 
 
 def _branch(value) -> float:

@@ -55,11 +55,8 @@ class Polynomial:
         object.__setattr__(self, "coefficients", c)
         object.__setattr__(self, "t0", check_scalar(self.t0, "t0"))
         if self.duration is not None:
-            try:
-                d = check_scalar(self.duration, "duration", positive=True)
-            except ValueError:
-                raise ValueError(f"duration must be a positive time in s, "
-                                 f"got {describe_value(self.duration)}") from None
+            d = check_scalar(self.duration, "duration", positive=True,
+                             expected="a positive time in s")
             object.__setattr__(self, "duration", d)
 
     def _tau(self, t, clamp: bool):

@@ -105,7 +105,7 @@ def describe_value(value) -> str:
 
 
 def check_scalar(value, name: str, *, positive: bool = False, allow_zero: bool = False,
-                 allow_inf: bool = False) -> float:
+                 allow_inf: bool = False, expected: str | None = None) -> float:
     """Return ``value`` as a float, or raise ``ValueError`` naming ``name``.
 
     Python and numpy real numbers are accepted (``np.float32(0.001)``, ``np.int64(2)``);
@@ -125,6 +125,9 @@ def check_scalar(value, name: str, *, positive: bool = False, allow_zero: bool =
         With ``positive``, accept 0 too.
     allow_inf : bool
         Accept ``+inf`` and ``-inf`` (NaN is always rejected).
+    expected : str, optional
+        What a good value is, for every message (``"a positive time in s"`` gives
+        ``"duration must be a positive time in s, got ..."``).
 
     Returns
     -------
@@ -143,22 +146,26 @@ def check_scalar(value, name: str, *, positive: bool = False, allow_zero: bool =
     ...
     ValueError: ground must be > 0, got -1.0
     """
+    def bad(requirement: str) -> ValueError:
+        return ValueError(f"{name} must be {expected or requirement}, "
+                          f"got {describe_value(value)}")
+
     x = value
     if isinstance(x, np.ndarray) and x.ndim == 0:
         x = x[()]
     if isinstance(x, (bool, np.bool_)) or not isinstance(x, numbers.Real):
-        raise ValueError(f"{name} must be a finite number, got {describe_value(value)}")
+        raise bad("a finite number")
     try:
         if isinstance(x, np.floating) and x.dtype.itemsize < 8:
             out = float(str(x))  # the decimal the narrow float stands for
         else:
             out = float(x)
     except (OverflowError, ValueError, TypeError):
-        raise ValueError(f"{name} must be a finite number, got {describe_value(value)}") from None
+        raise bad("a finite number") from None
     if math.isnan(out) or (math.isinf(out) and not allow_inf):
-        raise ValueError(f"{name} must be a finite number, got {describe_value(value)}")
+        raise bad("a finite number")
     if positive and (out < 0 or (out == 0 and not allow_zero)):
-        raise ValueError(f"{name} must be {'>= 0' if allow_zero else '> 0'}, got {out!r}")
+        raise bad(">= 0" if allow_zero else "> 0")
     return out
 
 
@@ -223,10 +230,7 @@ def screw(axis, point=(0.0, 0.0, 0.0), pitch: float = 0.0) -> np.ndarray:
     """
     s = _unit(axis, "axis", 3)
     s0 = check_vector(point, "point", 3)
-    try:
-        h = check_scalar(pitch, "pitch", allow_inf=True)
-    except ValueError:
-        raise ValueError(f"pitch must be a number or inf, got {describe_value(pitch)}") from None
+    h = check_scalar(pitch, "pitch", allow_inf=True, expected="a number or inf")
     if np.isinf(h):
         return np.concatenate([np.zeros(3), s])
     return np.concatenate([s, np.cross(s0, s) + h * s])
