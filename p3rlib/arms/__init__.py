@@ -1,0 +1,25 @@
+"""Generic redundant arms: the method of the paper beyond the P3R (kinematic half).
+
+Any serial arm, planar or spatial, closed by virtual chains (Sec. 3.3, 4):
+
+* :mod:`~p3rlib.arms.arm`: :class:`Arm`, joints by their home screws, product of
+  exponentials, space Jacobian, named points on links;
+* :mod:`~p3rlib.arms.catalog`: the Franka Emika Panda from its published DH table,
+  and the paper's P3R as a planar :class:`Arm`;
+* :mod:`~p3rlib.arms.tasks`: the main task (PPR / 3P3R chain to the tool) and the
+  secondary tasks (clearance to a circle / sphere, a joint-limit margin), closed
+  into a :class:`TaskMechanism`;
+* :mod:`~p3rlib.arms.models`: Davies models from chosen primaries, and proposals
+  ranked by the unit-free condition number.
+
+It builds on :mod:`p3rlib.kinematics` only (an import-linter layer sits it between
+the kinematics core and the P3R).
+"""
+
+from . import arm, catalog, models, tasks
+from .arm import *  # noqa: F401,F403
+from .catalog import *  # noqa: F401,F403
+from .models import *  # noqa: F401,F403
+from .tasks import *  # noqa: F401,F403
+
+__all__ = [*arm.__all__, *catalog.__all__, *models.__all__, *tasks.__all__]
