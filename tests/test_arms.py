@@ -185,6 +185,9 @@ def test_p3r_models_give_the_p3r_rates(p3r_pair):
         qd_p = [0.1, 0.2, -0.3, 0.4]
         qd, _ = robot.rates(which, N, qd_p)
         assert_allclose(model.rates(mech.screws(q), qd_p), qd, atol=1e-12)
+        # the same unit-free singularity test: the arm's length is the P3R's reach
+        N_s = N[:, model.secondary_index]
+        assert model.check(N_s) == pytest.approx(robot.model(which).check(N_s), rel=1e-14)
 
 
 # -- tasks: read-offs and closure ------------------------------------------------------

@@ -100,11 +100,14 @@ def sphere_distance_chain(centre, radius: float = 0.0, direction=(1.0, 0.0, 0.0)
       ``k``: the link's orientation relative to the line.
 
     Six joints, as many as a spatial circuit has equations, so the chain keeps the
-    arm's mobility (property c of Sec. 3.3). Its screws are independent (property b)
-    except where the line points along ``k`` (``el = +-pi/2``) or the wrist is in
-    gimbal lock (``sy = +-pi/2``): choose ``direction`` and ``pole`` so that the
-    motion stays away from both (:class:`ClearanceTask` zeroes every angle at a
-    reference configuration).
+    arm's mobility (property c of Sec. 3.3). A spherical joint at the centre (three
+    revolutes, an S-P-S chain) would have seven: its spin about the line moves
+    nothing, the seven screws are dependent (property b fails) and every ``N_s``
+    holding them is singular; the universal joint (two revolutes) drops that spin.
+    Its screws are independent (property b) except where the line points along
+    ``k`` (``el = +-pi/2``) or the wrist is in gimbal lock (``sy = +-pi/2``): choose
+    ``direction`` and ``pole`` so that the motion stays away from both
+    (:class:`ClearanceTask` zeroes every angle at a reference configuration).
 
     Its home frame (all displacements zero) is the base frame's axes at
     ``centre + radius e``.
