@@ -344,13 +344,34 @@ class Stepper:
         three iterates give a secant estimate of its Jacobian and a jump to the
         fixed point (multisecant acceleration); every candidate is checked by
         evaluating ``g`` again.
+
+        Only the first evaluation follows the transition step by step. The end
+        state is the closed configuration of model 2 at the end sample, and model 2's
+        primaries there are the tool pose and the clearance the quartic reaches: the
+        path before it does not matter (up to the closure tolerance). So each later
+        evaluation moves the clearance of the previous end state to the new quartic's
+        and closes the circuits again (:meth:`~p3rlib.p3r.robot.P3R.close`, a Newton
+        step or two), instead of following the whole transition again.
         """
-        sc = self.sc
+        sc, t = self.sc, self.t
+        last = len(t) - 1
+        end = None  # (q, k) at the end of the last transition followed or closed
 
         def g(x):
-            poly = sw.quartic(self.t[k], sc.t_out, start, tuple(x))
-            qe, ke = self.follow(q, k, Condition(sw.OUTPUT_TRANSITION, poly), rates)
-            if ke >= len(self.t) - 1:
+            nonlocal end
+            poly = sw.quartic(t[k], sc.t_out, start, tuple(x))
+            cond = Condition(sw.OUTPUT_TRANSITION, poly)
+            if end is not None and end[1] < last:
+                qe, ke = end[0].copy(), end[1]
+                qe[_PR] = cond.clearance_target(t[ke])
+                try:
+                    self.robot.close(qe, 2)
+                except ValueError:  # not close enough: follow it after all
+                    qe, ke = self.follow(q, k, cond, rates)
+            else:
+                qe, ke = self.follow(q, k, cond, rates)
+            end = (qe, ke)
+            if ke >= last:
                 return None, poly
             r0, lu = self.solve(qe, ke, MONITORING)
             q1, _ = self.advance(qe, r0, ke, lu, MONITORING)
@@ -358,7 +379,7 @@ class Stepper:
             a_end = (r1[_PR] - r0[_PR]) / self.dt
             # the end sample may lie up to one step past t_end (t_out off the grid):
             # take the rate back to t_end
-            return np.array([r0[_PR] - a_end * (self.t[ke] - poly.t_end), a_end]), poly
+            return np.array([r0[_PR] - a_end * (t[ke] - poly.t_end), a_end]), poly
 
         xs, gs = [np.array(guess, dtype=float)], []
         scale = np.array([1.0, self.dt])  # compare accelerations as rate changes per step
@@ -384,7 +405,8 @@ class Stepper:
                          f"{self.t[k]:.4f} s; use output_end='exit'")
 
 
-def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast") -> Result:
+def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast",
+             engine: str | None = None) -> Result:
     """Simulate the P3R experiment with ``"abrupt"`` or ``"smooth"`` switching.
 
     Parameters
@@ -397,6 +419,13 @@ def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast") ->
     kinematics : {"fast", "generic"}
         ``"generic"`` rebuilds every screw and ``N`` from the chains at each step:
         the same numbers, many times slower (the benchmark's baseline).
+    engine : {"stepper", "kernel"}, optional
+        What runs the loop below. ``"stepper"`` runs it as written here, one
+        :class:`Stepper` method per piece: the reference, and the only engine for
+        ``kinematics="generic"``. ``"kernel"`` (the default for ``"fast"``) runs the
+        same steps with plain floats and closed-form solves of ``N_s``
+        (:class:`p3rlib.p3r.kernel.Kernel`), several times faster; the two give the
+        same run to round-off.
 
     Returns
     -------
@@ -414,9 +443,16 @@ def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast") ->
     >>> r = simulate(method="smooth")
     >>> r.q.shape, str(r.condition[0])
     ((1001, 10), 'monitoring')
+    >>> s = simulate(method="smooth", engine="stepper")
+    >>> bool(abs(s.q - r.q).max() < 1e-12)
+    True
     """
     sc = load_scenario(scenario)
     policy = method if isinstance(method, SwitchingPolicy) else policy_for(sc, method)
+    if _engine(engine, kinematics) == "kernel":  # the loop below, in plain floats
+        from .kernel import Kernel
+
+        return Kernel(sc).run(policy)
     run = Stepper(sc, kinematics)
     n, robot = sc.n_steps, run.robot
     codes = np.zeros(n, dtype=int)
@@ -439,6 +475,20 @@ def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast") ->
         if k < n - 1:                                            # 3. one step of Eq. (8)
             q, err = run.advance(q, qd, k, lu, cond, history=run.history(k))
     return _result(run, policy.method, codes, closure, tuple(transitions))
+
+
+def _engine(engine, kinematics) -> str:
+    """The engine :func:`simulate` uses: ``"kernel"`` or ``"stepper"``."""
+    if kinematics not in ("fast", "generic"):
+        raise ValueError(f"kinematics must be 'fast' or 'generic', got {kinematics!r}")
+    if engine is None:
+        return "kernel" if kinematics == "fast" else "stepper"
+    if engine not in ("kernel", "stepper"):
+        raise ValueError(f"engine must be 'kernel' or 'stepper', got {engine!r}")
+    if engine == "kernel" and kinematics == "generic":
+        raise ValueError("engine='kernel' has the fast kinematics built in; "
+                         "kinematics='generic' runs on engine='stepper'")
+    return engine
 
 
 def _result(run: Stepper, method: str, codes, closure, transitions) -> Result:

@@ -1,0 +1,538 @@
+"""The time loop of :func:`~p3rlib.p3r.simulation.simulate` in plain floats.
+
+:class:`~p3rlib.p3r.simulation.Stepper` does each piece of a step with numpy: it
+builds the 6 x 10 network matrix ``N`` of Eq. (9), factorizes ``N_s`` with LAPACK
+and closes the circuits with :meth:`~p3rlib.p3r.robot.P3R.close`. At this size the
+calls cost far more than the arithmetic, so :func:`simulate` runs the same steps
+here (:class:`Kernel`), with every number a Python float and every solve written
+out. What keeps that short is the block structure of ``N_s``.
+
+The two circuits
+----------------
+Rows 0-2 of ``N`` are circuit 1 (robot ``A B C D`` against the trajectory chain
+``rz px py``), rows 3-5 circuit 2 (``A B`` against the collision chain
+``rz1 pr rz2``). A revolute at the point ``(x, y)`` has the screw ``[1, y, -x]``,
+a prismatic joint along ``u`` the screw ``[0, u_x, u_y]``. Circuit 1 puts ``B``,
+``C``, ``D`` at the carriage ``(q_A, 0)``, the elbow ``(c_x, c_y)`` and the wrist
+``(d_x, d_y)``; circuit 2 puts ``rz1`` at the obstacle's centre ``o``, ``pr``
+along ``u = (cos rz1, sin rz1)`` and ``rz2`` at the elbow ``e = o + rho u`` as
+the collision chain sees it (``rho`` = radius + ``q_pr``). These points, the
+*frame* of a configuration, are what :meth:`Kernel.closure` computes on the way
+to the closure error, so each closed configuration hands its screws to the next
+step for free.
+
+*Model 1* (primaries ``A rz px py``) is block triangular: circuit 1 holds only
+``B C D`` of its secondaries, so it is a 3 x 3 solve (the Jacobian of a planar
+3R arm, determinant ``L1 L2 sin q_C``); circuit 2 then holds ``rz1 pr rz2`` with
+``B`` known, another 3 x 3 whose determinant is ``-rho``.
+
+*Model 2* (primaries ``rz px py pr``) couples the circuits through ``A`` and
+``B``. Taking moments about the wrist removes ``D`` from circuit 1, and the
+component along link 2 removes ``C``: one equation in ``(A, B)`` (the wrist's
+velocity along link 2 depends only on the carriage and on ``B``). Moments about
+the elbow and the component along ``u`` remove ``rz2`` and ``rz1`` from circuit
+2: the elbow's radial velocity is the clearance rate. The 2 x 2 in ``(A, B)`` is
+solved, and ``C, D`` and ``rz1, rz2`` follow back from their circuits. No step
+divides by anything but a determinant of the model (or ``L2^2``, ``rho^2``), so
+the eliminations hold wherever the model is regular.
+
+Every solve of a step uses the same *factor* (the frame and its coefficients):
+the Davies rates, model 2's self-motion for the exit test (a second right-hand
+side, see :meth:`~p3rlib.p3r.simulation.Stepper.monitor_rate`) and the chord
+Newton steps of the error virtual chain. The factor also gives the unit-free
+condition number of ``N_s`` (:func:`p3rlib.kinematics.davies.condition_number`)
+in closed form, the same number as the library's test; near
+:data:`~p3rlib.kinematics.davies.COND_LIMIT`, and for anything else unusual (a
+Newton iteration that does not converge, a non-finite state), the step is handed
+to :class:`~p3rlib.p3r.simulation.Stepper`, whose errors and messages are the
+library's.
+
+The loop, the predictor (Adams-Bashforth), the chord steps and tolerances are
+those of the Stepper loop, so the two give the same run to round-off
+(``tests/test_kernel.py``).
+"""
+
+from __future__ import annotations
+
+import gc
+import math
+from math import cos, pi, sin
+
+import numpy as np
+
+from ..kinematics.davies import COND_LIMIT, SingularNetworkError
+from . import switching as sw
+from .policy import AbruptPolicy, Condition, SmoothPolicy, SwitchingPolicy
+from .simulation import Result, Stepper, _result, initial_configuration
+
+__all__ = ["Kernel", "factor1", "solve1", "factor2", "solve2", "SIGNS"]
+
+#: Signs of every joint in circuits 1 and 2 (the rows of the circuit matrix, order
+#: ``A B C D rz1 pr rz2 rz px py``) that the closed forms below are written for.
+SIGNS = ((1, 1, 1, 1, 0, 0, 0, -1, -1, -1), (1, 1, 0, 0, -1, -1, -1, 0, 0, 0))
+
+_CODES = {c: i for i, c in enumerate(sw.CONDITIONS)}
+#: Secondaries of each model (indices into ``q``), in the order :func:`solve` returns them.
+_SECONDARIES = {1: (1, 2, 3, 4, 5, 6), 2: (0, 1, 2, 3, 4, 6)}
+#: Below this the closed-form condition number decides alone; at or above it the
+#: library's own test (:meth:`~p3rlib.kinematics.davies.DaviesModel.solve_in_place`)
+#: decides. The margin covers the round-off by which the two computations differ.
+_SURE = COND_LIMIT * (1.0 - 1e-6)
+# the error virtual chain of Stepper.advance: P3R.close's defaults
+_TOL, _MAX_ITER, _ACCEPT, _CHORD = 1e-11, 30, 1e-9, 8
+_TWO_PI = 2 * math.pi
+
+
+class _HandOver(Exception):
+    """Something unusual happened in a step: the Stepper redoes it and decides."""
+
+
+def factor1(frame, center, reach: float):
+    """Model 1's ``N_s`` in closed form: the coefficients of :func:`solve1` and its condition.
+
+    Parameters
+    ----------
+    frame : tuple of 11 floats
+        ``(q_A, c_x, c_y, d_x, d_y, u_x, u_y, e_x, e_y, p_x, p_y)``: the carriage,
+        elbow, wrist, the collision chain's direction and elbow, and the tool point
+        of the trajectory chain (:meth:`Kernel.closure` returns it).
+    center : (float, float)
+        The obstacle's centre (the position of ``rz1``).
+    reach : float
+        The robot's length ``L1 + L2 + L3``, the length of the unit-free test.
+
+    Returns
+    -------
+    fac : tuple or None
+        For :func:`solve1`; None when a block is exactly singular.
+    cond : float
+        The unit-free 1-norm condition number of ``N_s``
+        (:func:`~p3rlib.kinematics.davies.condition_number` with the robot's length),
+        ``inf`` when a block is exactly singular.
+
+    Examples
+    --------
+    >>> from p3rlib.p3r.robot import P3R
+    >>> robot = P3R()
+    >>> q = robot.configuration([0.5, 1.2, -2.0, 1.5])
+    >>> _, cond = factor1(Kernel.frame_of(robot, q), robot.obstacle_center, 5.0)
+    >>> N_s = robot.model(1).split(robot.network_matrix(q))[1]
+    >>> bool(np.isclose(cond, robot.model(1).check(N_s), rtol=1e-12))
+    True
+    """
+    qA, cx, cy, dx, dy, u0, u1, ex, ey, _, _ = frame
+    ox, oy = center
+    # circuit 1, moments about the wrist D: the rows (vx - d_y w) and (vy + d_x w)
+    # hold B with (-d_y, d_x - q_A) and C with (c_y - d_y, d_x - c_x), D not at all
+    Cy, Cx = cy - dy, dx - cx
+    det1 = dy * (cx - dx) + Cy * (qA - dx)           # = L1 L2 sin(q_C)
+    a, b = ey - oy, ex - ox                          # e - o = rho u
+    rho = u0 * b + u1 * a                            # circuit 2's determinant is -rho
+    if det1 == 0.0 or rho == 0.0:
+        return None, math.inf
+    i1, i2 = 1.0 / det1, -1.0 / rho
+    m11, m12, m21, m22 = Cx * i1, -Cy * i1, (qA - dx) * i1, -dy * i1
+    n11, n12, n21, n22 = b * i2, a * i2, u1 * i2, -u0 * i2
+    fac = (qA, dx, dy, ox, oy, m11, m12, m21, m22, n11, n12, n21, n22)
+    # the condition number of M = rows N_s cols (DaviesModel's scaling with
+    # length=reach: linear rows / reach, the prismatic column pr * reach).
+    # ||M||_1: the largest scaled column sum of |N_s| (B sits in both circuits)
+    iL = 1.0 / reach
+    norm = max(2.0 + 2.0 * abs(qA) * iL, 1.0 + (abs(cy) + abs(cx)) * iL,
+               1.0 + (abs(dy) + abs(dx)) * iL, 1.0 + (abs(oy) + abs(ox)) * iL,
+               abs(u0) + abs(u1), 1.0 + (abs(ey) + abs(ex)) * iL)
+    # ||M^-1||_1: the columns of N_s^-1, the responses to unit residuals. A residual
+    # of circuit 1 moves B, C, D; B then drives circuit 2 by w = (w1, wp, w2) per unit
+    w2 = n21 * oy + n22 * (qA - ox)
+    W = 1.0 + abs(1.0 - w2) + abs(n11 * oy + n12 * (qA - ox)) * iL + abs(w2)
+    xB, xC = dx * m12 - dy * m11, dx * m22 - dy * m21
+    x2 = n22 * ox - n21 * oy
+    inv = max(abs(xB) * W + abs(xC) + abs(1.0 - xB - xC),
+              (abs(m11) * W + abs(m21) + abs(m11 + m21)) * reach,
+              (abs(m12) * W + abs(m22) + abs(m12 + m22)) * reach,
+              abs(1.0 + x2) + abs(n12 * ox - n11 * oy) * iL + abs(x2),
+              (2.0 * abs(n21) + abs(n11) * iL) * reach,
+              (2.0 * abs(n22) + abs(n12) * iL) * reach)
+    return fac, norm * inv
+
+
+def solve1(fac, e0: float, e1: float, e2: float, e3: float, e4: float, e5: float):
+    """``N_s^-1 e`` for model 1: the secondaries ``B C D rz1 pr rz2``.
+
+    ``fac`` from :func:`factor1`; ``e`` is a residual of the six rows of ``N``.
+
+    Examples
+    --------
+    >>> from p3rlib.p3r.robot import P3R
+    >>> robot = P3R()
+    >>> q = robot.configuration([0.5, 1.2, -2.0, 1.5])
+    >>> fac, _ = factor1(Kernel.frame_of(robot, q), robot.obstacle_center, 5.0)
+    >>> e = (0.1, -0.2, 0.3, 0.05, 0.4, -0.6)
+    >>> N_s = robot.model(1).split(robot.network_matrix(q))[1]
+    >>> bool(np.allclose(solve1(fac, *e), np.linalg.solve(N_s, e), rtol=0, atol=1e-13))
+    True
+    """
+    qA, dx, dy, ox, oy, m11, m12, m21, m22, n11, n12, n21, n22 = fac
+    g1, g2 = e1 - dy * e0, e2 + dx * e0              # moments about the wrist
+    xB = m11 * g1 + m12 * g2
+    xC = m21 * g1 + m22 * g2
+    f0, f2 = e3 - xB, e5 + qA * xB                   # circuit 2, B known
+    h1, h2 = e4 - oy * f0, f2 + ox * f0              # rz1 = -f0 - rz2 put in
+    x2 = n21 * h1 + n22 * h2
+    return xB, xC, e0 - xB - xC, -f0 - x2, n11 * h1 + n12 * h2, x2
+
+
+def factor2(frame, center, reach: float):
+    """Model 2's ``N_s`` in closed form: the coefficients of :func:`solve2` and its condition.
+
+    Arguments and results as :func:`factor1`.
+
+    Examples
+    --------
+    >>> from p3rlib.p3r.robot import P3R
+    >>> robot = P3R()
+    >>> q = robot.configuration([0.5, 1.2, -2.0, 1.5])
+    >>> _, cond = factor2(Kernel.frame_of(robot, q), robot.obstacle_center, 5.0)
+    >>> N_s = robot.model(2).split(robot.network_matrix(q))[1]
+    >>> bool(np.isclose(cond, robot.model(2).check(N_s), rtol=1e-12))
+    True
+    """
+    qA, cx, cy, dx, dy, u0, u1, ex, ey, _, _ = frame
+    ox, oy = center
+    Cy, Cx = cy - dy, dx - cx
+    det1 = dy * (cx - dx) + Cy * (qA - dx)
+    a, b = ey - oy, ex - ox
+    # circuit 1 along link 2 and circuit 2 along u leave two equations in (A, B):
+    # [[Cx, det1], [-b, det2]] (x_A, x_B) = (beta1, beta2)
+    det2 = b * ey - a * (ex - qA)
+    K = Cx * det2 + b * det1
+    rho2 = a * a + b * b
+    if K == 0.0 or rho2 == 0.0:
+        return None, math.inf
+    iK, iq1, iq2 = 1.0 / K, 1.0 / (Cy * Cy + Cx * Cx), 1.0 / rho2   # 1/K, 1/L2^2, 1/rho^2
+    kA1, kA2, kB1, kB2 = det2 * iK, -det1 * iK, b * iK, Cx * iK
+    # then C from circuit 1 and rz1 from circuit 2 (least squares of two exact rows):
+    # x_C = cA x_A + cB x_B + (Cy g1 + Cx g2) iq1, x_1 = dA x_A + dB x_B + (a k1 - b k2) iq2
+    cA, cB = -Cy * iq1, (Cy * dy - Cx * (dx - qA)) * iq1
+    dA, dB = -a * iq2, (a * ey + b * (ex - qA)) * iq2
+    fac = (qA, dx, dy, ex, ey, Cx, Cy, a, b, kA1, kA2, kB1, kB2, cA, cB, dA, dB, iq1, iq2)
+    iL = 1.0 / reach
+    norm = max(2.0, 2.0 + 2.0 * abs(qA) * iL, 1.0 + (abs(cy) + abs(cx)) * iL,
+               1.0 + (abs(dy) + abs(dx)) * iL, 1.0 + (abs(oy) + abs(ox)) * iL,
+               1.0 + (abs(ey) + abs(ex)) * iL)
+    # the columns of N_s^-1. A residual of circuit 1 enters through beta1 only, so
+    # (A, B, rz1, rz2) move in proportion to it; C and D add their own part
+    t1 = dA * kA1 + dB * kB1
+    s1 = cA * kA1 + cB * kB1
+    S1 = abs(kA1) * iL + abs(kB1) + abs(t1) + abs(kB1 - t1)
+    inv = 0.0
+    for be, c0, d0, scale in ((-dx * Cy - dy * Cx, (Cx * dx - Cy * dy) * iq1, 1.0, 1.0),
+                              (Cx, Cy * iq1, 0.0, reach), (-Cy, Cx * iq1, 0.0, reach)):
+        xC = s1 * be + c0
+        inv = max(inv, (abs(be) * S1 + abs(xC) + abs(d0 - kB1 * be - xC)) * scale)
+    # a residual of circuit 2 enters through beta2 only; rz1 and rz2 add their part
+    t2 = dA * kA2 + dB * kB2
+    s2 = cA * kA2 + cB * kB2
+    S2 = abs(kA2) * iL + abs(kB2) + abs(s2) + abs(kB2 + s2)
+    for be, c1, d1, scale in ((b * ey - a * ex, (-a * ey - b * ex) * iq2, 1.0, 1.0),
+                              (-b, a * iq2, 0.0, reach), (-a, -b * iq2, 0.0, reach)):
+        x1 = t2 * be + c1
+        inv = max(inv, (abs(be) * S2 + abs(x1) + abs(kB2 * be - x1 - d1)) * scale)
+    return fac, norm * inv
+
+
+def solve2(fac, e0: float, e1: float, e2: float, e3: float, e4: float, e5: float):
+    """``N_s^-1 e`` for model 2: the secondaries ``A B C D rz1 rz2``.
+
+    ``fac`` from :func:`factor2`; ``e`` is a residual of the six rows of ``N``.
+
+    Examples
+    --------
+    >>> from p3rlib.p3r.robot import P3R
+    >>> robot = P3R()
+    >>> q = robot.configuration([0.5, 1.2, -2.0, 1.5])
+    >>> fac, _ = factor2(Kernel.frame_of(robot, q), robot.obstacle_center, 5.0)
+    >>> e = (0.1, -0.2, 0.3, 0.05, 0.4, -0.6)
+    >>> N_s = robot.model(2).split(robot.network_matrix(q))[1]
+    >>> bool(np.allclose(solve2(fac, *e), np.linalg.solve(N_s, e), rtol=0, atol=1e-13))
+    True
+    """
+    qA, dx, dy, ex, ey, Cx, Cy, a, b, kA1, kA2, kB1, kB2, cA, cB, dA, dB, iq1, iq2 = fac
+    g1, g2 = e1 - dy * e0, e2 + dx * e0              # moments about the wrist
+    k1, k2 = e4 - ey * e3, e5 + ex * e3              # moments about the elbow
+    be1 = Cx * g1 - Cy * g2                          # along link 2: C drops out
+    be2 = -b * k1 - a * k2                           # along u: rz1 drops out
+    xA = kA1 * be1 + kA2 * be2
+    xB = kB1 * be1 + kB2 * be2
+    xC = cA * xA + cB * xB + (Cy * g1 + Cx * g2) * iq1
+    x1 = dA * xA + dB * xB + (a * k1 - b * k2) * iq2
+    return xA, xB, xC, e0 - xB - xC, x1, xB - x1 - e3
+
+
+class Kernel(Stepper):
+    """:func:`~p3rlib.p3r.simulation.simulate`'s loop with floats and closed-form solves.
+
+    A :class:`~p3rlib.p3r.simulation.Stepper` whose :meth:`run` is the loop of
+    ``simulate`` and whose :meth:`follow` (used by the matched output quartic)
+    runs model 2 the same way. The policy gets it as its ``run``, with ``q``,
+    ``qd`` and ``monitor`` filled up to the current sample, and the Stepper's own
+    methods keep working on it unchanged.
+
+    Examples
+    --------
+    >>> from p3rlib.p3r.policy import policy_for
+    >>> from p3rlib.p3r.scenario import Scenario
+    >>> sc = Scenario(duration=0.3)
+    >>> r = Kernel(sc).run(policy_for(sc, "smooth"))
+    >>> r.events()[1], bool(r.closure.max() <= 1e-11)
+    ((0.276, 'input_transition'), True)
+    """
+
+    def __init__(self, sc):
+        super().__init__(sc, "fast")
+        robot = self.robot
+        self._geo = (*robot.links, *robot.obstacle_center, robot.obstacle_radius)
+        self._center = robot.obstacle_center
+        self._reach = sum(robot.links)  # as P3R's models: the unit-free test's length
+        self._times = self.t.tolist()
+        dt = self.dt
+        self._adams = tuple((dt * w) / 24.0 for w in (-9.0, 37.0, -59.0, 55.0))
+        self._rates = []  # the rates of every sample so far, as lists of floats
+
+    # -- the pieces of a step --------------------------------------------------------
+    def closure(self, q):
+        """Closure error of both circuits at ``q`` and the frame of ``q``.
+
+        The arithmetic of :meth:`~p3rlib.p3r.robot.P3R.closure_tuple`, keeping the
+        joint positions it passes through: they are the screws of ``N(q)``.
+
+        Returns
+        -------
+        err : float
+            Largest of the six error components.
+        e : tuple of 6 floats
+        frame : tuple of 11 floats
+            See :func:`factor1`.
+
+        Examples
+        --------
+        >>> from p3rlib.p3r.scenario import Scenario
+        >>> kernel = Kernel(Scenario(duration=0.01))
+        >>> q = kernel.robot.configuration([0.5, 1.2, -2.0, 1.5])
+        >>> err, e, frame = kernel.closure(q.tolist())
+        >>> e == kernel.robot.closure_tuple(q), err < 1e-12
+        (True, True)
+        """
+        qA, qB, qC, qD, rz1, pr, rz2, rz, px, py = q
+        L1, L2, L3, ox, oy, R = self._geo
+        a2 = qB + qC
+        a3 = a2 + qD
+        cx, cy = qA + L1 * cos(qB), L1 * sin(qB)          # elbow C
+        dx, dy = cx + L2 * cos(a2), cy + L2 * sin(a2)     # wrist D
+        rho = R + pr
+        u0, u1 = cos(rz1), sin(rz1)
+        ex, ey = ox + rho * u0, oy + rho * u1             # the elbow, as circuit 2 sees it
+        e = (_log(dx + L3 * cos(a3), dy + L3 * sin(a3), a3, px, py, rz)
+             + _log(cx, cy, qB, ex, ey, rz1 + rz2))
+        return max(map(abs, e)), e, (qA, cx, cy, dx, dy, u0, u1, ex, ey, px, py)
+
+    @staticmethod
+    def frame_of(robot, q):
+        """The frame (see :func:`factor1`) of the configuration ``q`` of ``robot``.
+
+        Examples
+        --------
+        >>> from p3rlib.p3r.robot import P3R
+        >>> q = P3R().configuration([0.5, np.pi / 2, -np.pi / 2, 0.0])
+        >>> [round(v, 9) for v in Kernel.frame_of(P3R(), q)[1:3]]   # the elbow
+        [0.5, 2.0]
+        """
+        qA, qB, qC = float(q[0]), float(q[1]), float(q[2])
+        L1, L2, _ = robot.links
+        (ox, oy), rho = robot.obstacle_center, robot.obstacle_radius + float(q[5])
+        cx, cy = qA + L1 * cos(qB), L1 * sin(qB)
+        u0, u1 = cos(float(q[4])), sin(float(q[4]))
+        return (qA, cx, cy, cx + L2 * cos(qB + qC), cy + L2 * sin(qB + qC), u0, u1,
+                ox + rho * u0, oy + rho * u1, float(q[8]), float(q[9]))
+
+    def rates(self, q, frame, k: int, cond: Condition):
+        """Eq. (7) at sample ``k`` for the model of ``cond``, and model 1's clearance rate.
+
+        Returns
+        -------
+        qd : list of 10 floats
+        fac : tuple
+            The factor of ``N_s`` (:func:`factor1`, :func:`factor2`), for the chord
+            steps of the closure.
+        monitor : float
+            What :meth:`~p3rlib.p3r.simulation.Stepper.monitor_rate` gives.
+        """
+        phid, xd, yd = self.V[k]
+        px, py = frame[9], frame[10]
+        v_A = self.sc.v_A
+        # the imposed rates go to the right-hand side: -N_p qd_p
+        if cond.name == sw.MONITORING:
+            fac, c = factor1(frame, self._center, self._reach)
+            if not c < _SURE:
+                fac = self._decide(q, k, cond, fac)
+            xB, xC, xD, x1, xp, x2 = solve1(fac, phid, xd + py * phid - v_A, yd - px * phid,
+                                            0.0, -v_A, 0.0)
+            return [v_A, xB, xC, xD, x1, xp, x2, phid, xd, yd], fac, xp
+        fac, c = factor2(frame, self._center, self._reach)
+        if not c < _SURE:
+            fac = self._decide(q, k, cond, fac)
+        u0, u1 = frame[5], frame[6]
+        v = cond.clearance_rate(self._times[k])
+        xA, xB, xC, xD, x1, x2 = solve2(fac, phid, xd + py * phid, yd - px * phid,
+                                        0.0, u0 * v, u1 * v)
+        qd = [xA, xB, xC, xD, x1, v, x2, phid, xd, yd]
+        # the self-motion: tool still, clearance at unit rate (a second right-hand side);
+        # model 1 is the member of qd + lam n with the carriage at v_A
+        n_A = solve2(fac, 0.0, 0.0, 0.0, 0.0, u0, u1)[0]
+        if abs(n_A) < 1e-12:  # model 1 is singular here: the Stepper decides
+            qa = np.array(q)
+            N = self.robot.network_matrix(qa)
+            _, lu = Stepper.solve(self, qa, k, cond, N)
+            return qd, fac, Stepper.monitor_rate(self, N, lu, np.array(qd), k, cond)
+        return qd, fac, v + (v_A - xA) / n_A
+
+    def _decide(self, q, k, cond, fac):
+        """Near the limit the library's own test decides (it raises with its message)."""
+        Stepper.solve(self, np.array(q), k, cond)
+        if fac is None:  # pragma: no cover - a block exactly singular, but not N_s
+            raise SingularNetworkError(math.inf, (), f"model {cond.model} at t = "
+                                       f"{self._times[k]:.4f} s")
+        return fac
+
+    def step(self, q, qd, k: int, fac, cond: Condition, past=None):
+        """The state at ``k + 1``: a step of Eq. (8), primaries on target, closure.
+
+        ``past``: the rates at samples k-3 to k-1, for the fourth-order
+        Adams-Bashforth predictor of :meth:`~p3rlib.p3r.simulation.Stepper.advance`;
+        ``None`` gives Euler's.
+
+        Returns
+        -------
+        q, err, frame
+            The closed configuration (a new list), its closure error and its frame.
+        """
+        model = cond.model
+        qn = q[:]
+        if past is None:
+            dt = self.dt
+            for i in _SECONDARIES[model]:
+                qn[i] = q[i] + qd[i] * dt
+        else:
+            w0, w1, w2, w3 = self._adams
+            r0, r1, r2 = past
+            for i in _SECONDARIES[model]:
+                qn[i] = q[i] + (w0 * r0[i] + w1 * r1[i] + w2 * r2[i] + w3 * qd[i])
+        qn[7], qn[8], qn[9] = self.P[k + 1]   # the primaries on their targets
+        if model == 1:
+            qn[0] = q[0] + self.sc.v_A * self.dt
+        else:
+            qn[5] = cond.clearance_target(self._times[k + 1])
+        try:
+            err, frame = self._close(qn, model, fac)
+        except (_HandOver, ValueError, ZeroDivisionError, OverflowError):
+            # the Stepper's advance decides: its error chain, errors and messages
+            qa = np.array(q)
+            lu = Stepper.solve(self, qa, k, cond)[1]
+            hist = None if past is None else np.array([*past, qd])
+            out, _ = Stepper.advance(self, qa, np.array(qd), k, lu, cond, history=hist)
+            qn = out.tolist()
+            err, _, frame = self.closure(qn)
+        return qn, err, frame
+
+    def _close(self, q, model: int, fac):
+        """The error virtual chain in place on ``q``: chord steps with ``fac``, then Newton.
+
+        :func:`~p3rlib.kinematics.closure.close_circuits` with the defaults of
+        :meth:`~p3rlib.p3r.robot.P3R.close`.
+        """
+        s = _SECONDARIES[model]
+        solve = solve1 if model == 1 else solve2
+        for it in range(_MAX_ITER):
+            err, e, frame = self.closure(q)
+            if err <= _TOL:
+                return err, frame
+            if it >= _CHORD:  # a full Newton step with N_s at the current q
+                fac = (factor1 if model == 1 else factor2)(frame, self._center, self._reach)[0]
+                if fac is None:
+                    raise _HandOver
+            for i, x in zip(s, solve(fac, *e), strict=True):
+                q[i] -= x
+        err, _, frame = self.closure(q)
+        if not err <= _ACCEPT:
+            raise _HandOver
+        return err, frame
+
+    # -- whole runs ------------------------------------------------------------------
+    def run(self, policy: SwitchingPolicy, q0=None) -> Result:
+        """The loop of :func:`~p3rlib.p3r.simulation.simulate` for ``policy``.
+
+        ``q0``: the start configuration (default
+        :func:`~p3rlib.p3r.simulation.initial_configuration`).
+        """
+        sc, n = self.sc, self.sc.n_steps
+        q = (initial_configuration(sc) if q0 is None else np.asarray(q0, dtype=float)).tolist()
+        err, _, frame = self.closure(q)
+        Q, QD, MON, rates = self.q, self.qd, self.monitor, self._rates
+        rates.clear()
+        codes, closure, transitions = [], [], []
+        cond = policy.start()
+        # the library's own policies read q as a list; any other gets a numpy row
+        plain = type(policy) in (AbruptPolicy, SmoothPolicy)
+        gc_on = gc.isenabled()
+        gc.disable()  # the loop makes many small objects, none of them cyclic
+        try:
+            for k in range(n):
+                qd, fac, mon = self.rates(q, frame, k, cond)          # 1. Eq. (7)
+                Q[k], MON[k] = q, mon
+                new = policy.next(cond, k, q if plain else Q[k], mon, self)  # 2. condition
+                if new is not cond:
+                    transitions.append((self._times[k], new.name, new.transition))
+                    cond = new
+                    qd, fac, _ = self.rates(q, frame, k, cond)
+                QD[k] = qd
+                rates.append(qd)
+                codes.append(_CODES[cond.name])
+                closure.append(err)
+                if k < n - 1:                                          # 3. Eq. (8), closure
+                    q, err, frame = self.step(q, qd, k, fac, cond,
+                                              rates[k - 3:k] if k >= 3 else None)
+        finally:
+            if gc_on:
+                gc.enable()
+        return _result(self, policy.method, np.array(codes), np.array(closure),
+                       tuple(transitions))
+
+    def follow(self, q, k: int, cond: Condition, rates=None):
+        """:meth:`Stepper.follow <p3rlib.p3r.simulation.Stepper.follow>` in floats.
+
+        Returns ``(q, k)`` at the end, ``q`` as a numpy array.
+        """
+        t, end = self._times, cond.transition.t_end
+        q = [float(x) for x in q]
+        past = None if rates is None else [[float(x) for x in r] for r in rates]
+        _, _, frame = self.closure(q)
+        while t[k] < end - 1e-9 and k < len(t) - 1:
+            qd, fac, _ = self.rates(q, frame, k, cond)
+            q, _, frame = self.step(q, qd, k, fac, cond, past)
+            if past is not None:
+                past = [past[1], past[2], qd]
+            k += 1
+        return np.array(q), k
+
+
+def _log(fx, fy, fa, bx, by, ba):
+    """:func:`p3rlib.p3r.robot._log_rel` (planar ``log(T_f T_b^-1)``), the same arithmetic."""
+    w = (fa - ba + pi) % _TWO_PI - pi
+    c, s = cos(w), sin(w)
+    px = fx - (c * bx - s * by)
+    py = fy - (s * bx + c * by)
+    if abs(w) < 1e-12:
+        return (w, px, py)
+    a, b = 1 - c, s
+    det = a * a + b * b
+    return (w, w * ((b * px + a * py) / det), -w * ((a * px - b * py) / det))
