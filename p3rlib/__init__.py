@@ -6,7 +6,7 @@ for redundant robots performing secondary tasks* (the P3R experiment).
 Subpackages, lowest layer first; each imports only those before it (import-linter
 contracts in ``pyproject.toml`` check it in CI)::
 
-    files -> kinematics -> p3r -> studies -> viz -> teaching, cli
+    files -> kinematics -> arms -> p3r -> studies -> viz -> teaching, cli
 
 The most used names are re-exported here::
 
@@ -30,7 +30,16 @@ from .kinematics import (
     ppr_chain,
     rpr_chain,
 )
-from .p3r import JOINTS, P3R, Result, Scenario, Trajectory, load_scenario, simulate
+from .p3r import (
+    JOINTS,
+    P3R,
+    Result,
+    Scenario,
+    Trajectory,
+    load_scenario,
+    simulate,
+    simulate_batch,
+)
 
 __version__ = "0.1.0"
 
@@ -40,4 +49,5 @@ __all__ = [
     "DaviesModel", "SingularNetworkError", "PrimaryChoiceError", "network_matrix",
     "OpenChain", "ClosedMechanism", "ppr_chain", "rpr_chain", "check_virtual_chain",
     "JOINTS", "P3R", "Scenario", "Trajectory", "load_scenario", "Result", "simulate",
+    "simulate_batch",
 ]

@@ -21,7 +21,7 @@ import pytest
 import p3rlib
 
 ROOT = Path(__file__).resolve().parent.parent
-SUBPACKAGES = ("kinematics", "p3r", "studies", "viz", "teaching", "cli")
+SUBPACKAGES = ("kinematics", "arms", "p3r", "studies", "viz", "teaching", "cli")
 
 
 def _all_modules():

@@ -155,7 +155,7 @@ def _sweep(args) -> int:
 
     if not 2 <= args.n <= MAX_N:
         raise ValueError(f"--n must be between 2 and {MAX_N}, got {args.n} (n*n runs of "
-                         f"about 0.1 s each: n = {MAX_N} is already about an hour on one core)")
+                         f"about 0.01 s each: n = {MAX_N} is already hours on one core)")
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be at least 1, got {args.workers}")
     out = args.out

@@ -244,11 +244,7 @@ class SmoothPolicy(SwitchingPolicy):
             hold = cond.transition.at(t[k])[0] if cond.transition is not None else q[_PR]
             return Condition(sw.AVOID_COLLISION, hold=hold)
         if name == sw.OUTPUT_TRANSITION:
-            v0 = qd[k - 1, _PR]
-            a0 = (v0 - qd[k - 2, _PR]) / dt if k > 1 else 0.0
-            start = (q[_PR], v0, a0)
-            mon = run.monitor
-            guess = (mon[k], (mon[k] - mon[k - 1]) / dt)
+            start, guess = self.output_boundary(k, q, run)
             if self.output_end == "matched":
                 poly = run.matched_quartic(q, k, start, guess,
                                            rates=qd[k - 3:k] if k >= 3 else None)
@@ -256,6 +252,30 @@ class SmoothPolicy(SwitchingPolicy):
                 poly = sw.quartic(t[k], self.t_out, start, guess)
             return Condition(sw.OUTPUT_TRANSITION, poly)
         return MONITORING
+
+    def output_boundary(self, k: int, q, run) -> tuple[tuple, tuple]:
+        """Start ``(q, qd, qdd)`` of the output quartic at sample ``k``, and its end guess.
+
+        The start is the held clearance with the last rate of model 2 and its
+        backward-difference acceleration; the guess for the end ``(qd, qdd)`` is
+        model 1's clearance rate at ``t_k`` and its backward difference (with
+        ``output_end="exit"`` it is the end itself).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from types import SimpleNamespace
+        >>> run = SimpleNamespace(dt=0.5, qd=np.zeros((3, 10)), monitor=np.array([0.0, 0.1, 0.2]))
+        >>> q = np.zeros(10)
+        >>> q[5] = 0.8
+        >>> SmoothPolicy(0.8, 0.333, 0.033).output_boundary(2, q, run)
+        ((0.8, 0.0, 0.0), (0.2, 0.2))
+        """
+        dt, qd, mon = run.dt, run.qd, run.monitor
+        v0 = float(qd[k - 1, _PR])
+        a0 = float((v0 - qd[k - 2, _PR]) / dt) if k > 1 else 0.0
+        guess = (float(mon[k]), float((mon[k] - mon[k - 1]) / dt))
+        return (float(q[_PR]), v0, a0), guess
 
     def _dips_next(self, clearance, rate, acc, dt):
         """Would the input quintic started one step from now dip below the limit?

@@ -35,6 +35,7 @@ __all__ = [
     "output_transition",
     "undershoot_margin",
     "boundary_values",
+    "matched_end_iterates",
 ]
 
 MONITORING = "monitoring"
@@ -323,3 +324,64 @@ def undershoot_margin(gap: float, rate: float, acceleration: float, duration: fl
         if 0.0 < s < 1.0:
             m = min(m, c0 - c1 * c1 / (4.0 * c2))
     return m
+
+
+def matched_end_iterates(guess, t0: float, dt: float, tol: float = 1e-10,
+                         iterations: int = 25):
+    """The fixed-point iteration of the matched output quartic, as a generator.
+
+    The quartic's end values ``x = (v1, a1)`` must equal ``g(x)``: model 1's
+    clearance rate and acceleration at the end of the transition that ends on
+    ``x``. Evaluating ``g`` means running the transition, which the caller does
+    (one run at a time in :meth:`p3rlib.p3r.simulation.Stepper.matched_quartic`,
+    many at once in :mod:`p3rlib.p3r.batch`); this generator holds the iteration.
+    It yields each candidate ``x`` and receives ``g(x)`` through ``send``; it
+    returns (``StopIteration.value``) the converged ``g(x)``.
+
+    ``g`` is smooth and close to affine, so after plain iterations the last three
+    iterates give a secant estimate of its Jacobian and a jump to the fixed point
+    (multisecant acceleration); every candidate is checked by evaluating ``g``
+    again. Convergence: ``|g(x) - x| < tol`` with accelerations compared as rate
+    changes per step (times ``dt``).
+
+    Raises
+    ------
+    ValueError
+        After ``iterations`` evaluations without convergence (``t0``, the start
+        of the transition, is named).
+
+    Examples
+    --------
+    An affine contraction with fixed point (1, 2): two plain iterations, one
+    secant jump, one check:
+
+    >>> it = matched_end_iterates((0.0, 0.0), 0.5, 0.01)
+    >>> x, calls = next(it), 0
+    >>> try:
+    ...     while True:
+    ...         calls += 1
+    ...         x = it.send([1 + 0.5 * (x[0] - 1) + 0.1 * (x[1] - 2), 2 + 0.3 * (x[1] - 2)])
+    ... except StopIteration as stop:
+    ...     print(calls, np.round(stop.value, 9))
+    4 [1. 2.]
+    """
+    xs, gs = [np.array(guess, dtype=float)], []
+    scale = np.array([1.0, dt])
+    for _ in range(iterations):
+        gx = np.asarray((yield xs[-1]), dtype=float)
+        gs.append(gx)
+        if np.all(np.abs(gx - xs[-1]) * scale < tol):
+            return gx
+        nxt = gx
+        if len(xs) >= 3:
+            dX = np.column_stack([xs[-2] - xs[-3], xs[-1] - xs[-2]])
+            dG = np.column_stack([gs[-2] - gs[-3], gs[-1] - gs[-2]])
+            try:
+                J = dG @ np.linalg.inv(dX)
+                nxt = xs[-1] + np.linalg.solve(np.eye(2) - J, gx - xs[-1])
+            except np.linalg.LinAlgError:
+                nxt = gx
+            xs, gs = xs[-1:], gs[-1:]  # restart the secant from the new point
+        xs.append(nxt)
+    raise ValueError(f"the matched output transition did not converge at t = "
+                     f"{t0:.4f} s; use output_end='exit'")

@@ -11,17 +11,23 @@ and the carriage velocity are multiplied by ``f`` and the experiment time divide
 by it, so the geometry of the motion is unchanged and every velocity scales by
 ``f`` (the approach rate at detection too).
 
-Runs are spread over processes with :mod:`concurrent.futures`; a progress bar
-(tqdm) follows them. The workers are capped by the number of runs and of usable
-CPUs, they ignore Ctrl-C (the parent handles it), they are terminated when the
+The runs go through the batched engine (:func:`p3rlib.p3r.batch.simulate_batch`),
+a chunk of them in lock-step at a time, and the chunks are spread over processes
+with :mod:`concurrent.futures`; a progress bar (tqdm) follows them. A grid too big
+for one machine is a :class:`SweepPlan`: its chunks go to any executor (a Dask
+cluster, ``concurrent.futures``), :func:`run_chunk` runs one, and
+:meth:`SweepPlan.assemble` puts the rows back into a :class:`SweepResult`.
+
+The workers are capped by the number of runs and of usable CPUs, they ignore Ctrl-C (the parent handles it), they are terminated when the
 sweep ends with an exception (Ctrl-C, SIGTERM turned into an exception by the
 command line), and they end themselves when their parent dies (``kill -9``):
-``PR_SET_PDEATHSIG`` on Linux, and a check of the parent between runs elsewhere.
+``PR_SET_PDEATHSIG`` on Linux, and a check of the parent before each chunk elsewhere.
 """
 
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import json
 import math
 import os
@@ -35,14 +41,15 @@ from typing import NamedTuple
 import numpy as np
 
 from ..files import write_file
+from ..p3r.batch import BATCH_SIZE, simulate_batch
 from ..p3r.scenario import Scenario, load_scenario
 from ..p3r.simulation import simulate
 
-__all__ = ["scaled", "RunMetrics", "run_metrics", "SweepResult", "sweep", "usable_cpus",
-           "MAX_RUNS"]
+__all__ = ["scaled", "RunMetrics", "run_metrics", "metrics_of", "SweepResult", "SweepPlan",
+           "plan_sweep", "run_chunk", "sweep", "usable_cpus", "MAX_RUNS"]
 
-#: Largest grid :func:`sweep` accepts: a run takes about 0.1 s on one core, so a
-#: million runs is more than a day of computing; a larger grid is a typo.
+#: Largest grid :func:`sweep` accepts: a run takes about 0.01 s on one core in the
+#: batched engine, so a million runs is hours of computing; a larger grid is a typo.
 MAX_RUNS = 1_000_000
 
 _ROBOT = slice(0, 4)  # A B C D
@@ -103,11 +110,24 @@ def run_metrics(scenario: Scenario) -> RunMetrics:
     try:
         r = simulate(scenario, "smooth")
     except ValueError as e:
-        return RunMetrics(math.nan, np.full(4, math.nan), math.nan, str(e))
-    ks = np.flatnonzero(r.condition != "monitoring")
-    approach = abs(float(r.monitor_rate[ks[0]])) if ks.size else math.nan
-    peaks = np.abs(r.qdd[:, _ROBOT]).max(axis=0)
-    return RunMetrics(approach, peaks, float(r.q[:, _PR].min()), "ok")
+        return metrics_of(e)
+    return metrics_of(r)
+
+
+def metrics_of(run) -> RunMetrics:
+    """:class:`RunMetrics` of a finished run, or of the ``ValueError`` a run raised.
+
+    Examples
+    --------
+    >>> metrics_of(ValueError("out of reach")).status
+    'out of reach'
+    """
+    if isinstance(run, Exception):
+        return RunMetrics(math.nan, np.full(4, math.nan), math.nan, str(run))
+    ks = np.flatnonzero(run.condition != "monitoring")
+    approach = abs(float(run.monitor_rate[ks[0]])) if ks.size else math.nan
+    peaks = np.abs(run.qdd[:, _ROBOT]).max(axis=0)
+    return RunMetrics(approach, peaks, float(run.q[:, _PR].min()), "ok")
 
 
 def usable_cpus() -> int:
@@ -145,15 +165,27 @@ def _orphaned() -> bool:
     return _PARENT is not None and os.getppid() != _PARENT
 
 
-def _chunk(args):
-    sc_dict, jobs = args
+def run_chunk(chunk, progress=None) -> list[tuple]:
+    """Run one chunk of a :class:`SweepPlan`: its rows ``(i, j, approach, peaks, low, status)``.
+
+    A module-level function of picklable arguments, so any executor can call it
+    (``concurrent.futures``, Dask's ``client.map``). The chunk's runs advance
+    together in the batched engine. ``progress`` (optional) is called with 1 as
+    each run finishes.
+
+    Examples
+    --------
+    >>> plan = plan_sweep(t_in=[0.2], speed=[1.0])
+    >>> [(i, j, status) for i, j, *_, status in run_chunk(plan.chunks[0])]
+    [(0, 0, 'ok')]
+    """
+    sc_dict, jobs = chunk
+    if _orphaned():  # the parent is gone (no PDEATHSIG on this system)
+        os._exit(1)
     base = load_scenario(sc_dict)
-    out = []
-    for i, j, t_in, f in jobs:
-        if _orphaned():  # the parent is gone (no PDEATHSIG on this system)
-            os._exit(1)
-        out.append((i, j, *run_metrics(scaled(base.replace(t_in=t_in), f))))
-    return out
+    scs = [scaled(base.replace(t_in=t_in), f) for _, _, t_in, f in jobs]
+    runs = simulate_batch(scs, "smooth", chunk=max(1, len(scs)), progress=progress)
+    return [(i, j, *metrics_of(r)) for (i, j, _, _), r in zip(jobs, runs, strict=True)]
 
 
 def _stop(pool: ProcessPoolExecutor) -> None:
@@ -252,6 +284,111 @@ class SweepResult:
                        failures, float(d["seconds"]), int(d["workers"]), limit)
 
 
+@dataclass(frozen=True)
+class SweepPlan:
+    """A sweep's grid cut into chunks of runs, for :func:`run_chunk` on any executor.
+
+    Attributes
+    ----------
+    scenario : Scenario
+        The base scenario.
+    t_in, speed : numpy.ndarray
+        The grid's axes.
+    chunks : list of (dict, list)
+        Each chunk: the base scenario as a dict and its jobs ``(i, j, t_in, speed)``.
+
+    Examples
+    --------
+    Spread the chunks over any executor and put the rows back together:
+
+    >>> from concurrent.futures import ThreadPoolExecutor
+    >>> plan = plan_sweep(t_in=[0.2, 0.3], speed=[1.0], chunk=1)
+    >>> with ThreadPoolExecutor(2) as pool:
+    ...     result = plan.assemble(pool.map(run_chunk, plan.chunks))
+    >>> len(plan.chunks), result.peaks.shape, result.failures
+    (2, (2, 1, 4), {})
+    """
+
+    scenario: Scenario
+    t_in: np.ndarray
+    speed: np.ndarray
+    chunks: list
+
+    @property
+    def runs(self) -> int:
+        """Number of simulations in the grid."""
+        return self.t_in.size * self.speed.size
+
+    def assemble(self, rows, seconds: float = math.nan, workers: int = 1,
+                 progress=None) -> SweepResult:
+        """The :class:`SweepResult` of the rows of every chunk (lists of rows, any order).
+
+        ``progress`` (optional) is called with the number of runs of each chunk.
+
+        Raises
+        ------
+        ValueError
+            If a run of the grid is missing from the rows or appears twice.
+        """
+        shape = (self.t_in.size, self.speed.size)
+        approach, low = np.full(shape, math.nan), np.full(shape, math.nan)
+        peaks = np.full((*shape, 4), math.nan)
+        seen = np.zeros(shape, dtype=int)
+        failures = {}
+        for chunk in rows:
+            for i, j, a, p, m, status in chunk:
+                approach[i, j], peaks[i, j], low[i, j] = a, p, m
+                seen[i, j] += 1
+                if status != "ok":
+                    failures[(i, j)] = status
+            if progress is not None:
+                progress(len(chunk))
+        if np.any(seen != 1):
+            i, j = np.argwhere(seen != 1)[0]
+            raise ValueError(f"run ({i}, {j}) of the grid appears {seen[i, j]} times in the "
+                             f"rows; every run must appear once")
+        return SweepResult(self.t_in, self.speed, approach, peaks, low, failures, seconds,
+                           workers, self.scenario.clearance_limit)
+
+
+def plan_sweep(scenario=None, t_in=None, speed=None, chunk: int | None = None) -> SweepPlan:
+    """The grid of :func:`sweep` cut into chunks of at most ``chunk`` runs.
+
+    Parameters
+    ----------
+    scenario, t_in, speed
+        As for :func:`sweep`.
+    chunk : int, optional
+        Runs per chunk (default :data:`p3rlib.p3r.batch.BATCH_SIZE`). A chunk runs
+        in lock-step in one process; more chunks spread over more workers.
+
+    Examples
+    --------
+    >>> plan = plan_sweep(t_in=[0.1, 0.2, 0.3], speed=[1.0, 2.0], chunk=4)
+    >>> plan.runs, [len(jobs) for _, jobs in plan.chunks]
+    (6, [4, 2])
+    """
+    base = load_scenario(scenario)
+    t_in = np.linspace(0.05, 0.6, 50) if t_in is None else np.asarray(t_in, dtype=float)
+    speed = np.linspace(0.5, 2.0, 50) if speed is None else np.asarray(speed, dtype=float)
+    if t_in.ndim != 1 or speed.ndim != 1 or not t_in.size or not speed.size:
+        raise ValueError("t_in and speed must be non-empty 1-D sequences")
+    if np.any(t_in <= 0) or np.any(speed <= 0):
+        raise ValueError("t_in and speed values must be positive")
+    runs = t_in.size * speed.size
+    if runs > MAX_RUNS:
+        raise ValueError(f"{runs} runs is more than the {MAX_RUNS} a sweep accepts "
+                         "(about 0.01 s of CPU each)")
+    chunk = BATCH_SIZE if chunk is None else chunk
+    if isinstance(chunk, (bool, np.bool_)) or not isinstance(chunk, (int, np.integer)) \
+            or chunk < 1:
+        raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
+    jobs = [(i, j, float(a), float(f)) for i, a in enumerate(t_in) for j, f in enumerate(speed)]
+    d = base.to_dict()
+    return SweepPlan(base, t_in, speed, [(d, jobs[k:k + chunk])
+                                         for k in range(0, len(jobs), chunk)])
+
+
 def sweep(scenario=None, t_in=None, speed=None, workers: int | None = None,
           progress: bool = True) -> SweepResult:
     """Run the smooth method over a grid of ``t_in`` and speed factors.
@@ -281,49 +418,31 @@ def sweep(scenario=None, t_in=None, speed=None, workers: int | None = None,
     >>> bool(r.peaks[0, 0, 0] > r.peaks[1, 0, 0])   # a longer transition, a gentler carriage
     True
     """
-    base = load_scenario(scenario)
-    t_in = np.linspace(0.05, 0.6, 50) if t_in is None else np.asarray(t_in, dtype=float)
-    speed = np.linspace(0.5, 2.0, 50) if speed is None else np.asarray(speed, dtype=float)
-    if t_in.ndim != 1 or speed.ndim != 1 or not t_in.size or not speed.size:
-        raise ValueError("t_in and speed must be non-empty 1-D sequences")
-    if np.any(t_in <= 0) or np.any(speed <= 0):
-        raise ValueError("t_in and speed values must be positive")
-    runs = t_in.size * speed.size
-    if runs > MAX_RUNS:
-        raise ValueError(f"{runs} runs is more than the {MAX_RUNS} a sweep accepts "
-                         "(about 0.1 s of CPU each)")
-    workers = usable_cpus() if workers is None else int(workers)
-    if workers < 1:
-        raise ValueError(f"workers must be >= 1, got {workers}")
-    workers = min(workers, runs, usable_cpus())
-    jobs = [(i, j, float(a), float(f)) for i, a in enumerate(t_in) for j, f in enumerate(speed)]
-    # chunks of about 20 runs: few enough messages, fine enough for the progress bar
-    size = max(1, min(20, len(jobs) // (4 * workers) or 1))
-    chunks = [(base.to_dict(), jobs[k:k + size]) for k in range(0, len(jobs), size)]
-    approach = np.full((t_in.size, speed.size), math.nan)
-    peaks = np.full((t_in.size, speed.size, 4), math.nan)
-    low = np.full((t_in.size, speed.size), math.nan)
-    failures = {}
+    workers = usable_cpus() if workers is None else workers
+    if isinstance(workers, (bool, np.bool_)) or not isinstance(workers, (int, np.integer)) \
+            or workers < 1:
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    grid = plan_sweep(scenario, t_in, speed, 1)  # validates the grid
+    runs = grid.runs
+    workers = min(int(workers), runs, usable_cpus())
+    # one process: one batch; several: a few chunks each, for the progress bar
+    size = runs if workers == 1 else max(1, min(BATCH_SIZE * 4, -(-runs // (4 * workers))))
+    plan = plan_sweep(grid.scenario, grid.t_in, grid.speed, size)
     bar = None
     if progress:
         from tqdm.auto import tqdm
-        bar = tqdm(total=len(jobs), desc="sweep", unit="run")
+        bar = tqdm(total=runs, desc="sweep", unit="run")
     t0 = time.perf_counter()
     pool = None
     try:
         if workers == 1:
-            results = map(_chunk, chunks)
+            tick = None if bar is None else bar.update
+            result = plan.assemble(run_chunk(c, tick) for c in plan.chunks)
         else:
             pool = ProcessPoolExecutor(max_workers=workers, initializer=_worker_init,
                                        initargs=(os.getpid(),))
-            results = pool.map(_chunk, chunks)
-        for chunk in results:
-            for i, j, a, p, m, status in chunk:
-                approach[i, j], peaks[i, j], low[i, j] = a, p, m
-                if status != "ok":
-                    failures[(i, j)] = status
-            if bar is not None:
-                bar.update(len(chunk))
+            result = plan.assemble(pool.map(run_chunk, plan.chunks),
+                                   progress=None if bar is None else bar.update)
     except BaseException:
         if pool is not None:  # Ctrl-C, SIGTERM, a failed run: no worker outlives this
             _stop(pool)
@@ -334,5 +453,4 @@ def sweep(scenario=None, t_in=None, speed=None, workers: int | None = None,
             bar.close()
         if pool is not None:
             pool.shutdown(cancel_futures=True)
-    return SweepResult(t_in, speed, approach, peaks, low, failures,
-                       time.perf_counter() - t0, workers, base.clearance_limit)
+    return dataclasses.replace(result, seconds=time.perf_counter() - t0, workers=workers)
