@@ -62,10 +62,10 @@ import numpy as np
 
 from ..kinematics.davies import COND_LIMIT, SingularNetworkError
 from . import switching as sw
-from .policy import AbruptPolicy, Condition, SmoothPolicy, SwitchingPolicy
+from .policy import MONITORING, AbruptPolicy, Condition, SmoothPolicy, SwitchingPolicy
 from .simulation import Result, Stepper, _result, initial_configuration
 
-__all__ = ["Kernel", "factor1", "solve1", "factor2", "solve2", "SIGNS"]
+__all__ = ["Kernel", "geometry", "frame_of", "factor1", "solve1", "factor2", "solve2", "SIGNS"]
 
 #: Signs of every joint in circuits 1 and 2 (the rows of the circuit matrix, order
 #: ``A B C D rz1 pr rz2 rz px py``) that the closed forms below are written for.
@@ -81,47 +81,87 @@ _SURE = COND_LIMIT * (1.0 - 1e-6)
 # the error virtual chain of Stepper.advance: P3R.close's defaults
 _TOL, _MAX_ITER, _ACCEPT, _CHORD = 1e-11, 30, 1e-9, 8
 _TWO_PI = 2 * math.pi
+_SQRT2 = math.sqrt(2.0)
+#: The ring of start guesses (q_B, q_C) of initial_configuration.
+_SEEDS = [(qb, qc) for qb in np.linspace(-math.pi, math.pi, 12, endpoint=False).tolist()
+          for qc in (-math.pi / 2, math.pi / 2)]
 
 
 class _HandOver(Exception):
     """Something unusual happened in a step: the Stepper redoes it and decides."""
 
 
-def factor1(frame, center, reach: float):
-    """Model 1's ``N_s`` in closed form: the coefficients of :func:`solve1` and its condition.
+def geometry(robot) -> tuple[float, float, float, float, float]:
+    """The constants of ``robot`` the closed forms use: ``(L1, L2, o_x, o_y, reach)``.
+
+    ``o`` is the obstacle's centre (the position of ``rz1``), ``reach = L1 + L2 + L3``
+    the length of the unit-free singularity test (as in the P3R's models), all in m.
+
+    Examples
+    --------
+    >>> from p3rlib.p3r.robot import P3R
+    >>> geometry(P3R())
+    (2.0, 2.0, 2.1, 3.5, 5.0)
+    """
+    L1, L2, _ = robot.links
+    return (L1, L2, *robot.obstacle_center, sum(robot.links))
+
+
+def frame_of(robot, q) -> tuple:
+    """The frame of the configuration ``q`` of ``robot`` (see :func:`factor1`).
+
+    :meth:`Kernel.closure` computes the same numbers on the way to the closure error.
+
+    Examples
+    --------
+    >>> from p3rlib.p3r.robot import P3R
+    >>> q = P3R().configuration([0.5, np.pi / 2, -np.pi / 2, 0.0])
+    >>> [round(v, 9) for v in frame_of(P3R(), q)[1:3]]   # the elbow
+    [0.5, 2.0]
+    """
+    qA, qB, qC = float(q[0]), float(q[1]), float(q[2])
+    L1, L2, _ = robot.links
+    (ox, oy), rho = robot.obstacle_center, robot.obstacle_radius + float(q[5])
+    cx, cy = qA + L1 * cos(qB), L1 * sin(qB)
+    u0, u1 = cos(float(q[4])), sin(float(q[4]))
+    return (qA, cx, cy, cx + L2 * cos(qB + qC), cy + L2 * sin(qB + qC), u0, u1,
+            ox + rho * u0, oy + rho * u1, float(q[8]), float(q[9]))
+
+
+def factor1(frame, geo):
+    """Model 1's ``N_s`` in closed form: the coefficients of :func:`solve1`, and a bound.
 
     Parameters
     ----------
     frame : tuple of 11 floats
         ``(q_A, c_x, c_y, d_x, d_y, u_x, u_y, e_x, e_y, p_x, p_y)``: the carriage,
         elbow, wrist, the collision chain's direction and elbow, and the tool point
-        of the trajectory chain (:meth:`Kernel.closure` returns it).
-    center : (float, float)
-        The obstacle's centre (the position of ``rz1``).
-    reach : float
-        The robot's length ``L1 + L2 + L3``, the length of the unit-free test.
+        of the trajectory chain (:func:`frame_of`, :meth:`Kernel.closure`).
+    geo : tuple
+        :func:`geometry` of the robot.
 
     Returns
     -------
     fac : tuple or None
         For :func:`solve1`; None when a block is exactly singular.
-    cond : float
-        The unit-free 1-norm condition number of ``N_s``
-        (:func:`~p3rlib.kinematics.davies.condition_number` with the robot's length),
-        ``inf`` when a block is exactly singular.
+    bound : float
+        An upper bound of the unit-free condition number of ``N_s``
+        (:func:`~p3rlib.kinematics.davies.condition_number` with the robot's
+        length), ``inf`` when a block is exactly singular.
 
     Examples
     --------
+    >>> from p3rlib.kinematics.davies import condition_number
     >>> from p3rlib.p3r.robot import P3R
     >>> robot = P3R()
     >>> q = robot.configuration([0.5, 1.2, -2.0, 1.5])
-    >>> _, cond = factor1(Kernel.frame_of(robot, q), robot.obstacle_center, 5.0)
-    >>> N_s = robot.model(1).split(robot.network_matrix(q))[1]
-    >>> bool(np.isclose(cond, robot.model(1).check(N_s), rtol=1e-12))
+    >>> _, bound = factor1(frame_of(robot, q), geometry(robot))
+    >>> cond = robot.model(1).check(robot.model(1).split(robot.network_matrix(q))[1])
+    >>> bool(cond <= bound < 20 * cond)
     True
     """
     qA, cx, cy, dx, dy, u0, u1, ex, ey, _, _ = frame
-    ox, oy = center
+    L1, L2, ox, oy, L = geo
     # circuit 1, moments about the wrist D: the rows (vx - d_y w) and (vy + d_x w)
     # hold B with (-d_y, d_x - q_A) and C with (c_y - d_y, d_x - c_x), D not at all
     Cy, Cx = cy - dy, dx - cx
@@ -134,26 +174,20 @@ def factor1(frame, center, reach: float):
     m11, m12, m21, m22 = Cx * i1, -Cy * i1, (qA - dx) * i1, -dy * i1
     n11, n12, n21, n22 = b * i2, a * i2, u1 * i2, -u0 * i2
     fac = (qA, dx, dy, ox, oy, m11, m12, m21, m22, n11, n12, n21, n22)
-    # the condition number of M = rows N_s cols (DaviesModel's scaling with
-    # length=reach: linear rows / reach, the prismatic column pr * reach).
-    # ||M||_1: the largest scaled column sum of |N_s| (B sits in both circuits)
-    iL = 1.0 / reach
-    norm = max(2.0 + 2.0 * abs(qA) * iL, 1.0 + (abs(cy) + abs(cx)) * iL,
-               1.0 + (abs(dy) + abs(dx)) * iL, 1.0 + (abs(oy) + abs(ox)) * iL,
-               abs(u0) + abs(u1), 1.0 + (abs(ey) + abs(ex)) * iL)
-    # ||M^-1||_1: the columns of N_s^-1, the responses to unit residuals. A residual
-    # of circuit 1 moves B, C, D; B then drives circuit 2 by w = (w1, wp, w2) per unit
-    w2 = n21 * oy + n22 * (qA - ox)
-    W = 1.0 + abs(1.0 - w2) + abs(n11 * oy + n12 * (qA - ox)) * iL + abs(w2)
-    xB, xC = dx * m12 - dy * m11, dx * m22 - dy * m21
-    x2 = n22 * ox - n21 * oy
-    inv = max(abs(xB) * W + abs(xC) + abs(1.0 - xB - xC),
-              (abs(m11) * W + abs(m21) + abs(m11 + m21)) * reach,
-              (abs(m12) * W + abs(m22) + abs(m12 + m22)) * reach,
-              abs(1.0 + x2) + abs(n12 * ox - n11 * oy) * iL + abs(x2),
-              (2.0 * abs(n21) + abs(n11) * iL) * reach,
-              (2.0 * abs(n22) + abs(n12) * iL) * reach)
-    return fac, norm * inv
+    # the bound (module docstring): column sums of |N_s^-1|, B driving circuit 2 by W
+    iL, P, O, m, L12 = 1.0 / L, abs(qA), abs(ox) + abs(oy), abs(a) + abs(b), L1 + L2
+    G = (2.0 + m * iL) * abs(i2)
+    W = 2.0 + (P + O) * G
+    inv = max(1.0 + (L2 * (P + L12) * (W + 1.0) + 2.0 * L12 * P) * abs(i1),
+              L * (L2 * W + L12 + L1) * abs(i1), 1.0 + O * G, L * G)
+    return fac, _norm(P, m, O, L12, iL) * inv
+
+
+def _norm(P, m, O, L12, iL) -> float:
+    """A bound of ``||M||_1``, the largest scaled column sum of ``|N_s|``: every point of
+    the robot is within ``|q_A| + sqrt(2) (L1 + L2)`` (1-norm) of the origin, every point
+    of the collision chain within ``|o| + |e - o|``; ``B`` sits in both circuits."""
+    return max(2.0 + 2.0 * P * iL, 1.0 + (P + _SQRT2 * L12) * iL, 1.0 + (O + m) * iL)
 
 
 def solve1(fac, e0: float, e1: float, e2: float, e3: float, e4: float, e5: float):
@@ -166,7 +200,7 @@ def solve1(fac, e0: float, e1: float, e2: float, e3: float, e4: float, e5: float
     >>> from p3rlib.p3r.robot import P3R
     >>> robot = P3R()
     >>> q = robot.configuration([0.5, 1.2, -2.0, 1.5])
-    >>> fac, _ = factor1(Kernel.frame_of(robot, q), robot.obstacle_center, 5.0)
+    >>> fac, _ = factor1(frame_of(robot, q), geometry(robot))
     >>> e = (0.1, -0.2, 0.3, 0.05, 0.4, -0.6)
     >>> N_s = robot.model(1).split(robot.network_matrix(q))[1]
     >>> bool(np.allclose(solve1(fac, *e), np.linalg.solve(N_s, e), rtol=0, atol=1e-13))
@@ -182,8 +216,8 @@ def solve1(fac, e0: float, e1: float, e2: float, e3: float, e4: float, e5: float
     return xB, xC, e0 - xB - xC, -f0 - x2, n11 * h1 + n12 * h2, x2
 
 
-def factor2(frame, center, reach: float):
-    """Model 2's ``N_s`` in closed form: the coefficients of :func:`solve2` and its condition.
+def factor2(frame, geo):
+    """Model 2's ``N_s`` in closed form: the coefficients of :func:`solve2`, and a bound.
 
     Arguments and results as :func:`factor1`.
 
@@ -192,13 +226,13 @@ def factor2(frame, center, reach: float):
     >>> from p3rlib.p3r.robot import P3R
     >>> robot = P3R()
     >>> q = robot.configuration([0.5, 1.2, -2.0, 1.5])
-    >>> _, cond = factor2(Kernel.frame_of(robot, q), robot.obstacle_center, 5.0)
-    >>> N_s = robot.model(2).split(robot.network_matrix(q))[1]
-    >>> bool(np.isclose(cond, robot.model(2).check(N_s), rtol=1e-12))
+    >>> _, bound = factor2(frame_of(robot, q), geometry(robot))
+    >>> cond = robot.model(2).check(robot.model(2).split(robot.network_matrix(q))[1])
+    >>> bool(cond <= bound < 20 * cond)
     True
     """
     qA, cx, cy, dx, dy, u0, u1, ex, ey, _, _ = frame
-    ox, oy = center
+    L1, L2, ox, oy, L = geo
     Cy, Cx = cy - dy, dx - cx
     det1 = dy * (cx - dx) + Cy * (qA - dx)
     a, b = ey - oy, ex - ox
@@ -216,29 +250,15 @@ def factor2(frame, center, reach: float):
     cA, cB = -Cy * iq1, (Cy * dy - Cx * (dx - qA)) * iq1
     dA, dB = -a * iq2, (a * ey + b * (ex - qA)) * iq2
     fac = (qA, dx, dy, ex, ey, Cx, Cy, a, b, kA1, kA2, kB1, kB2, cA, cB, dA, dB, iq1, iq2)
-    iL = 1.0 / reach
-    norm = max(2.0, 2.0 + 2.0 * abs(qA) * iL, 1.0 + (abs(cy) + abs(cx)) * iL,
-               1.0 + (abs(dy) + abs(dx)) * iL, 1.0 + (abs(oy) + abs(ox)) * iL,
-               1.0 + (abs(ey) + abs(ex)) * iL)
-    # the columns of N_s^-1. A residual of circuit 1 enters through beta1 only, so
-    # (A, B, rz1, rz2) move in proportion to it; C and D add their own part
-    t1 = dA * kA1 + dB * kB1
-    s1 = cA * kA1 + cB * kB1
-    S1 = abs(kA1) * iL + abs(kB1) + abs(t1) + abs(kB1 - t1)
-    inv = 0.0
-    for be, c0, d0, scale in ((-dx * Cy - dy * Cx, (Cx * dx - Cy * dy) * iq1, 1.0, 1.0),
-                              (Cx, Cy * iq1, 0.0, reach), (-Cy, Cx * iq1, 0.0, reach)):
-        xC = s1 * be + c0
-        inv = max(inv, (abs(be) * S1 + abs(xC) + abs(d0 - kB1 * be - xC)) * scale)
-    # a residual of circuit 2 enters through beta2 only; rz1 and rz2 add their part
-    t2 = dA * kA2 + dB * kB2
-    s2 = cA * kA2 + cB * kB2
-    S2 = abs(kA2) * iL + abs(kB2) + abs(s2) + abs(kB2 + s2)
-    for be, c1, d1, scale in ((b * ey - a * ex, (-a * ey - b * ex) * iq2, 1.0, 1.0),
-                              (-b, a * iq2, 0.0, reach), (-a, -b * iq2, 0.0, reach)):
-        x1 = t2 * be + c1
-        inv = max(inv, (abs(be) * S2 + abs(x1) + abs(kB2 * be - x1 - d1)) * scale)
-    return fac, norm * inv
+    # the bound (module docstring): every secondary rate is bounded through x_A, x_B
+    iL, m = 1.0 / L, abs(a) + abs(b)
+    al = iL + 2.0 * (abs(cA) + abs(dA))
+    be = 3.0 + 2.0 * (abs(cB) + abs(dB))
+    inv = 1.0 + max(
+        (abs(Cx) + abs(Cy)) * (al * abs(kA1) + be * abs(kB1) + 2.0 * iq1)
+        * max(L, abs(dx) + abs(dy)),
+        m * (al * abs(kA2) + be * abs(kB2) + 2.0 * iq2) * max(L, abs(ex) + abs(ey)))
+    return fac, _norm(abs(qA), m, abs(ox) + abs(oy), L1 + L2, iL) * inv
 
 
 def solve2(fac, e0: float, e1: float, e2: float, e3: float, e4: float, e5: float):
@@ -251,7 +271,7 @@ def solve2(fac, e0: float, e1: float, e2: float, e3: float, e4: float, e5: float
     >>> from p3rlib.p3r.robot import P3R
     >>> robot = P3R()
     >>> q = robot.configuration([0.5, 1.2, -2.0, 1.5])
-    >>> fac, _ = factor2(Kernel.frame_of(robot, q), robot.obstacle_center, 5.0)
+    >>> fac, _ = factor2(frame_of(robot, q), geometry(robot))
     >>> e = (0.1, -0.2, 0.3, 0.05, 0.4, -0.6)
     >>> N_s = robot.model(2).split(robot.network_matrix(q))[1]
     >>> bool(np.allclose(solve2(fac, *e), np.linalg.solve(N_s, e), rtol=0, atol=1e-13))
@@ -289,15 +309,41 @@ class Kernel(Stepper):
     """
 
     def __init__(self, sc):
+        # q, qd and monitor (the Stepper's arrays) fill from flat lists of floats and are
+        # brought up to date when they are read: by a policy, or by the result at the end.
+        # Putting a list of floats into numpy in one go costs half as much as row by row.
+        self._flat = {"q": [], "qd": [], "monitor": []}
+        self._done = {"q": 0, "qd": 0, "monitor": 0}
+        self._arrays = {}
         super().__init__(sc, "fast")
         robot = self.robot
         self._geo = (*robot.links, *robot.obstacle_center, robot.obstacle_radius)
-        self._center = robot.obstacle_center
-        self._reach = sum(robot.links)  # as P3R's models: the unit-free test's length
+        self._geometry = geometry(robot)
         self._times = self.t.tolist()
         dt = self.dt
         self._adams = tuple((dt * w) / 24.0 for w in (-9.0, 37.0, -59.0, 55.0))
         self._rates = []  # the rates of every sample so far, as lists of floats
+        self._profile = (None, 0, [], [])  # see _clearance
+
+    def _synced(self, name: str) -> np.ndarray:
+        arr, flat, done = self._arrays[name], self._flat[name], self._done[name]
+        if len(flat) > done:
+            arr.reshape(-1)[done:len(flat)] = flat[done:]
+            self._done[name] = len(flat)
+        return arr
+
+    def _adopt(self, name: str, arr) -> None:
+        self._arrays[name] = arr
+        self._flat[name].clear()
+        self._done[name] = 0
+
+    q = property(lambda self: self._synced("q"), lambda self, a: self._adopt("q", a),
+                 doc="States at the samples so far, shape (n, 10).")
+    qd = property(lambda self: self._synced("qd"), lambda self, a: self._adopt("qd", a),
+                  doc="Rates in force at the samples so far, shape (n, 10).")
+    monitor = property(lambda self: self._synced("monitor"),
+                       lambda self, a: self._adopt("monitor", a),
+                       doc="Model 1's clearance rate at the samples so far, shape (n,).")
 
     # -- the pieces of a step --------------------------------------------------------
     def closure(self, q):
@@ -312,7 +358,7 @@ class Kernel(Stepper):
             Largest of the six error components.
         e : tuple of 6 floats
         frame : tuple of 11 floats
-            See :func:`factor1`.
+            See :func:`factor1` (:func:`frame_of` computes it from scratch).
 
         Examples
         --------
@@ -336,25 +382,6 @@ class Kernel(Stepper):
              + _log(cx, cy, qB, ex, ey, rz1 + rz2))
         return max(map(abs, e)), e, (qA, cx, cy, dx, dy, u0, u1, ex, ey, px, py)
 
-    @staticmethod
-    def frame_of(robot, q):
-        """The frame (see :func:`factor1`) of the configuration ``q`` of ``robot``.
-
-        Examples
-        --------
-        >>> from p3rlib.p3r.robot import P3R
-        >>> q = P3R().configuration([0.5, np.pi / 2, -np.pi / 2, 0.0])
-        >>> [round(v, 9) for v in Kernel.frame_of(P3R(), q)[1:3]]   # the elbow
-        [0.5, 2.0]
-        """
-        qA, qB, qC = float(q[0]), float(q[1]), float(q[2])
-        L1, L2, _ = robot.links
-        (ox, oy), rho = robot.obstacle_center, robot.obstacle_radius + float(q[5])
-        cx, cy = qA + L1 * cos(qB), L1 * sin(qB)
-        u0, u1 = cos(float(q[4])), sin(float(q[4]))
-        return (qA, cx, cy, cx + L2 * cos(qB + qC), cy + L2 * sin(qB + qC), u0, u1,
-                ox + rho * u0, oy + rho * u1, float(q[8]), float(q[9]))
-
     def rates(self, q, frame, k: int, cond: Condition):
         """Eq. (7) at sample ``k`` for the model of ``cond``, and model 1's clearance rate.
 
@@ -372,29 +399,55 @@ class Kernel(Stepper):
         v_A = self.sc.v_A
         # the imposed rates go to the right-hand side: -N_p qd_p
         if cond.name == sw.MONITORING:
-            fac, c = factor1(frame, self._center, self._reach)
+            fac, c = factor1(frame, self._geometry)
             if not c < _SURE:
                 fac = self._decide(q, k, cond, fac)
             xB, xC, xD, x1, xp, x2 = solve1(fac, phid, xd + py * phid - v_A, yd - px * phid,
                                             0.0, -v_A, 0.0)
             return [v_A, xB, xC, xD, x1, xp, x2, phid, xd, yd], fac, xp
-        fac, c = factor2(frame, self._center, self._reach)
+        fac, c = factor2(frame, self._geometry)
         if not c < _SURE:
             fac = self._decide(q, k, cond, fac)
         u0, u1 = frame[5], frame[6]
-        v = cond.clearance_rate(self._times[k])
+        v = self._clearance(cond, k)[1]
         xA, xB, xC, xD, x1, x2 = solve2(fac, phid, xd + py * phid, yd - px * phid,
                                         0.0, u0 * v, u1 * v)
         qd = [xA, xB, xC, xD, x1, v, x2, phid, xd, yd]
-        # the self-motion: tool still, clearance at unit rate (a second right-hand side);
-        # model 1 is the member of qd + lam n with the carriage at v_A
-        n_A = solve2(fac, 0.0, 0.0, 0.0, 0.0, u0, u1)[0]
+        # the self-motion n: tool still, clearance at unit rate, i.e. the right-hand side
+        # (0, 0, 0, 0, u_x, u_y); only its x_A = kA2 beta2 is needed. Model 1 is the
+        # member of qd + lam n with the carriage at v_A
+        n_A = fac[10] * -(fac[8] * u0 + fac[7] * u1)
         if abs(n_A) < 1e-12:  # model 1 is singular here: the Stepper decides
             qa = np.array(q)
             N = self.robot.network_matrix(qa)
             _, lu = Stepper.solve(self, qa, k, cond, N)
             return qd, fac, Stepper.monitor_rate(self, N, lu, np.array(qd), k, cond)
         return qd, fac, v + (v_A - xA) / n_A
+
+    def _clearance(self, cond: Condition, k: int) -> tuple[float, float]:
+        """``(cond.clearance_target(t_k), cond.clearance_rate(t_k))``.
+
+        A transition is evaluated at all its samples at once the first time it is
+        asked for (:meth:`~p3rlib.kinematics.polynomials.Polynomial.evaluate`, the
+        same Horner arithmetic as the Condition's scalar methods, which cost about a
+        microsecond per call); anything else asks the Condition.
+        """
+        held, k0, targets, rates = self._profile
+        if held is not cond:
+            tr = cond.transition
+            if tr is None or cond.name == sw.AVOID_COLLISION:
+                return cond.clearance_target(self._times[k]), cond.clearance_rate(self._times[k])
+            k0 = max(0, round(tr.t0 / self.dt))
+            t = self.t[k0:k0 + round(tr.duration / self.dt) + 3]
+            q, rate, _ = tr.polynomial.evaluate(t, clamp=True)
+            if tr.kind != "quintic":  # Condition continues the quartic past its end
+                q = np.where(t <= tr.t_end, q, tr.polynomial.evaluate(t)[0])
+            targets, rates = q.tolist(), rate.tolist()
+            self._profile = (cond, k0, targets, rates)
+        i = k - k0
+        if 0 <= i < len(targets):
+            return targets[i], rates[i]
+        return cond.clearance_target(self._times[k]), cond.clearance_rate(self._times[k])
 
     def _decide(self, q, k, cond, fac):
         """Near the limit the library's own test decides (it raises with its message)."""
@@ -431,7 +484,7 @@ class Kernel(Stepper):
         if model == 1:
             qn[0] = q[0] + self.sc.v_A * self.dt
         else:
-            qn[5] = cond.clearance_target(self._times[k + 1])
+            qn[5] = self._clearance(cond, k + 1)[0]
         try:
             err, frame = self._close(qn, model, fac)
         except (_HandOver, ValueError, ZeroDivisionError, OverflowError):
@@ -444,8 +497,8 @@ class Kernel(Stepper):
             err, _, frame = self.closure(qn)
         return qn, err, frame
 
-    def _close(self, q, model: int, fac):
-        """The error virtual chain in place on ``q``: chord steps with ``fac``, then Newton.
+    def _close(self, q, model: int, fac, chord: int = _CHORD):
+        """The error virtual chain in place on ``q``: ``chord`` steps with ``fac``, then Newton.
 
         :func:`~p3rlib.kinematics.closure.close_circuits` with the defaults of
         :meth:`~p3rlib.p3r.robot.P3R.close`.
@@ -456,8 +509,8 @@ class Kernel(Stepper):
             err, e, frame = self.closure(q)
             if err <= _TOL:
                 return err, frame
-            if it >= _CHORD:  # a full Newton step with N_s at the current q
-                fac = (factor1 if model == 1 else factor2)(frame, self._center, self._reach)[0]
+            if it >= chord:  # a full Newton step with N_s at the current q
+                fac = (factor1 if model == 1 else factor2)(frame, self._geometry)[0]
                 if fac is None:
                     raise _HandOver
             for i, x in zip(s, solve(fac, *e), strict=True):
@@ -468,16 +521,81 @@ class Kernel(Stepper):
         return err, frame
 
     # -- whole runs ------------------------------------------------------------------
+    def start(self) -> list:
+        """:func:`~p3rlib.p3r.simulation.initial_configuration` with the kernel's Newton steps.
+
+        The same ring of seeds, damped Newton steps of the error virtual chain,
+        tolerances and choice of the elbow, as floats. When no seed closes, or the
+        start is inside the clearance limit, the library's function runs and raises
+        its error.
+
+        Examples
+        --------
+        >>> from p3rlib.p3r.scenario import Scenario
+        >>> sc = Scenario()
+        >>> q = Kernel(sc).start()
+        >>> bool(np.abs(np.array(q) - initial_configuration(sc)).max() < 1e-12)
+        True
+        """
+        sc = self.sc
+        x, y, phi = (float(v) for v in sc.trajectory.pose(0.0))
+        L1, _, _, ox, oy, R = self._geo
+        qA = float(sc.q_A0)
+        found = []  # (elbow x, elbow y, q) of each elbow solution
+        for qb, qc in _SEEDS:
+            if len(found) == 2:  # both elbow solutions are known
+                break
+            cx, cy = qA + L1 * cos(qb), L1 * sin(qb)   # P3R.configuration's virtual joints
+            rz1 = math.atan2(cy - oy, cx - ox)
+            q = [qA, qb, qc, phi - qb - qc, rz1, math.hypot(cx - ox, cy - oy) - R,
+                 (qb - rz1 + pi) % _TWO_PI - pi, phi, x, y]
+            try:  # damped far away; a seed that does not close is dropped
+                if not self._damped_newton(q):
+                    continue
+            except (ValueError, ZeroDivisionError, OverflowError):
+                continue
+            cx, cy = qA + L1 * cos(q[1]), L1 * sin(q[1])
+            if all(max(abs(fx - cx), abs(fy - cy)) > 1e-6 for fx, fy, _ in found):
+                found.append((cx, cy, q))
+        if not found:
+            return initial_configuration(sc).tolist()  # raises: out of reach
+        heights = [f[1] for f in found]
+        q = found[heights.index(max(heights) if sc.elbow == "up" else min(heights))][2]
+        for i in (1, 2, 3, 4, 6):
+            q[i] = (q[i] + pi) % _TWO_PI - pi
+        q[7] = phi
+        if q[5] <= sc.clearance_limit:
+            return initial_configuration(sc).tolist()  # raises: inside the limit
+        return q
+
+    def _damped_newton(self, q) -> bool:
+        """``P3R.close(q, 1, tol=1e-13, max_iter=40, accept=1e-11, chord_steps=0,
+        max_step=0.5)`` of :func:`~p3rlib.p3r.simulation.initial_configuration`."""
+        for _ in range(40):
+            err, e, frame = self.closure(q)
+            if err <= 1e-13:
+                return True
+            fac = factor1(frame, self._geometry)[0]
+            if fac is None:
+                return False
+            dq = solve1(fac, *e)
+            scale = max(1.0, max(map(abs, dq)) / 0.5)
+            for i, d in zip(_SECONDARIES[1], dq, strict=True):
+                q[i] -= d / scale
+        return self.closure(q)[0] <= 1e-11
+
     def run(self, policy: SwitchingPolicy, q0=None) -> Result:
         """The loop of :func:`~p3rlib.p3r.simulation.simulate` for ``policy``.
 
-        ``q0``: the start configuration (default
-        :func:`~p3rlib.p3r.simulation.initial_configuration`).
+        ``q0``: the start configuration (default :meth:`start`).
         """
-        sc, n = self.sc, self.sc.n_steps
-        q = (initial_configuration(sc) if q0 is None else np.asarray(q0, dtype=float)).tolist()
+        n = self.sc.n_steps
+        q = self.start() if q0 is None else [float(x) for x in q0]
         err, _, frame = self.closure(q)
-        Q, QD, MON, rates = self.q, self.qd, self.monitor, self._rates
+        for name in self._flat:
+            self._adopt(name, self._arrays[name])
+        states, rates_flat, monitor = self._flat["q"], self._flat["qd"], self._flat["monitor"]
+        rates = self._rates
         rates.clear()
         codes, closure, transitions = [], [], []
         cond = policy.start()
@@ -488,14 +606,15 @@ class Kernel(Stepper):
         try:
             for k in range(n):
                 qd, fac, mon = self.rates(q, frame, k, cond)          # 1. Eq. (7)
-                Q[k], MON[k] = q, mon
-                new = policy.next(cond, k, q if plain else Q[k], mon, self)  # 2. condition
+                states.extend(q)
+                monitor.append(mon)
+                new = policy.next(cond, k, q if plain else self.q[k], mon, self)  # 2.
                 if new is not cond:
                     transitions.append((self._times[k], new.name, new.transition))
                     cond = new
                     qd, fac, _ = self.rates(q, frame, k, cond)
-                QD[k] = qd
                 rates.append(qd)
+                rates_flat.extend(qd)
                 codes.append(_CODES[cond.name])
                 closure.append(err)
                 if k < n - 1:                                          # 3. Eq. (8), closure
@@ -512,8 +631,11 @@ class Kernel(Stepper):
 
         Returns ``(q, k)`` at the end, ``q`` as a numpy array.
         """
+        q, k = self._follow([float(x) for x in q], k, cond, rates)
+        return np.array(q), k
+
+    def _follow(self, q, k, cond, rates):
         t, end = self._times, cond.transition.t_end
-        q = [float(x) for x in q]
         past = None if rates is None else [[float(x) for x in r] for r in rates]
         _, _, frame = self.closure(q)
         while t[k] < end - 1e-9 and k < len(t) - 1:
@@ -522,8 +644,25 @@ class Kernel(Stepper):
             if past is not None:
                 past = [past[1], past[2], qd]
             k += 1
-        return np.array(q), k
+        return q, k
 
+    # -- the matched output quartic's pieces (Stepper.matched_quartic), in floats ------
+    def _transition_end(self, q, k, cond, rates, end):
+        if end is not None:
+            qe, ke = list(end[0]), end[1]
+            qe[5] = cond.clearance_target(self._times[ke])
+            try:
+                self._close(qe, 2, None, chord=0)  # as P3R.close(q, 2): Newton steps
+                return qe, ke
+            except (_HandOver, ValueError, ZeroDivisionError, OverflowError):
+                pass
+        return self._follow([float(x) for x in q], k, cond, rates)
+
+    def _exit_rates(self, q, k):
+        _, _, frame = self.closure(q)
+        r0, fac, _ = self.rates(q, frame, k, MONITORING)
+        q1, _, frame = self.step(q, r0, k, fac, MONITORING)
+        return r0[5], self.rates(q1, frame, k + 1, MONITORING)[0][5]
 
 def _log(fx, fy, fa, bx, by, ba):
     """:func:`p3rlib.p3r.robot._log_rel` (planar ``log(T_f T_b^-1)``), the same arithmetic."""

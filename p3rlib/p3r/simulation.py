@@ -345,41 +345,23 @@ class Stepper:
         fixed point (multisecant acceleration); every candidate is checked by
         evaluating ``g`` again.
 
-        Only the first evaluation follows the transition step by step. The end
-        state is the closed configuration of model 2 at the end sample, and model 2's
-        primaries there are the tool pose and the clearance the quartic reaches: the
-        path before it does not matter (up to the closure tolerance). So each later
-        evaluation moves the clearance of the previous end state to the new quartic's
-        and closes the circuits again (:meth:`~p3rlib.p3r.robot.P3R.close`, a Newton
-        step or two), instead of following the whole transition again.
+        Only the first evaluation follows the transition step by step; each later
+        one re-closes the previous end state (:meth:`_transition_end`).
         """
         sc, t = self.sc, self.t
-        last = len(t) - 1
-        end = None  # (q, k) at the end of the last transition followed or closed
+        end = None  # (state, sample) at the end of the last transition evaluated
 
         def g(x):
             nonlocal end
             poly = sw.quartic(t[k], sc.t_out, start, tuple(x))
-            cond = Condition(sw.OUTPUT_TRANSITION, poly)
-            if end is not None and end[1] < last:
-                qe, ke = end[0].copy(), end[1]
-                qe[_PR] = cond.clearance_target(t[ke])
-                try:
-                    self.robot.close(qe, 2)
-                except ValueError:  # not close enough: follow it after all
-                    qe, ke = self.follow(q, k, cond, rates)
-            else:
-                qe, ke = self.follow(q, k, cond, rates)
-            end = (qe, ke)
-            if ke >= last:
+            end = self._transition_end(q, k, Condition(sw.OUTPUT_TRANSITION, poly), rates, end)
+            if end[1] >= len(t) - 1:
                 return None, poly
-            r0, lu = self.solve(qe, ke, MONITORING)
-            q1, _ = self.advance(qe, r0, ke, lu, MONITORING)
-            r1, _ = self.solve(q1, ke + 1, MONITORING)
-            a_end = (r1[_PR] - r0[_PR]) / self.dt
+            r0, r1 = self._exit_rates(*end)
+            a_end = (r1 - r0) / self.dt
             # the end sample may lie up to one step past t_end (t_out off the grid):
             # take the rate back to t_end
-            return np.array([r0[_PR] - a_end * (t[ke] - poly.t_end), a_end]), poly
+            return np.array([r0 - a_end * (t[end[1]] - poly.t_end), a_end]), poly
 
         xs, gs = [np.array(guess, dtype=float)], []
         scale = np.array([1.0, self.dt])  # compare accelerations as rate changes per step
@@ -403,6 +385,35 @@ class Stepper:
             xs.append(nxt)
         raise ValueError(f"the matched output transition did not converge at t = "
                          f"{self.t[k]:.4f} s; use output_end='exit'")
+
+    def _transition_end(self, q, k: int, cond: Condition, rates, end):
+        """State and sample where the transition of ``cond`` from sample ``k`` ends.
+
+        ``end``: the ``(state, sample)`` this returned for a transition from the same
+        sample that differs only in its polynomial, or None. The end state is the
+        closed configuration of model 2 at the end sample, whose primaries are the
+        tool pose and the clearance the polynomial reaches there: the path before
+        does not matter (up to the closure tolerance). So it is ``end``'s state with
+        the clearance moved and the circuits closed again, a Newton step or two.
+        Without ``end``, or when that does not converge, the transition is followed
+        step by step (:meth:`follow`).
+        """
+        if end is not None:
+            qe, ke = end[0].copy(), end[1]
+            qe[_PR] = cond.clearance_target(self.t[ke])
+            try:
+                self.robot.close(qe, 2)
+                return qe, ke
+            except ValueError:
+                pass
+        return self.follow(q, k, cond, rates)
+
+    def _exit_rates(self, q, k: int) -> tuple[float, float]:
+        """Model 1's clearance rate at sample ``k`` (state ``q``) and one model-1 step later."""
+        r0, lu = self.solve(q, k, MONITORING)
+        q1, _ = self.advance(q, r0, k, lu, MONITORING)
+        r1, _ = self.solve(q1, k + 1, MONITORING)
+        return float(r0[_PR]), float(r1[_PR])
 
 
 def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast",
