@@ -317,41 +317,39 @@ def test_the_transition_values_are_the_conditions():
 
 
 # ------------------------------------------------------------------ the matched quartic
-class Following(Stepper):
-    """Stepper.matched_quartic as it was: every evaluation follows the whole transition."""
+class Counting(Stepper):
+    """Counts the rate solves (one per step of Eq. 8 taken, plus the exit rates)."""
 
-    follows = 0
+    solves = 0
+
+    def solve(self, q, k, cond, N=None):
+        self.solves += 1
+        return super().solve(q, k, cond, N)
+
+
+class Following(Counting):
+    """Stepper.matched_quartic as it was: every evaluation follows the whole transition."""
 
     def _transition_end(self, q, k, cond, rates, end):
         return self.follow(q, k, cond, rates)
 
-    def follow(self, q, k, cond, rates=None):
-        self.follows += 1
-        return super().follow(q, k, cond, rates)
 
-
-class Counting(Stepper):
-    follows = 0
-
-    def follow(self, q, k, cond, rates=None):
-        self.follows += 1
-        return super().follow(q, k, cond, rates)
-
-
-def test_the_matched_quartic_re_closes_instead_of_following_again(pairs):
+def test_the_matched_quartic_needs_only_the_end_states(pairs):
     r = pairs["smooth"][1]
     k = int(round(r.transitions[2][0] / SC.dt))      # the output transition's start
+    steps = int(round(SC.t_out / SC.dt))
     policy = policy_for(SC, "smooth")
-    polys = {}
+    found = {}
     for cls in (Following, Counting):
         run = cls(SC)
-        run.q[:k + 1], run.qd[:k], run.monitor[:k + 1] = r.q[:k + 1], r.qd[:k], r.monitor_rate[
-            :k + 1]
+        run.q[:k + 1], run.qd[:k] = r.q[:k + 1], r.qd[:k]
+        run.monitor[:k + 1] = r.monitor_rate[:k + 1]
         start, guess = policy.output_boundary(k, r.q[k], run)
-        polys[cls] = (run.matched_quartic(r.q[k], k, start, guess, rates=r.qd[k - 3:k]),
-                      run.follows)
-    (old, old_follows), (new, new_follows) = polys[Following], polys[Counting]
-    assert (old_follows, new_follows) == (4, 1)
+        found[cls] = (run.matched_quartic(r.q[k], k, start, guess, rates=r.qd[k - 3:k]),
+                      run.solves)
+    (old, old_solves), (new, new_solves) = found[Following], found[Counting]
+    assert old_solves >= 4 * steps                   # four evaluations, each a whole transition
+    assert new_solves <= steps // 2                  # leaps once, then re-closed end states
     assert_allclose(new.coefficients, old.coefficients, rtol=1e-7)
     # and the run's own output quartic is this one
     assert_allclose(r.transitions[2][2].coefficients, new.coefficients, rtol=1e-12)
@@ -376,6 +374,11 @@ def test_the_kernel_pieces_of_the_matched_quartic_are_the_steppers(pairs):
     assert np.abs(np.array(qk2) - qs2).max() < 1e-13
     assert np.abs(qs2 - followed).max() < 1e-10       # the end does not depend on the path
     assert abs(qs2[J["pr"]] - qs[J["pr"]]) > 1e-4       # and it did move
+    # without an end state to start from, both cross the transition in leaps
+    qk3, k3 = kernel._transition_end(r.q[k], k, moved, r.qd[k - 3:k], None)
+    qs3, ks3 = stepper._transition_end(r.q[k], k, moved, r.qd[k - 3:k], None)
+    assert k3 == ks3 == ke
+    assert np.abs(np.array(qk3) - qs3).max() < 1e-13 and np.abs(qs3 - followed).max() < 1e-10
 
 
 # ------------------------------------------------------------------ the engine switch
@@ -386,3 +389,49 @@ def test_engine_validation():
         simulate(SC.replace(duration=0.01), "abrupt", kinematics="generic", engine="kernel")
     with pytest.raises(ValueError, match="kinematics must be 'fast' or 'generic'"):
         simulate(SC.replace(duration=0.01), "abrupt", engine="kernel", kinematics="slow")
+
+
+# ------------------------------------------------------------------ hand-overs
+def test_a_step_the_kernel_cannot_close_is_closed_by_the_stepper(monkeypatch, pairs):
+    from p3rlib.p3r import kernel
+
+    calls = {"close": 0, "advance": 0}
+    close, advance = Kernel._close, Stepper.advance
+
+    def refusing(self, q, model, fac, chord=8):
+        calls["close"] += 1
+        if calls["close"] in (150, 600):  # one step in model 1, one in model 2
+            raise kernel._HandOver
+        return close(self, q, model, fac, chord)
+
+    def counted(self, *args, **kw):
+        calls["advance"] += 1
+        return advance(self, *args, **kw)
+
+    monkeypatch.setattr(Kernel, "_close", refusing)
+    monkeypatch.setattr(Stepper, "advance", counted)
+    r = simulate(SC, "smooth")
+    assert calls["advance"] == 2
+    ref = pairs["smooth"][0]
+    assert list(r.condition) == list(ref.condition)
+    assert np.abs(r.q - ref.q).max() < 1e-12
+
+
+def test_a_leap_that_does_not_close_falls_back_to_following(monkeypatch, pairs):
+    r = pairs["smooth"][1]
+    k = int(round(r.transitions[2][0] / SC.dt))
+    cond = Condition(sw.OUTPUT_TRANSITION, r.transitions[2][2])
+    want, ke = Stepper(SC).follow(r.q[k], k, cond, r.qd[k - 3:k])
+    close = P3R.close
+    fails = {"left": 1}
+
+    def once(self, q, which, **kw):
+        if fails["left"]:
+            fails["left"] -= 1
+            raise ClosureError("refused once")
+        return close(self, q, which, **kw)
+
+    monkeypatch.setattr(P3R, "close", once)
+    got, k_end = Stepper(SC)._transition_end(r.q[k], k, cond, r.qd[k - 3:k], None)
+    assert fails["left"] == 0 and k_end == ke
+    assert np.abs(got - want).max() < 1e-13  # followed step by step, as follow() does

@@ -36,15 +36,38 @@ solved, and ``C, D`` and ``rz1, rz2`` follow back from their circuits. No step
 divides by anything but a determinant of the model (or ``L2^2``, ``rho^2``), so
 the eliminations hold wherever the model is regular.
 
-Every solve of a step uses the same *factor* (the frame and its coefficients):
-the Davies rates, model 2's self-motion for the exit test (a second right-hand
-side, see :meth:`~p3rlib.p3r.simulation.Stepper.monitor_rate`) and the chord
-Newton steps of the error virtual chain. The factor also gives the unit-free
-condition number of ``N_s`` (:func:`p3rlib.kinematics.davies.condition_number`)
-in closed form, the same number as the library's test; near
-:data:`~p3rlib.kinematics.davies.COND_LIMIT`, and for anything else unusual (a
-Newton iteration that does not converge, a non-finite state), the step is handed
-to :class:`~p3rlib.p3r.simulation.Stepper`, whose errors and messages are the
+Every solve of a step uses the same *factor* (the frame and its coefficients,
+:func:`factor1`, :func:`factor2`): the Davies rates, model 2's self-motion for the
+exit test (a second right-hand side, see
+:meth:`~p3rlib.p3r.simulation.Stepper.monitor_rate`) and the chord Newton steps of
+the error virtual chain.
+
+The singularity test
+--------------------
+The library's test is the unit-free condition number ``||M||_1 ||M^-1||_1`` of
+``M = rows N_s cols`` (linear rows divided by the robot's reach, prismatic columns
+multiplied by it; :func:`~p3rlib.kinematics.davies.condition_number`) against
+:data:`~p3rlib.kinematics.davies.COND_LIMIT`. The loop needs only to know that the
+model is far from that limit, so the factor carries an upper bound of the number,
+a few dozen operations instead of a hundred: ``||M||_1`` bounded by the workspace
+(every point of the robot lies within ``|q_A| + sqrt(2) (L1 + L2)`` of the
+origin in the 1-norm, every point of the collision chain within ``|o| + |e - o|``),
+and ``||M^-1||_1`` column by column from the closed-form inverse, each entry bounded
+by the triangle inequality. In model 1 the inverse of circuit 1 has the
+denominator ``L1 L2 sin q_C`` and ``B`` drives circuit 2, whose inverse has the
+denominator ``rho``; in model 2 every secondary moves through ``x_A`` and ``x_B``,
+which the 2 x 2 gives. The bound is never below the measure and at most about 20
+times it (``tests/test_kernel.py`` checks both over thousands of configurations);
+while it stays below the limit, so does the library's number. When it reaches the
+limit, the library's own test decides (:meth:`Stepper.solve
+<p3rlib.p3r.simulation.Stepper.solve>`: it raises
+:class:`~p3rlib.kinematics.davies.SingularNetworkError` with its message, or the
+step goes on). In the paper's runs the bound stays below 2,100 (the measure
+below 550), four orders of magnitude from the limit.
+
+Anything else unusual (a Newton iteration that does not converge, a non-finite
+state) hands the step to :meth:`Stepper.advance
+<p3rlib.p3r.simulation.Stepper.advance>`, whose errors and messages are the
 library's.
 
 The loop, the predictor (Adams-Bashforth), the chord steps and tolerances are
@@ -72,15 +95,18 @@ __all__ = ["Kernel", "geometry", "frame_of", "factor1", "solve1", "factor2", "so
 SIGNS = ((1, 1, 1, 1, 0, 0, 0, -1, -1, -1), (1, 1, 0, 0, -1, -1, -1, 0, 0, 0))
 
 _CODES = {c: i for i, c in enumerate(sw.CONDITIONS)}
-#: Secondaries of each model (indices into ``q``), in the order :func:`solve` returns them.
+#: Secondaries of each model (indices into ``q``), in the order :func:`solve1` and
+#: :func:`solve2` return them.
 _SECONDARIES = {1: (1, 2, 3, 4, 5, 6), 2: (0, 1, 2, 3, 4, 6)}
-#: Below this the closed-form condition number decides alone; at or above it the
+#: Below this the bound of the condition number decides alone; at or above it the
 #: library's own test (:meth:`~p3rlib.kinematics.davies.DaviesModel.solve_in_place`)
-#: decides. The margin covers the round-off by which the two computations differ.
+#: decides. The margin covers the round-off of both computations.
 _SURE = COND_LIMIT * (1.0 - 1e-6)
 # the error virtual chain of Stepper.advance: P3R.close's defaults
 _TOL, _MAX_ITER, _ACCEPT, _CHORD = 1e-11, 30, 1e-9, 8
 _TWO_PI = 2 * math.pi
+#: Transitions at least this many samples long are evaluated in one go (_clearance).
+_BULK = 64
 _SQRT2 = math.sqrt(2.0)
 #: The ring of start guesses (q_B, q_C) of initial_configuration.
 _SEEDS = [(qb, qc) for qb in np.linspace(-math.pi, math.pi, 12, endpoint=False).tolist()
@@ -151,7 +177,6 @@ def factor1(frame, geo):
 
     Examples
     --------
-    >>> from p3rlib.kinematics.davies import condition_number
     >>> from p3rlib.p3r.robot import P3R
     >>> robot = P3R()
     >>> q = robot.configuration([0.5, 1.2, -2.0, 1.5])
@@ -317,10 +342,11 @@ class Kernel(Stepper):
         self._arrays = {}
         super().__init__(sc, "fast")
         robot = self.robot
-        self._geo = (*robot.links, *robot.obstacle_center, robot.obstacle_radius)
-        self._geometry = geometry(robot)
+        self._dims = (*robot.links, *robot.obstacle_center, robot.obstacle_radius)
+        self._geometry = geometry(robot)  # what factor1 and factor2 need
         self._times = self.t.tolist()
         dt = self.dt
+        self._v_A, self._carriage_step = sc.v_A, sc.v_A * dt  # model 1's imposed motion
         self._adams = tuple((dt * w) / 24.0 for w in (-9.0, 37.0, -59.0, 55.0))
         self._rates = []  # the rates of every sample so far, as lists of floats
         self._profile = (None, 0, [], [])  # see _clearance
@@ -370,7 +396,7 @@ class Kernel(Stepper):
         (True, True)
         """
         qA, qB, qC, qD, rz1, pr, rz2, rz, px, py = q
-        L1, L2, L3, ox, oy, R = self._geo
+        L1, L2, L3, ox, oy, R = self._dims
         a2 = qB + qC
         a3 = a2 + qD
         cx, cy = qA + L1 * cos(qB), L1 * sin(qB)          # elbow C
@@ -378,8 +404,24 @@ class Kernel(Stepper):
         rho = R + pr
         u0, u1 = cos(rz1), sin(rz1)
         ex, ey = ox + rho * u0, oy + rho * u1             # the elbow, as circuit 2 sees it
-        e = (_log(dx + L3 * cos(a3), dy + L3 * sin(a3), a3, px, py, rz)
-             + _log(cx, cy, qB, ex, ey, rz1 + rz2))
+        # each circuit's error twist log(T_f T_b^-1) (robot._log_rel, written out):
+        # circuit 1, the tool frame against the trajectory chain's end
+        w = (a3 - rz + pi) % _TWO_PI - pi
+        c, s = cos(w), sin(w)
+        vx = dx + L3 * cos(a3) - (c * px - s * py)
+        vy = dy + L3 * sin(a3) - (s * px + c * py)
+        if abs(w) >= 1e-12:
+            c, det = 1 - c, (1 - c) * (1 - c) + s * s
+            vx, vy = w * ((s * vx + c * vy) / det), -w * ((c * vx - s * vy) / det)
+        # circuit 2, the elbow frame of link 2 against the collision chain's end
+        w2 = (qB - (rz1 + rz2) + pi) % _TWO_PI - pi
+        c, s = cos(w2), sin(w2)
+        vx2 = cx - (c * ex - s * ey)
+        vy2 = cy - (s * ex + c * ey)
+        if abs(w2) >= 1e-12:
+            c, det = 1 - c, (1 - c) * (1 - c) + s * s
+            vx2, vy2 = w2 * ((s * vx2 + c * vy2) / det), -w2 * ((c * vx2 - s * vy2) / det)
+        e = (w, vx, vy, w2, vx2, vy2)
         return max(map(abs, e)), e, (qA, cx, cy, dx, dy, u0, u1, ex, ey, px, py)
 
     def rates(self, q, frame, k: int, cond: Condition):
@@ -396,7 +438,7 @@ class Kernel(Stepper):
         """
         phid, xd, yd = self.V[k]
         px, py = frame[9], frame[10]
-        v_A = self.sc.v_A
+        v_A = self._v_A
         # the imposed rates go to the right-hand side: -N_p qd_p
         if cond.name == sw.MONITORING:
             fac, c = factor1(frame, self._geometry)
@@ -427,15 +469,17 @@ class Kernel(Stepper):
     def _clearance(self, cond: Condition, k: int) -> tuple[float, float]:
         """``(cond.clearance_target(t_k), cond.clearance_rate(t_k))``.
 
-        A transition is evaluated at all its samples at once the first time it is
-        asked for (:meth:`~p3rlib.kinematics.polynomials.Polynomial.evaluate`, the
-        same Horner arithmetic as the Condition's scalar methods, which cost about a
-        microsecond per call); anything else asks the Condition.
+        A transition of :data:`_BULK` samples or more is evaluated at all its samples
+        at once the first time it is asked for
+        (:meth:`~p3rlib.kinematics.polynomials.Polynomial.evaluate`, the same Horner
+        arithmetic as the Condition's scalar methods, which cost about a microsecond
+        per call); anything else asks the Condition.
         """
         held, k0, targets, rates = self._profile
         if held is not cond:
             tr = cond.transition
-            if tr is None or cond.name == sw.AVOID_COLLISION:
+            if (tr is None or cond.name == sw.AVOID_COLLISION
+                    or tr.duration < _BULK * self.dt):
                 return cond.clearance_target(self._times[k]), cond.clearance_rate(self._times[k])
             k0 = max(0, round(tr.t0 / self.dt))
             t = self.t[k0:k0 + round(tr.duration / self.dt) + 3]
@@ -482,7 +526,7 @@ class Kernel(Stepper):
                 qn[i] = q[i] + (w0 * r0[i] + w1 * r1[i] + w2 * r2[i] + w3 * qd[i])
         qn[7], qn[8], qn[9] = self.P[k + 1]   # the primaries on their targets
         if model == 1:
-            qn[0] = q[0] + self.sc.v_A * self.dt
+            qn[0] = q[0] + self._carriage_step
         else:
             qn[5] = self._clearance(cond, k + 1)[0]
         try:
@@ -539,7 +583,7 @@ class Kernel(Stepper):
         """
         sc = self.sc
         x, y, phi = (float(v) for v in sc.trajectory.pose(0.0))
-        L1, _, _, ox, oy, R = self._geo
+        L1, _, _, ox, oy, R = self._dims
         qA = float(sc.q_A0)
         found = []  # (elbow x, elbow y, q) of each elbow solution
         for qb, qc in _SEEDS:
@@ -648,15 +692,30 @@ class Kernel(Stepper):
 
     # -- the matched output quartic's pieces (Stepper.matched_quartic), in floats ------
     def _transition_end(self, q, k, cond, rates, end):
-        if end is not None:
-            qe, ke = list(end[0]), end[1]
-            qe[5] = cond.clearance_target(self._times[ke])
-            try:
+        t, last = self._times, len(self._times) - 1
+        try:
+            if end is not None:
+                qe, ke = list(end[0]), end[1]
+                qe[5] = cond.clearance_target(t[ke])
                 self._close(qe, 2, None, chord=0)  # as P3R.close(q, 2): Newton steps
                 return qe, ke
-            except (_HandOver, ValueError, ZeroDivisionError, OverflowError):
-                pass
-        return self._follow([float(x) for x in q], k, cond, rates)
+            kf = k
+            while t[kf] < cond.transition.t_end - 1e-9 and kf < last:
+                kf += 1
+            qe, ki = [float(x) for x in q], k
+            _, _, frame = self.closure(qe)
+            while ki < kf:
+                k1 = min(ki + self.LEAP, kf)
+                qd, _, _ = self.rates(qe, frame, ki, cond)
+                h = t[k1] - t[ki]
+                qe = [x + v * h for x, v in zip(qe, qd, strict=True)]
+                qe[7], qe[8], qe[9] = self.P[k1]
+                qe[5] = cond.clearance_target(t[k1])
+                _, frame = self._close(qe, 2, None, chord=0)
+                ki = k1
+            return qe, kf
+        except (_HandOver, ValueError, ZeroDivisionError, OverflowError):
+            return self._follow([float(x) for x in q], k, cond, rates)
 
     def _exit_rates(self, q, k):
         _, _, frame = self.closure(q)
@@ -664,14 +723,3 @@ class Kernel(Stepper):
         q1, _, frame = self.step(q, r0, k, fac, MONITORING)
         return r0[5], self.rates(q1, frame, k + 1, MONITORING)[0][5]
 
-def _log(fx, fy, fa, bx, by, ba):
-    """:func:`p3rlib.p3r.robot._log_rel` (planar ``log(T_f T_b^-1)``), the same arithmetic."""
-    w = (fa - ba + pi) % _TWO_PI - pi
-    c, s = cos(w), sin(w)
-    px = fx - (c * bx - s * by)
-    py = fy - (s * bx + c * by)
-    if abs(w) < 1e-12:
-        return (w, px, py)
-    a, b = 1 - c, s
-    det = a * a + b * b
-    return (w, w * ((b * px + a * py) / det), -w * ((a * px - b * py) / det))

@@ -223,6 +223,10 @@ class Stepper:
     (True, -0.0001)
     """
 
+    #: Samples per leap of :meth:`_transition_end`: long enough to skip most steps,
+    #: short enough that each Newton start stays next to the run's branch.
+    LEAP = 8
+
     def __init__(self, sc: Scenario, kinematics: str = "fast"):
         self.sc = sc
         self.robot = robot_of(sc, kinematics)
@@ -345,8 +349,9 @@ class Stepper:
         fixed point (multisecant acceleration); every candidate is checked by
         evaluating ``g`` again.
 
-        Only the first evaluation follows the transition step by step; each later
-        one re-closes the previous end state (:meth:`_transition_end`).
+        No evaluation follows the transition step by step: ``g`` needs only the
+        state at its end, which the first evaluation reaches in leaps and each later
+        one by closing the previous end state again (:meth:`_transition_end`).
         """
         sc, t = self.sc, self.t
         end = None  # (state, sample) at the end of the last transition evaluated
@@ -387,26 +392,41 @@ class Stepper:
                          f"{self.t[k]:.4f} s; use output_end='exit'")
 
     def _transition_end(self, q, k: int, cond: Condition, rates, end):
-        """State and sample where the transition of ``cond`` from sample ``k`` ends.
+        """State and sample where the model-2 transition of ``cond`` from sample ``k`` ends.
 
-        ``end``: the ``(state, sample)`` this returned for a transition from the same
-        sample that differs only in its polynomial, or None. The end state is the
-        closed configuration of model 2 at the end sample, whose primaries are the
-        tool pose and the clearance the polynomial reaches there: the path before
-        does not matter (up to the closure tolerance). So it is ``end``'s state with
-        the clearance moved and the circuits closed again, a Newton step or two.
-        Without ``end``, or when that does not converge, the transition is followed
-        step by step (:meth:`follow`).
+        The end state is the closed configuration of model 2 at the end sample, whose
+        primaries are the tool pose and the clearance the polynomial reaches there: the
+        path before it does not matter (up to the closure tolerance). With ``end``, the
+        ``(state, sample)`` this returned for a transition from the same sample that
+        differs only in its polynomial, it is that state with the clearance moved and
+        the circuits closed again (a Newton step or two). Without it, the transition
+        is crossed in leaps of up to :attr:`LEAP` samples, each an Euler step of Eq. (8)
+        closed by Newton steps, so that every Newton start lies next to the branch the
+        run is on. When either does not converge, the transition is followed step by
+        step (:meth:`follow`); ``rates`` are the rates at k-3 to k-1 for that.
         """
-        if end is not None:
-            qe, ke = end[0].copy(), end[1]
-            qe[_PR] = cond.clearance_target(self.t[ke])
-            try:
+        t, last = self.t, len(self.t) - 1
+        try:
+            if end is not None:
+                qe, ke = end[0].copy(), end[1]
+                qe[_PR] = cond.clearance_target(t[ke])
                 self.robot.close(qe, 2)
                 return qe, ke
-            except ValueError:
-                pass
-        return self.follow(q, k, cond, rates)
+            kf = k  # the sample follow() ends on
+            while t[kf] < cond.transition.t_end - 1e-9 and kf < last:
+                kf += 1
+            qe, ki = np.array(q, dtype=float), k
+            while ki < kf:
+                k1 = min(ki + self.LEAP, kf)
+                qd, _ = self.solve(qe, ki, cond)
+                qe = qe + qd * (t[k1] - t[ki])
+                qe[_RZ], qe[_PX], qe[_PY] = self.P[k1]
+                qe[_PR] = cond.clearance_target(t[k1])
+                self.robot.close(qe, 2)
+                ki = k1
+            return qe, kf
+        except ValueError:
+            return self.follow(q, k, cond, rates)
 
     def _exit_rates(self, q, k: int) -> tuple[float, float]:
         """Model 1's clearance rate at sample ``k`` (state ``q``) and one model-1 step later."""
