@@ -8,7 +8,6 @@ against the Stepper loop (``simulate(engine="stepper")``), which uses the same
 predictor, chord steps and tolerances.
 """
 
-import gc
 import math
 import re
 
@@ -285,20 +284,6 @@ def test_any_policy_sees_numpy_state_and_up_to_date_arrays():
     ref = simulate(SC.replace(duration=0.4), "abrupt")
     assert [c for _, c in r.events()] == [c for _, c in ref.events()]
     assert np.abs(r.q - ref.q).max() < 1e-12
-
-
-@pytest.mark.parametrize("enabled", [True, False])
-def test_the_garbage_collector_is_left_as_it_was(enabled):
-    was = gc.isenabled()
-    try:
-        (gc.enable if enabled else gc.disable)()
-        simulate(SC.replace(duration=0.01), "abrupt")
-        assert gc.isenabled() is enabled
-        with pytest.raises(ClosureError):
-            simulate(SC.replace(v_A=-4.0), "abrupt")
-        assert gc.isenabled() is enabled
-    finally:
-        (gc.enable if was else gc.disable)()
 
 
 def test_the_transition_values_are_the_conditions():

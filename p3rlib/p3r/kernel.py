@@ -77,7 +77,6 @@ those of the Stepper loop, so the two give the same run to round-off
 
 from __future__ import annotations
 
-import gc
 import math
 from math import cos, pi, sin
 
@@ -359,6 +358,8 @@ class Kernel(Stepper):
         return arr
 
     def _adopt(self, name: str, arr) -> None:
+        if not arr.flags.c_contiguous:  # _synced writes through a flat view
+            raise ValueError(f"{name} must be a C-contiguous array")
         self._arrays[name] = arr
         self._flat[name].clear()
         self._done[name] = 0
@@ -494,7 +495,8 @@ class Kernel(Stepper):
         return cond.clearance_target(self._times[k]), cond.clearance_rate(self._times[k])
 
     def _decide(self, q, k, cond, fac):
-        """Near the limit the library's own test decides (it raises with its message)."""
+        """Near the limit the library's own test decides: it raises with its message,
+        or the step goes on with ``fac``."""
         Stepper.solve(self, np.array(q), k, cond)
         if fac is None:  # pragma: no cover - a block exactly singular, but not N_s
             raise SingularNetworkError(math.inf, (), f"model {cond.model} at t = "
@@ -645,28 +647,22 @@ class Kernel(Stepper):
         cond = policy.start()
         # the library's own policies read q as a list; any other gets a numpy row
         plain = type(policy) in (AbruptPolicy, SmoothPolicy)
-        gc_on = gc.isenabled()
-        gc.disable()  # the loop makes many small objects, none of them cyclic
-        try:
-            for k in range(n):
-                qd, fac, mon = self.rates(q, frame, k, cond)          # 1. Eq. (7)
-                states.extend(q)
-                monitor.append(mon)
-                new = policy.next(cond, k, q if plain else self.q[k], mon, self)  # 2.
-                if new is not cond:
-                    transitions.append((self._times[k], new.name, new.transition))
-                    cond = new
-                    qd, fac, _ = self.rates(q, frame, k, cond)
-                rates.append(qd)
-                rates_flat.extend(qd)
-                codes.append(_CODES[cond.name])
-                closure.append(err)
-                if k < n - 1:                                          # 3. Eq. (8), closure
-                    q, err, frame = self.step(q, qd, k, fac, cond,
-                                              rates[k - 3:k] if k >= 3 else None)
-        finally:
-            if gc_on:
-                gc.enable()
+        for k in range(n):
+            qd, fac, mon = self.rates(q, frame, k, cond)               # 1. Eq. (7)
+            states.extend(q)
+            monitor.append(mon)
+            new = policy.next(cond, k, q if plain else self.q[k], mon, self)  # 2. t_k
+            if new is not cond:
+                transitions.append((self._times[k], new.name, new.transition))
+                cond = new
+                qd, fac, _ = self.rates(q, frame, k, cond)
+            rates.append(qd)
+            rates_flat.extend(qd)
+            codes.append(_CODES[cond.name])
+            closure.append(err)
+            if k < n - 1:                                               # 3. Eq. (8)
+                q, err, frame = self.step(q, qd, k, fac, cond,
+                                          rates[k - 3:k] if k >= 3 else None)
         return _result(self, policy.method, np.array(codes), np.array(closure),
                        tuple(transitions))
 

@@ -11,6 +11,12 @@ Each step of length ``dt`` does what Sec. 4 describes, one method of
    at ``t_k+1``, and the remaining closure error of both circuits removed by the
    error virtual chain (:meth:`p3rlib.p3r.robot.P3R.close`).
 
+:func:`simulate` runs that loop by default with the same steps written in plain
+floats (:class:`p3rlib.p3r.kernel.Kernel`: closed-form solves of the block
+structure of ``N_s``, several times faster); ``engine="stepper"`` runs it with the
+methods of :class:`Stepper` as listed above. The two give the same run to
+round-off.
+
 Reported accelerations are finite differences of the Davies velocities
 (``Scenario.differentiation``).
 """
@@ -342,12 +348,9 @@ class Stepper:
                         tol: float = 1e-10, rates=None) -> sw.Transition:
         """Quartic whose end rate and acceleration equal model 1's at its own end.
 
-        A fixed point of ``g(v1, a1)``: follow the quartic ending on ``(v1, a1)``,
-        read model 1's clearance rate at the end state and one model-1 step later.
-        ``g`` is smooth and close to affine, so after plain iterations the last
-        three iterates give a secant estimate of its Jacobian and a jump to the
-        fixed point (multisecant acceleration); every candidate is checked by
-        evaluating ``g`` again.
+        A fixed point of ``g(v1, a1)``: run the quartic ending on ``(v1, a1)``,
+        read model 1's clearance rate at the end state and one model-1 step later
+        (the iteration: :func:`p3rlib.p3r.switching.matched_end_iterates`).
 
         No evaluation follows the transition step by step: ``g`` needs only the
         state at its end, which the first evaluation reaches in leaps and each later
@@ -368,28 +371,16 @@ class Stepper:
             # take the rate back to t_end
             return np.array([r0 - a_end * (t[end[1]] - poly.t_end), a_end]), poly
 
-        xs, gs = [np.array(guess, dtype=float)], []
-        scale = np.array([1.0, self.dt])  # compare accelerations as rate changes per step
-        for _ in range(iterations):
-            gx, poly = g(xs[-1])
-            if gx is None:  # the run ends inside the transition
-                return poly
-            gs.append(gx)
-            if np.all(np.abs(gx - xs[-1]) * scale < tol):
-                return sw.quartic(self.t[k], sc.t_out, start, tuple(gx))
-            nxt = gx
-            if len(xs) >= 3:
-                dX = np.column_stack([xs[-2] - xs[-3], xs[-1] - xs[-2]])
-                dG = np.column_stack([gs[-2] - gs[-3], gs[-1] - gs[-2]])
-                try:
-                    J = dG @ np.linalg.inv(dX)
-                    nxt = xs[-1] + np.linalg.solve(np.eye(2) - J, gx - xs[-1])
-                except np.linalg.LinAlgError:
-                    nxt = gx
-                xs, gs = xs[-1:], gs[-1:]  # restart the secant from the new point
-            xs.append(nxt)
-        raise ValueError(f"the matched output transition did not converge at t = "
-                         f"{self.t[k]:.4f} s; use output_end='exit'")
+        iterates = sw.matched_end_iterates(guess, float(t[k]), self.dt, tol, iterations)
+        x = next(iterates)
+        try:
+            while True:
+                gx, poly = g(x)
+                if gx is None:  # the run ends inside the transition
+                    return poly
+                x = iterates.send(gx)
+        except StopIteration as converged:
+            return sw.quartic(t[k], sc.t_out, start, tuple(converged.value))
 
     def _transition_end(self, q, k: int, cond: Condition, rates, end):
         """State and sample where the model-2 transition of ``cond`` from sample ``k`` ends.
