@@ -1,4 +1,4 @@
-"""Generic redundant arms: the method of the paper beyond the P3R (kinematic half).
+"""Generic redundant arms: the method of the paper beyond the P3R.
 
 Any serial arm, planar or spatial, closed by virtual chains (Sec. 3.3, 4):
 
@@ -10,16 +10,23 @@ Any serial arm, planar or spatial, closed by virtual chains (Sec. 3.3, 4):
   secondary tasks (clearance to a circle / sphere, a joint-limit margin), closed
   into a :class:`TaskMechanism`;
 * :mod:`~p3rlib.arms.models`: Davies models from chosen primaries, and proposals
-  ranked by the unit-free condition number.
+  ranked by the unit-free condition number;
+* :mod:`~p3rlib.arms.switching` and :mod:`~p3rlib.arms.policy`: the four conditions,
+  the quintic and quartic transitions and the abrupt and smooth policies (Sec. 4.3,
+  5), for any watched coordinate (the P3R's :mod:`p3rlib.p3r.switching` and
+  :mod:`p3rlib.p3r.policy` are these).
 
 It builds on :mod:`p3rlib.kinematics` only (an import-linter layer sits it between
 the kinematics core and the P3R).
 """
 
-from . import arm, catalog, models, tasks
+from . import arm, catalog, models, policy, switching, tasks
 from .arm import *  # noqa: F401,F403
 from .catalog import *  # noqa: F401,F403
 from .models import *  # noqa: F401,F403
+from .policy import *  # noqa: F401,F403
+from .switching import *  # noqa: F401,F403
 from .tasks import *  # noqa: F401,F403
 
-__all__ = [*arm.__all__, *catalog.__all__, *models.__all__, *tasks.__all__]
+__all__ = [*arm.__all__, *catalog.__all__, *models.__all__, *policy.__all__,
+           *switching.__all__, *tasks.__all__]
