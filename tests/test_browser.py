@@ -3,13 +3,22 @@
 nbval checks the kernel side of a notebook; this checks what a student sees. For
 each notebook below the test opens it in JupyterLab, runs every cell, waits for
 the kernel to go idle, moves the first slider with the keyboard and asserts that
-the figure of that widget changed (the image bytes differ) and that no cell shows
+the figure of that widget changed (the image differs) and that no cell shows
 an error. It also checks that the notebook shows at least one static figure (a
 picture outside every widget, which a saved notebook keeps), and for some
 notebooks it works one more control (:data:`EXTRA`): a link length and the
 primary joint in 02, the side-by-side animation's player in 06, the trigger and
 output-end switches in 07. Screenshots go to a temporary folder, printed when a
 test fails.
+
+A :class:`~p3rlib.viz.LiveFigure` shows its first render as an image output (in a
+``.widget-output``) and, from the first move in the browser on, an
+``ipywidgets.Image`` (``img.widget-image``) whose picture is replaced in place:
+:data:`_FIGURE` finds whichever the widget shows. The test prints (never asserts)
+the end-to-end latency of a slider move, from the key press to the new picture in
+the page: the first move (which also swaps in the image widget) and a second one,
+and in notebook 01 what a mouse drag does (how many values the slider sent, how
+many pictures were shown, and how long the last one came after the release).
 
 Chromium comes from Debian (``/usr/bin/chromium``; ``.ci/run`` installs it);
 Playwright's own browser download is never used. Without Chromium the tests skip
@@ -177,21 +186,85 @@ _STATIC_FIGURES = """() => Array.from(document.querySelectorAll('.jp-OutputArea-
                && (i.getAttribute('src') || '').startsWith('data:image/png')).length"""
 
 
+#: The picture a LiveFigure shows: its image widget once a control was moved in the
+#: browser, its first render (an image output) before.
+_FIGURE = "img.widget-image, .widget-output img"
+_SRC = ("(box) => { const i = box.querySelector('img.widget-image')"
+        " || box.querySelector('.widget-output img'); return i ? i.getAttribute('src') : null; }")
+_NEW_SRC = f"([box, old]) => {{ const s = ({_SRC})(box); return !!s && s !== old; }}"
+
+
+def _src(box):
+    return box.evaluate(_SRC)
+
+
 def _figure_changes(page, control, act, timeout=30_000):
     """Do ``act()`` on a control of a LiveFigure and wait until that widget's image changes."""
     control.scroll_into_view_if_needed()
     box = control.locator("xpath=ancestor::div[contains(@class,'widget-vbox')][1]")
-    img = box.locator(".widget-output img").first
-    img.wait_for(state="attached", timeout=timeout)
-    before = img.get_attribute("src")
+    box.locator(_FIGURE).first.wait_for(state="attached", timeout=timeout)
+    before = _src(box)
     act()
-    page.wait_for_function(
-        "([box, old]) => { const i = box.querySelector('.widget-output img');"
-        " return !!i && i.getAttribute('src') !== old; }",
-        arg=[box.element_handle(), before], timeout=timeout, polling=20)
-    after = box.locator(".widget-output img").first.get_attribute("src")
+    page.wait_for_function(_NEW_SRC, arg=[box.element_handle(), before], timeout=timeout,
+                           polling=20)
+    after = _src(box)
     assert after and after != before, "the figure did not change"
     return box
+
+
+def _key_move(page, slider, box, timeout=30_000):
+    """Press ArrowRight on ``slider``; ms until its readout and then the figure changed."""
+    readout = slider.locator(".widget-readout")
+    value, before = readout.inner_text(), _src(box)
+    handle = slider.locator(".noUi-handle")
+    handle.focus()
+    t0 = time.perf_counter()
+    handle.press("ArrowRight")
+    page.wait_for_function("([el, old]) => el.innerText !== old",
+                           arg=[readout.element_handle(), value], timeout=10_000)
+    page.wait_for_function(_NEW_SRC, arg=[box.element_handle(), before], timeout=timeout,
+                           polling=10)
+    ms = (time.perf_counter() - t0) * 1e3
+    assert readout.inner_text() != value
+    after = _src(box)
+    assert after and after != before, "the figure did not change"
+    return ms
+
+
+_WATCH = """(box) => { const w = {pictures: 0, values: 0, last: 0};
+  const readout = box.querySelector('.widget-readout');
+  new MutationObserver((r) => { w.pictures += r.length; w.last = performance.now(); })
+    .observe(box, {subtree: true, attributes: true, attributeFilter: ['src']});
+  new MutationObserver((r) => { w.values += r.length; })
+    .observe(readout, {subtree: true, childList: true, characterData: true});
+  window.__drag = w; }"""
+
+
+def _drag(page, slider, box, steps=40):
+    """Drag the slider's handle across its track; what the browser saw, printed."""
+    handle = slider.locator(".noUi-handle")
+    track = slider.locator(".noUi-target").first
+    hb, tb = handle.bounding_box(), track.bounding_box()
+    y = hb["y"] + hb["height"] / 2
+    x0, x1 = hb["x"] + hb["width"] / 2, tb["x"] + 0.9 * tb["width"]
+    page.evaluate(_WATCH, box.element_handle())
+    page.mouse.move(x0, y)
+    page.mouse.down()
+    t0 = time.perf_counter()
+    for i in range(1, steps + 1):  # about 1.2 s of dragging
+        page.mouse.move(x0 + (x1 - x0) * i / steps, y)
+        page.wait_for_timeout(30)
+    page.mouse.up()
+    released = page.evaluate("() => performance.now()")
+    drag_s = time.perf_counter() - t0
+    # the drag is over when no new picture came for 1.5 s
+    page.wait_for_function("(t) => performance.now() - Math.max(window.__drag.last, t) > 1500",
+                           arg=released, timeout=30_000, polling=100)
+    w = page.evaluate("() => window.__drag")
+    after_release = max(0.0, w["last"] - released)
+    print(f"  drag over {drag_s:.1f} s: the slider showed {w['values']} values, the figure "
+          f"{w['pictures']} pictures, the last {after_release:.0f} ms after the release")
+    return w
 
 
 def _slider(page, description):
@@ -298,29 +371,19 @@ def test_widget_renders_and_responds(lab, browser, notebook, record_property):
         slider = page.locator(".jp-OutputArea .widget-slider").first
         slider.wait_for(timeout=30_000)
         box = slider.locator("xpath=ancestor::div[contains(@class,'widget-vbox')][1]")
-        img = box.locator(".widget-output img").first
-        img.wait_for(timeout=30_000)
+        box.locator(_FIGURE).first.wait_for(timeout=30_000)  # the first render
         slider.scroll_into_view_if_needed()
         shot("before", box)
-        readout = slider.locator(".widget-readout")
-        before_value = readout.inner_text()
-        before_src = img.get_attribute("src")
-        handle = slider.locator(".noUi-handle")
-        handle.focus()
-        t0 = time.perf_counter()
-        handle.press("ArrowRight")
-        page.wait_for_function(
-            "([el, old]) => el.innerText !== old", arg=[readout.element_handle(), before_value],
-            timeout=10_000)
-        page.wait_for_function(
-            "([box, old]) => { const i = box.querySelector('.widget-output img');"
-            " return !!i && i.getAttribute('src') !== old; }",
-            arg=[box.element_handle(), before_src], timeout=30_000, polling=20)
-        latency_ms = (time.perf_counter() - t0) * 1e3
-        after_src = box.locator(".widget-output img").first.get_attribute("src")
+        latency_ms = _key_move(page, slider, box)      # also swaps in the image widget
+        assert box.locator("img.widget-image").count() == 1
+        assert box.locator(".widget-output").count() == 0
+        page.wait_for_timeout(300)                     # past the widget's debounce time
+        second_ms = _key_move(page, slider, box)       # the picture replaced in place
         shot("after", box)
-        assert readout.inner_text() != before_value
-        assert after_src and after_src != before_src, "the figure did not change"
+        if notebook == "01_screw_theory.ipynb":        # continuous sliders: a mouse drag
+            page.wait_for_timeout(300)
+            drag = _drag(page, slider, box)
+            assert drag["values"] >= 1 and drag["pictures"] >= 1
         static = page.evaluate(_STATIC_FIGURES)
         assert static >= 1, "no static figure: a saved copy of the notebook would show none"
         extra = EXTRA.get(notebook)
@@ -332,11 +395,13 @@ def test_widget_renders_and_responds(lab, browser, notebook, record_property):
                               "'application/vnd.jupyter.error']")
         assert errors.count() == 0, f"{errors.count()} cell(s) show an error"
         record_property("slider_to_figure_ms", round(latency_ms, 1))
+        record_property("second_move_ms", round(second_ms, 1))
         out = shots / LATENCY_FILE
         data = json.loads(out.read_text()) if out.exists() else {}
-        data[notebook] = latency_ms
+        data[notebook] = {"first_move_ms": latency_ms, "second_move_ms": second_ms}
         out.write_text(json.dumps(data, indent=2))
-        print(f"{notebook}: slider-to-figure latency in Chromium {latency_ms:.0f} ms")
+        print(f"{notebook}: slider-to-figure latency in Chromium {latency_ms:.0f} ms "
+              f"(first move), {second_ms:.0f} ms (second move)")
     except Exception:
         try:
             shot("failure")

@@ -146,7 +146,7 @@ class TestLiveFigure:
         assert isinstance(first, Figure)
         sliders["x0"].value = 1.0
         assert live.renders == 2
-        assert live.last_figure is not first
+        assert live.last_figure is first  # kept, its arrows updated
         q = live.last_figure.axes[0].collections[0]
         assert_allclose(q.V.ravel(), 1.0 * (q.X.ravel() - 1.0), atol=1e-12)
         sliders["omega"].value = 5.0  # above the maximum: clamped to 2, still a render
@@ -158,6 +158,6 @@ class TestLiveFigure:
         live = LiveFigure(fourbar_figure, {"theta": theta}, fixed={"omega": 1.0})
         before = live.last_figure
         theta.value = 1.5
-        assert live.renders == 2 and live.last_figure is not before
+        assert live.renders == 2 and live.last_figure is before
         heights = [p.get_height() for p in live.last_figure.axes[1].patches]
         assert_allclose(heights, list(FourBar().rates(1.5, 1.0).values()), atol=1e-12)
