@@ -104,6 +104,8 @@ _SURE = COND_LIMIT * (1.0 - 1e-6)
 # the error virtual chain of Stepper.advance: P3R.close's defaults
 _TOL, _MAX_ITER, _ACCEPT, _CHORD = 1e-11, 30, 1e-9, 8
 _TWO_PI = 2 * math.pi
+#: Samples kept as floats before they are copied into the run's arrays (Kernel.run).
+_SYNC = 1024
 #: Transitions at least this many samples long are evaluated in one go (_clearance).
 _BULK = 64
 _SQRT2 = math.sqrt(2.0)
@@ -333,11 +335,12 @@ class Kernel(Stepper):
     """
 
     def __init__(self, sc):
-        # q, qd and monitor (the Stepper's arrays) fill from flat lists of floats and are
-        # brought up to date when they are read: by a policy, or by the result at the end.
-        # Putting a list of floats into numpy in one go costs half as much as row by row.
+        # q, qd and monitor (the Stepper's arrays) fill from flat lists of floats, which
+        # are copied in when the arrays are read (by a policy, or by the result at the
+        # end) and every _SYNC samples: a list of floats goes into numpy at half the
+        # cost of row by row.
         self._flat = {"q": [], "qd": [], "monitor": []}
-        self._done = {"q": 0, "qd": 0, "monitor": 0}
+        self._done = {"q": 0, "qd": 0, "monitor": 0}  # floats already in each array
         self._arrays = {}
         super().__init__(sc, "fast")
         robot = self.robot
@@ -347,14 +350,15 @@ class Kernel(Stepper):
         dt = self.dt
         self._v_A, self._carriage_step = sc.v_A, sc.v_A * dt  # model 1's imposed motion
         self._adams = tuple((dt * w) / 24.0 for w in (-9.0, 37.0, -59.0, 55.0))
-        self._rates = []  # the rates of every sample so far, as lists of floats
         self._profile = (None, 0, [], [])  # see _clearance
 
     def _synced(self, name: str) -> np.ndarray:
-        arr, flat, done = self._arrays[name], self._flat[name], self._done[name]
-        if len(flat) > done:
-            arr.reshape(-1)[done:len(flat)] = flat[done:]
-            self._done[name] = len(flat)
+        arr, flat = self._arrays[name], self._flat[name]
+        if flat:
+            done = self._done[name]
+            arr.reshape(-1)[done:done + len(flat)] = flat
+            self._done[name] = done + len(flat)
+            flat.clear()
         return arr
 
     def _adopt(self, name: str, arr) -> None:
@@ -363,6 +367,10 @@ class Kernel(Stepper):
         self._arrays[name] = arr
         self._flat[name].clear()
         self._done[name] = 0
+
+    def _sync(self) -> None:
+        for name in self._flat:
+            self._synced(name)
 
     q = property(lambda self: self._synced("q"), lambda self, a: self._adopt("q", a),
                  doc="States at the samples so far, shape (n, 10).")
@@ -640,9 +648,8 @@ class Kernel(Stepper):
         err, _, frame = self.closure(q)
         for name in self._flat:
             self._adopt(name, self._arrays[name])
-        states, rates_flat, monitor = self._flat["q"], self._flat["qd"], self._flat["monitor"]
-        rates = self._rates
-        rates.clear()
+        states, rates, monitor = self._flat["q"], self._flat["qd"], self._flat["monitor"]
+        past = []  # the rates at the last three samples, for the predictor
         codes, closure, transitions = [], [], []
         cond = policy.start()
         # the library's own policies read q as a list; any other gets a numpy row
@@ -656,13 +663,15 @@ class Kernel(Stepper):
                 transitions.append((self._times[k], new.name, new.transition))
                 cond = new
                 qd, fac, _ = self.rates(q, frame, k, cond)
-            rates.append(qd)
-            rates_flat.extend(qd)
+            rates.extend(qd)
             codes.append(_CODES[cond.name])
             closure.append(err)
             if k < n - 1:                                               # 3. Eq. (8)
-                q, err, frame = self.step(q, qd, k, fac, cond,
-                                          rates[k - 3:k] if k >= 3 else None)
+                q, err, frame = self.step(q, qd, k, fac, cond, past if k >= 3 else None)
+                past = past[-2:] + [qd]
+            if not (k + 1) % _SYNC:  # keep the lists short on long runs
+                self._sync()
+        self._sync()
         return _result(self, policy.method, np.array(codes), np.array(closure),
                        tuple(transitions))
 
