@@ -186,7 +186,8 @@ def test_closure_is_closure_tuple_and_its_frame_holds_the_screws():
 RUNS = {"abrupt": (SC, "abrupt"), "smooth": (SC, "smooth"),
         "exit": (SC.replace(output_end="exit"), "smooth"),
         "anticipate": (SC.replace(trigger="anticipate"), "smooth"),
-        "t_out off the grid": (SC.replace(t_out=0.0335, duration=0.85), "smooth")}
+        "t_out off the grid": (SC.replace(t_out=0.0335, duration=0.85), "smooth"),
+        "abrupt, 2001 samples": (SC.replace(dt=SC.dt / 2), "abrupt")}
 
 
 @pytest.fixture(scope="module")
@@ -272,8 +273,10 @@ class Recording(SwitchingPolicy):
 
 
 def test_any_policy_sees_numpy_state_and_up_to_date_arrays():
+    # 1201 samples: the kernel's float lists are copied into the arrays on the way too
+    sc = SC.replace(duration=0.6, dt=SC.dt / 2)
     policy = Recording(SC.clearance_limit)
-    r = simulate(SC.replace(duration=0.4), policy)
+    r = simulate(sc, policy)
     assert len(policy.seen) == r.scenario.n_steps
     for k, kind, q, qd_before, mon, rate in policy.seen:
         assert kind is np.ndarray
@@ -281,8 +284,9 @@ def test_any_policy_sees_numpy_state_and_up_to_date_arrays():
         if k:
             assert_allclose(qd_before, r.qd[k - 1], rtol=0, atol=0)
         assert mon == rate == r.monitor_rate[k]
-    ref = simulate(SC.replace(duration=0.4), "abrupt")
-    assert [c for _, c in r.events()] == [c for _, c in ref.events()]
+    ref = simulate(sc, "abrupt")
+    assert [c for _, c in r.events()] == [c for _, c in ref.events()] == [
+        "monitoring", "avoid_collision"]
     assert np.abs(r.q - ref.q).max() < 1e-12
 
 
