@@ -4,7 +4,7 @@ Every figure function here is a pure function of its parameters that returns a
 :class:`matplotlib.figure.Figure`; the unit tests call them directly. The ones a
 slider moves are drawn by a :class:`Drawing`: the figure and the artists that never
 change are built once, and an update changes only line data, shading, texts and
-limits. The function is a fresh drawing updated once (``fn.drawing`` is its class),
+limits. The function is a fresh drawing updated once (``fn.drawing()`` makes one),
 so a kept drawing shows exactly what a new call would draw.
 
 A :class:`LiveFigure` wires controls to such a function. It keeps one drawing and
@@ -70,6 +70,9 @@ def test_mode() -> bool:
     True
     """
     return os.environ.get("P3RLIB_TEST_MODE", "") not in ("", "0")
+
+
+test_mode.__test__ = False  # not a test, although pytest collects this module by name
 
 
 # -- drawings: a figure built once, redrawn in place -----------------------------------
@@ -341,10 +344,10 @@ class _RunsDrawing(Drawing):
             x.grid(alpha=0.3)
         self.axes[1].set_xlabel("t (s)")
 
-    def _plot(self, i: int, shade: Result, abrupt: Result, smooth: Result, joint: str,
-              kind: str) -> None:
+    def _plot(self, i: int, abrupt: Result, smooth: Result, joint: str, kind: str) -> None:
+        """Panel ``i``: both runs' ``kind`` of ``joint``, shaded by the smooth run."""
         x = self.axes[i]
-        self.spans[i] = _reshade(x, shade, self.spans[i])
+        self.spans[i] = _reshade(x, smooth, self.spans[i])
         for line, r in zip(self.curves[i], (abrupt, smooth), strict=True):
             line.set_data(r.t, r.column(joint, kind))
         x.relim()
@@ -362,10 +365,9 @@ class _TransitionDrawing(_RunsDrawing):
         sc = _given(scenario, t_in=t_in, t_out=t_out, clearance_limit=clearance_limit)
         r, a = _run(sc, "smooth"), _run(sc, "abrupt")
         ax, bx = self.axes
-        self._plot(0, r, a, r, "pr", "q")
-        self._plot(1, r, a, r, "A", "qd")
         self.limit.set_ydata([sc.clearance_limit] * 2)
-        ax.relim()
+        self._plot(0, a, r, "pr", "q")
+        self._plot(1, a, r, "A", "qd")
         ax.autoscale_view()
         bx.set_ylim(*_pad_limits(r.column("A", "qd")))
         dip = sc.clearance_limit - r.column("pr").min()
@@ -406,7 +408,7 @@ class _ScenarioDrawing(_RunsDrawing):
         label = axis_label(joint, kind)
         a, s = _run(sc, "abrupt"), _run(sc, "smooth")
         for i, (j, k) in enumerate(((joint, kind), ("pr", "q"))):
-            self._plot(i, s, a, s, j, k)
+            self._plot(i, a, s, j, k)
             self.axes[i].set_ylim(*_pad_limits(s.column(j, k)))
         ax = self.axes[0]
         ax.set_ylabel(label)
@@ -617,6 +619,16 @@ class LiveFigure:
         that follows it are drawn together, once, at the end of that time, with the
         latest values. A change after a quiet spell is drawn at once, and so is every
         change made by code (a cell, a test), so those stay synchronous.
+
+    Notes
+    -----
+    A drag never queues renders. The browser sends a slider's next value only when
+    the kernel has finished with the previous message (ipywidgets keeps just the
+    latest value meanwhile), and the changes that still arrive within ``debounce``
+    of a render share one render. So a drag draws at most one picture per render
+    time plus ``debounce``, and always ends on the last value. The tests drive
+    ``control.value = ...`` (synchronous) and ``control.set_state(...)`` (what a
+    browser message does), and :meth:`flush` draws a waiting change at once.
 
     Attributes
     ----------
