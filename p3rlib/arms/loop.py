@@ -1,0 +1,1060 @@
+"""The time loop of the switching method for any arm and one secondary task (Sec. 4-5).
+
+An :class:`ArmScenario` describes one experiment in the paper's terms: a
+:class:`~p3rlib.arms.tasks.TaskMechanism` (an arm closed by its main task, the PPR
+or 3P3R chain to the tool, and one secondary task: a clearance to a circle or a
+sphere, or a joint-limit margin), the desired tool path, the two Davies models
+(Eq. 10-11 generalised: model 1 imposes the tool and some arm joints, model 2 the
+tool and the task's coordinate in place of one of those joints), the limit of the
+task's coordinate and the transition times. :func:`simulate_arm` runs it with
+abrupt or smooth switching and returns an :class:`ArmResult`.
+
+Each step of length ``dt`` does what Sec. 4 describes, one method of
+:class:`ArmStepper` each, as :class:`p3rlib.p3r.simulation.Stepper` does for the P3R:
+
+1. :meth:`ArmStepper.solve`: ``N(q)`` and the Davies rates of the model in force
+   (Eq. 7, :meth:`~p3rlib.kinematics.davies.DaviesModel.solve_in_place`);
+   :meth:`ArmStepper.monitor_rate`: model 1's rate of the task's coordinate (the
+   exit test), whichever model is in force;
+2. the switching policy (:mod:`p3rlib.arms.policy`) decides the condition from the
+   state at ``t_k``; when it changes, the rates are solved again;
+3. :meth:`ArmStepper.advance`: one step of Eq. (8) (Euler's, or the fourth-order
+   Adams-Bashforth predictor), the primaries put on their targets at ``t_k+1``, and
+   the closure error of every circuit removed by the error virtual chain (Sec. 4.1,
+   :func:`~p3rlib.kinematics.closure.close_circuits`) to 1e-11.
+
+The P3R is one instance (:func:`p3rlib.arms.examples.p3r_scenario`): the loop gives
+:func:`p3rlib.p3r.simulation.simulate`'s runs to round-off (``tests/test_generic_loop.py``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from ..kinematics.closure import ClosureError, close_circuits
+from ..kinematics.davies import PrimaryChoiceError, SingularNetworkError
+from ..kinematics.screws import (
+    _exp_twist,
+    _log_pose,
+    _pose_inverse,
+    check_scalar,
+    check_vector,
+    describe_value,
+    wrap_angle,
+)
+from . import switching as sw
+from .models import propose_primaries
+from .policy import (
+    MONITORING,
+    OUTPUT_ENDS,
+    TRIGGERS,
+    AbruptPolicy,
+    Condition,
+    SmoothPolicy,
+    SwitchingPolicy,
+    TaskCoordinate,
+)
+from .tasks import JointLimitMargin, TaskMechanism, _xyz_angles
+
+__all__ = ["ArmScenario", "ArmStepper", "ArmResult", "simulate_arm", "policy_of",
+           "path_samples", "ARM_METHODS", "ARM_MAX_STEPS", "ARM_MIN_DT"]
+
+#: The switching methods :func:`simulate_arm` knows by name.
+ARM_METHODS: tuple[str, ...] = ("abrupt", "smooth")
+#: Most samples a scenario may ask for (as :data:`p3rlib.p3r.scenario.MAX_STEPS`).
+ARM_MAX_STEPS: int = 10**6
+#: Smallest time step in s (as :data:`p3rlib.p3r.scenario.MIN_DT`).
+ARM_MIN_DT: float = 1e-9
+_CODES = {c: i for i, c in enumerate(sw.CONDITIONS)}
+# the error virtual chain of a step: P3R.close's defaults
+_TOL, _MAX_ITER, _ACCEPT, _CHORD = 1e-11, 30, 1e-9, 8
+_ADAMS = np.array([-9.0, 37.0, -59.0, 55.0]) / 24.0
+
+
+# -- the desired tool path ------------------------------------------------------------
+
+def path_samples(path: Callable, t, planar: bool, names: Sequence[str] = ()):
+    """The main task's virtual joints and their rates along ``path`` at the times ``t``.
+
+    ``path(t)`` gives the desired tool pose and velocity at one time ``t`` (s):
+
+    * planar: ``((x, y, phi), (x_dot, y_dot, phi_dot))``, which *are* the PPR chain's
+      displacements and rates (m, rad);
+    * spatial: ``(T, (omega, p_dot))``: the 4x4 tool pose and the tool's velocity as
+      its angular velocity ``omega`` and its origin's velocity ``p_dot``, both in the
+      base frame (6 numbers; this is not the spatial twist ``[omega; v_O]``, whose
+      ``v_O = p_dot - omega x p``). The 3P3R chain's displacements are ``(p, rx, ry,
+      rz)`` with ``R = Rx(rx) Ry(ry) Rz(rz)``, its angles unwrapped from one sample
+      to the next; its rates are ``p_dot`` and the angle rates with ``omega = rx' x
+      + ry' Rx(rx) y + rz' Rx(rx) Ry(ry) z`` (in closed form: the solution of ``J(q_v)
+      q_v_dot = [omega; p_dot - omega x p]`` with the chain's own screws).
+
+    Parameters
+    ----------
+    path : callable
+    t : array_like, shape (n,)
+    planar : bool
+    names : sequence of str
+        For messages only.
+
+    Returns
+    -------
+    values, rates : numpy.ndarray, shape (n, 3) or (n, 6)
+
+    Raises
+    ------
+    ValueError
+        A sample of the wrong shape, not finite, or (in space) a pose that is not
+        rigid or an orientation at the 3P3R chain's singularity ``ry = +-pi/2``.
+
+    Examples
+    --------
+    >>> v, r = path_samples(lambda t: ((t, 0.0, 0.0), (1.0, 0.0, 0.0)), [0.0, 0.5], True)
+    >>> v[1], r[1]
+    (array([0.5, 0. , 0. ]), array([1., 0., 0.]))
+    """
+    from .arm import rigid_pose
+
+    t = np.asarray(t, dtype=float)
+    n = t.size
+    dof = 3 if planar else 6
+    values, rates = np.empty((n, dof)), np.empty((n, dof))
+    what = f" ({', '.join(names)})" if names else ""
+    for k, tk in enumerate(t.tolist()):
+        try:
+            pose, vel = path(tk)
+        except (TypeError, ValueError) as e:
+            if isinstance(e, ValueError) and "path" in str(e):
+                raise
+            raise ValueError(f"path(t) must return (pose, velocity); at t = {tk:.6g} s it "
+                             f"raised {type(e).__name__}: {e}") from None
+        vel = check_vector(vel, f"the path's velocity at t = {tk:.6g} s{what}", dof)
+        if planar:
+            values[k] = check_vector(pose, f"the path's pose (x, y, phi) at t = {tk:.6g} s", 3)
+            rates[k] = vel
+            continue
+        T = rigid_pose(pose, f"the path's pose at t = {tk:.6g} s", 4)
+        a, b, c = _xyz_angles(T[:3, :3])
+        cb = math.cos(b)
+        if abs(cb) < 1e-3:
+            raise ValueError(f"the path's orientation at t = {tk:.6g} s is at the 3P3R "
+                             f"chain's singularity (ry = {b:.6g}, +-pi/2): turn the tool "
+                             f"frame, or the path")
+        if k:  # unwrap: the chain's angles move continuously
+            pa, pb, pc = values[k - 1, 3:]
+            a += 2 * math.pi * round((pa - a) / (2 * math.pi))
+            b += 2 * math.pi * round((pb - b) / (2 * math.pi))
+            c += 2 * math.pi * round((pc - c) / (2 * math.pi))
+        values[k, :3] = T[:3, 3]
+        values[k, 3:] = a, b, c
+        # omega = a' x + b' Rx(a) y + c' Rx(a) Ry(b) z, solved in closed form; the
+        # prismatic joints along x, y, z move at p_dot
+        wx, wy, wz = vel[:3].tolist()
+        ca, sa = math.cos(a), math.sin(a)
+        cd = (ca * wz - sa * wy) / cb
+        rates[k, :3] = vel[3:]
+        rates[k, 3:] = wx - cd * math.sin(b), ca * wy + sa * wz, cd
+    return values, rates
+
+
+# -- the scenario ---------------------------------------------------------------------
+
+def _rate_spec(value, joint: str):
+    if callable(value):
+        return value
+    return check_scalar(value, f"joint_rates[{joint!r}]",
+                        expected="a finite rate (rad/s or m/s) or a function of t")
+
+
+@dataclass(frozen=True, eq=False)
+class ArmScenario:
+    """One experiment of the switching method on an arm: tasks, path, models, limits.
+
+    Parameters
+    ----------
+    mechanism : TaskMechanism
+        The arm closed by its main task and one secondary task (more are allowed;
+        ``task`` picks the one that switches).
+    path : callable
+        ``path(t)``: the desired tool pose and velocity (see :func:`path_samples`).
+    q0 : array_like
+        The arm's start configuration (its joints only). The circuits are closed on
+        the path's start pose by the error virtual chain with model 1's primaries
+        held, so ``q0`` may be approximate.
+    clearance_limit : float
+        The limit ``q_lim`` of the task's coordinate: the clearance in m, or the
+        margin in rad or m.
+    task : str, optional
+        The secondary task that switches (default: the mechanism's only one).
+    dt, duration : float
+        Time step and experiment time (s).
+    model1, model2 : sequence of str, optional
+        Primaries of the two models (joint or task names). Model 1 (Eq. 10): the
+        main task and ``r`` arm joints (default: the best-conditioned arm joint at
+        the start, :func:`~p3rlib.arms.models.propose_primaries`). Model 2 (Eq. 11):
+        model 1 with one of those arm joints replaced by the task's coordinate
+        (default: the first).
+    joint_rates : float, callable or mapping, optional
+        Rates imposed on model 1's arm joints (the P3R's carriage velocity ``v_A``):
+        a number (rad/s or m/s), a function of ``t``, or a mapping joint -> either.
+        A joint's position moves by the trapezoid rule of its rate (exactly
+        ``rate dt`` for a constant).
+    t_in, t_out : float
+        Durations of the input and output transitions (s), at least ``dt``.
+    trigger : {"limit", "anticipate"}
+    output_end : {"matched", "exit"}
+        As :class:`~p3rlib.arms.policy.SmoothPolicy`.
+    differentiation : {"central", "backward"}
+        How the reported accelerations come from the Davies velocities.
+    predictor : {"adams", "euler"}
+        The step of Eq. (8) before the closure: fourth-order Adams-Bashforth (as the
+        P3R's loop) or Euler. The closed positions do not depend on it (to the
+        closure tolerance); it only saves Newton steps.
+    length : float, optional
+        Characteristic length of the unit-free singularity test (default: the
+        arm's :attr:`~p3rlib.arms.arm.Arm.length`).
+
+    Raises
+    ------
+    ValueError
+        Naming the field: a bad value, a path that does not give poses, a start
+        that cannot be closed or is already inside the limit, or models that are
+        not a pair (``PrimaryChoiceError``, ``SingularNetworkError``).
+
+    Examples
+    --------
+    A planar 4R arm (one joint more than its tool pose needs) whose tool moves along
+    x, its elbow watched against a circle:
+
+    >>> from p3rlib.arms import Arm, ClearanceTask, ToolTask, TaskMechanism
+    >>> arm = Arm(("a", "b", "c", "d"), ("R",) * 4,
+    ...           [[1, 0, 0], [1, 0, -1], [1, 0, -2], [1, 0, -3]],
+    ...           [[1, 0, 4], [0, 1, 0], [0, 0, 1]], points={"elbow": (1, [1.0, 0.0])})
+    >>> mech = TaskMechanism(ToolTask(arm), [ClearanceTask(arm, "elbow", (1.0, 1.5), 0.2)])
+    >>> sc = ArmScenario(mech, lambda t: ((2.5 + 0.1 * t, 1.0, 0.0), (0.1, 0.0, 0.0)),
+    ...                  [0.5, -0.5, -0.5, 0.5], clearance_limit=0.1)
+    >>> sc.model1[3:], sc.model2[3:]
+    (('b',), ('clearance_pr',))
+    >>> sc.n_steps, round(float(sc.start_state[mech.index(["px"])[0]]), 12)
+    (1001, 2.5)
+    """
+
+    mechanism: TaskMechanism
+    path: Callable
+    q0: np.ndarray
+    clearance_limit: float
+    task: str | None = None
+    dt: float = 0.001
+    duration: float = 1.0
+    model1: tuple[str, ...] | None = None
+    model2: tuple[str, ...] | None = None
+    joint_rates: object = 0.0
+    t_in: float = 0.333
+    t_out: float = 0.033
+    trigger: str = "limit"
+    output_end: str = "matched"
+    differentiation: str = "central"
+    predictor: str = "adams"
+    length: float | None = None
+    #: the start configuration, closed on the path (set in __post_init__)
+    start_state: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self):
+        mech = self.mechanism
+        if not isinstance(mech, TaskMechanism):
+            raise ValueError(f"mechanism must be a TaskMechanism, got {type(mech).__name__}")
+        tasks = [t.name for t in mech.secondaries]
+        task = self.task
+        if task is None:
+            if len(tasks) != 1:
+                raise ValueError(f"task must name the secondary task that switches, one of "
+                                 f"{tasks}" if tasks else "the mechanism has no secondary "
+                                 "task: give it a ClearanceTask or a JointLimitMargin")
+            task = tasks[0]
+        elif task not in tasks:
+            raise ValueError(f"task must be a secondary task of the mechanism {tasks}, "
+                             f"got {describe_value(task)}")
+        object.__setattr__(self, "task", task)
+        if not callable(self.path):
+            raise ValueError(f"path must be a function of t giving (pose, velocity), "
+                             f"got {type(self.path).__name__}")
+        object.__setattr__(self, "q0", mech.arm.check_q(self.q0).copy())
+        put = object.__setattr__
+        put(self, "clearance_limit", check_scalar(self.clearance_limit, "clearance_limit"))
+        dt = check_scalar(self.dt, "dt", positive=True, expected="a positive time step in s")
+        if dt < ARM_MIN_DT:
+            raise ValueError(f"dt must be at least {ARM_MIN_DT} s, got {dt}")
+        duration = check_scalar(self.duration, "duration", positive=True,
+                                expected="a positive time in s")
+        steps = duration / dt
+        if steps + 1 > ARM_MAX_STEPS:
+            raise ValueError(f"duration / dt asks for {steps:.3g} steps; at most "
+                             f"{ARM_MAX_STEPS - 1} are allowed")
+        put(self, "dt", dt)
+        put(self, "duration", duration)
+        for name in ("t_in", "t_out"):
+            v = check_scalar(getattr(self, name), name, positive=True,
+                             expected="a positive time in s")
+            if v < dt:
+                raise ValueError(f"{name} ({v} s) must be at least dt ({dt} s): a transition "
+                                 f"shorter than one time step has no sample inside it")
+            put(self, name, v)
+        for name, allowed in (("trigger", TRIGGERS), ("output_end", OUTPUT_ENDS),
+                              ("differentiation", ("central", "backward")),
+                              ("predictor", ("adams", "euler"))):
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"{name} must be one of {list(allowed)}, "
+                                 f"got {describe_value(getattr(self, name))}")
+        if self.length is not None:
+            put(self, "length", check_scalar(self.length, "length", positive=True,
+                                             expected="a positive finite length in m"))
+        t_obj = mech.tasks[task]
+        arm_joints = mech.arm.joints
+        outputs = t_obj.outputs
+        redundancy = mech.primary_count - len(mech.main.joints)
+        if redundancy < 1:
+            raise PrimaryChoiceError(f"arm {mech.arm.name!r} has no redundancy over its main "
+                                     f"task: {mech.primary_count} primaries, all taken by the "
+                                     f"tool {list(mech.main.joints)}; a secondary task needs "
+                                     f"one joint more (Sec. 2)")
+        # the start: the path's pose at t = 0 on the main task, then model 1's closure
+        values0, _ = path_samples(self.path, [0.0], mech.arm.planar, mech.main.joints)
+        q = mech.configuration(self.q0)
+        main = mech.index(mech.main.joints)
+        q[main] = values0[0]
+        if self.model1 is None:
+            cands = [j for j in arm_joints if j not in outputs]
+            best = propose_primaries(mech, q, fixed=mech.main.joints, candidates=cands,
+                                     top=1, length=self.length)[0]
+            m1 = best.primaries
+        else:
+            m1 = mech.resolve(self.model1)
+        m1 = tuple(m1)
+        imposed = [j for j in m1 if j in arm_joints]
+        if any(j not in m1 for j in mech.main.joints):
+            raise PrimaryChoiceError(f"model1 must hold the main task's joints "
+                                     f"{list(mech.main.joints)}, got {list(m1)}")
+        if not imposed or any(j in outputs for j in imposed):
+            raise PrimaryChoiceError(f"model1 must impose at least one arm joint other than "
+                                     f"the task's {list(outputs)} (Eq. 10), got {list(m1)}")
+        if set(m1) - set(mech.main.joints) - set(imposed):
+            extra = sorted(set(m1) - set(mech.main.joints) - set(imposed))
+            raise PrimaryChoiceError(f"model1's primaries beyond the main task must be arm "
+                                     f"joints (the task is only watched), got {extra}")
+        if self.model2 is None:
+            m2 = tuple(j for j in m1 if j != imposed[0]) + tuple(outputs)
+        else:
+            m2 = tuple(mech.resolve(self.model2))
+        swapped = [j for j in m1 if j not in m2]
+        added = [j for j in m2 if j not in m1]
+        if len(swapped) != 1 or swapped[0] not in imposed or tuple(added) != tuple(outputs):
+            raise PrimaryChoiceError(
+                f"model2 must be model1 {list(m1)} with one of its arm joints {imposed} "
+                f"replaced by the task's coordinate {list(outputs)}, got {list(m2)}")
+        put(self, "model1", m1)
+        put(self, "model2", m2)
+        rates = self.joint_rates
+        if isinstance(rates, Mapping):
+            unknown = [j for j in rates if j not in imposed]
+            if unknown:
+                raise ValueError(f"joint_rates names {unknown}, but model 1 imposes "
+                                 f"{imposed}")
+            spec = {j: _rate_spec(rates.get(j, 0.0), j) for j in imposed}
+        else:
+            spec = {j: _rate_spec(rates, j) for j in imposed}
+        put(self, "_rates", spec)
+        # close the start on the path with model 1's primaries held
+        model = mech.model(m1, self.length)
+        q = q.astype(float)
+        s = model.secondary_index
+        try:
+            q, _ = close_circuits(q, s, mech.closure_error, lambda x: mech.network_matrix(x)[:, s],
+                                  tol=1e-13, max_iter=40, accept=1e-11, max_step=0.5,
+                                  singular=model.singular_error,
+                                  what="the start q0 could not be closed on the path's "
+                                       "start pose")
+        except ClosureError as e:
+            raise ValueError(f"{e} (is the pose within reach from q0?)") from None
+        N = mech.network_matrix(q)
+        for name, m in (("model1", model), ("model2", mech.model(m2, self.length))):
+            try:
+                m.check(N[:, m.secondary_index])
+            except SingularNetworkError as e:
+                raise SingularNetworkError(e.condition_number, e.joints,
+                                           f"{name} {list(m.primaries)} at the start") from None
+        put(self, "start_state", q)
+        x = self.coordinate.value(q)
+        if x <= self.clearance_limit:
+            raise ValueError(f"the start is already inside the limit of task {task!r}: "
+                             f"{x:.6g} <= clearance_limit {self.clearance_limit}")
+
+    @property
+    def n_steps(self) -> int:
+        """Number of samples ``round(duration / dt) + 1`` (t = 0 included)."""
+        return int(round(self.duration / self.dt)) + 1
+
+    @cached_property
+    def coordinate(self) -> TaskCoordinate:
+        """Where the task's coordinate is in the joint vector (see :class:`TaskCoordinate`).
+
+        A clearance: its prismatic joint; a margin: its arm joint, offset by the limit.
+        """
+        t = self.mechanism.tasks[self.task]
+        i = int(self.mechanism.index(t.outputs)[0])
+        if isinstance(t, JointLimitMargin):
+            return TaskCoordinate(i, t.sign, t.limit)
+        return TaskCoordinate(i)
+
+    def imposed_rate(self, joint: str, t) -> np.ndarray:
+        """Rate model 1 imposes on its arm joint ``joint`` at the time(s) ``t``.
+
+        Examples
+        --------
+        >>> from p3rlib.arms import ClearanceTask, ToolTask, TaskMechanism, p3r_arm
+        >>> arm = p3r_arm()
+        >>> mech = TaskMechanism(ToolTask(arm), [ClearanceTask(arm, "elbow", (2.1, 3.5), 0.8)])
+        >>> sc = ArmScenario(mech, lambda t: ((4.5, 0.9, 1.0), (0.0, 0.0, 0.0)),
+        ...                  [2.44, 1.4, -1.9, 1.5], 0.8, model1=["tool", "A"], joint_rates=-0.1)
+        >>> sc.imposed_rate("A", [0.0, 0.5])
+        array([-0.1, -0.1])
+        """
+        spec = self._rates.get(joint)
+        if spec is None:
+            raise ValueError(f"model 1 imposes {list(self._rates)}, not {joint!r}")
+        t = np.asarray(t, dtype=float)
+        if callable(spec):
+            out = np.array([float(spec(x)) for x in t.reshape(-1)]).reshape(t.shape)
+            if not np.all(np.isfinite(out)):
+                raise ValueError(f"joint_rates[{joint!r}](t) must be finite")
+            return out
+        return np.full(t.shape, spec)
+
+    def replace(self, **changes) -> ArmScenario:
+        """A copy with some fields replaced, validated again.
+
+        Examples
+        --------
+        >>> from p3rlib.arms import ClearanceTask, ToolTask, TaskMechanism, p3r_arm
+        >>> arm = p3r_arm()
+        >>> mech = TaskMechanism(ToolTask(arm), [ClearanceTask(arm, "elbow", (2.1, 3.5), 0.8)])
+        >>> sc = ArmScenario(mech, lambda t: ((4.5, 0.9, 1.0), (0.0, 0.0, 0.0)),
+        ...                  [2.44, 1.4, -1.9, 1.5], 0.8)
+        >>> sc.replace(dt=0.002).n_steps
+        501
+        """
+        names = [f for f in ("mechanism", "path", "q0", "clearance_limit", "task", "dt",
+                             "duration", "model1", "model2", "joint_rates", "t_in", "t_out",
+                             "trigger", "output_end", "differentiation", "predictor", "length")]
+        unknown = sorted(set(changes) - set(names))
+        if unknown:
+            raise ValueError(f"unknown scenario field(s) {unknown}; fields are {names}")
+        kw = {n: getattr(self, n) for n in names}
+        kw.update(changes)
+        return ArmScenario(**kw)
+
+
+def policy_of(scenario: ArmScenario, method: str) -> SwitchingPolicy:
+    """The policy of ``method`` (``"abrupt"`` or ``"smooth"``) for an arm scenario.
+
+    Examples
+    --------
+    >>> from p3rlib.arms import ClearanceTask, ToolTask, TaskMechanism, p3r_arm
+    >>> arm = p3r_arm()
+    >>> mech = TaskMechanism(ToolTask(arm), [ClearanceTask(arm, "elbow", (2.1, 3.5), 0.8)])
+    >>> sc = ArmScenario(mech, lambda t: ((4.5, 0.9, 1.0), (0.0, 0.0, 0.0)),
+    ...                  [2.44, 1.4, -1.9, 1.5], 0.8)
+    >>> p = policy_of(sc, "smooth")
+    >>> type(p).__name__, p.coordinate.index == int(mech.index(["clearance_pr"])[0])
+    ('SmoothPolicy', True)
+    """
+    if not isinstance(scenario, ArmScenario):
+        raise ValueError(f"scenario must be an ArmScenario, got {type(scenario).__name__}")
+    c = scenario.coordinate
+    if method == "abrupt":
+        return AbruptPolicy(scenario.clearance_limit, coordinate=c)
+    if method == "smooth":
+        return SmoothPolicy(scenario.clearance_limit, scenario.t_in, scenario.t_out,
+                            scenario.trigger, scenario.output_end, coordinate=c)
+    raise ValueError(f"method must be 'abrupt' or 'smooth', got {method!r}")
+
+
+# -- fast kinematics of a TaskMechanism -----------------------------------------------
+
+class _Kinematics:
+    """``N(q)`` and the closure error of a :class:`TaskMechanism`, sharing the arm's PoE.
+
+    Every circuit of a TaskMechanism goes out along a prefix of the arm (all of it
+    to the tool, the first ``link`` joints to a watched point) and back along a
+    virtual chain, so the arm's running products are computed once per
+    configuration and kept for the next call at the same ``q`` (the closure's last
+    evaluation is at the state whose ``N`` the next step needs). Each joint's
+    exponential is ``I + sin(q) [S] + (1 - cos q) [S]^2`` for a revolute (a
+    normalized zero-pitch screw has ``[S]^3 = -[S]``) and ``I + q [S]`` for a
+    prismatic joint, with ``[S]`` and ``[S]^2`` built once; the current screws of
+    all joints are one stacked adjoint. The results equal
+    :meth:`~p3rlib.kinematics.chains.ClosedMechanism.network_matrix` and
+    ``closure_error`` to round-off (``tests/test_generic_loop.py``).
+    """
+
+    def __init__(self, mech: TaskMechanism):
+        arm = mech.arm
+        self.lam = lam = mech.lam
+        self.n = len(mech.joint_names)
+        self.size = d = arm.home_pose.shape[0]
+        self.circuits = []
+        chains = [(arm.joints, arm.home_screws, arm.kinds, mech.arm_index)]
+        for (_, f, b), (_, bi) in zip(mech.chains, mech._chain_idx, strict=True):
+            L = len(f.joints)
+            if f.joints != arm.joints[:L] or not np.array_equal(f.home_screws,
+                                                                 arm.home_screws[:L]):
+                raise ValueError("a circuit of the mechanism does not start along the arm")
+            self.circuits.append((L, f.home_pose, b.home_pose, len(chains)))
+            chains.append((b.joints, b.home_screws, b.kinds, np.asarray(bi)))
+        self.chains = []
+        order = []
+        for _, S, kinds, idx in chains:
+            mats = []
+            for s, kind in zip(S, kinds, strict=True):
+                A = np.zeros((d, d))
+                if lam == 3:
+                    A[:2, :2] = [[0.0, -s[0]], [s[0], 0.0]]
+                    A[:2, 2] = s[1:]
+                else:
+                    w = s[:3]
+                    A[:3, :3] = [[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]]
+                    A[:3, 3] = s[3:]
+                mats.append((kind, A, A @ A, s))
+            self.chains.append((np.asarray(idx), mats))
+            order.extend(np.asarray(idx).tolist())
+        self._order = np.array(order)
+        self._home = np.vstack([S for _, S, _, _ in chains])
+        B = mech.graph.circuit_matrix(mech.circuits)
+        self.Bx = np.repeat(B, lam, axis=0)
+        self.rows = np.tile(np.arange(lam), len(self.circuits))
+        self._eye = np.eye(d)
+        self._key = None
+        self._cache = None
+
+    def _exp(self, kind, A, A2, s, x):
+        if kind == "R":
+            return self._eye + math.sin(x) * A + (2.0 * math.sin(0.5 * x) ** 2) * A2
+        if kind == "P":
+            return self._eye + x * A
+        return _exp_twist(s * x)  # pragma: no cover - TaskMechanism has R and P joints only
+
+    def _transforms(self, q: np.ndarray):
+        """Running products of every chain (arm first), cached for the last ``q``."""
+        key = q.tobytes()
+        if key == self._key:
+            return self._cache
+        out = []
+        for idx, mats in self.chains:
+            T = self._eye
+            Ts = [T]
+            for (kind, A, A2, s), x in zip(mats, q[idx].tolist(), strict=True):
+                T = T @ self._exp(kind, A, A2, s, x)
+                Ts.append(T)
+            out.append(Ts)
+        self._key, self._cache = key, out
+        return out
+
+    def screws(self, q: np.ndarray) -> np.ndarray:
+        """Current screws of every joint, shape (n, lambda), in the mechanism's order."""
+        Ts = self._transforms(q)
+        P = np.array([T for chain in Ts for T in chain[:-1]])  # (n, d, d) prefixes
+        S = self._home
+        out = np.empty((self.n, self.lam))
+        if self.lam == 3:
+            R, p = P[:, :2, :2], P[:, :2, 2]
+            w = S[:, 0]
+            v = np.einsum("nij,nj->ni", R, S[:, 1:])
+            cur = np.column_stack([w, v[:, 0] + p[:, 1] * w, v[:, 1] - p[:, 0] * w])
+        else:
+            R, p = P[:, :3, :3], P[:, :3, 3]
+            w = np.einsum("nij,nj->ni", R, S[:, :3])
+            v = np.einsum("nij,nj->ni", R, S[:, 3:])
+            v[:, 0] += p[:, 1] * w[:, 2] - p[:, 2] * w[:, 1]   # + p x w
+            v[:, 1] += p[:, 2] * w[:, 0] - p[:, 0] * w[:, 2]
+            v[:, 2] += p[:, 0] * w[:, 1] - p[:, 1] * w[:, 0]
+            cur = np.hstack([w, v])
+        out[self._order] = cur
+        return out
+
+    def network_matrix(self, q: np.ndarray) -> np.ndarray:
+        """``N(q)``, shape (lambda * circuits, n)."""
+        return self.Bx * self.screws(q).T[self.rows]
+
+    def closure_error(self, q: np.ndarray) -> np.ndarray:
+        """Error-chain twist of every circuit, stacked (as ``ClosedMechanism.closure_error``)."""
+        Ts = self._transforms(q)
+        arm = Ts[0]
+        out = [_log_pose(arm[L] @ Mf @ _pose_inverse(Ts[c][-1] @ Mb))
+               for L, Mf, Mb, c in self.circuits]
+        return np.concatenate(out)
+
+    def arm_pose(self, qa) -> np.ndarray:
+        """The arm's tool pose for its joints ``qa`` (forward kinematics, no cache)."""
+        T = self._eye
+        for (kind, A, A2, s), x in zip(self.chains[0][1], list(qa), strict=True):
+            T = T @ self._exp(kind, A, A2, s, float(x))
+        return T
+
+
+# -- the stepper ----------------------------------------------------------------------
+
+class ArmStepper:
+    """The per-step work of one :class:`ArmScenario`: Davies rates, a step of Eq. (8), closure.
+
+    It holds the run's arrays as they fill (what the policies read): ``t``, ``dt``,
+    ``q`` and ``qd`` (state and rates in force at each sample, one row each, columns
+    in the mechanism's joint order) and ``monitor`` (model 1's rate of the task's
+    coordinate at each sample, the exit test).
+
+    Examples
+    --------
+    One step by hand, in monitoring (model 1), on the P3R:
+
+    >>> from p3rlib.arms.examples import p3r_scenario
+    >>> from p3rlib.p3r import Scenario
+    >>> sc = p3r_scenario(Scenario())
+    >>> run = ArmStepper(sc)
+    >>> q = sc.start_state.copy()
+    >>> qd, lu = run.solve(q, 0, MONITORING)
+    >>> q1, err = run.advance(q, qd, 0, lu, MONITORING)
+    >>> err < 1e-11, round(float(q1[0] - q[0]), 12)   # the carriage moved v_A dt
+    (True, -0.0001)
+    """
+
+    def __init__(self, scenario: ArmScenario, t_out: float | None = None):
+        if not isinstance(scenario, ArmScenario):
+            raise ValueError(f"scenario must be an ArmScenario, got {type(scenario).__name__}")
+        self.sc = sc = scenario
+        mech = self.mech = sc.mechanism
+        self.kin = _Kinematics(mech)
+        self.dt = dt = sc.dt
+        n = sc.n_steps
+        self.t = np.arange(n) * dt
+        self.t_out = sc.t_out if t_out is None else float(t_out)
+        self.main = mech.index(mech.main.joints)
+        self.P, self.V = path_samples(sc.path, self.t, mech.arm.planar, mech.main.joints)
+        self.coordinate = c = sc.coordinate
+        self.models = {1: mech.model(sc.model1, sc.length), 2: mech.model(sc.model2, sc.length)}
+        imposed = [j for j in sc.model1 if j in mech.arm.joints]
+        self.imposed = {1: mech.index(imposed),
+                        2: mech.index([j for j in imposed if j in sc.model2])}
+        (swapped,) = [j for j in sc.model1 if j not in sc.model2]
+        self._swap = int(mech.index([swapped])[0])
+        R = np.column_stack([sc.imposed_rate(j, self.t) for j in imposed])
+        self.rates_imposed = R  # (n, r): model 1's imposed arm rates per sample
+        # position increments over each step: the trapezoid rule (exactly rate dt for a
+        # constant rate)
+        self.increments = 0.5 * dt * (R[:-1] + R[1:]) if n > 1 else np.zeros((0, R.shape[1]))
+        self._cols = {1: np.arange(len(imposed)),
+                      2: np.array([i for i, j in enumerate(imposed) if j in sc.model2],
+                                  dtype=int)}
+        self._swap_col = imposed.index(swapped)
+        nj = len(mech.joint_names)
+        self.q = np.empty((n, nj))
+        self.qd = np.empty((n, nj))
+        self.monitor = np.empty(n)
+        self._ci = c.index
+        self._adams = dt * _ADAMS
+
+    def solve(self, q, k: int, cond: Condition, N=None):
+        """Rates at sample ``k`` of the model ``cond`` uses, and the LU of its ``N_s``.
+
+        Model 1 imposes its arm joints' rates and the tool rates, model 2 the tool
+        rates, its remaining arm joints and the coordinate's rate of ``cond``. ``N``
+        is the network matrix at ``q`` when known.
+
+        Returns
+        -------
+        qd : numpy.ndarray
+            Every joint's rate (the mechanism's order).
+        lu : (lu, piv)
+            LU factors of ``N_s`` (for the chord steps of the closure).
+        """
+        N = self.kin.network_matrix(q) if N is None else N
+        w = cond.model
+        qd = np.zeros(self.kin.n)
+        qd[self.main] = self.V[k]
+        qd[self.imposed[w]] = self.rates_imposed[k, self._cols[w]]
+        if w == 2:
+            qd[self._ci] = self.coordinate.joint_rate(cond.clearance_rate(self.t[k]))
+        try:
+            lu = self.models[w].solve_in_place(N, qd)
+        except SingularNetworkError as e:
+            raise SingularNetworkError(e.condition_number, e.joints,
+                                       f"model {w} at t = {self.t[k]:.4f} s") from None
+        return qd, lu
+
+    def monitor_rate(self, N, lu, qd, k: int, cond: Condition) -> float:
+        """Model 1's rate of the task's coordinate at sample ``k``, whichever model is in force.
+
+        In model 2 it costs no second factorization: with every other primary held,
+        the rates keep one degree of freedom, ``qd + lam n`` with ``n`` the motion of
+        model 2 with the coordinate's joint at unit rate and the rest still (one more
+        back-substitution with the same LU); model 1 is the member whose swapped arm
+        joint has model 1's rate.
+        """
+        if cond.model == 1:
+            return self.coordinate.rate(qd)
+        from ..kinematics import lapack as _lapack
+
+        ci, a = self._ci, self._swap
+        s = self.models[2].secondary_index
+        n = np.zeros(self.kin.n)
+        n[ci] = 1.0
+        n[s] = -_lapack.dgetrs(lu[0], lu[1], N[:, ci])[0]
+        if abs(n[a]) < 1e-12:  # the self-motion leaves that joint still: model 1 singular
+            return self.coordinate.rate(self.solve(None, k, MONITORING, N)[0])
+        r = self.rates_imposed[k, self._swap_col]
+        return self.coordinate.sign * (qd[ci] + ((r - qd[a]) / n[a]) * n[ci])
+
+    def advance(self, q, qd, k: int, lu, cond: Condition, history=None):
+        """State at ``k + 1``: a step of Eq. (8), primaries on target, closure.
+
+        The tool joints go on the path at ``t_k+1``, the imposed arm joints move by
+        their increments, and in model 2 the coordinate goes on the target of
+        ``cond``. Without ``history`` the predictor is Euler's, ``q + dt qd``; with
+        the rates at samples k-3 to k (shape (4, n)) it is the fourth-order
+        Adams-Bashforth step. Then the error virtual chain closes every circuit.
+
+        Returns
+        -------
+        q, error : numpy.ndarray, float
+        """
+        w = cond.model
+        q_next = q + qd * self.dt if history is None else q + self._adams @ history
+        q_next[self.main] = self.P[k + 1]
+        idx = self.imposed[w]
+        q_next[idx] = q[idx] + self.increments[k, self._cols[w]]
+        t1 = self.t[k + 1]
+        if w == 2:
+            q_next[self._ci] = self.coordinate.joint_value(cond.clearance_target(t1))
+        try:
+            return self.close(q_next, w, lu=lu)
+        except SingularNetworkError as e:
+            raise SingularNetworkError(e.condition_number, e.joints,
+                                       f"closing the circuits at t = {t1:.4f} s") from None
+        except ClosureError as e:
+            what = ("the path left the arm's reach" if w == 1 else
+                    "the path left the arm's reach, or the coordinate model 2 imposes "
+                    "cannot be held there")
+            raise ClosureError(f"{e} at t = {t1:.4f} s ({what})") from None
+
+    def close(self, q, which: int, lu=None):
+        """Close every circuit by moving the secondaries of model ``which`` (error chain).
+
+        :func:`~p3rlib.kinematics.closure.close_circuits` with the tolerances of the
+        P3R's loop (1e-11, 30 steps, the first 8 chord steps with ``lu``); ``q`` is
+        corrected in place. Returns ``(q, error)``.
+        """
+        model = self.models[which]
+        s = model.secondary_index
+        kin = self.kin
+        q, err = close_circuits(q, s, kin.closure_error, lambda x: kin.network_matrix(x)[:, s],
+                                tol=_TOL, max_iter=_MAX_ITER, accept=_ACCEPT, lu=lu,
+                                chord_steps=_CHORD, singular=model.singular_error,
+                                what="the circuits could not be closed")
+        return q, float(err)
+
+    def history(self, k: int):
+        """Rates at samples k-3 to k for the Adams-Bashforth predictor (None before k = 3,
+        and always with ``predictor="euler"``)."""
+        if self.sc.predictor == "euler" or k < 3:
+            return None
+        return self.qd[k - 3:k + 1]
+
+    def follow(self, q, k: int, cond: Condition, rates=None):
+        """Run model 2 along the transition of ``cond`` from sample ``k`` to its end.
+
+        ``rates`` (shape (3, n), optional): the rates at k-3 to k-1, for the
+        Adams-Bashforth predictor. Returns ``(q, k)`` at the end.
+        """
+        t, end = self.t, cond.transition.t_end
+        if self.sc.predictor == "euler":
+            rates = None
+        hist = None if rates is None else np.vstack([np.zeros(self.kin.n), rates])
+        while t[k] < end - 1e-9 and k < len(t) - 1:
+            qd, lu = self.solve(q, k, cond)
+            if hist is not None:
+                hist[:-1] = hist[1:]
+                hist[-1] = qd
+            q, _ = self.advance(q, qd, k, lu, cond, history=hist)
+            k += 1
+        return q, k
+
+    def matched_quartic(self, q, k: int, start, guess, iterations: int = 25,
+                        tol: float = 1e-10, rates=None) -> sw.Transition:
+        """Quartic whose end rate and acceleration equal model 1's at its own end.
+
+        The fixed point of :func:`~p3rlib.arms.switching.matched_end_iterates`: for
+        each candidate end ``(v1, a1)``, run the quartic to its end (the first one
+        step by step, each later one by re-closing the previous end state) and read
+        model 1's rate of the coordinate there and one model-1 step later.
+        """
+        t = self.t
+        it = sw.matched_end_iterates(guess, float(t[k]), self.dt, tol, iterations)
+        x = next(it)
+        end = None
+        while True:
+            poly = sw.quartic(t[k], self.t_out, start, tuple(x))
+            end = self._transition_end(q, k, Condition(sw.OUTPUT_TRANSITION, poly), rates, end)
+            if end[1] >= len(t) - 1:  # the run ends inside the transition
+                return poly
+            r0, r1 = self._exit_rates(*end)
+            a_end = (r1 - r0) / self.dt
+            gx = np.array([r0 - a_end * (t[end[1]] - poly.t_end), a_end])
+            try:
+                x = it.send(gx)
+            except StopIteration as stop:
+                return sw.quartic(t[k], self.t_out, start, tuple(stop.value))
+
+    def _transition_end(self, q, k: int, cond: Condition, rates, end):
+        """State and sample where the transition of ``cond`` from sample ``k`` ends.
+
+        With ``end`` (the previous candidate's end), the end state is that state with
+        the coordinate moved to this polynomial's value and the circuits closed again;
+        otherwise, or when that fails, the transition is followed step by step.
+        """
+        if end is not None:
+            qe, ke = end[0].copy(), end[1]
+            qe[self._ci] = self.coordinate.joint_value(cond.clearance_target(self.t[ke]))
+            try:
+                self.close(qe, 2)
+                return qe, ke
+            except ValueError:
+                pass
+        return self.follow(q.copy(), k, cond, rates)
+
+    def _exit_rates(self, q, k: int) -> tuple[float, float]:
+        """Model 1's rate of the coordinate at sample ``k`` and one model-1 step later."""
+        r0, lu = self.solve(q, k, MONITORING)
+        q1, _ = self.advance(q, r0, k, lu, MONITORING)
+        r1, _ = self.solve(q1, k + 1, MONITORING)
+        c = self.coordinate
+        return float(c.rate(r0)), float(c.rate(r1))
+
+
+# -- the result -----------------------------------------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class ArmResult:
+    """One simulated run of an :class:`ArmScenario` (the shape of the P3R's ``Result``).
+
+    Attributes
+    ----------
+    scenario : ArmScenario
+    method : str
+        ``"abrupt"`` or ``"smooth"`` (the policy's name).
+    joints : tuple of str
+        Column names of ``q``, ``qd``, ``qdd``: the mechanism's joints.
+    t : numpy.ndarray, shape (n,)
+    q, qd, qdd : numpy.ndarray, shape (n, joints)
+        Displacements, rates (the Davies velocities) and accelerations (their finite
+        differences, ``scenario.differentiation``).
+    condition : numpy.ndarray of str, shape (n,)
+    monitor_rate : numpy.ndarray, shape (n,)
+        Model 1's rate of the task's coordinate at each sample: the exit test.
+    closure : numpy.ndarray, shape (n,)
+        Largest closure error of the circuits at each sample.
+    tool_error : numpy.ndarray, shape (n,)
+        Largest deviation of the arm's tool (its own forward kinematics) from the
+        path: position components (m) and the angle (rad) between the orientations.
+    transitions : tuple
+        ``(t, condition, Transition or None)`` at every change of condition.
+
+    Examples
+    --------
+    >>> from p3rlib.arms.examples import p3r_scenario
+    >>> from p3rlib.p3r import Scenario
+    >>> r = simulate_arm(p3r_scenario(Scenario()), "abrupt")
+    >>> r.events()[1], r.column("pr", "qd").shape
+    ((0.276, 'avoid_collision'), (1001,))
+    """
+
+    scenario: ArmScenario
+    method: str
+    joints: tuple[str, ...]
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    condition: np.ndarray
+    monitor_rate: np.ndarray
+    closure: np.ndarray
+    tool_error: np.ndarray
+    transitions: tuple = ()
+
+    kinds = ("q", "qd", "qdd")
+
+    def events(self) -> list[tuple[float, str]]:
+        """``(time, condition entered)`` at every change of condition, first sample included."""
+        c = self.condition
+        idx = [0] + [i for i in range(1, len(c)) if c[i] != c[i - 1]]
+        return [(float(self.t[i]), str(c[i])) for i in idx]
+
+    def column(self, joint: str, kind: str = "q") -> np.ndarray:
+        """One joint's column of ``q``, ``qd`` or ``qdd``."""
+        if kind not in self.kinds:
+            raise ValueError(f"kind must be 'q', 'qd' or 'qdd', got {kind!r}")
+        if joint not in self.joints:
+            raise ValueError(f"unknown joint {joint!r}; joints are {list(self.joints)}")
+        return getattr(self, kind)[:, self.joints.index(joint)]
+
+    @property
+    def arm_joints(self) -> tuple[str, ...]:
+        """The arm's joint names (the columns of :attr:`arm_q` and :attr:`arm_qd`)."""
+        return self.scenario.mechanism.arm.joints
+
+    @property
+    def arm_q(self) -> np.ndarray:
+        """The arm's displacements, shape (n, arm joints)."""
+        return self.q[:, self.scenario.mechanism.arm_index]
+
+    @property
+    def arm_qd(self) -> np.ndarray:
+        """The arm's joint rates, shape (n, arm joints)."""
+        return self.qd[:, self.scenario.mechanism.arm_index]
+
+    @property
+    def task_value(self) -> np.ndarray:
+        """The task's coordinate as the joint vector holds it (the clearance ``q_pr``)."""
+        c = self.scenario.coordinate
+        return c.sign * (self.q[:, c.index] - c.offset)
+
+    @property
+    def task_measure(self) -> np.ndarray:
+        """The task's coordinate measured from the arm's joints alone (forward kinematics):
+        the clearance ``|point - centre| - radius``, or the margin."""
+        t = self.scenario.mechanism.tasks[self.scenario.task]
+        return np.array([t.measure(qa) for qa in self.arm_q])
+
+    def switches(self) -> list[int]:
+        """Sample indices where the condition changes (the first sample of the new one)."""
+        c = self.condition
+        return [i for i in range(1, len(c)) if c[i] != c[i - 1]]
+
+
+def simulate_arm(scenario: ArmScenario, method="smooth") -> ArmResult:
+    """Run an :class:`ArmScenario` with ``"abrupt"`` or ``"smooth"`` switching (Sec. 4.3, 5).
+
+    Parameters
+    ----------
+    scenario : ArmScenario
+    method : {"abrupt", "smooth"} or SwitchingPolicy
+        A name (:func:`policy_of` builds the policy from the scenario) or a policy
+        of :mod:`p3rlib.arms.policy` watching the scenario's coordinate.
+
+    Returns
+    -------
+    ArmResult
+
+    Raises
+    ------
+    ValueError
+        A path that leaves the arm's reach, a matched quartic that does not converge.
+    SingularNetworkError
+        A Davies model becomes singular on the way (the message says which, and when).
+
+    Examples
+    --------
+    The P3R experiment of the paper through the generic loop:
+
+    >>> from p3rlib.arms.examples import p3r_scenario
+    >>> from p3rlib.p3r import Scenario
+    >>> r = simulate_arm(p3r_scenario(Scenario()), "smooth")
+    >>> [round(t, 3) for t, _ in r.events()]
+    [0.0, 0.276, 0.609, 0.755, 0.788]
+    >>> bool(r.tool_error.max() < 1e-9), bool(r.closure.max() < 1e-11)
+    (True, True)
+    """
+    if not isinstance(scenario, ArmScenario):
+        raise ValueError(f"scenario must be an ArmScenario, got {type(scenario).__name__}")
+    if isinstance(method, SwitchingPolicy):
+        policy = method
+    elif method in ARM_METHODS:
+        policy = policy_of(scenario, method)
+    else:
+        raise ValueError(f"method must be 'abrupt', 'smooth' or a SwitchingPolicy, "
+                         f"got {describe_value(method)}")
+    run = ArmStepper(scenario, getattr(policy, "t_out", None))
+    n, kin = scenario.n_steps, run.kin
+    codes = np.zeros(n, dtype=int)
+    closure = np.empty(n)
+    transitions = []
+    q = scenario.start_state.copy()
+    err = float(np.abs(kin.closure_error(q)).max())
+    cond = policy.start()
+    for k in range(n):
+        N = kin.network_matrix(q)
+        qd, lu = run.solve(q, k, cond, N)                       # 1. rates of the model in force
+        run.monitor[k] = run.monitor_rate(N, lu, qd, k, cond)
+        new = policy.next(cond, k, q, run.monitor[k], run)      # 2. the condition at t_k
+        if new is not cond:
+            transitions.append((float(run.t[k]), new.name, new.transition))
+            cond = new
+            qd, lu = run.solve(q, k, cond, N)
+        codes[k] = _CODES[cond.name]
+        run.q[k], run.qd[k], closure[k] = q, qd, err
+        if k < n - 1:                                           # 3. one step of Eq. (8)
+            q, err = run.advance(q, qd, k, lu, cond, history=run.history(k))
+    return _result(run, policy.method, codes, closure, tuple(transitions))
+
+
+def _tool_error(run: ArmStepper) -> np.ndarray:
+    """Largest deviation of the arm's tool from the path at every sample."""
+    mech = run.mech
+    arm = mech.arm
+    qa = run.q[:, mech.arm_index]
+    out = np.empty(len(qa))
+    kin = run.kin
+    M = arm.home_pose
+    for k, x in enumerate(qa):
+        T = kin.arm_pose(x) @ M
+        if arm.planar:
+            xd, yd, phid = run.P[k]
+            d = [T[0, 2] - xd, T[1, 2] - yd,
+                 wrap_angle(math.atan2(T[1, 0], T[0, 0]) - phid)]
+            out[k] = max(map(abs, d))
+            continue
+        Td = _pose_of(run.P[k])
+        dp = np.abs(T[:3, 3] - Td[:3, 3]).max()
+        E = Td[:3, :3].T @ T[:3, :3]
+        s = 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
+        ang = math.atan2(float(np.linalg.norm(s)), (np.trace(E) - 1.0) / 2.0)
+        out[k] = max(float(dp), ang)
+    return out
+
+
+def _pose_of(values) -> np.ndarray:
+    """The 3P3R chain's pose ``Trans(p) Rx Ry Rz`` of its displacements."""
+    px, py, pz, a, b, c = (float(x) for x in values)
+    ca, sa, cb, sb, cc, sc = (math.cos(a), math.sin(a), math.cos(b), math.sin(b),
+                              math.cos(c), math.sin(c))
+    Rx = np.array([[1, 0, 0], [0, ca, -sa], [0, sa, ca]])
+    Ry = np.array([[cb, 0, sb], [0, 1, 0], [-sb, 0, cb]])
+    Rz = np.array([[cc, -sc, 0], [sc, cc, 0], [0, 0, 1]])
+    T = np.eye(4)
+    T[:3, :3] = Rx @ Ry @ Rz
+    T[:3, 3] = px, py, pz
+    return T
+
+
+def _result(run: ArmStepper, method: str, codes, closure, transitions) -> ArmResult:
+    """Accelerations, tool error and condition names of a finished run."""
+    sc, dt, qd = run.sc, run.dt, run.qd
+    if sc.differentiation == "central":
+        qdd = np.gradient(qd, dt, axis=0) if len(qd) > 1 else np.zeros_like(qd)
+    else:
+        qdd = np.vstack([np.zeros((1, qd.shape[1])), np.diff(qd, axis=0) / dt])
+        qdd[0] = qdd[1] if len(qd) > 1 else 0.0
+    names = np.array(sw.CONDITIONS)
+    return ArmResult(sc, method, run.mech.joint_names, run.t, run.q, qd, qdd, names[codes],
+                     run.monitor, closure, _tool_error(run), transitions)
