@@ -165,6 +165,31 @@ def test_the_kernel_flags_the_configurations_the_library_flags():
     assert 0 < flagged[1] < 10 and 0 < flagged[2] < 7  # both sides of the limit are seen
 
 
+@pytest.mark.parametrize("model", [1, 2])
+def test_the_closed_forms_take_arrays_of_configurations(model):
+    # the batched engine factors many runs at once with the same functions
+    robot = ROBOTS["paper"]
+    qs = configurations(robot, 60, seed=20 + model)
+    qs.append(robot.configuration([1.0, 1.0, 0.0, 0.5]))       # model 1 exactly singular
+    frames = [frame_of(robot, q) for q in qs]
+    F = [np.array(column) for column in zip(*frames, strict=True)]
+    G = [np.full(len(qs), g) for g in geometry(robot)]
+    e = (0.1, -0.2, 0.3, 0.05, 0.4, -0.6)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        fac_a, bound_a = FACTOR[model](F, G)
+        x_a = np.array(SOLVE[model](fac_a, *e)).T
+    singular = 0
+    for i, frame in enumerate(frames):
+        fac, bound = FACTOR[model](frame, geometry(robot))
+        if fac is None:
+            singular += 1
+            assert not bound_a[i] < COND_LIMIT
+            continue
+        assert bound_a[i] == bound
+        assert_allclose(x_a[i], SOLVE[model](fac, *e), rtol=1e-15, atol=0)
+    assert singular == (1 if model == 1 else 0)
+
+
 def test_closure_is_closure_tuple_and_its_frame_holds_the_screws():
     kernel = Kernel(SC)
     robot = kernel.robot

@@ -96,11 +96,11 @@ SIGNS = ((1, 1, 1, 1, 0, 0, 0, -1, -1, -1), (1, 1, 0, 0, -1, -1, -1, 0, 0, 0))
 _CODES = {c: i for i, c in enumerate(sw.CONDITIONS)}
 #: Secondaries of each model (indices into ``q``), in the order :func:`solve1` and
 #: :func:`solve2` return them.
-_SECONDARIES = {1: (1, 2, 3, 4, 5, 6), 2: (0, 1, 2, 3, 4, 6)}
+SECONDARIES = {1: (1, 2, 3, 4, 5, 6), 2: (0, 1, 2, 3, 4, 6)}
 #: Below this the bound of the condition number decides alone; at or above it the
 #: library's own test (:meth:`~p3rlib.kinematics.davies.DaviesModel.solve_in_place`)
 #: decides. The margin covers the round-off of both computations.
-_SURE = COND_LIMIT * (1.0 - 1e-6)
+SURE = COND_LIMIT * (1.0 - 1e-6)
 # the error virtual chain of Stepper.advance: P3R.close's defaults
 _TOL, _MAX_ITER, _ACCEPT, _CHORD = 1e-11, 30, 1e-9, 8
 _TWO_PI = 2 * math.pi
@@ -194,9 +194,11 @@ def factor1(frame, geo):
     det1 = dy * (cx - dx) + Cy * (qA - dx)           # = L1 L2 sin(q_C)
     a, b = ey - oy, ex - ox                          # e - o = rho u
     rho = u0 * b + u1 * a                            # circuit 2's determinant is -rho
-    if det1 == 0.0 or rho == 0.0:
+    try:
+        i1, i2 = 1.0 / det1, -1.0 / rho
+    except ZeroDivisionError:  # (arrays give inf, and an infinite bound)
         return None, math.inf
-    i1, i2 = 1.0 / det1, -1.0 / rho
+    big = max if type(qA) is float else _maximum
     m11, m12, m21, m22 = Cx * i1, -Cy * i1, (qA - dx) * i1, -dy * i1
     n11, n12, n21, n22 = b * i2, a * i2, u1 * i2, -u0 * i2
     fac = (qA, dx, dy, ox, oy, m11, m12, m21, m22, n11, n12, n21, n22)
@@ -204,16 +206,24 @@ def factor1(frame, geo):
     iL, P, O, m, L12 = 1.0 / L, abs(qA), abs(ox) + abs(oy), abs(a) + abs(b), L1 + L2
     G = (2.0 + m * iL) * abs(i2)
     W = 2.0 + (P + O) * G
-    inv = max(1.0 + (L2 * (P + L12) * (W + 1.0) + 2.0 * L12 * P) * abs(i1),
+    inv = big(1.0 + (L2 * (P + L12) * (W + 1.0) + 2.0 * L12 * P) * abs(i1),
               L * (L2 * W + L12 + L1) * abs(i1), 1.0 + O * G, L * G)
-    return fac, _norm(P, m, O, L12, iL) * inv
+    return fac, _norm(P, m, O, L12, iL, big) * inv
 
 
-def _norm(P, m, O, L12, iL) -> float:
+def _norm(P, m, O, L12, iL, big=max) -> float:
     """A bound of ``||M||_1``, the largest scaled column sum of ``|N_s|``: every point of
     the robot is within ``|q_A| + sqrt(2) (L1 + L2)`` (1-norm) of the origin, every point
     of the collision chain within ``|o| + |e - o|``; ``B`` sits in both circuits."""
-    return max(2.0 + 2.0 * P * iL, 1.0 + (P + _SQRT2 * L12) * iL, 1.0 + (O + m) * iL)
+    return big(2.0 + 2.0 * P * iL, 1.0 + (P + _SQRT2 * L12) * iL, 1.0 + (O + m) * iL)
+
+
+def _maximum(*values):
+    """``max`` elementwise, for factors of many configurations at once (numpy arrays)."""
+    out = values[0]
+    for v in values[1:]:
+        out = np.maximum(out, v)
+    return out
 
 
 def solve1(fac, e0: float, e1: float, e2: float, e3: float, e4: float, e5: float):
@@ -266,10 +276,11 @@ def factor2(frame, geo):
     # [[Cx, det1], [-b, det2]] (x_A, x_B) = (beta1, beta2)
     det2 = b * ey - a * (ex - qA)
     K = Cx * det2 + b * det1
-    rho2 = a * a + b * b
-    if K == 0.0 or rho2 == 0.0:
+    try:  # 1/K, 1/L2^2, 1/rho^2
+        iK, iq1, iq2 = 1.0 / K, 1.0 / (Cy * Cy + Cx * Cx), 1.0 / (a * a + b * b)
+    except ZeroDivisionError:  # (arrays give inf, and an infinite bound)
         return None, math.inf
-    iK, iq1, iq2 = 1.0 / K, 1.0 / (Cy * Cy + Cx * Cx), 1.0 / rho2   # 1/K, 1/L2^2, 1/rho^2
+    big = max if type(qA) is float else _maximum
     kA1, kA2, kB1, kB2 = det2 * iK, -det1 * iK, b * iK, Cx * iK
     # then C from circuit 1 and rz1 from circuit 2 (least squares of two exact rows):
     # x_C = cA x_A + cB x_B + (Cy g1 + Cx g2) iq1, x_1 = dA x_A + dB x_B + (a k1 - b k2) iq2
@@ -280,11 +291,11 @@ def factor2(frame, geo):
     iL, m = 1.0 / L, abs(a) + abs(b)
     al = iL + 2.0 * (abs(cA) + abs(dA))
     be = 3.0 + 2.0 * (abs(cB) + abs(dB))
-    inv = 1.0 + max(
+    inv = 1.0 + big(
         (abs(Cx) + abs(Cy)) * (al * abs(kA1) + be * abs(kB1) + 2.0 * iq1)
-        * max(L, abs(dx) + abs(dy)),
-        m * (al * abs(kA2) + be * abs(kB2) + 2.0 * iq2) * max(L, abs(ex) + abs(ey)))
-    return fac, _norm(abs(qA), m, abs(ox) + abs(oy), L1 + L2, iL) * inv
+        * big(L, abs(dx) + abs(dy)),
+        m * (al * abs(kA2) + be * abs(kB2) + 2.0 * iq2) * big(L, abs(ex) + abs(ey)))
+    return fac, _norm(abs(qA), m, abs(ox) + abs(oy), L1 + L2, iL, big) * inv
 
 
 def solve2(fac, e0: float, e1: float, e2: float, e3: float, e4: float, e5: float):
@@ -372,13 +383,33 @@ class Kernel(Stepper):
         for name in self._flat:
             self._synced(name)
 
-    q = property(lambda self: self._synced("q"), lambda self, a: self._adopt("q", a),
-                 doc="States at the samples so far, shape (n, 10).")
-    qd = property(lambda self: self._synced("qd"), lambda self, a: self._adopt("qd", a),
-                  doc="Rates in force at the samples so far, shape (n, 10).")
-    monitor = property(lambda self: self._synced("monitor"),
-                       lambda self, a: self._adopt("monitor", a),
-                       doc="Model 1's clearance rate at the samples so far, shape (n,).")
+    @property
+    def q(self) -> np.ndarray:
+        """States at the samples so far, shape (n, 10): up to date whenever read."""
+        return self._synced("q")
+
+    @q.setter
+    def q(self, array):
+        self._adopt("q", array)
+
+    @property
+    def qd(self) -> np.ndarray:
+        """Rates in force at the samples so far, shape (n, 10): up to date whenever read."""
+        return self._synced("qd")
+
+    @qd.setter
+    def qd(self, array):
+        self._adopt("qd", array)
+
+    @property
+    def monitor(self) -> np.ndarray:
+        """Model 1's clearance rate at the samples so far, shape (n,): up to date whenever
+        read."""
+        return self._synced("monitor")
+
+    @monitor.setter
+    def monitor(self, array):
+        self._adopt("monitor", array)
 
     # -- the pieces of a step --------------------------------------------------------
     def closure(self, q):
@@ -451,13 +482,13 @@ class Kernel(Stepper):
         # the imposed rates go to the right-hand side: -N_p qd_p
         if cond.name == sw.MONITORING:
             fac, c = factor1(frame, self._geometry)
-            if not c < _SURE:
+            if not c < SURE:
                 fac = self._decide(q, k, cond, fac)
             xB, xC, xD, x1, xp, x2 = solve1(fac, phid, xd + py * phid - v_A, yd - px * phid,
                                             0.0, -v_A, 0.0)
             return [v_A, xB, xC, xD, x1, xp, x2, phid, xd, yd], fac, xp
         fac, c = factor2(frame, self._geometry)
-        if not c < _SURE:
+        if not c < SURE:
             fac = self._decide(q, k, cond, fac)
         u0, u1 = frame[5], frame[6]
         v = self._clearance(cond, k)[1]
@@ -527,12 +558,12 @@ class Kernel(Stepper):
         qn = q[:]
         if past is None:
             dt = self.dt
-            for i in _SECONDARIES[model]:
+            for i in SECONDARIES[model]:
                 qn[i] = q[i] + qd[i] * dt
         else:
             w0, w1, w2, w3 = self._adams
             r0, r1, r2 = past
-            for i in _SECONDARIES[model]:
+            for i in SECONDARIES[model]:
                 qn[i] = q[i] + (w0 * r0[i] + w1 * r1[i] + w2 * r2[i] + w3 * qd[i])
         qn[7], qn[8], qn[9] = self.P[k + 1]   # the primaries on their targets
         if model == 1:
@@ -557,7 +588,7 @@ class Kernel(Stepper):
         :func:`~p3rlib.kinematics.closure.close_circuits` with the defaults of
         :meth:`~p3rlib.p3r.robot.P3R.close`.
         """
-        s = _SECONDARIES[model]
+        s = SECONDARIES[model]
         solve = solve1 if model == 1 else solve2
         for it in range(_MAX_ITER):
             err, e, frame = self.closure(q)
@@ -634,7 +665,7 @@ class Kernel(Stepper):
                 return False
             dq = solve1(fac, *e)
             scale = max(1.0, max(map(abs, dq)) / 0.5)
-            for i, d in zip(_SECONDARIES[1], dq, strict=True):
+            for i, d in zip(SECONDARIES[1], dq, strict=True):
                 q[i] -= d / scale
         return self.closure(q)[0] <= 1e-11
 
