@@ -986,8 +986,14 @@ _PRIMARY_SIZE = (11.5, 3.9)
 
 
 def _primary_axes(fig: Figure):
+    from matplotlib.ticker import NullLocator
+
     axes = _fixed_axes(fig, 1, 3, width_ratios=[1.25, 0.8, 1.25])
     fig.subplots_adjust(left=0.06, right=0.99, top=0.86, bottom=0.14, wspace=0.32)
+    # the condition number spans eight decades: a tick per decade, none between
+    # (eighty minor ticks cost a quarter of a draw)
+    axes[2].set_yscale("log")
+    axes[2].yaxis.set_minor_locator(NullLocator())
     return axes
 
 
@@ -1058,7 +1064,6 @@ def _fill_fourbar_primary(axes, theta=1.0, ground=2.0, crank=0.8, coupler=2.2, r
     cx.axvline(np.degrees(theta) % 360.0, color="k", lw=1)
     if np.isfinite(cond):
         cx.plot(np.degrees(theta) % 360.0, min(cond, 10 * COND_LIMIT), "o", color="k")
-    cx.set_yscale("log")
     cx.set_ylim(1.0, 30 * COND_LIMIT)
     cx.set_xlim(0, 360)
     cx.set_xticks(range(0, 361, 90))
