@@ -45,7 +45,7 @@ def import_revision(rev: str, folder: Path):
     archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev, "p3rlib"],
                              capture_output=True, check=False)
     if archive.returncode:
-        raise SystemExit(f"error: cannot archive {rev}: "
+        raise ValueError(f"cannot archive {rev}: "
                          f"{archive.stderr.decode(errors='replace').strip()}")
     with tarfile.open(fileobj=io.BytesIO(archive.stdout)) as tar:
         tar.extractall(folder, filter="data")
@@ -79,7 +79,11 @@ def main(argv=None) -> int:
         return 2
     folder = Path(tempfile.mkdtemp(prefix="p3rlib_base_"))
     try:
-        base = import_revision(args.base, folder)
+        try:
+            base = import_revision(args.base, folder)
+        except ValueError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
         sc, sc_base = Scenario(), base.Scenario()
         runs = {"current": lambda m: simulate(sc, m), "base": lambda m: base.simulate(sc_base, m)}
         same = {}
