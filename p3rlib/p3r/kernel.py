@@ -70,9 +70,18 @@ state) hands the step to :meth:`Stepper.advance
 <p3rlib.p3r.simulation.Stepper.advance>`, whose errors and messages are the
 library's.
 
+Around the steps the same thinking applies: the start pose is found by the same
+damped Newton steps in floats (:meth:`Kernel.start`); a long transition is
+evaluated at all its samples at once; the run's arrays fill from lists of floats;
+and the matched output quartic (:meth:`Stepper.matched_quartic
+<p3rlib.p3r.simulation.Stepper.matched_quartic>`) gets its end states from these
+same pieces.
+
 The loop, the predictor (Adams-Bashforth), the chord steps and tolerances are
-those of the Stepper loop, so the two give the same run to round-off
-(``tests/test_kernel.py``).
+those of the Stepper loop, so the two give the same run to round-off: about
+1e-14 in the paper's runs (``tests/test_kernel.py``). Where a predicted error
+sits right at the tolerance, a round-off difference can add or drop a Newton step,
+and the runs then differ by what the error chain leaves (about 1e-11).
 """
 
 from __future__ import annotations
