@@ -249,6 +249,12 @@ class PandaLayout:
         along the line ``d`` to the centre, the conditioning of model 2 (1 is best).
     below : (float, float)
         When model 1's clearance is below the limit (s).
+
+    Examples
+    --------
+    >>> lay = panda_layout()
+    >>> lay.radius, lay.limit, lay.t_closest
+    (0.1, 0.1, 0.5)
     """
 
     centre: np.ndarray

@@ -133,12 +133,12 @@ def path_samples(path: Callable, t, planar: bool, names: Sequence[str] = ()):
                 raise
             raise ValueError(f"path(t) must return (pose, velocity); at t = {tk:.6g} s it "
                              f"raised {type(e).__name__}: {e}") from None
-        vel = check_vector(vel, f"the path's velocity at t = {tk:.6g} s{what}", dof)
         if planar:
             values[k] = check_vector(pose, f"the path's pose (x, y, phi) at t = {tk:.6g} s", 3)
-            rates[k] = vel
+            rates[k] = check_vector(vel, f"the path's velocity at t = {tk:.6g} s{what}", 3)
             continue
         T = rigid_pose(pose, f"the path's pose at t = {tk:.6g} s", 4)
+        vel = check_vector(vel, f"the path's velocity (omega, p_dot) at t = {tk:.6g} s{what}", 6)
         a, b, c = _xyz_angles(T[:3, :3])
         cb = math.cos(b)
         if abs(cb) < 1e-3:
