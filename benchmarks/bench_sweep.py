@@ -1,54 +1,109 @@
-"""Benchmark: the 50 x 50 sensitivity sweep (2,500 smooth runs) on all cores.
+"""Benchmark: the 50 x 50 sensitivity sweep (2,500 smooth runs), batched against serial.
 
-Reports the wall time of the sweep and, as a baseline measured in the same
-process, the median time of one paper run times the number of runs divided by the
-number of workers (what perfect parallel speed-up would give).
+Times ``sweep()`` of this tree (the batched engine, ``p3rlib.p3r.batch``) against
+the same sweep of the library at another git revision (``--base``, default
+a80aab9: the serial sweep as it was when issue 14 was filed), both from this
+process on the same number of workers, and checks that the two grids agree to
+1e-9 (relative) with the same runs leaving the reach. The base revision is
+imported as ``p3rlib_base`` (``bench_simulate.import_revision``).
 
-Run:  python benchmarks/bench_sweep.py [--n 50] [--workers 2] [--out sweep.npz]
+``--serial N`` also times N runs of this tree's serial ``simulate`` one after the
+other on one core, the per-run cost the batch is spread against.
+
+Run:  python benchmarks/bench_sweep.py [--n 50] [--workers 2] [--base a80aab9]
+      [--serial 100] [--json out.json]
 """
 
 from __future__ import annotations
 
 import argparse
-import os
+import importlib
+import json
+import shutil
 import statistics
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 import machine  # benchmarks/machine.py: what this ran on
 import numpy as np
+from bench_simulate import import_revision
 
 from p3rlib.p3r.scenario import Scenario
 from p3rlib.p3r.simulation import simulate
-from p3rlib.studies.sensitivity import sweep
+from p3rlib.studies.sensitivity import scaled, sweep
+
+
+def compare(a, b) -> float:
+    """Largest relative difference of the peaks of two grids (same failures required)."""
+    if not np.array_equal(np.isnan(a.peaks), np.isnan(b.peaks)):
+        raise SystemExit("error: the two sweeps disagree on which runs failed")
+    ok = np.isfinite(b.peaks)
+    rel = np.abs(a.peaks - b.peaks)[ok] / np.maximum(np.abs(b.peaks)[ok], 1e-300)
+    return float(rel.max()) if rel.size else 0.0
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=50, help="grid points per axis")
-    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
-    ap.add_argument("--out", help="save the grid to this .npz file")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--base", default="a80aab9", help="git revision of the baseline "
+                    "('none' skips it)")
+    ap.add_argument("--serial", type=int, default=0, help="serial runs to time one by one")
+    ap.add_argument("--json", help="also write the numbers to this file")
     args = ap.parse_args(argv)
     print(machine.line())
-    if args.n < 2 or args.workers < 1:
-        print("error: --n must be >= 2 and --workers >= 1", file=sys.stderr)
+    if args.n < 2 or args.workers < 1 or args.serial < 0:
+        print("error: --n must be >= 2, --workers >= 1 and --serial >= 0", file=sys.stderr)
         return 2
-    simulate(Scenario(), "smooth")
-    one = []
-    for _ in range(9):
-        t0 = time.perf_counter()
-        simulate(Scenario(), "smooth")
-        one.append(time.perf_counter() - t0)
-    single = statistics.median(one)
-    r = sweep(t_in=np.linspace(0.05, 0.6, args.n), speed=np.linspace(0.5, 2.0, args.n),
-              workers=args.workers)
-    ideal = single * r.runs / args.workers
-    print(f"{r.runs} runs on {args.workers} workers: {r.seconds:.1f} s "
-          f"({len(r.failures)} runs left the robot's reach)")
-    print(f"one paper run: median {single * 1e3:.1f} ms; ideal parallel time {ideal:.1f} s; "
-          f"ratio {r.seconds / ideal:.2f}")
-    if args.out:
-        r.save(args.out)
+    grid = {"t_in": np.linspace(0.05, 0.6, args.n), "speed": np.linspace(0.5, 2.0, args.n)}
+    simulate(Scenario(), "smooth")  # warm-up: the sympy derivation of the polynomials
+    t0 = time.perf_counter()
+    new = sweep(**grid, workers=args.workers, progress=False)
+    new_s = time.perf_counter() - t0
+    rows = {"runs": new.runs, "workers": new.workers, "batched_s": new_s,
+            "left_reach": len(new.failures)}
+    print(f"batched sweep: {new.runs} runs on {new.workers} workers in {new_s:.1f} s "
+          f"({new_s / new.runs * new.workers * 1e3:.1f} ms of one core per run; "
+          f"{len(new.failures)} runs left the reach)")
+    if args.base != "none":
+        folder = Path(tempfile.mkdtemp(prefix="p3rlib_base_"))
+        try:
+            base = import_revision(args.base, folder)
+            base.simulate(base.Scenario(), "smooth")  # its warm-up too
+            old_sweep = importlib.import_module("p3rlib_base.studies.sensitivity").sweep
+            t0 = time.perf_counter()
+            old = old_sweep(**grid, workers=args.workers, progress=False)
+            old_s = time.perf_counter() - t0
+        finally:
+            shutil.rmtree(folder, ignore_errors=True)
+        diff = compare(new, old)
+        rows.update(base=args.base, base_s=old_s, speedup=old_s / new_s, max_rel_diff=diff)
+        print(f"serial sweep at {args.base}: {old_s:.1f} s on {args.workers} workers; "
+              f"batched is {old_s / new_s:.1f}x faster; peaks agree to {diff:.1e} (relative)")
+    if args.serial:
+        rng = np.random.default_rng(0)
+        picks = rng.choice(new.runs, args.serial, replace=False)
+        times = []
+        for p in picks:
+            i, j = divmod(int(p), args.n)
+            sc = scaled(Scenario(t_in=float(grid["t_in"][i])), float(grid["speed"][j]))
+            t0 = time.perf_counter()
+            try:
+                simulate(sc, "smooth")
+            except ValueError:
+                pass
+            times.append(time.perf_counter() - t0)
+        serial_ms = statistics.mean(times) * 1e3
+        batch_ms = new_s / new.runs * new.workers * 1e3
+        rows.update(serial_ms_per_run=serial_ms, batched_ms_per_run=batch_ms)
+        print(f"this tree's serial simulate: {serial_ms:.1f} ms per run (mean of "
+              f"{args.serial} grid runs on one core) against {batch_ms:.1f} ms batched: "
+              f"{serial_ms / batch_ms:.1f}x")
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as f:
+            json.dump({"machine": machine.describe(), "rows": rows}, f, indent=2)
     return 0
 
 

@@ -38,12 +38,12 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from ..kinematics.davies import COND_LIMIT
+from . import kernel
 from . import switching as sw
-from .policy import MONITORING, AbruptPolicy, Condition, SmoothPolicy, SwitchingPolicy, policy_for
+from .policy import AbruptPolicy, Condition, SmoothPolicy, SwitchingPolicy, policy_for
 from .robot import JOINTS
 from .scenario import load_scenario
-from .simulation import METHODS, Stepper, _result, initial_configuration, robot_of
+from .simulation import METHODS, _result, initial_configuration, robot_of
 
 __all__ = ["simulate_batch", "BATCH_SIZE"]
 
@@ -82,12 +82,9 @@ class _Batch:
         self.L = np.array([r.links for r in robots])
         self.O = np.array([r.obstacle_center for r in robots])
         self.R = np.array([r.obstacle_radius for r in robots])
-        self.Bx = robots[0]._Bx  # the circuit matrix: the same graph for every P3R
-        self.s = {w: robots[0].model(w).secondary_index for w in (1, 2)}
-        self.scale = {w: tuple(np.array([r.model(w)._scale[i] for r in robots])
-                               for i in range(3)) for w in (1, 2)}
-        # N's entries that no configuration changes, per run (see network)
-        self.fixed = np.array([r.network_matrix(np.zeros(10)) for r in robots])
+        # the constants of the kernel's closed forms, one array each (kernel.geometry)
+        self.geo = tuple(np.array(g) for g in zip(*(kernel.geometry(r) for r in robots),
+                                                  strict=True))
         self.Q = np.zeros((m, nmax, 10))
         self.QD = np.zeros((m, nmax, 10))
         self.MON = np.zeros((m, nmax))
@@ -107,7 +104,7 @@ class _Batch:
             # what the built-in policies read of a run: its times and its arrays so far
             self.views.append(SimpleNamespace(sc=sc, t=t, dt=sc.dt, qd=self.QD[i, :n],
                                               monitor=self.MON[i, :n]))
-        self._steppers: dict[int, Stepper] = {}
+        self._steppers: dict[int, kernel.Kernel] = {}
         self.K = np.zeros(m, dtype=int)
         self.conds = [p.start() for p in policies]
         self.code = np.full(m, _MON)
@@ -129,40 +126,31 @@ class _Batch:
         self.t_in = np.array([getattr(p, "t_in", 1.0) for p in policies])
         self.known = all(type(p) in (AbruptPolicy, SmoothPolicy) for p in policies)
 
-    def stepper(self, i: int) -> Stepper:
-        """Run ``i``'s serial :class:`Stepper` (made on first use; its arrays are views)."""
+    def stepper(self, i: int) -> kernel.Kernel:
+        """Run ``i``'s serial loop (a :class:`~p3rlib.p3r.kernel.Kernel`, a Stepper made
+        on first use; its arrays are views of the batch's)."""
         st = self._steppers.get(i)
         if st is None:
-            st = self._steppers[i] = Stepper(self.scs[i])
+            st = self._steppers[i] = kernel.Kernel(self.scs[i])
             n = self.n[i]
             st.q, st.qd, st.monitor = self.Q[i, :n], self.QD[i, :n], self.MON[i, :n]
         return st
 
     # -- kinematics of many configurations at once ------------------------------------
-    def network(self, idx, q):
-        """``N`` of Eq. (9) for the runs ``idx`` at configurations ``q``: shape (k, 6, 10).
+    def frame(self, idx, q):
+        """The kernel's frame of each configuration (:func:`p3rlib.p3r.kernel.frame_of`).
 
-        The entries that do not move (the carriage, the tool's ``px`` and ``py``, the
-        obstacle centre's ``rz1``, the angular parts) come from each run's
-        :meth:`P3R.network_matrix` at its start; the others are written in, with the
-        signs of the circuit matrix, from P3R.screws' formulas.
+        The carriage, elbow, wrist, the collision chain's direction and elbow, and the
+        trajectory chain's tool point: the screws of ``N(q)``, 11 arrays.
         """
-        L, O, R = self.L[idx], self.O[idx], self.R[idx]
+        L1, L2, ox, oy, _ = (g[idx] for g in self.geo)
         qA, qB, qC = q[:, 0], q[:, 1], q[:, 2]
-        cx, cy = qA + L[:, 0] * np.cos(qB), L[:, 0] * np.sin(qB)
+        cx, cy = qA + L1 * np.cos(qB), L1 * np.sin(qB)
         a2 = qB + qC
-        dx, dy = cx + L[:, 1] * np.cos(a2), cy + L[:, 1] * np.sin(a2)
         u0, u1 = np.cos(q[:, 4]), np.sin(q[:, 4])
-        rho = R + q[:, 5]
-        N = self.fixed[idx]
-        N[:, 2, 1] = N[:, 5, 1] = -qA           # B at the carriage, both circuits
-        N[:, 1, 2], N[:, 2, 2] = cy, -cx       # C at the elbow, circuit 1
-        N[:, 1, 3], N[:, 2, 3] = dy, -dx       # D at the wrist, circuit 1
-        N[:, 4, 5], N[:, 5, 5] = -u0, -u1      # pr, circuit 2 (sign -1)
-        N[:, 4, 6] = -(O[:, 1] + rho * u1)     # rz2 at the elbow, circuit 2 (sign -1)
-        N[:, 5, 6] = O[:, 0] + rho * u0
-        N[:, 1, 7], N[:, 2, 7] = -q[:, 9], q[:, 8]  # rz at the tool point, circuit 1 (-1)
-        return N
+        rho = self.R[idx] + q[:, 5]
+        return (qA, cx, cy, cx + L2 * np.cos(a2), cy + L2 * np.sin(a2), u0, u1,
+                ox + rho * u0, oy + rho * u1, q[:, 8], q[:, 9])
 
     def closure_error(self, idx, q):
         """The error-chain twists of both circuits, shape (k, 6) (P3R.closure_tuple)."""
@@ -179,46 +167,65 @@ class _Batch:
                                 *_log_rel(cx, cy, qB, ex, ey, rz1 + rz2)])
 
     # -- the pieces of one step -----------------------------------------------------
-    def inverse(self, idx, N, model):
-        """Each run's ``N_s^-1`` for its model, and which runs' ``N_s`` are singular.
+    def rates(self, idx, K, fr, model):
+        """Eq. (7) for the runs ``idx`` at their samples ``K``, with the kernel's closed forms.
 
-        The test is DaviesModel's: the unit-free 1-norm condition number with the
-        model's own scaling, against COND_LIMIT.
+        :meth:`p3rlib.p3r.kernel.Kernel.rates` on arrays: each run's ``N_s`` is
+        factored in closed form (:func:`~p3rlib.p3r.kernel.factor1`,
+        :func:`~p3rlib.p3r.kernel.factor2`), the rates and model 1's clearance rate
+        (the exit test) follow from it.
+
+        Returns
+        -------
+        qd : numpy.ndarray, shape (k, 10)
+        monitor : numpy.ndarray, shape (k,)
+            NaN where model 1 is singular (the serial fallback decides).
+        factors : dict
+            ``{model: list of arrays}`` of length k: each run's factor sits at its
+            position in the list of its model (for the closure's chord steps).
+        near : numpy.ndarray of bool
+            Runs whose bound of the condition number reached the limit: the library's
+            own test decides for them.
         """
-        inv = np.empty((len(idx), 6, 6))
-        bad = np.zeros(len(idx), dtype=bool)
+        m = len(idx)
+        qd, mon = np.empty((m, 10)), np.empty(m)
+        near = np.zeros(m, dtype=bool)
+        factors = {}
+        V = self.V[idx, K]
         for w in (1, 2):
-            g = np.flatnonzero(model == w)
-            if not g.size:
+            pos = np.flatnonzero(model == w)
+            if not pos.size:
                 continue
-            N_s = N[g][:, :, self.s[w]]
-            try:
-                inv_g = np.linalg.inv(N_s)
-            except np.linalg.LinAlgError:  # some run is exactly singular: find it
-                inv_g = np.empty_like(N_s)
-                for j in range(g.size):
-                    try:
-                        inv_g[j] = np.linalg.inv(N_s[j])
-                    except np.linalg.LinAlgError:
-                        inv_g[j], bad[g[j]] = np.eye(6), True
-            r, c, ic = (a[idx[g]] for a in self.scale[w])
-            cond = (np.einsum("ki,kij->kj", r, np.abs(N_s)) * c).max(axis=1) * (
-                np.einsum("ki,kij->kj", ic, np.abs(inv_g)) / r).max(axis=1)
-            bad[g] |= ~(cond < COND_LIMIT)
-            inv[g] = inv_g
-        return inv, bad
-
-    def rates(self, idx, K, N, model, inv):
-        """Eq. (7) for the runs ``idx`` at their samples ``K``: Stepper.solve."""
-        qd = np.zeros((len(idx), 10))
-        qd[:, [_RZ, _PX, _PY]] = self.V[idx, K]
-        one = model == 1
-        qd[:, _A] = np.where(one, self.v_A[idx], 0.0)
-        qd[:, _PR] = np.where(one, 0.0, self._clearance_rate(idx, K * self.dt[idx]))
-        x = np.einsum("kij,kj->ki", inv, np.einsum("kij,kj->ki", N, qd))
-        qd[np.ix_(one, self.s[1])] = -x[one]
-        qd[np.ix_(~one, self.s[2])] = -x[~one]
-        return qd
+            f = [a[pos] for a in fr]
+            geo = [g[idx[pos]] for g in self.geo]
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                fac, bound = (kernel.factor1 if w == 1 else kernel.factor2)(f, geo)
+                near[pos] = ~(bound < kernel.SURE)
+                phid, xd, yd = V[pos, 0], V[pos, 1], V[pos, 2]
+                px, py = f[9], f[10]
+                v_A = self.v_A[idx[pos]]
+                # the imposed rates on the right-hand side: -N_p qd_p
+                if w == 1:
+                    xB, xC, xD, x1, xp, x2 = kernel.solve1(fac, phid, xd + py * phid - v_A,
+                                                           yd - px * phid, 0.0, -v_A, 0.0)
+                    qd[pos] = np.column_stack([v_A, xB, xC, xD, x1, xp, x2, phid, xd, yd])
+                    mon[pos] = xp
+                else:
+                    u0, u1 = f[5], f[6]
+                    v = self._clearance_rate(idx[pos], K[pos] * self.dt[idx[pos]])
+                    xA, xB, xC, xD, x1, x2 = kernel.solve2(fac, phid, xd + py * phid,
+                                                           yd - px * phid, 0.0, u0 * v, u1 * v)
+                    qd[pos] = np.column_stack([xA, xB, xC, xD, x1, v, x2, phid, xd, yd])
+                    # the self-motion's carriage rate (Kernel.rates)
+                    n_A = fac[10] * -(fac[8] * u0 + fac[7] * u1)
+                    mon[pos] = np.where(np.abs(n_A) < 1e-12, np.nan, v + (v_A - xA) / n_A)
+            full = []
+            for a in fac:
+                b = np.empty(m)
+                b[pos] = a
+                full.append(b)
+            factors[w] = full
+        return qd, mon, factors, near
 
     def _poly(self, idx, tau, order):
         """Value (0) or first derivative (1) of each run's transition polynomial at ``tau``."""
@@ -242,19 +249,6 @@ class _Batch:
         tau = t - self.t0[idx]
         tau = np.where(self.quintic[idx], np.clip(tau, 0.0, self.dur[idx]), np.maximum(tau, 0.0))
         return np.where(self.code[idx] == _AVOID, self.hold[idx], self._poly(idx, tau, 0))
-
-    def monitor(self, idx, N, model, inv, qd):
-        """Stepper.monitor_rate for the runs ``idx``; NaN where its fallback is needed."""
-        out = qd[:, _PR].copy()
-        two = model == 2
-        if two.any():
-            a_pos = int(np.flatnonzero(self.s[2] == _A)[0])
-            n_A = -np.einsum("kj,kj->k", inv[two, a_pos], N[two, :, _PR])
-            qd2 = qd[two]
-            with np.errstate(divide="ignore", invalid="ignore"):
-                m2 = qd2[:, _PR] + (self.v_A[idx[two]] - qd2[:, _A]) / n_A
-            out[two] = np.where(np.abs(n_A) < 1e-12, np.nan, m2)
-        return out
 
     def may_switch(self, idx, K, q, mon):
         """The runs whose condition may change at their ``t_k`` (a superset; the policy decides).
@@ -340,13 +334,10 @@ class _Batch:
             self.euler[i] = False
             return False
         st = self.stepper(i)
-        qe = self.Q[i, k].copy()
         try:
-            r0, lu = st.solve(qe, k, MONITORING)
-            q1, _ = st.advance(qe, r0, k, lu, MONITORING)
-            r1, _ = st.solve(q1, k + 1, MONITORING)
-            a_end = (r1[_PR] - r0[_PR]) / st.dt
-            gx = np.array([r0[_PR] - a_end * (st.t[k] - poly.t_end), a_end])
+            r0, r1 = st._exit_rates(self.Q[i, k].tolist(), k)
+            a_end = (r1 - r0) / st.dt
+            gx = np.array([r0 - a_end * (st.t[k] - poly.t_end), a_end])
             x, final = it.send(gx), False
         except StopIteration as stop:
             x, final = stop.value, True
@@ -370,19 +361,11 @@ class _Batch:
         idx = np.flatnonzero(self.active)
         K = self.K[idx]
         q = self.Q[idx, K]
-        N = self.network(idx, q)
         model = np.where(self.code[idx] == _MON, 1, 2)
-        inv, bad = self.inverse(idx, N, model)
-        for j in np.flatnonzero(bad):
-            self._serial_error(idx[j], K[j], q[j], N[j])
-        qd = self.rates(idx, K, N, model, inv)
-        mon = self.monitor(idx, N, model, inv, qd)
-        for j in np.flatnonzero(np.isnan(mon) & ~bad):  # monitor_rate's own fallback
-            i = idx[j]
-            try:
-                mon[j] = self.stepper(i).solve(None, K[j], MONITORING, N[j])[0][_PR]
-            except ValueError as e:
-                self.fail(i, e)
+        fr = self.frame(idx, q)
+        qd, mon, factors, near = self.rates(idx, K, fr, model)
+        for j in np.flatnonzero(near | np.isnan(mon)):
+            self._serial_check(idx[j], int(K[j]), mon, j)
         live = self.active[idx]
         self.MON[idx[live], K[live]] = mon[live]
         changed = []
@@ -405,35 +388,48 @@ class _Batch:
         if changed:
             ch = np.array(changed)
             model[ch] = np.where(self.code[idx[ch]] == _MON, 1, 2)
-            inv[ch], bad_c = self.inverse(idx[ch], N[ch], model[ch])
-            for j in ch[bad_c]:
-                self._serial_error(idx[j], K[j], q[j], N[j])
-                live[j] = False
-            qd[ch] = self.rates(idx[ch], K[ch], N[ch], model[ch], inv[ch])
+            qd_c, mon_c, fac_c, near_c = self.rates(idx[ch], K[ch], [a[ch] for a in fr],
+                                                    model[ch])
+            qd[ch] = qd_c
+            for w, arrays in fac_c.items():
+                full = factors.setdefault(w, [np.empty(len(idx)) for _ in arrays])
+                for a, b in zip(full, arrays, strict=True):
+                    a[ch] = b
+            for j, c in zip(ch, near_c, strict=True):
+                if c:
+                    self._serial_check(idx[j], int(K[j]), None, None)
         live &= self.active[idx]
-        idx, K, q, qd, model, inv = (a[live] for a in (idx, K, q, qd, model, inv))
-        self.QD[idx, K] = qd
-        self.codes[idx, K] = self.code[idx]
-        last = K == self.n[idx] - 1
+        self.QD[idx[live], K[live]] = qd[live]
+        self.codes[idx[live], K[live]] = self.code[idx[live]]
+        last = live & (K == self.n[idx] - 1)
         for i in idx[last]:
             self.active[i] = False
             if self.progress is not None:
                 self.progress(1)
-        go = ~last
-        if go.any():
-            self.advance(idx[go], K[go], q[go], qd[go], inv[go], model[go])
+        go = np.flatnonzero(live & ~last)
+        if go.size:
+            self.advance(idx[go], K[go], q[go], qd[go],
+                         {w: [a[go] for a in f] for w, f in factors.items()}, model[go])
 
-    def _serial_error(self, i, k, q, N) -> None:
-        """Run ``i``'s ``N_s`` failed the batched test: let Stepper.solve raise its error."""
+    def _serial_check(self, i, k, mon, j) -> None:
+        """The serial code decides for run ``i`` at sample ``k``.
+
+        Near the condition limit (by the kernel's bound) the library's own test runs:
+        Stepper.solve raises its SingularNetworkError, or the step goes on. Where
+        model 1 is singular in model 2, Stepper.monitor_rate gives the exit test
+        (written into ``mon[j]``).
+        """
+        st, cond = self.stepper(i), self.conds[i]
+        qa = self.Q[i, k].copy()
         try:
-            self.stepper(i).solve(q.copy(), int(k), self.conds[i], N)
+            N = self.robots[i].network_matrix(qa)
+            qd_s, lu = st.solve(qa, k, cond, N)
+            if mon is not None and np.isnan(mon[j]):
+                mon[j] = st.monitor_rate(N, lu, qd_s, k, cond)
         except ValueError as e:
             self.fail(i, e)
-            return
-        self.fail(i, RuntimeError(f"the batched and serial singularity tests disagree at "
-                                  f"t = {self.t[i][k]:.4f} s"))
 
-    def advance(self, idx, K, q, qd, inv, model) -> None:
+    def advance(self, idx, K, q, qd, factors, model) -> None:
         """Stepper.advance for the runs ``idx``: predictor, primaries on target, closure."""
         dt = self.dt[idx]
         q1 = q + qd * dt[:, None]  # Euler's predictor before k = 3
@@ -446,13 +442,18 @@ class _Batch:
         one = model == 1
         q1[:, _A] = np.where(one, q[:, _A] + self.v_A[idx] * dt, q1[:, _A])
         q1[:, _PR] = np.where(one, q1[:, _PR], self._clearance_target(idx, (K + 1) * dt))
-        q1, err, ok = self.close(idx, q1, inv, model)
+        err = np.full(len(idx), math.inf)
+        ok = np.ones(len(idx), dtype=bool)
+        for w, fac in factors.items():
+            pos = np.flatnonzero(model == w)
+            if pos.size:
+                self.close(idx, q1, err, ok, pos, w, [a[pos] for a in fac])
         for j in np.flatnonzero(~ok):  # the serial step: its answer, or its exact error
             i, k = idx[j], int(K[j])
             st = self.stepper(i)
             try:
                 qd_j, lu = st.solve(q[j].copy(), k, self.conds[i])
-                hist = None if self.euler[i] else st.history(k)
+                hist = None if (self.euler[i] or k < 3) else st.history(k)
                 q1[j], err[j] = st.advance(q[j].copy(), qd_j, k, lu, self.conds[i],
                                            history=hist)
             except ValueError as e:
@@ -462,41 +463,36 @@ class _Batch:
         self.closure[idx[keep], K[keep] + 1] = err[keep]
         self.K[idx[keep]] += 1
 
-    def close(self, idx, q, inv, model):
-        """close_circuits for the runs ``idx``: chord steps with ``inv``, then full Newton.
+    def close(self, idx, q, err, ok, pos, model, fac) -> None:
+        """close_circuits for the runs ``idx[pos]`` of one model, in place on ``q``.
 
-        Returns the corrected configurations, their closure errors and which runs
-        closed (the others are redone by the serial code).
+        Chord steps with the factor of the rates (``fac``), then full Newton steps
+        with the factor at the current configuration; ``err`` gets the closure
+        errors, ``ok`` is cleared where the iteration did not converge (the serial
+        code redoes those steps).
         """
-        err = np.full(len(idx), math.inf)
-        ok = np.ones(len(idx), dtype=bool)
-        live = np.arange(len(idx))
-        s1, s2 = self.s[1], self.s[2]
-        for it in range(_MAX_ITER):
-            e = self.closure_error(idx[live], q[live])
-            err[live] = np.abs(e).max(axis=1)
-            going = ~(err[live] <= _TOL)
-            live = live[going]
-            if not live.size:
-                return q, err, ok
-            e = e[going]
-            if it < _CHORD:
-                J_inv = inv[live]
-            else:
-                J_inv, bad = self.inverse(idx[live], self.network(idx[live], q[live]),
-                                          model[live])
-                if bad.any():
-                    ok[live[bad]] = False
-                    live, e, J_inv = live[~bad], e[~bad], J_inv[~bad]
-            dq = np.einsum("kij,kj->ki", J_inv, e)
-            two = model[live] == 2
-            q[np.ix_(live[~two], s1)] -= dq[~two]
-            q[np.ix_(live[two], s2)] -= dq[two]
-        if live.size:
+        s = kernel.SECONDARIES[model]
+        factor, solve = ((kernel.factor1, kernel.solve1) if model == 1
+                         else (kernel.factor2, kernel.solve2))
+        live = pos
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            for it in range(_MAX_ITER):
+                e = self.closure_error(idx[live], q[live])
+                err[live] = np.abs(e).max(axis=1)
+                going = ~(err[live] <= _TOL)
+                if not going.all():
+                    keep = np.flatnonzero(going)
+                    live, e, fac = live[keep], e[keep], [a[keep] for a in fac]
+                if not live.size:
+                    return
+                if it >= _CHORD:  # a full Newton step with N_s at the current q
+                    fac = factor(self.frame(idx[live], q[live]),
+                                 [g[idx[live]] for g in self.geo])[0]
+                dq = solve(fac, *e.T)
+                q[live[:, None], s] -= np.column_stack(dq)
             err[live] = np.abs(self.closure_error(idx[live], q[live])).max(axis=1)
-            ok[live[~(err[live] <= _ACCEPT)]] = False
-        ok &= np.isfinite(err)
-        return q, err, ok
+        ok[live[~(err[live] <= _ACCEPT)]] = False
+        ok[pos[~np.isfinite(err[pos])]] = False
 
 
 def _log_rel(fx, fy, fa, bx, by, ba):
