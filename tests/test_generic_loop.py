@@ -170,6 +170,8 @@ def test_a_p3r_policy_runs_the_generic_loop_too():
     sc = Scenario()
     run = simulate_arm(p3r_scenario(sc), p3r_policy.policy_for(sc, "smooth"))
     assert run.events() == p3rlib.simulate(sc, "smooth").events()
+    with pytest.raises(ValueError, match="the policy watches"):
+        simulate_arm(p3r_scenario(sc), AbruptPolicy(0.8, coordinate=4))
 
 
 # -- (b) the Panda: its elbow kept clear of a sphere --------------------------------------

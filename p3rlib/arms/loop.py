@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from functools import cached_property
 
 import numpy as np
@@ -447,9 +447,7 @@ class ArmScenario:
         >>> sc.replace(dt=0.002).n_steps
         501
         """
-        names = [f for f in ("mechanism", "path", "q0", "clearance_limit", "task", "dt",
-                             "duration", "model1", "model2", "joint_rates", "t_in", "t_out",
-                             "trigger", "output_end", "differentiation", "predictor", "length")]
+        names = [f.name for f in fields(self) if f.init]
         unknown = sorted(set(changes) - set(names))
         if unknown:
             raise ValueError(f"unknown scenario field(s) {unknown}; fields are {names}")
@@ -979,6 +977,10 @@ def simulate_arm(scenario: ArmScenario, method="smooth") -> ArmResult:
         raise ValueError(f"scenario must be an ArmScenario, got {type(scenario).__name__}")
     if isinstance(method, SwitchingPolicy):
         policy = method
+        watched = getattr(policy, "coordinate", None)
+        if watched is not None and watched != scenario.coordinate:
+            raise ValueError(f"the policy watches {watched}, but the scenario's task "
+                             f"{scenario.task!r} is {scenario.coordinate}")
     elif method in ARM_METHODS:
         policy = policy_of(scenario, method)
     else:
