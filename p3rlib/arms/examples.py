@@ -381,7 +381,8 @@ def _panda_scenario(lay: PandaLayout, dt, t_in, t_out, trigger, output_end) -> A
 
 
 def panda_example(dt: float = 0.001, t_in: float = 0.1, t_out: float = 0.05,
-                  trigger: str = "limit", output_end: str = "matched") -> ArmScenario:
+                  trigger: str = "limit", output_end: str = "matched", *, centre=None,
+                  radius: float | None = None, limit: float | None = None) -> ArmScenario:
     """The switching method on the Franka Emika Panda: its elbow kept clear of a sphere.
 
     The arm starts in :data:`PANDA_READY`; its flange follows a circle of radius
@@ -400,6 +401,9 @@ def panda_example(dt: float = 0.001, t_in: float = 0.1, t_out: float = 0.05,
         Transition times (s).
     trigger, output_end : str
         As :class:`~p3rlib.arms.policy.SmoothPolicy`.
+    centre, radius, limit : optional
+        Another sphere (m) or clearance limit (m) than :func:`panda_layout`'s, to move
+        the obstacle; the distance chain keeps the layout's reference configuration.
 
     Returns
     -------
@@ -415,5 +419,22 @@ def panda_example(dt: float = 0.001, t_in: float = 0.1, t_out: float = 0.05,
     ['input_transition', 'avoid_collision', 'output_transition']
     >>> bool(r.tool_error.max() < 1e-9)
     True
+
+    The sphere moved 5 cm away from the elbow's path: the clearance never reaches the
+    limit, and nothing switches.
+
+    >>> lay = panda_layout()
+    >>> line = lay.centre - panda_arm().point(lay.q_closest, "elbow")
+    >>> far = panda_example(centre=lay.centre + 0.05 * line / np.linalg.norm(line))
+    >>> [name for _, name in simulate_arm(far, "smooth").events()]
+    ['monitoring']
     """
-    return _panda_scenario(panda_layout(), dt, t_in, t_out, trigger, output_end)
+    lay = panda_layout()
+    if centre is not None or radius is not None or limit is not None:
+        lay = PandaLayout(lay.centre if centre is None else check_vector(centre, "centre", 3),
+                          lay.radius if radius is None else check_scalar(
+                              radius, "radius", positive=True),
+                          lay.limit if limit is None else check_scalar(
+                              limit, "limit", positive=True),
+                          lay.t_closest, lay.q_closest, lay.alignment, lay.below)
+    return _panda_scenario(lay, dt, t_in, t_out, trigger, output_end)
