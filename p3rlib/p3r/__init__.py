@@ -7,7 +7,9 @@
 * :mod:`~p3rlib.p3r.scenario`: the experiment's parameters (Sec. 7);
 * :mod:`~p3rlib.p3r.policy` and :mod:`~p3rlib.p3r.simulation`: the switching
   policies and the time loop that runs them; :mod:`~p3rlib.p3r.stepping`: that
-  loop one step at a time; :mod:`~p3rlib.p3r.batch`: many runs in lock-step;
+  loop one step at a time; :mod:`~p3rlib.p3r.kernel`: the same loop in floats with
+  closed-form solves (what ``simulate`` runs); :mod:`~p3rlib.p3r.batch`: many runs
+  in lock-step;
 * :mod:`~p3rlib.p3r.io`: a run as CSV; :mod:`~p3rlib.p3r.robot_symbols`: the
   P3R's points in sympy.
 """
@@ -24,8 +26,9 @@ from .switching import *  # noqa: F401,F403
 __all__ = [*io.__all__, *policy.__all__, *robot.__all__, *robot_symbols.__all__, *scenario.__all__,
            *simulation.__all__, *switching.__all__]
 
-from . import batch, stepping  # noqa: E402
+from . import batch, kernel, stepping  # noqa: E402
 from .batch import *  # noqa: E402,F401,F403
+from .kernel import *  # noqa: E402,F401,F403
 from .stepping import *  # noqa: E402,F401,F403
 
-__all__ += [*batch.__all__, *stepping.__all__]
+__all__ += [*batch.__all__, *kernel.__all__, *stepping.__all__]
