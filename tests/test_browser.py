@@ -261,9 +261,10 @@ def _drag(page, slider, box, steps=40):
     page.wait_for_function("(t) => performance.now() - Math.max(window.__drag.last, t) > 1500",
                            arg=released, timeout=30_000, polling=100)
     w = page.evaluate("() => window.__drag")
-    after_release = max(0.0, w["last"] - released)
+    lag = w["last"] - released
+    when = f"{lag:.0f} ms after" if lag >= 0 else f"{-lag:.0f} ms before"
     print(f"  drag over {drag_s:.1f} s: the slider showed {w['values']} values, the figure "
-          f"{w['pictures']} pictures, the last {after_release:.0f} ms after the release")
+          f"{w['pictures']} pictures, the last {when} the release")
     return w
 
 
