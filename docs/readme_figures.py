@@ -110,7 +110,10 @@ def _line(line) -> dict:
     n = len(y)
     idx = np.unique(np.linspace(0, n - 1, min(SAMPLES, n)).round().astype(int)) if n else []
     finite = np.isfinite(y)
-    out = {"label": line.get_label(), "color": _color(line.get_color()),
+    label = line.get_label()
+    if label.startswith("_child"):  # matplotlib's name for an unlabelled line: its order
+        label = None                # among the axes' children, not something drawn
+    out = {"label": label, "color": _color(line.get_color()),
            "linestyle": line.get_linestyle(), "linewidth": _num(line.get_linewidth()),
            "n": n, "nan": int(n - finite.sum()), "x": _nums(x[idx]), "y": _nums(y[idx])}
     if finite.any():
