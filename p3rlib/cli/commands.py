@@ -34,6 +34,8 @@ INTERRUPTED = 130
 MAX_N = 200
 #: Largest ``export --timeout`` in seconds (a cell that runs for days is stuck).
 MAX_TIMEOUT = 1e6
+#: The robots of ``simulate --robot``.
+ROBOTS = ("p3r", "panda")
 
 
 class _UsageError(ValueError):
@@ -68,7 +70,11 @@ def _parser() -> argparse.ArgumentParser:
                    help="print the summary as JSON (only JSON on stdout)")
     r.add_argument("--quiet", action="store_true", help="no progress bars")
     s = sub.add_parser("simulate", help="simulate one scenario and write a CSV")
-    s.add_argument("--scenario", help="scenario JSON file (default: the reconstruction)")
+    s.add_argument("--robot", choices=ROBOTS, default="p3r",
+                   help="p3r: the paper's robot (default); panda: the Franka Emika Panda's "
+                        "elbow kept clear of a sphere (p3rlib.arms.panda_example)")
+    s.add_argument("--scenario", help="scenario JSON file (default: the reconstruction; "
+                                      "--robot p3r only)")
     s.add_argument("--method", choices=("abrupt", "smooth"), required=True)
     s.add_argument("--out", required=True, help="CSV file to write")
     w = sub.add_parser("sweep", help="smooth runs over a grid of t_in and speed factors "
@@ -132,7 +138,25 @@ def _load(modules, progress: bool) -> None:
             bar.update()
 
 
+def _simulate_panda(args) -> int:
+    from ..arms.examples import panda_example
+    from ..arms.io import write_arm_csv
+    from ..arms.loop import simulate_arm
+
+    if args.scenario is not None:
+        raise ValueError("--scenario is a P3R scenario: it cannot be used with --robot panda")
+    out = args.out
+    with OutputFiles([out]) as staged:  # checks --out before computing
+        result = simulate_arm(panda_example(), args.method)
+        with staged[out].open("w", newline="", encoding="utf-8") as f:  # already staged
+            write_arm_csv(result, f)
+    print(f"wrote {out} ({len(result.t)} samples of the Panda, {args.method} switching)")
+    return 0
+
+
 def _simulate(args) -> int:
+    if args.robot == "panda":
+        return _simulate_panda(args)
     from ..p3r.io import write_csv
     from ..p3r.scenario import load_scenario
     from ..p3r.simulation import simulate
