@@ -3,7 +3,9 @@
 * :mod:`~p3rlib.viz.plots`: Figures 3-6 in one style, the robot, graphs, the sweep;
 * :mod:`~p3rlib.viz.nbfigures`: figures of the notebooks' studies;
 * :mod:`~p3rlib.viz.study_figures`: the baseline, conditioning and unit figures;
-* :mod:`~p3rlib.viz.widgets`: interactive figures for the notebooks.
+* :mod:`~p3rlib.viz.widgets`: interactive figures for the notebooks;
+* :mod:`~p3rlib.viz.arm_figures`: runs of the generic arm (:mod:`p3rlib.arms`): joint
+  curves, the clearance, the arm in 3-D and its animation.
 """
 
 from . import nbfigures, plots, study_figures, widgets
@@ -25,3 +27,9 @@ from . import continuity_figures  # noqa: E402
 from .continuity_figures import *  # noqa: E402,F401,F403
 
 __all__ += continuity_figures.__all__
+
+# the generic arm's figures, 3-D view and animation (:mod:`~p3rlib.viz.arm_figures`)
+from . import arm_figures  # noqa: E402
+from .arm_figures import *  # noqa: E402,F401,F403
+
+__all__ += arm_figures.__all__

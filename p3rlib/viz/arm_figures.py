@@ -1,0 +1,650 @@
+"""Figures of a run of the generic loop (:class:`~p3rlib.arms.loop.ArmResult`), in the style
+of Figures 3 to 6.
+
+* :func:`arm_joint_figure` (:func:`arm_velocity_figure`, :func:`arm_acceleration_figure`):
+  every arm joint's velocity or acceleration against time, the abrupt run on the left
+  and the smooth run on the right, each shaded by its own conditions
+  (:data:`~p3rlib.viz.plots.CONDITION_COLORS`), abrupt values that leave the smooth
+  run's scale clipped and their peak written in the panel, as in Figures 4 and 5;
+* :func:`clearance_figure`: the watched coordinate (the clearance) of each run
+  against time with its limit, as the top panel of Figure 6;
+* :func:`arm_figure_3d`: a spatial arm in 3-D (matplotlib ``mplot3d``) at one or
+  several instants, drawn as a polyline through its joint origins
+  (:func:`arm_polyline`; for the Panda the origins of its DH frames), with the
+  tool's path, the elbow's path, the obstacle sphere and the transparent limit
+  sphere (radius + limit);
+* :class:`ArmPair3D` and :func:`arm_animation`: the abrupt and the smooth run side by
+  side in 3-D over time, as one self-contained HTML animation (the PNG frames are
+  inside the page, so a saved notebook and the book show it without a kernel, the
+  way :func:`~p3rlib.viz.animation.side_by_side_animation` does for the P3R).
+
+Functions return a :class:`matplotlib.figure.Figure` and never call ``plt.show``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.patches import Patch
+
+from ..arms import switching as sw
+from ..arms.catalog import PANDA_DH, PANDA_FLANGE, dh_frames
+from ..arms.loop import ArmResult
+from ..arms.tasks import ClearanceTask
+from .animation import _self_contained, animation_frames, html_frame_count
+from .plots import (
+    CONDITION_COLORS,
+    METHOD_STYLE,
+    _abrupt_band_handle,
+    mark_abrupt_avoidance,
+    shade_conditions,
+)
+
+__all__ = [
+    "arm_home_points",
+    "arm_polyline",
+    "arm_joint_figure",
+    "arm_velocity_figure",
+    "arm_acceleration_figure",
+    "clearance_figure",
+    "sphere_mesh",
+    "arm_figure_3d",
+    "ArmPair3D",
+    "arm_animation",
+    "ARM_FRAMES",
+]
+
+#: Evenly spaced frames of :func:`arm_animation` (the condition changes are added).
+ARM_FRAMES = 24
+_KINDS = {"q": ("q", "", "positions"), "qd": (r"\dot q", "/s", "velocities"),
+          "qdd": (r"\ddot q", "/s$^2$", "accelerations")}
+_OBSTACLE, _LIMIT = "#7f8c8d", "#95a5a6"
+
+
+def _check_run(r, name: str = "result") -> ArmResult:
+    if not isinstance(r, ArmResult):
+        raise ValueError(f"{name} must be an ArmResult (from p3rlib.arms.simulate_arm), "
+                         f"got {type(r).__name__}")
+    return r
+
+
+def _check_pair(abrupt, smooth) -> None:
+    _check_run(abrupt, "abrupt")
+    _check_run(smooth, "smooth")
+    if abrupt.arm_joints != smooth.arm_joints:
+        raise ValueError(f"the two runs must be of one arm, got joints {list(abrupt.arm_joints)} "
+                         f"and {list(smooth.arm_joints)}")
+    if len(abrupt.t) != len(smooth.t) or not np.allclose(abrupt.t, smooth.t):
+        raise ValueError("the two runs must share one time grid (same dt and duration), got "
+                         f"{len(abrupt.t)} and {len(smooth.t)} samples")
+
+
+# -- the arm as a polyline -------------------------------------------------------------
+
+def arm_home_points(arm) -> list[tuple[int, np.ndarray]]:
+    """The joint origins of a spatial arm at home, each with the link it rides on.
+
+    For the Franka Emika Panda (:func:`~p3rlib.arms.catalog.panda_arm`) these are the
+    origins of its DH frames 1 to 7 and of the flange (:func:`~p3rlib.arms.catalog.
+    dh_frames` at zero): frame ``k``'s origin lies on joint ``k``'s axis, so it rides
+    on link ``k - 1``. For any other arm: the point of each revolute joint's axis
+    nearest the previous point (from the base origin), on the link before the joint,
+    then the tool origin.
+
+    Parameters
+    ----------
+    arm : p3rlib.arms.Arm
+        A spatial arm.
+
+    Returns
+    -------
+    list of (int, numpy.ndarray)
+        ``(link, home position)`` pairs, base outwards; link ``k`` is moved by the
+        first ``k`` joints.
+
+    Raises
+    ------
+    ValueError
+        For a planar arm.
+
+    Examples
+    --------
+    >>> from p3rlib.arms import panda_arm
+    >>> pts = arm_home_points(panda_arm())
+    >>> [link for link, _ in pts]
+    [0, 1, 2, 3, 4, 5, 6, 7]
+    >>> np.round(pts[3][1], 4) + 0.0          # the elbow: DH frame 4
+    array([0.0825, 0.    , 0.649 ])
+    """
+    if getattr(arm, "planar", True):
+        raise ValueError("3-D figures need a spatial arm (home screws of 6 components)")
+    if arm.name == "panda" and arm.n == 7:
+        frames = dh_frames(PANDA_DH, np.zeros(7), PANDA_FLANGE)
+        return [(k, frames[k][:3, 3].copy()) for k in range(8)]
+    out, here = [], np.zeros(3)
+    for i, (s, kind) in enumerate(zip(arm.home_screws, arm.kinds, strict=True)):
+        if kind == "R":
+            w, v = s[:3], s[3:]
+            p0 = np.cross(w, v)
+            here = p0 + float((here - p0) @ w) * w
+            out.append((i, here.copy()))
+    out.append((arm.n, arm.home_pose[:3, 3].copy()))
+    return out
+
+
+def arm_polyline(arm, q, home_points=None) -> np.ndarray:
+    """The arm at ``q`` as a polyline: the base origin, then each point of ``home_points``.
+
+    Parameters
+    ----------
+    arm : p3rlib.arms.Arm
+    q : array_like, shape (n,)
+        Joint displacements.
+    home_points : list of (int, array_like), optional
+        ``(link, home position)``; default :func:`arm_home_points`.
+
+    Returns
+    -------
+    numpy.ndarray, shape (points + 1, 3)
+
+    Examples
+    --------
+    >>> from p3rlib.arms import PANDA_READY, panda_arm
+    >>> arm = panda_arm()
+    >>> line = arm_polyline(arm, PANDA_READY)
+    >>> line.shape, bool(np.allclose(line[-1], arm.tool_pose(PANDA_READY)[:3, 3]))
+    ((9, 3), True)
+    """
+    pts = arm_home_points(arm) if home_points is None else list(home_points)
+    Ts = arm.chain.transforms(arm.check_q(q))
+    out = [np.zeros(3)]
+    for link, home in pts:
+        T = Ts[int(link)]
+        out.append(T[:3, :3] @ np.asarray(home, dtype=float) + T[:3, 3])
+    return np.array(out)
+
+
+# -- joint curves against time -----------------------------------------------------------
+
+def _kind_data(r: ArmResult, kind: str) -> np.ndarray:
+    if kind == "q":
+        return r.arm_q
+    if kind == "qd":
+        return r.arm_qd
+    return r.qdd[:, r.scenario.mechanism.arm_index]
+
+
+def _label(r: ArmResult, i: int, kind: str) -> str:
+    sym, per, _ = _KINDS[kind]
+    unit = ("m" if r.scenario.mechanism.arm.kinds[i] == "P" else "rad") + per
+    return f"${sym}_{{{r.arm_joints[i]}}}$ ({unit})"
+
+
+def arm_joint_figure(abrupt: ArmResult, smooth: ArmResult, kind: str = "qd",
+                     title: str = "") -> Figure:
+    """Every arm joint's ``q``, ``qd`` or ``qdd`` against time: abrupt left, smooth right.
+
+    One row per joint. Each panel is shaded by its own run's conditions; both panels
+    of a row share the smooth run's scale (padded by 15 %), and an abrupt curve that
+    leaves it is clipped and its peak written in the panel, as in Figures 4 and 5.
+
+    Parameters
+    ----------
+    abrupt, smooth : ArmResult
+        Two runs of one arm on one time grid.
+    kind : {"q", "qd", "qdd"}
+    title : str
+
+    Returns
+    -------
+    Figure
+        ``axes[2 i]`` is joint ``i`` of the abrupt run, ``axes[2 i + 1]`` of the smooth.
+
+    Raises
+    ------
+    ValueError
+        For a bad ``kind`` or runs that are not a pair.
+
+    Examples
+    --------
+    >>> from p3rlib.arms import panda_example, simulate_arm
+    >>> a, s = (simulate_arm(panda_example(dt=0.005), m) for m in ("abrupt", "smooth"))
+    >>> fig = arm_joint_figure(a, s, "qd")
+    >>> len(fig.axes), fig.axes[1].get_title(), fig.axes[2].get_ylabel()
+    (14, 'smooth switching', '$\\\\dot q_{j2}$ (rad/s)')
+    """
+    if kind not in _KINDS:
+        raise ValueError(f"kind must be 'q', 'qd' or 'qdd', got {kind!r}")
+    _check_pair(abrupt, smooth)
+    n = len(smooth.arm_joints)
+    fig = Figure(figsize=(10, 1.45 * n + 1.1), layout="constrained")
+    axes = fig.subplots(n, 2, sharex=True, squeeze=False)
+    ya, ys = _kind_data(abrupt, kind), _kind_data(smooth, kind)
+    for i in range(n):
+        lo, hi = float(ys[:, i].min()), float(ys[:, i].max())
+        pad = 0.15 * (hi - lo or 1.0)
+        lim = (lo - pad, hi + pad)
+        for col, (r, y) in enumerate(((abrupt, ya), (smooth, ys))):
+            ax = axes[i, col]
+            shade_conditions(ax, r)
+            ax.plot(r.t, y[:, i], **METHOD_STYLE[r.method])
+            ax.set_ylim(*lim)
+            if y[:, i].max() > lim[1] or y[:, i].min() < lim[0]:
+                k = int(np.argmax(np.abs(y[:, i])))
+                unit = _label(r, i, kind).split("(")[-1].rstrip(")")
+                ax.annotate(f"peak {y[k, i]:.4g} {unit} at {r.t[k]:.3f} s (off scale)",
+                            xy=(0.02, 0.9), xycoords="axes fraction", fontsize=7, va="top",
+                            color=METHOD_STYLE[r.method]["color"],
+                            bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "none",
+                                  "alpha": 0.85}, zorder=5)
+            ax.set_ylabel(_label(r, i, kind), fontsize=8)
+            ax.tick_params(labelsize=7)
+            ax.grid(alpha=0.3)
+            ax.set_xlim(r.t[0], r.t[-1])
+    for col, r in enumerate((abrupt, smooth)):
+        axes[0, col].set_title(f"{r.method} switching")
+        axes[-1, col].set_xlabel("t (s)")
+    handles = [axes[0, 0].get_lines()[0], axes[0, 1].get_lines()[0]]
+    handles += [Patch(color=CONDITION_COLORS[c], label=c.replace("_", " "))
+                for c in sw.CONDITIONS[1:]]
+    fig.legend(handles=handles, loc="outside lower center", ncol=5, fontsize=8, frameon=False)
+    fig.suptitle(title or f"{smooth.scenario.mechanism.arm.name}: joint {_KINDS[kind][2]}")
+    return fig
+
+
+def arm_velocity_figure(abrupt: ArmResult, smooth: ArmResult) -> Figure:
+    """The joint velocities of both runs (the arm's analogue of Figure 4).
+
+    Examples
+    --------
+    >>> from p3rlib.arms import panda_example, simulate_arm
+    >>> a, s = (simulate_arm(panda_example(dt=0.005), m) for m in ("abrupt", "smooth"))
+    >>> arm_velocity_figure(a, s).get_suptitle()
+    'panda: joint velocities'
+    """
+    return arm_joint_figure(abrupt, smooth, "qd")
+
+
+def arm_acceleration_figure(abrupt: ArmResult, smooth: ArmResult) -> Figure:
+    """The joint accelerations of both runs (the arm's analogue of Figure 5).
+
+    Examples
+    --------
+    >>> from p3rlib.arms import panda_example, simulate_arm
+    >>> a, s = (simulate_arm(panda_example(dt=0.005), m) for m in ("abrupt", "smooth"))
+    >>> fig = arm_acceleration_figure(a, s)
+    >>> "off scale" in fig.axes[0].texts[0].get_text()     # the abrupt spike
+    True
+    """
+    return arm_joint_figure(abrupt, smooth, "qdd")
+
+
+def clearance_figure(results, title: str = "") -> Figure:
+    """The watched coordinate (the clearance) of each run against time, with its limit.
+
+    The smooth run's conditions shade the background and the abrupt run's
+    avoid-collision interval is hatched along the top, as in Figure 6.
+
+    Parameters
+    ----------
+    results : ArmResult or sequence of ArmResult
+    title : str
+
+    Returns
+    -------
+    Figure
+        One axes; its lines are the runs in order, then the limit (``gid="limit"``).
+
+    Examples
+    --------
+    >>> from p3rlib.arms import panda_example, simulate_arm
+    >>> a, s = (simulate_arm(panda_example(dt=0.005), m) for m in ("abrupt", "smooth"))
+    >>> ax = clearance_figure([a, s]).axes[0]
+    >>> ax.get_ylabel(), float(ax.get_lines()[-1].get_ydata()[0])
+    ('clearance (m)', 0.1)
+    """
+    runs = [results] if isinstance(results, ArmResult) else list(results)
+    if not runs:
+        raise ValueError("results must hold at least one ArmResult")
+    for i, r in enumerate(runs):
+        _check_run(r, f"results[{i}]")
+    fig = Figure(figsize=(8, 3.4), layout="constrained")
+    ax = fig.subplots()
+    shade = next((r for r in reversed(runs) if r.method == "smooth"), runs[-1])
+    shade_conditions(ax, shade)
+    abrupt = [r for r in runs if r.method == "abrupt" and r is not shade]
+    for r in abrupt:
+        mark_abrupt_avoidance(ax, r)
+    for r in runs:
+        style = dict(METHOD_STYLE.get(r.method, {"color": "k"}))
+        style.setdefault("label", r.method)
+        ax.plot(r.t, r.task_value, **style)
+    lim = shade.scenario.clearance_limit
+    ax.axhline(lim, color="k", lw=0.9, ls=":", label=f"limit {lim:g} m", gid="limit")
+    name = shade.scenario.task
+    ax.set_ylabel(f"{name} (m)" if isinstance(shade.scenario.mechanism.tasks[name],
+                                              ClearanceTask) else name)
+    ax.set_xlabel("t (s)")
+    ax.set_xlim(shade.t[0], shade.t[-1])
+    ax.grid(alpha=0.3)
+    handles, _ = ax.get_legend_handles_labels()
+    handles += [Patch(color=CONDITION_COLORS[c], label=c.replace("_", " "))
+                for c in sw.CONDITIONS[1:]]
+    if abrupt:
+        handles.append(_abrupt_band_handle())
+    fig.legend(handles=handles, loc="outside lower center", ncol=4, fontsize=8, frameon=False)
+    lows = ", ".join(f"{r.method} {r.task_value.min():.4f} m" for r in runs)
+    fig.suptitle(title or f"the {name} against time (closest: {lows})", fontsize=10)
+    return fig
+
+
+# -- the arm in 3-D ------------------------------------------------------------------------
+
+def sphere_mesh(centre, radius: float, n: int = 24):
+    """``X, Y, Z`` arrays of shape ``(n // 2 + 1, n + 1)`` on a sphere, for ``plot_surface``.
+
+    Examples
+    --------
+    >>> X, Y, Z = sphere_mesh([1.0, 0.0, 0.0], 0.5, n=8)
+    >>> X.shape, bool(np.allclose(np.sqrt((X - 1) ** 2 + Y ** 2 + Z ** 2), 0.5))
+    ((5, 9), True)
+    """
+    c = np.asarray(centre, dtype=float).reshape(3)
+    if not (np.isfinite(c).all() and np.isfinite(radius) and radius >= 0):
+        raise ValueError(f"a sphere needs a finite centre and radius >= 0, got {c.tolist()} "
+                         f"and {radius!r}")
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 4:
+        raise ValueError(f"n must be an integer >= 4, got {n!r}")
+    u, v = np.meshgrid(np.linspace(0.0, 2 * np.pi, n + 1), np.linspace(0.0, np.pi, n // 2 + 1))
+    return (c[0] + radius * np.cos(u) * np.sin(v), c[1] + radius * np.sin(u) * np.sin(v),
+            c[2] + radius * np.cos(v))
+
+
+def _clearance_task(r: ArmResult) -> ClearanceTask:
+    task = r.scenario.mechanism.tasks[r.scenario.task]
+    if not isinstance(task, ClearanceTask):
+        raise ValueError(f"the run watches {r.scenario.task!r}, not a clearance to a sphere: "
+                         "nothing to draw in 3-D")
+    return task
+
+
+def _draw_scene(ax, r: ArmResult, task: ClearanceTask, tool, point) -> None:
+    """Spheres, tool path and the watched point's path, equal axes."""
+    ax.plot_surface(*sphere_mesh(task.centre, task.radius, 20), color=_OBSTACLE, alpha=0.55,
+                    lw=0, gid="obstacle")
+    ax.plot_surface(*sphere_mesh(task.centre, task.radius + r.scenario.clearance_limit, 24),
+                    color=_LIMIT, alpha=0.12, lw=0, gid="limit sphere")
+    ax.plot(tool[:, 0], tool[:, 1], tool[:, 2], color="#2c3e50", lw=1.0, gid="tool path",
+            label="tool path")
+    ax.plot(point[:, 0], point[:, 1], point[:, 2], color="#e67e22", lw=1.0, ls="--",
+            gid=f"{task.point} path", label=f"{task.point} path")
+
+
+def _cube_limits(ax, pts: np.ndarray) -> None:
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    mid, half = (lo + hi) / 2, float((hi - lo).max()) / 2 * 1.05
+    ax.set_xlim(mid[0] - half, mid[0] + half)
+    ax.set_ylim(mid[1] - half, mid[1] + half)
+    ax.set_zlim(mid[2] - half, mid[2] + half)
+    ax.set_box_aspect((1, 1, 1))
+    ax.set_xlabel("x (m)", fontsize=8)
+    ax.set_ylabel("y (m)", fontsize=8)
+    ax.set_zlabel("z (m)", fontsize=8)
+    ax.tick_params(labelsize=6)
+
+
+def _paths(r: ArmResult, task: ClearanceTask):
+    arm = r.scenario.mechanism.arm
+    Q = r.arm_q
+    tool = np.array([arm.tool_pose(q)[:3, 3] for q in Q])
+    point = np.array([arm.point(q, task.point) for q in Q])
+    return tool, point
+
+
+def arm_figure_3d(result: ArmResult, samples=None, elev: float = 18.0,
+                  azim: float = -50.0) -> Figure:
+    """The arm in 3-D at one or several instants, with its tool path and the spheres.
+
+    Drawn: the obstacle (grey sphere), the limit sphere (radius + clearance limit,
+    transparent), the tool's path over the run, the watched point's path (dashed),
+    and the arm at each sample of ``samples`` as a polyline through its joint origins
+    (:func:`arm_polyline`), later instants darker, each labelled with its time and
+    condition (``gid="arm k"`` for sample ``k``).
+
+    Parameters
+    ----------
+    result : ArmResult
+        A run of a spatial arm whose task is a :class:`~p3rlib.arms.tasks.ClearanceTask`.
+    samples : int or sequence of int, optional
+        Sample indices; default the first, each change of condition and the last.
+    elev, azim : float
+        The view (degrees).
+
+    Returns
+    -------
+    Figure
+
+    Raises
+    ------
+    ValueError
+        A planar arm, another task, or a sample index outside the run.
+
+    Examples
+    --------
+    >>> from p3rlib.arms import panda_example, simulate_arm
+    >>> r = simulate_arm(panda_example(dt=0.005), "smooth")
+    >>> ax = arm_figure_3d(r, samples=[0, 100]).axes[0]
+    >>> [line.get_gid() for line in ax.get_lines()]
+    ['tool path', 'elbow path', 'arm 0', 'arm 100']
+    """
+    _check_run(result)
+    task = _clearance_task(result)
+    arm = result.scenario.mechanism.arm
+    home = arm_home_points(arm)
+    n = len(result.t)
+    if samples is None:
+        samples = [0, *result.switches(), n - 1]
+    elif isinstance(samples, (int, np.integer)) and not isinstance(samples, bool):
+        samples = [samples]
+    samples = list(samples)
+    if not samples:
+        raise ValueError("samples must hold at least one sample index")
+    for k in samples:
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= k < n:
+            raise ValueError(f"sample index must be in [0, {n - 1}], got {k!r}")
+    fig = Figure(figsize=(7, 6.4), layout="constrained")
+    ax = fig.add_subplot(projection="3d")
+    tool, point = _paths(result, task)
+    _draw_scene(ax, result, task, tool, point)
+    color = METHOD_STYLE.get(result.method, {"color": "k"})["color"]
+    lines = []
+    for j, k in enumerate(samples):
+        line = arm_polyline(arm, result.arm_q[k], home)
+        lines.append(line)
+        alpha = 0.35 + 0.65 * (j + 1) / len(samples)
+        ax.plot(line[:, 0], line[:, 1], line[:, 2], "-o", color=color, alpha=alpha, lw=2.4,
+                ms=3, gid=f"arm {int(k)}",
+                label=f"t = {result.t[k]:.3f} s, {str(result.condition[k]).replace('_', ' ')}")
+    _cube_limits(ax, np.vstack([tool, point, *lines,
+                                task.centre - task.radius - result.scenario.clearance_limit,
+                                task.centre + task.radius + result.scenario.clearance_limit]))
+    ax.view_init(elev=elev, azim=azim)
+    ax.legend(loc="upper left", fontsize=7, framealpha=0.8)
+    ax.set_title(f"{arm.name}, {result.method} switching: obstacle (grey), limit sphere "
+                 f"(radius {task.radius:g} + {result.scenario.clearance_limit:g} m)",
+                 fontsize=9)
+    return fig
+
+
+class ArmPair3D:
+    """Two runs of one spatial arm side by side in 3-D, redrawn for any sample by :meth:`update`.
+
+    Top: one 3-D axes per run with the spheres, the tool's path, the watched point's
+    path so far and the arm; the title gives the time, the condition and the
+    clearance. Bottom: the clearance of both runs against time with the limit, the
+    smooth run's conditions shaded, and a cursor at the current time.
+
+    Parameters
+    ----------
+    left, right : ArmResult
+        Two runs on one time grid (for instance abrupt and smooth).
+    dpi : float
+        Resolution of the frames.
+
+    Attributes
+    ----------
+    figure : Figure
+    axes : list of Axes
+        The two 3-D axes, then the time axes.
+    arms : list of Line3D
+        The arm of each run.
+
+    Examples
+    --------
+    >>> from p3rlib.arms import panda_example, simulate_arm
+    >>> a, s = (simulate_arm(panda_example(dt=0.005), m) for m in ("abrupt", "smooth"))
+    >>> pair = ArmPair3D(a, s)
+    >>> _ = pair.update(60)
+    >>> [ax.get_title()[:17] for ax in pair.axes[:2]]
+    ['abrupt, t = 0.300', 'smooth, t = 0.300']
+    """
+
+    def __init__(self, left: ArmResult, right: ArmResult, dpi: float = 60):
+        _check_pair(left, right)
+        self.runs = (left, right)
+        fig = Figure(figsize=(10, 6.4), dpi=dpi)
+        gs = fig.add_gridspec(2, 2, height_ratios=[3.4, 1], left=0.06, right=0.98, top=0.95,
+                              bottom=0.09, hspace=0.2, wspace=0.05)
+        self.figure = fig
+        self.axes = [fig.add_subplot(gs[0, 0], projection="3d"),
+                     fig.add_subplot(gs[0, 1], projection="3d"), fig.add_subplot(gs[1, :])]
+        self.arms, self._points, self._lines, self._trails = [], [], [], []
+        for ax, r in zip(self.axes[:2], self.runs, strict=True):
+            task = _clearance_task(r)
+            arm = r.scenario.mechanism.arm
+            home = arm_home_points(arm)
+            tool, point = _paths(r, task)
+            lines = np.array([arm_polyline(arm, q, home) for q in r.arm_q])
+            self._lines.append(lines)
+            self._points.append(point)
+            _draw_scene(ax, r, task, tool, point[:0])
+            (trail,) = ax.plot([], [], [], color="#e67e22", lw=1.5)
+            style = METHOD_STYLE.get(r.method, {"color": "k"})
+            (chain,) = ax.plot([], [], [], "-o", color=style["color"], lw=3, ms=4, gid="arm")
+            self.arms.append(chain)
+            self._trails.append(trail)
+            lim = r.scenario.clearance_limit
+            _cube_limits(ax, np.vstack([tool, point, lines.reshape(-1, 3)[::7],
+                                        task.centre - task.radius - lim,
+                                        task.centre + task.radius + lim]))
+            ax.view_init(elev=18.0, azim=-50.0)
+        tx = self.axes[2]
+        smooth = next((r for r in self.runs if r.method == "smooth"), self.runs[1])
+        shade_conditions(tx, smooth)
+        for r in self.runs:
+            if r.method == "abrupt":
+                mark_abrupt_avoidance(tx, r)
+            style = dict(METHOD_STYLE.get(r.method, {"color": "k"}))
+            style.setdefault("label", r.method)
+            tx.plot(r.t, r.task_value, **style)
+        tx.axhline(left.scenario.clearance_limit, color="k", ls=":", lw=0.8)
+        tx.set_xlim(left.t[0], left.t[-1])
+        tx.set_xlabel("t (s)")
+        tx.set_ylabel(f"{left.scenario.task} (m)")
+        tx.grid(alpha=0.3)
+        tx.legend(loc="upper right", fontsize=7)
+        self.cursor = tx.axvline(left.t[0], color="k", lw=1.2)
+
+    def update(self, k: int) -> list:
+        """Draw both runs at sample ``k``; returns the artists that changed.
+
+        Examples
+        --------
+        >>> from p3rlib.arms import panda_example, simulate_arm
+        >>> r = simulate_arm(panda_example(dt=0.01), "abrupt")
+        >>> ArmPair3D(r, r).update(101)
+        Traceback (most recent call last):
+        ...
+        ValueError: sample index must be in [0, 100], got 101
+        """
+        n = len(self.runs[0].t)
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= k < n:
+            raise ValueError(f"sample index must be in [0, {n - 1}], got {k!r}")
+        k = int(k)
+        for i, r in enumerate(self.runs):
+            line, trail = self._lines[i][k], self._points[i][: k + 1]
+            self.arms[i].set_data_3d(line[:, 0], line[:, 1], line[:, 2])
+            self._trails[i].set_data_3d(trail[:, 0], trail[:, 1], trail[:, 2])
+            cond = str(r.condition[k])
+            self.axes[i].set_title(f"{r.method}, t = {r.t[k]:.3f} s, {cond.replace('_', ' ')}, "
+                                   f"clearance {r.task_value[k]:.4f} m", fontsize=9)
+        self.cursor.set_xdata([self.runs[0].t[k]] * 2)
+        return [*self.arms, *self._trails, self.cursor]
+
+
+def arm_animation(abrupt: ArmResult, smooth: ArmResult, frames=None, fps: float = 6,
+                  dpi: float = 60, embed_limit_mb: float = 20.0) -> str:
+    """Both runs side by side in 3-D (:class:`ArmPair3D`) as a self-contained HTML animation.
+
+    The frames are PNGs inside the page (``FuncAnimation.to_jshtml``), the player's
+    icons are plain characters (no network), and the page's ``<img>`` already shows
+    the frame of the abrupt run's first switch, so a viewer that runs no scripts
+    still shows the arm (as :func:`~p3rlib.viz.animation.side_by_side_animation`).
+
+    Parameters
+    ----------
+    abrupt, smooth : ArmResult
+        Drawn left and right; one time grid.
+    frames : sequence of int, optional
+        Sample indices; default :data:`ARM_FRAMES` evenly spaced samples plus every
+        change of condition (:func:`~p3rlib.viz.animation.animation_frames`; 4 frames
+        under ``P3RLIB_TEST_MODE``).
+    fps, dpi, embed_limit_mb : float
+        Player speed, frame resolution, and the largest HTML allowed (MB).
+
+    Returns
+    -------
+    str
+        HTML; show it with ``IPython.display.HTML``.
+
+    Raises
+    ------
+    ValueError
+        A bad frame index or parameter, or frames that do not fit in ``embed_limit_mb``.
+
+    Examples
+    --------
+    >>> from p3rlib.arms import panda_example, simulate_arm
+    >>> a, s = (simulate_arm(panda_example(dt=0.01), m) for m in ("abrupt", "smooth"))
+    >>> html = arm_animation(a, s, frames=[0, 50, 100])
+    >>> html_frame_count(html), "font-awesome" in html, 'alt="animation frame"' in html
+    (3, False, True)
+    """
+    import matplotlib
+    from matplotlib.animation import FuncAnimation
+
+    _check_pair(abrupt, smooth)
+    if frames is None:
+        from .widgets import test_mode
+
+        frames = animation_frames(abrupt, smooth, count=None if test_mode() else ARM_FRAMES)
+    frames = list(frames)
+    if not frames:
+        raise ValueError("frames must hold at least one sample index")
+    if not fps > 0 or not dpi > 0 or not embed_limit_mb > 0:
+        raise ValueError(f"fps, dpi and embed_limit_mb must be > 0, got {fps!r}, {dpi!r}, "
+                         f"{embed_limit_mb!r}")
+    pair = ArmPair3D(abrupt, smooth, dpi=dpi)
+    for k in frames:
+        pair.update(k)  # every index is checked before anything is drawn
+    anim = FuncAnimation(pair.figure, pair.update, frames=frames, blit=False,
+                         cache_frame_data=False)
+    with matplotlib.rc_context({"animation.embed_limit": float(embed_limit_mb)}):
+        html = anim.to_jshtml(fps=fps, default_mode="once")
+    got = html_frame_count(html)
+    if got != len(frames):
+        raise ValueError(f"only {got} of {len(frames)} frames fit in {embed_limit_mb:g} MB: "
+                         "give fewer frames, a lower dpi or a larger embed_limit_mb")
+    switch = np.flatnonzero(abrupt.condition != sw.MONITORING)
+    poster = int(np.argmin(np.abs(np.asarray(frames) - switch[0]))) if switch.size else 0
+    return _self_contained(html, poster)
