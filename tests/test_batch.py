@@ -69,15 +69,15 @@ def test_batched_runs_equal_the_serial_ones(variant):
     options = {k: v for k, v in variant.items() if k != "method"}
     scs = [sc.replace(**options) for sc in GRID]
     outcomes = [_same_run(b, _serial(sc, method))
-                for b, sc in zip(simulate_batch(scs, method), scs, strict=True)]
+                for b, sc in zip(simulate_batch(scs, method, min_batch=1), scs, strict=True)]
     assert "ok" in outcomes and "failed" in outcomes  # the grid tests both kinds
 
 
 def test_a_batch_mixes_methods_and_is_the_same_in_any_chunks():
     scs = [Scenario(t_in=0.2), Scenario(t_in=0.3, duration=0.7), Scenario()]
     methods = ["smooth", "abrupt", "smooth"]
-    whole = simulate_batch(scs, methods)
-    ones = simulate_batch(scs, methods, chunk=1)
+    whole = simulate_batch(scs, methods, min_batch=1)
+    ones = simulate_batch(scs, methods, chunk=1, min_batch=1)
     for a, b, sc, m in zip(whole, ones, scs, methods, strict=True):
         assert a.method == m
         np.testing.assert_array_equal(a.qd, b.qd)  # runs do not depend on their neighbours
@@ -95,22 +95,24 @@ def test_a_policy_of_ones_own_goes_through_its_next_at_every_step():
 
     sc = Scenario()
     pol = Late(sc.clearance_limit - 0.05)
-    b, = simulate_batch([sc], pol)
+    b, = simulate_batch([sc], pol, min_batch=1)
     s = simulate(sc, pol)
     assert b.method == "late" and b.events() == s.events()
     np.testing.assert_allclose(b.qd, s.qd, atol=1e-9)
 
 
 def test_progress_counts_every_run_once():
-    ticks = []
-    simulate_batch([Scenario(duration=0.1), Scenario(q_A0=20.0), Scenario(duration=0.2)],
-                   "smooth", progress=ticks.append)
-    assert ticks == [1, 1, 1]
+    for min_batch in (1, 10):  # batched, and run by run
+        ticks = []
+        simulate_batch([Scenario(duration=0.1), Scenario(q_A0=20.0), Scenario(duration=0.2)],
+                       "smooth", progress=ticks.append, min_batch=min_batch)
+        assert ticks == [1, 1, 1]
 
 
 @pytest.mark.parametrize("kw, msg", [
     ({"chunk": 0}, "chunk"),
     ({"chunk": True}, "chunk"),
+    ({"min_batch": 0}, "min_batch"),
     ({"method": "fast"}, "method"),
     ({"method": ["smooth"]}, "one per scenario"),
 ])

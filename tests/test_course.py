@@ -60,8 +60,12 @@ EXPORT = "nbgrader export --to grades.csv"
 GENERATE_ALL = 'nbgrader generate_assignment "*" --force'
 FEEDBACK_ALL = 'nbgrader generate_feedback "*"'
 
-pytestmark = pytest.mark.skipif(shutil.which("nbgrader", path=os.path.dirname(sys.executable))
-                                is None, reason="nbgrader is not installed (environment.txt)")
+# the course is its own step of .ci/run (python -m pytest -m course): it drives nbgrader
+# through every assignment, a few minutes of the machine, and the README's test command
+# leaves it out (pyproject: -m "not course")
+pytestmark = [pytest.mark.course,
+              pytest.mark.skipif(shutil.which("nbgrader", path=os.path.dirname(sys.executable))
+                                 is None, reason="nbgrader is not installed (environment.txt)")]
 
 
 def exercise(assignment: str) -> Path:

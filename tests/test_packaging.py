@@ -356,7 +356,7 @@ def test_installed_copy_reproduces_outside_the_clone(installed, built, tmp_path)
     print(f"build {build_s:.1f} s, venv + install {setup_s:.1f} s, reproduce {run_s:.1f} s")
 
 
-@pytest.mark.slow
+@pytest.mark.installed_copy  # its own .ci/run step, with the course (pyproject's markers)
 def test_every_notebook_runs_from_another_folder_on_the_installed_copy(installed, tmp_path):
     """The notebooks and the exercises, copied out of the clone, run under nbval on the wheel."""
     py, purelib, _ = installed

@@ -43,13 +43,18 @@ from . import switching as sw
 from .policy import AbruptPolicy, Condition, SmoothPolicy, SwitchingPolicy, policy_for
 from .robot import JOINTS
 from .scenario import load_scenario
-from .simulation import METHODS, _result, initial_configuration, robot_of
+from .simulation import METHODS, _result, initial_configuration, robot_of, simulate
 
-__all__ = ["simulate_batch", "BATCH_SIZE"]
+__all__ = ["simulate_batch", "BATCH_SIZE", "MIN_BATCH"]
 
 #: Runs advanced together by default: large enough that numpy's per-call cost is
 #: spread thin, small enough that a chunk's arrays stay a few tens of MB.
-BATCH_SIZE = 256
+BATCH_SIZE = 512
+#: Below this many runs a chunk goes through the serial float kernel run by run: a
+#: pass of the lock-step loop costs about a millisecond of numpy calls whatever the
+#: number of runs, which pays off only from a couple of hundred runs on
+#: (``benchmarks/bench_sweep.py --crossover``).
+MIN_BATCH = 192
 
 _I = {n: i for i, n in enumerate(JOINTS)}
 _A, _PR, _RZ, _PX, _PY = (_I[n] for n in ("A", "pr", "rz", "px", "py"))
@@ -522,7 +527,8 @@ def _undershoot(gap, rate, acc, T):
 
 
 def simulate_batch(scenarios: Sequence, method="smooth", *, chunk: int = BATCH_SIZE,
-                   progress: Callable[[int], None] | None = None) -> list:
+                   progress: Callable[[int], None] | None = None,
+                   min_batch: int = MIN_BATCH) -> list:
     """Simulate many scenarios, ``chunk`` of them in lock-step at a time.
 
     Parameters
@@ -537,6 +543,9 @@ def simulate_batch(scenarios: Sequence, method="smooth", *, chunk: int = BATCH_S
         Runs advanced together (memory grows with ``chunk`` times the longest run).
     progress : callable, optional
         Called with ``1`` each time a run finishes (e.g. a tqdm bar's ``update``).
+    min_batch : int
+        A chunk of fewer runs goes through :func:`~p3rlib.p3r.simulation.simulate`
+        run by run (the float kernel), which is faster there; 1 always batches.
 
     Returns
     -------
@@ -550,15 +559,16 @@ def simulate_batch(scenarios: Sequence, method="smooth", *, chunk: int = BATCH_S
     --------
     >>> from p3rlib.p3r.scenario import Scenario
     >>> from p3rlib.p3r.simulation import simulate
-    >>> runs = simulate_batch([Scenario(), Scenario(t_in=0.2)], "smooth")
+    >>> runs = simulate_batch([Scenario(), Scenario(t_in=0.2)], "smooth", min_batch=1)
     >>> [r.events()[1][0] for r in runs]
     [0.276, 0.276]
     >>> bool(np.abs(runs[0].qd - simulate(Scenario(), "smooth").qd).max() < 1e-9)
     True
     """
-    if isinstance(chunk, (bool, np.bool_)) or not isinstance(chunk, (int, np.integer)) \
-            or chunk < 1:
-        raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
+    for name, value in (("chunk", chunk), ("min_batch", min_batch)):
+        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) \
+                or value < 1:
+            raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
     if isinstance(scenarios, (str, bytes, dict)) or not isinstance(scenarios, Sequence):
         raise ValueError("scenarios must be a sequence of scenarios (one per run)")
     methods = (list(method) if isinstance(method, (list, tuple)) else [method] * len(scenarios))
@@ -572,7 +582,21 @@ def simulate_batch(scenarios: Sequence, method="smooth", *, chunk: int = BATCH_S
     scs = [load_scenario(s) for s in scenarios]
     out: list = []
     for lo in range(0, len(scs), chunk):
-        out.extend(_run_chunk(scs[lo:lo + chunk], methods[lo:lo + chunk], progress))
+        part, how = scs[lo:lo + chunk], methods[lo:lo + chunk]
+        out.extend(_run_chunk(part, how, progress) if len(part) >= min_batch
+                   else _run_serially(part, how, progress))
+    return out
+
+
+def _run_serially(scs, methods, progress) -> list:
+    out = []
+    for sc, m in zip(scs, methods, strict=True):
+        try:
+            out.append(simulate(sc, m))
+        except ValueError as e:
+            out.append(e)
+        if progress is not None:
+            progress(1)
     return out
 
 

@@ -11,17 +11,19 @@ and the carriage velocity are multiplied by ``f`` and the experiment time divide
 by it, so the geometry of the motion is unchanged and every velocity scales by
 ``f`` (the approach rate at detection too).
 
-The runs go through the batched engine (:func:`p3rlib.p3r.batch.simulate_batch`),
-a chunk of them in lock-step at a time, and the chunks are spread over processes
-with :mod:`concurrent.futures`; a progress bar (tqdm) follows them. A grid too big
-for one machine is a :class:`SweepPlan`: its chunks go to any executor (a Dask
-cluster, ``concurrent.futures``), :func:`run_chunk` runs one, and
+The runs go through the batched engine (:func:`p3rlib.p3r.batch.simulate_batch`):
+a chunk of a few hundred runs advances in lock-step in one process (a smaller chunk
+runs one by one in the float kernel), and the chunks are spread over processes with
+:mod:`concurrent.futures`; a progress bar (tqdm) counts the runs as they end. A grid
+too big for one machine is a :class:`SweepPlan`: its chunks go to any executor (a
+Dask cluster, ``concurrent.futures``), :func:`run_chunk` runs one, and
 :meth:`SweepPlan.assemble` puts the rows back into a :class:`SweepResult`.
 
-The workers are capped by the number of runs and of usable CPUs, they ignore Ctrl-C (the parent handles it), they are terminated when the
-sweep ends with an exception (Ctrl-C, SIGTERM turned into an exception by the
-command line), and they end themselves when their parent dies (``kill -9``):
-``PR_SET_PDEATHSIG`` on Linux, and a check of the parent before each chunk elsewhere.
+The workers are capped by the number of runs and of usable CPUs, they ignore Ctrl-C
+(the parent handles it), they are terminated when the sweep ends with an exception
+(Ctrl-C, SIGTERM turned into an exception by the command line), and they end
+themselves when their parent dies (``kill -9``): ``PR_SET_PDEATHSIG`` on Linux, and
+a check of the parent before each chunk elsewhere.
 """
 
 from __future__ import annotations
@@ -30,9 +32,11 @@ import ctypes
 import dataclasses
 import json
 import math
+import multiprocessing
 import os
 import signal
 import sys
+import threading
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -146,9 +150,17 @@ def usable_cpus() -> int:
 _PARENT = None  # in a worker: the pid of the process that started it
 
 
-def _worker_init(parent: int) -> None:
-    """Pool initializer: die with the parent; leave Ctrl-C and SIGTERM to it."""
-    global _PARENT
+_TICKS = None  # in a worker: the queue its finished runs are counted on (the progress bar)
+
+
+def _worker_init(parent: int, ticks=None) -> None:
+    """Pool initializer: die with the parent; leave Ctrl-C and SIGTERM to it.
+
+    ``ticks``: a queue the worker puts the number of each batch of finished runs on,
+    so that the parent's progress bar moves within a chunk.
+    """
+    global _PARENT, _TICKS
+    _TICKS = ticks
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the parent's handler (forked)
     if sys.platform.startswith("linux"):
@@ -186,6 +198,30 @@ def run_chunk(chunk, progress=None) -> list[tuple]:
     scs = [scaled(base.replace(t_in=t_in), f) for _, _, t_in, f in jobs]
     runs = simulate_batch(scs, "smooth", chunk=max(1, len(scs)), progress=progress)
     return [(i, j, *metrics_of(r)) for (i, j, _, _), r in zip(jobs, runs, strict=True)]
+
+
+def _counted_chunk(chunk) -> list[tuple]:
+    """:func:`run_chunk` in a pool worker, counting finished runs on its queue."""
+    if _TICKS is None:
+        return run_chunk(chunk)
+    done = [0]
+
+    def tick(n: int) -> None:  # a message every few runs: the bar, not the pipe, is the point
+        done[0] += n
+        if done[0] >= 8:
+            _TICKS.put(done[0])
+            done[0] = 0
+
+    rows = run_chunk(chunk, tick)
+    if done[0]:
+        _TICKS.put(done[0])
+    return rows
+
+
+def _follow(ticks, bar) -> None:
+    """Move ``bar`` by what the workers count on ``ticks`` until a ``None`` arrives."""
+    while (n := ticks.get()) is not None:
+        bar.update(n)
 
 
 def _stop(pool: ProcessPoolExecutor) -> None:
@@ -425,10 +461,11 @@ def sweep(scenario=None, t_in=None, speed=None, workers: int | None = None,
     grid = plan_sweep(scenario, t_in, speed, 1)  # validates the grid
     runs = grid.runs
     workers = min(int(workers), runs, usable_cpus())
-    # one process: one batch; several: a few chunks each, for the progress bar
-    size = runs if workers == 1 else max(1, min(BATCH_SIZE * 4, -(-runs // (4 * workers))))
-    plan = plan_sweep(grid.scenario, grid.t_in, grid.speed, size)
-    bar = None
+    # as few chunks as fill every worker evenly with batches of at most 2 BATCH_SIZE
+    # runs (the lock-step engine gains with the batch); the bar counts runs as they end
+    per = -(-runs // (workers * 2 * BATCH_SIZE))
+    plan = plan_sweep(grid.scenario, grid.t_in, grid.speed, -(-runs // (workers * per)))
+    bar = ticks = follower = None
     if progress:
         from tqdm.auto import tqdm
         bar = tqdm(total=runs, desc="sweep", unit="run")
@@ -439,18 +476,24 @@ def sweep(scenario=None, t_in=None, speed=None, workers: int | None = None,
             tick = None if bar is None else bar.update
             result = plan.assemble(run_chunk(c, tick) for c in plan.chunks)
         else:
+            if bar is not None:
+                ticks = multiprocessing.get_context().SimpleQueue()
+                follower = threading.Thread(target=_follow, args=(ticks, bar), daemon=True)
+                follower.start()
             pool = ProcessPoolExecutor(max_workers=workers, initializer=_worker_init,
-                                       initargs=(os.getpid(),))
-            result = plan.assemble(pool.map(run_chunk, plan.chunks),
-                                   progress=None if bar is None else bar.update)
+                                       initargs=(os.getpid(), ticks))
+            result = plan.assemble(pool.map(_counted_chunk, plan.chunks))
     except BaseException:
         if pool is not None:  # Ctrl-C, SIGTERM, a failed run: no worker outlives this
             _stop(pool)
             pool = None
         raise
     finally:
-        if bar is not None:
-            bar.close()
         if pool is not None:
             pool.shutdown(cancel_futures=True)
+        if follower is not None:  # every count is in the queue once the pool is down
+            ticks.put(None)
+            follower.join(5)
+        if bar is not None:
+            bar.close()
     return dataclasses.replace(result, seconds=time.perf_counter() - t0, workers=workers)
