@@ -229,3 +229,58 @@ def test_the_default_animation_frames_include_every_switch(runs, monkeypatch):
     frames = animation_frames(a, s, count=af.ARM_FRAMES)
     assert set(a.switches()) | set(s.switches()) <= set(frames)
     assert len(frames) <= af.ARM_FRAMES + len(a.switches()) + len(s.switches())
+
+
+# -- the obstacle widget ---------------------------------------------------------------------
+
+def test_the_moved_obstacle_figure_reports_the_smooth_run(monkeypatch):
+    from p3rlib.arms import panda_layout
+
+    a, s = af.panda_obstacle_runs(0.0, "y", 0.005)
+    assert af.panda_obstacle_runs(0.0, "y", 0.005)[1] is s          # cached
+    task = s.scenario.mechanism.tasks["clearance"]
+    assert np.array_equal(task.centre, panda_layout().centre)
+    moved = af.panda_obstacle_runs(-0.02, "x", 0.005)[1].scenario.mechanism.tasks["clearance"]
+    assert np.abs(moved.centre - panda_layout().centre - [-0.02, 0, 0]).max() <= 1e-15
+    fig = af.panda_obstacle_figure(0.0, "y", 0.005)
+    title = fig.get_suptitle()
+    first = ", ".join(f"{n.replace('_', ' ')} {t:.3f} s" for t, n in s.events()[1:])
+    assert title.splitlines()[0] == (f"smooth: {first}; closest approach "
+                                     f"{s.task_value.min():.4f} m")
+    ax3d, tx = fig.axes
+    (arm_line,) = [x for x in ax3d.get_lines() if x.get_gid() == "arm"]
+    k = int(np.argmin(s.task_value))
+    assert np.array_equal(np.array(arm_line.get_data_3d()).T,
+                          af.arm_polyline(task.arm, s.arm_q[k]))
+    assert np.array_equal(tx.get_lines()[0].get_ydata(), a.task_value)
+    assert np.array_equal(tx.get_lines()[1].get_ydata(), s.task_value)
+
+
+def test_the_moved_obstacle_figure_says_why_nothing_runs():
+    far = af.panda_obstacle_figure(0.05, "y", 0.005).get_suptitle()
+    s = af.panda_obstacle_runs(0.05, "y", 0.005)[1]
+    assert s.events() == [(0.0, "monitoring")]
+    assert far.startswith(f"no collision episode: closest approach {s.task_value.min():.4f} m")
+    inside = af.panda_obstacle_figure(-0.15, "y", 0.005).get_suptitle()
+    assert inside.startswith("cannot simulate: the start is already inside the limit")
+    assert "\n" not in inside
+    with pytest.raises(ValueError, match="axis must be"):
+        af.panda_obstacle_figure(0.0, "w")
+    with pytest.raises(ValueError, match="offset must be"):
+        af.panda_obstacle_runs(float("nan"))
+
+
+def test_a_live_figure_moves_the_obstacle():
+    import ipywidgets as w
+
+    from p3rlib.viz.widgets import LiveFigure
+
+    slider = w.FloatSlider(value=0.0, min=-0.15, max=0.1, step=0.01)
+    live = LiveFigure(af.panda_obstacle_figure, {"offset": slider},
+                      fixed={"axis": "y", "dt": 0.005})
+    before = live.last_figure.get_suptitle()
+    slider.value = 0.05
+    assert live.renders == 2
+    assert live.last_figure.get_suptitle().startswith("no collision episode")
+    slider.value = 0.0
+    assert live.renders == 3 and live.last_figure.get_suptitle() == before

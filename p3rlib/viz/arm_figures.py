@@ -16,12 +16,16 @@ of Figures 3 to 6.
 * :class:`ArmPair3D` and :func:`arm_animation`: the abrupt and the smooth run side by
   side in 3-D over time, as one self-contained HTML animation (the PNG frames are
   inside the page, so a saved notebook and the book show it without a kernel, the
-  way :func:`~p3rlib.viz.animation.side_by_side_animation` does for the P3R).
+  way :func:`~p3rlib.viz.animation.side_by_side_animation` does for the P3R);
+* :func:`panda_obstacle_figure`: the Panda example with its sphere moved along one
+  axis, re-simulated (abrupt and smooth, cached) and drawn, for notebook 10's widget.
 
 Functions return a :class:`matplotlib.figure.Figure` and never call ``plt.show``.
 """
 
 from __future__ import annotations
+
+from functools import lru_cache
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -29,7 +33,8 @@ from matplotlib.patches import Patch
 
 from ..arms import switching as sw
 from ..arms.catalog import PANDA_DH, PANDA_FLANGE, dh_frames
-from ..arms.loop import ArmResult
+from ..arms.examples import panda_example, panda_layout
+from ..arms.loop import ArmResult, simulate_arm
 from ..arms.tasks import ClearanceTask
 from .animation import _self_contained, animation_frames, html_frame_count
 from .plots import (
@@ -52,6 +57,8 @@ __all__ = [
     "ArmPair3D",
     "arm_animation",
     "ARM_FRAMES",
+    "panda_obstacle_runs",
+    "panda_obstacle_figure",
 ]
 
 #: Evenly spaced frames of :func:`arm_animation` (the condition changes are added).
@@ -648,3 +655,133 @@ def arm_animation(abrupt: ArmResult, smooth: ArmResult, frames=None, fps: float 
     switch = np.flatnonzero(abrupt.condition != sw.MONITORING)
     poster = int(np.argmin(np.abs(np.asarray(frames) - switch[0]))) if switch.size else 0
     return _self_contained(html, poster)
+
+
+# -- the obstacle moved: notebook 10's widget -------------------------------------------------
+
+_AXES = {"x": 0, "y": 1, "z": 2}
+
+
+@lru_cache(maxsize=32)
+def _obstacle_runs(offset: float, axis: str, dt: float):
+    centre = panda_layout().centre.copy()
+    centre[_AXES[axis]] += offset
+    sc = panda_example(dt=dt, centre=centre)
+    return tuple(simulate_arm(sc, m) for m in ("abrupt", "smooth"))
+
+
+def panda_obstacle_runs(offset: float = 0.0, axis: str = "y", dt: float = 0.001):
+    """The abrupt and the smooth run of the Panda example with its sphere moved (cached).
+
+    Parameters
+    ----------
+    offset : float
+        How far the sphere's centre moves from :func:`~p3rlib.arms.examples.panda_layout`'s
+        along ``axis`` (m).
+    axis : {"x", "y", "z"}
+    dt : float
+        Time step (s).
+
+    Returns
+    -------
+    (ArmResult, ArmResult)
+        Abrupt, smooth; the same objects for the same arguments (an ``lru_cache`` of 32).
+
+    Raises
+    ------
+    ValueError
+        A bad argument, or a scenario that cannot run (the message says why).
+
+    Examples
+    --------
+    >>> a, s = panda_obstacle_runs(0.05, "y")       # 5 cm further along y: no switch
+    >>> [name for _, name in s.events()], panda_obstacle_runs(0.05, "y")[1] is s
+    (['monitoring'], True)
+    """
+    return _obstacle_runs(*_obstacle_args(offset, axis, dt))
+
+
+def _obstacle_args(offset, axis, dt) -> tuple[float, str, float]:
+    if axis not in _AXES:
+        raise ValueError(f"axis must be one of {list(_AXES)}, got {axis!r}")
+    try:
+        off, step = float(offset), float(dt)
+    except (TypeError, ValueError):
+        raise ValueError(f"offset and dt must be numbers, got {offset!r} and {dt!r}") from None
+    if not np.isfinite(off):
+        raise ValueError(f"offset must be a finite length in m, got {offset!r}")
+    return round(off, 9), axis, step
+
+
+def panda_obstacle_figure(offset: float = 0.0, axis: str = "y", dt: float = 0.001) -> Figure:
+    """The Panda example with its sphere moved along ``axis`` by ``offset``, re-simulated.
+
+    Left: the smooth run in 3-D at its closest approach (:func:`arm_figure_3d`'s
+    drawing). Right: the clearance of both runs against time with the limit
+    (:func:`clearance_figure`'s drawing). The title gives the smooth run's switching
+    times and closest approach; when nothing switches it starts with ``no collision
+    episode``, and a scenario that cannot run gives a one-line ``cannot simulate: ...``
+    instead of an error.
+
+    Parameters
+    ----------
+    offset, axis, dt
+        As :func:`panda_obstacle_runs`.
+
+    Returns
+    -------
+    Figure
+
+    Examples
+    --------
+    >>> fig = panda_obstacle_figure(0.05, "y")
+    >>> fig.get_suptitle()[:41]
+    'no collision episode: closest approach 0.'
+    >>> panda_obstacle_figure(-0.15, "y").get_suptitle()[:47]
+    'cannot simulate: the start is already inside th'
+    """
+    fig = Figure(figsize=(11, 4.6), layout="constrained")
+    gs = fig.add_gridspec(1, 2, width_ratios=[1.0, 1.3])
+    args = _obstacle_args(offset, axis, dt)       # bad arguments raise
+    try:
+        abrupt, smooth = _obstacle_runs(*args)
+    except ValueError as e:                       # a scenario that cannot run: one line
+        text = str(e).splitlines()[0] if str(e) else type(e).__name__
+        fig.add_subplot(gs[0, 0], projection="3d")
+        fig.add_subplot(gs[0, 1])
+        fig.suptitle(f"cannot simulate: {text}", fontsize=10)
+        return fig
+    task = _clearance_task(smooth)
+    k = int(np.argmin(smooth.task_value))
+    ax = fig.add_subplot(gs[0, 0], projection="3d")
+    tool, point = _paths(smooth, task)
+    _draw_scene(ax, smooth, task, tool, point)
+    line = arm_polyline(task.arm, smooth.arm_q[k])
+    ax.plot(line[:, 0], line[:, 1], line[:, 2], "-o", color=METHOD_STYLE["smooth"]["color"],
+            lw=2.4, ms=3, gid="arm", label=f"smooth, t = {smooth.t[k]:.3f} s")
+    lim = smooth.scenario.clearance_limit
+    _cube_limits(ax, np.vstack([tool, point, line, task.centre - task.radius - lim,
+                                task.centre + task.radius + lim]))
+    ax.view_init(elev=18.0, azim=-50.0)
+    ax.legend(loc="upper left", fontsize=7, framealpha=0.8)
+    tx = fig.add_subplot(gs[0, 1])
+    shade_conditions(tx, smooth)
+    mark_abrupt_avoidance(tx, abrupt)
+    for r in (abrupt, smooth):
+        tx.plot(r.t, r.task_value, **METHOD_STYLE[r.method])
+    tx.axhline(lim, color="k", lw=0.9, ls=":", label=f"limit {lim:g} m", gid="limit")
+    tx.set_xlabel("t (s)")
+    tx.set_ylabel("clearance (m)")
+    tx.set_xlim(smooth.t[0], smooth.t[-1])
+    tx.grid(alpha=0.3)
+    tx.legend(loc="upper right", fontsize=7)
+    closest = f"closest approach {smooth.task_value.min():.4f} m"
+    events = smooth.events()[1:]
+    if not events:
+        fig.suptitle(f"no collision episode: {closest} (limit {lim:g} m), "
+                     f"sphere moved {offset:+.3f} m along {axis}", fontsize=10)
+    else:
+        times = ", ".join(f"{n.replace('_', ' ')} {t:.3f} s" for t, n in events)
+        fig.suptitle(f"smooth: {times}; {closest}\nsphere moved {offset:+.3f} m along {axis}",
+                     fontsize=10)
+    return fig
