@@ -447,12 +447,15 @@ class _Batch:
         one = model == 1
         q1[:, _A] = np.where(one, q[:, _A] + self.v_A[idx] * dt, q1[:, _A])
         q1[:, _PR] = np.where(one, q1[:, _PR], self._clearance_target(idx, (K + 1) * dt))
-        err = np.full(len(idx), math.inf)
+        with np.errstate(invalid="ignore", over="ignore"):
+            e = self.closure_error(idx, q1)  # most predictions are closed already
+        err = np.abs(e).max(axis=1)
         ok = np.ones(len(idx), dtype=bool)
+        need = ~(err <= _TOL)
         for w, fac in factors.items():
-            pos = np.flatnonzero(model == w)
+            pos = np.flatnonzero(need & (model == w))
             if pos.size:
-                self.close(idx, q1, err, ok, pos, w, [a[pos] for a in fac])
+                self.close(idx, q1, err, ok, pos, w, [a[pos] for a in fac], e[pos])
         for j in np.flatnonzero(~ok):  # the serial step: its answer, or its exact error
             i, k = idx[j], int(K[j])
             st = self.stepper(i)
@@ -468,13 +471,14 @@ class _Batch:
         self.closure[idx[keep], K[keep] + 1] = err[keep]
         self.K[idx[keep]] += 1
 
-    def close(self, idx, q, err, ok, pos, model, fac) -> None:
+    def close(self, idx, q, err, ok, pos, model, fac, e) -> None:
         """close_circuits for the runs ``idx[pos]`` of one model, in place on ``q``.
 
-        Chord steps with the factor of the rates (``fac``), then full Newton steps
-        with the factor at the current configuration; ``err`` gets the closure
-        errors, ``ok`` is cleared where the iteration did not converge (the serial
-        code redoes those steps).
+        ``e``: their closure errors now, all above the tolerance. Chord steps with
+        the factor of the rates (``fac``), then full Newton steps with the factor at
+        the current configuration; ``err`` gets the closure errors, ``ok`` is
+        cleared where the iteration did not converge (the serial code redoes those
+        steps).
         """
         s = kernel.SECONDARIES[model]
         factor, solve = ((kernel.factor1, kernel.solve1) if model == 1
@@ -482,8 +486,9 @@ class _Batch:
         live = pos
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             for it in range(_MAX_ITER):
-                e = self.closure_error(idx[live], q[live])
-                err[live] = np.abs(e).max(axis=1)
+                if it:
+                    e = self.closure_error(idx[live], q[live])
+                    err[live] = np.abs(e).max(axis=1)
                 going = ~(err[live] <= _TOL)
                 if not going.all():
                     keep = np.flatnonzero(going)
