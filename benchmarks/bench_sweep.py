@@ -8,10 +8,12 @@ process on the same number of workers, and checks that the two grids agree to
 imported as ``p3rlib_base`` (``bench_simulate.import_revision``).
 
 ``--serial N`` also times N runs of this tree's serial ``simulate`` one after the
-other on one core, the per-run cost the batch is spread against.
+other on one core, the per-run cost the batch is spread against. ``--crossover``
+times batches of 32 to 512 grid runs against the same runs one by one, the figures
+behind ``p3rlib.p3r.batch.MIN_BATCH``.
 
 Run:  python benchmarks/bench_sweep.py [--n 50] [--workers 2] [--base a80aab9]
-      [--serial 100] [--json out.json]
+      [--serial 100] [--crossover] [--json out.json]
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ import machine  # benchmarks/machine.py: what this ran on
 import numpy as np
 from bench_simulate import import_revision
 
+from p3rlib.p3r.batch import simulate_batch
 from p3rlib.p3r.scenario import Scenario
 from p3rlib.p3r.simulation import simulate
 from p3rlib.studies.sensitivity import scaled, sweep
@@ -51,6 +54,8 @@ def main(argv=None) -> int:
     ap.add_argument("--base", default="a80aab9", help="git revision of the baseline "
                     "('none' skips it)")
     ap.add_argument("--serial", type=int, default=0, help="serial runs to time one by one")
+    ap.add_argument("--crossover", action="store_true",
+                    help="time batches of 32-512 runs against the same runs one by one")
     ap.add_argument("--json", help="also write the numbers to this file")
     args = ap.parse_args(argv)
     print(machine.line())
@@ -101,6 +106,21 @@ def main(argv=None) -> int:
         print(f"this tree's serial simulate: {serial_ms:.1f} ms per run (mean of "
               f"{args.serial} grid runs on one core) against {batch_ms:.1f} ms batched: "
               f"{serial_ms / batch_ms:.1f}x")
+    if args.crossover:
+        rng = np.random.default_rng(1)
+        for m in (32, 64, 128, 256, 512):
+            scs = [scaled(Scenario(t_in=float(a)), float(f))
+                   for a, f in zip(rng.uniform(0.05, 0.6, m), rng.uniform(0.5, 2.0, m),
+                                   strict=True)]
+            t0 = time.perf_counter()
+            simulate_batch(scs, "smooth", chunk=m, min_batch=1)
+            batched = (time.perf_counter() - t0) / m
+            t0 = time.perf_counter()
+            simulate_batch(scs, "smooth", chunk=m, min_batch=m + 1)  # one by one
+            serial = (time.perf_counter() - t0) / m
+            rows[f"crossover_{m}"] = {"batched_ms": batched * 1e3, "serial_ms": serial * 1e3}
+            print(f"{m:4d} runs: batched {batched * 1e3:5.1f} ms per run, one by one "
+                  f"{serial * 1e3:5.1f} ms ({serial / batched:.2f}x)")
     if args.json:
         with open(args.json, "w", encoding="utf-8") as f:
             json.dump({"machine": machine.describe(), "rows": rows}, f, indent=2)

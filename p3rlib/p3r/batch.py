@@ -52,9 +52,10 @@ __all__ = ["simulate_batch", "BATCH_SIZE", "MIN_BATCH"]
 BATCH_SIZE = 512
 #: Below this many runs a chunk goes through the serial float kernel run by run: a
 #: pass of the lock-step loop costs about a millisecond of numpy calls whatever the
-#: number of runs, which pays off only from a couple of hundred runs on
-#: (``benchmarks/bench_sweep.py --crossover``).
-MIN_BATCH = 192
+#: number of runs, which pays off only from about 250 runs on (on the development
+#: machine: 0.76x at 128 runs, 1.04x at 256, 1.38x at 512;
+#: ``benchmarks/bench_sweep.py --crossover``).
+MIN_BATCH = 256
 
 _I = {n: i for i, n in enumerate(JOINTS)}
 _A, _PR, _RZ, _PX, _PY = (_I[n] for n in ("A", "pr", "rz", "px", "py"))
