@@ -47,7 +47,7 @@ ROOT = Path(__file__).resolve().parent.parent
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser") or ""
 NOTEBOOKS = ["01_screw_theory.ipynb", "02_kirchhoff_davies.ipynb", "05_p3r_models.ipynb",
              "05b_time_loop.ipynb", "06_abrupt_switching.ipynb", "07_smooth_transitions.ipynb",
-             "08_reproduce_figures_3_to_6.ipynb"]
+             "08_reproduce_figures_3_to_6.ipynb", "10_beyond_the_p3r.ipynb"]
 ARGS = ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
         "--disable-background-networking", "--disable-component-update", "--disable-sync",
         "--no-first-run"]
