@@ -54,7 +54,7 @@ import stat
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
-__all__ = ["OutputError", "OutputFiles", "write_file", "remove_stale"]
+__all__ = ["OutputError", "OutputFiles", "write_file", "write_text", "remove_stale"]
 
 _TAG = ".p3rlib-tmp-"
 _WRITE_ERRORS = {errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO, errno.EROFS}
@@ -408,3 +408,31 @@ def write_file(path, write: Callable[[Path], None]) -> None:
     """
     with OutputFiles([path]) as staged:
         write(staged[path])
+
+
+def write_text(path, write: Callable) -> None:
+    """Text output to an open file, or to a path by :func:`write_file`'s rules.
+
+    ``write(f)`` writes to a text file object: ``path`` itself when it has a
+    ``write`` method, else the staged file (UTF-8, ``newline=""`` as :mod:`csv`
+    wants), moved onto ``path`` when it is complete.
+
+    Examples
+    --------
+    >>> import io, tempfile, pathlib
+    >>> buf = io.StringIO()
+    >>> write_text(buf, lambda f: f.write("a,b"))
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> write_text(d / "x.csv", lambda f: f.write("a,b"))
+    >>> buf.getvalue() == (d / "x.csv").read_text()
+    True
+    """
+    if hasattr(path, "write"):
+        write(path)
+        return
+
+    def staged_write(staged: Path) -> None:
+        with staged.open("w", newline="", encoding="utf-8") as f:
+            write(f)
+
+    write_file(path, staged_write)

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..files import write_file
+from ..files import write_text
 from .loop import ArmResult
 from .tasks import JointLimitMargin
 
@@ -131,15 +131,7 @@ def write_arm_csv(result: ArmResult, path) -> None:
     (103, '# units: s,rad,rad/s,rad,r', 'monitoring')
     """
     result = _check_result(result)
-    if hasattr(path, "write"):
-        _write_rows(result, path)
-        return
-
-    def write(staged: Path) -> None:
-        with staged.open("w", newline="", encoding="utf-8") as f:
-            _write_rows(result, f)
-
-    write_file(path, write)
+    write_text(path, lambda f: _write_rows(result, f))
 
 
 def read_arm_csv(path) -> dict[str, np.ndarray]:

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..files import write_file
+from ..files import write_text
 from .robot import JOINTS
 from .simulation import Result
 
@@ -101,15 +101,7 @@ def write_csv(result: Result, path) -> None:
     >>> lines[0][:20], lines[1][:24], lines[11][:6]
     ('t,condition,q_A,qd_A', '# units: s,-,m,m/s,m/s^2', '0.009,')
     """
-    if hasattr(path, "write"):
-        _write_rows(result, path)
-        return
-
-    def write(staged: Path) -> None:
-        with staged.open("w", newline="", encoding="utf-8") as f:
-            _write_rows(result, f)
-
-    write_file(path, write)
+    write_text(path, lambda f: _write_rows(result, f))
 
 
 def _write_rows(result: Result, f) -> None:

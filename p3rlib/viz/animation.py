@@ -39,6 +39,7 @@ __all__ = [
     "animation_frames",
     "RobotPair",
     "side_by_side_animation",
+    "pair_animation",
     "html_frame_count",
     "condition_diagram",
 ]
@@ -292,16 +293,38 @@ def side_by_side_animation(abrupt: Result, smooth: Result, frames=None, fps: flo
     >>> html_frame_count(html), "font-awesome" in html
     (3, False)
     """
+    frames = animation_frames(abrupt, smooth) if frames is None else frames
+    return pair_animation(lambda d: RobotPair(abrupt, smooth, dpi=d), frames,
+                          abrupt.condition, fps, dpi, embed_limit_mb)
+
+
+def pair_animation(make_pair, frames, condition, fps: float, dpi: float,
+                   embed_limit_mb: float) -> str:
+    """A pair figure's frames as one self-contained HTML player (any robot).
+
+    ``make_pair(dpi)`` builds the figure (a :class:`RobotPair` or anything with a
+    ``figure`` and an ``update(k)``); every frame index is checked before anything is
+    drawn. The ``<img>`` shown without scripts is the frame nearest the first sample
+    whose ``condition`` is not monitoring (or the first frame).
+    :func:`side_by_side_animation` and :func:`p3rlib.viz.arm_figures.arm_animation`
+    call it.
+
+    Raises
+    ------
+    ValueError
+        No frames, a parameter that is not positive, a bad frame index, or frames
+        that do not fit in ``embed_limit_mb``.
+    """
     import matplotlib
     from matplotlib.animation import FuncAnimation
 
-    frames = animation_frames(abrupt, smooth) if frames is None else list(frames)
+    frames = list(frames)
     if not frames:
         raise ValueError("frames must hold at least one sample index")
     if not fps > 0 or not dpi > 0 or not embed_limit_mb > 0:
         raise ValueError(f"fps, dpi and embed_limit_mb must be > 0, got {fps!r}, {dpi!r}, "
                          f"{embed_limit_mb!r}")
-    pair = RobotPair(abrupt, smooth, dpi=dpi)
+    pair = make_pair(dpi)
     for k in frames:
         pair.update(k)  # every index is checked before anything is drawn
     anim = FuncAnimation(pair.figure, pair.update, frames=frames, blit=False,
@@ -312,10 +335,8 @@ def side_by_side_animation(abrupt: Result, smooth: Result, frames=None, fps: flo
     if got != len(frames):
         raise ValueError(f"only {got} of {len(frames)} frames fit in {embed_limit_mb:g} MB: "
                          "give fewer frames, a lower dpi or a larger embed_limit_mb")
-    switch = np.flatnonzero(abrupt.condition != sw.MONITORING)
-    poster = 0
-    if switch.size:
-        poster = int(np.argmin(np.abs(np.asarray(frames) - switch[0])))
+    switch = np.flatnonzero(np.asarray(condition) != sw.MONITORING)
+    poster = int(np.argmin(np.abs(np.asarray(frames) - switch[0]))) if switch.size else 0
     return _self_contained(html, poster)
 
 

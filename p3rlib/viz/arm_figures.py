@@ -36,7 +36,7 @@ from ..arms.catalog import PANDA_DH, PANDA_FLANGE, dh_frames
 from ..arms.examples import panda_example, panda_layout
 from ..arms.loop import ArmResult, simulate_arm
 from ..arms.tasks import ClearanceTask
-from .animation import _self_contained, animation_frames, html_frame_count
+from .animation import animation_frames, pair_animation
 from .plots import (
     CONDITION_COLORS,
     METHOD_STYLE,
@@ -623,38 +623,18 @@ def arm_animation(abrupt: ArmResult, smooth: ArmResult, frames=None, fps: float 
     --------
     >>> from p3rlib.arms import panda_example, simulate_arm
     >>> a, s = (simulate_arm(panda_example(dt=0.01), m) for m in ("abrupt", "smooth"))
+    >>> from p3rlib.viz.animation import html_frame_count
     >>> html = arm_animation(a, s, frames=[0, 50, 100])
     >>> html_frame_count(html), "font-awesome" in html, 'alt="animation frame"' in html
     (3, False, True)
     """
-    import matplotlib
-    from matplotlib.animation import FuncAnimation
-
     _check_pair(abrupt, smooth)
     if frames is None:
         from .widgets import test_mode
 
         frames = animation_frames(abrupt, smooth, count=None if test_mode() else ARM_FRAMES)
-    frames = list(frames)
-    if not frames:
-        raise ValueError("frames must hold at least one sample index")
-    if not fps > 0 or not dpi > 0 or not embed_limit_mb > 0:
-        raise ValueError(f"fps, dpi and embed_limit_mb must be > 0, got {fps!r}, {dpi!r}, "
-                         f"{embed_limit_mb!r}")
-    pair = ArmPair3D(abrupt, smooth, dpi=dpi)
-    for k in frames:
-        pair.update(k)  # every index is checked before anything is drawn
-    anim = FuncAnimation(pair.figure, pair.update, frames=frames, blit=False,
-                         cache_frame_data=False)
-    with matplotlib.rc_context({"animation.embed_limit": float(embed_limit_mb)}):
-        html = anim.to_jshtml(fps=fps, default_mode="once")
-    got = html_frame_count(html)
-    if got != len(frames):
-        raise ValueError(f"only {got} of {len(frames)} frames fit in {embed_limit_mb:g} MB: "
-                         "give fewer frames, a lower dpi or a larger embed_limit_mb")
-    switch = np.flatnonzero(abrupt.condition != sw.MONITORING)
-    poster = int(np.argmin(np.abs(np.asarray(frames) - switch[0]))) if switch.size else 0
-    return _self_contained(html, poster)
+    return pair_animation(lambda d: ArmPair3D(abrupt, smooth, dpi=d), frames,
+                          abrupt.condition, fps, dpi, embed_limit_mb)
 
 
 # -- the obstacle moved: notebook 10's widget -------------------------------------------------
