@@ -314,6 +314,15 @@ def pair_animation(make_pair, frames, condition, fps: float, dpi: float,
     ValueError
         No frames, a parameter that is not positive, a bad frame index, or frames
         that do not fit in ``embed_limit_mb``.
+
+    Examples
+    --------
+    >>> from p3rlib.p3r.simulation import simulate
+    >>> a, s = simulate(method="abrupt"), simulate(method="smooth")
+    >>> html = pair_animation(lambda d: RobotPair(a, s, dpi=d), [0, 300], a.condition,
+    ...                       fps=6, dpi=40, embed_limit_mb=20)
+    >>> html_frame_count(html)
+    2
     """
     import matplotlib
     from matplotlib.animation import FuncAnimation
