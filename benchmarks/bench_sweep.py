@@ -10,10 +10,12 @@ imported as ``p3rlib_base`` (``bench_simulate.import_revision``).
 ``--serial N`` also times N runs of this tree's serial ``simulate`` one after the
 other on one core, the per-run cost the batch is spread against. ``--crossover``
 times batches of 32 to 512 grid runs against the same runs one by one, the figures
-behind ``p3rlib.p3r.batch.MIN_BATCH``.
+behind ``p3rlib.p3r.batch.MIN_BATCH``. ``--chunks`` times one sweep chunk
+(``run_chunk``) of 312, 625 and 1,250 grid runs in this process (CPU time per run),
+the figures behind the sweep's chunk size (``sensitivity._SWEEP_CHUNK``).
 
 Run:  python benchmarks/bench_sweep.py [--n 50] [--workers 2] [--base a80aab9]
-      [--serial 100] [--crossover] [--json out.json]
+      [--serial 100] [--crossover] [--chunks] [--json out.json]
 """
 
 from __future__ import annotations
@@ -35,7 +37,7 @@ from bench_simulate import import_revision
 from p3rlib.p3r.batch import simulate_batch
 from p3rlib.p3r.scenario import Scenario
 from p3rlib.p3r.simulation import simulate
-from p3rlib.studies.sensitivity import scaled, sweep
+from p3rlib.studies.sensitivity import plan_sweep, run_chunk, scaled, sweep
 
 
 def compare(a, b) -> float:
@@ -56,6 +58,8 @@ def main(argv=None) -> int:
     ap.add_argument("--serial", type=int, default=0, help="serial runs to time one by one")
     ap.add_argument("--crossover", action="store_true",
                     help="time batches of 32-512 runs against the same runs one by one")
+    ap.add_argument("--chunks", action="store_true",
+                    help="time one sweep chunk of 312, 625 and 1,250 runs (CPU per run)")
     ap.add_argument("--json", help="also write the numbers to this file")
     args = ap.parse_args(argv)
     print(machine.line())
@@ -121,6 +125,14 @@ def main(argv=None) -> int:
             rows[f"crossover_{m}"] = {"batched_ms": batched * 1e3, "serial_ms": serial * 1e3}
             print(f"{m:4d} runs: batched {batched * 1e3:5.1f} ms per run, one by one "
                   f"{serial * 1e3:5.1f} ms ({serial / batched:.2f}x)")
+    if args.chunks:
+        for size in (312, 625, 1250):
+            chunk = plan_sweep(**grid, chunk=size).chunks[0]
+            t0 = time.process_time()
+            run_chunk(chunk)
+            cpu = (time.process_time() - t0) / len(chunk[1])
+            rows[f"chunk_{size}"] = {"cpu_ms_per_run": cpu * 1e3}
+            print(f"one chunk of {len(chunk[1]):4d} runs: {cpu * 1e3:.2f} ms of CPU per run")
     if args.json:
         with open(args.json, "w", encoding="utf-8") as f:
             json.dump({"machine": machine.describe(), "rows": rows}, f, indent=2)

@@ -94,7 +94,7 @@ class _Batch:
         self.Q = np.zeros((m, nmax, 10))
         self.QD = np.zeros((m, nmax, 10))
         self.MON = np.zeros((m, nmax))
-        self.codes = np.zeros((m, nmax), dtype=int)
+        self.codes = np.zeros((m, nmax), dtype=np.int8)
         self.closure = np.zeros((m, nmax))
         self.P = np.zeros((m, nmax, 3))  # desired (phi, x, y) and their rates per sample
         self.V = np.zeros((m, nmax, 3))
@@ -142,6 +142,13 @@ class _Batch:
             st.q, st.qd, st.monitor = self.Q[i, :n], self.QD[i, :n], self.MON[i, :n]
         return st
 
+    def reference(self, i: int):
+        """The serial code that decides run ``i``'s rare cases: the Stepper methods
+        ``solve``, ``monitor_rate`` and ``advance`` (the kernel's reference Stepper, or
+        the kernel itself where it is one)."""
+        st = self.stepper(i)
+        return getattr(st, "reference", st)
+
     # -- kinematics of many configurations at once ------------------------------------
     def frame(self, idx, q):
         """The kernel's frame of each configuration (:func:`p3rlib.p3r.kernel.frame_of`).
@@ -187,8 +194,10 @@ class _Batch:
         monitor : numpy.ndarray, shape (k,)
             NaN where model 1 is singular (the serial fallback decides).
         factors : dict
-            ``{model: list of arrays}`` of length k: each run's factor sits at its
-            position in the list of its model (for the closure's chord steps).
+            ``{model: array of shape (F, k)}``: each run's factor (the F values of
+            :func:`~p3rlib.p3r.kernel.factor1` or :func:`~p3rlib.p3r.kernel.factor2`)
+            sits in the column of its position, in the array of its model (for the
+            closure's chord steps).
         near : numpy.ndarray of bool
             Runs whose bound of the condition number reached the limit: the library's
             own test decides for them.
@@ -225,11 +234,8 @@ class _Batch:
                     # the self-motion's carriage rate (Kernel.rates)
                     n_A = fac[10] * -(fac[8] * u0 + fac[7] * u1)
                     mon[pos] = np.where(np.abs(n_A) < 1e-12, np.nan, v + (v_A - xA) / n_A)
-            full = []
-            for a in fac:
-                b = np.empty(m)
-                b[pos] = a
-                full.append(b)
+            full = np.empty((len(fac), m))
+            full[:, pos] = fac
             factors[w] = full
         return qd, mon, factors, near
 
@@ -398,9 +404,9 @@ class _Batch:
                                                     model[ch])
             qd[ch] = qd_c
             for w, arrays in fac_c.items():
-                full = factors.setdefault(w, [np.empty(len(idx)) for _ in arrays])
-                for a, b in zip(full, arrays, strict=True):
-                    a[ch] = b
+                if w not in factors:
+                    factors[w] = np.empty((len(arrays), len(idx)))
+                factors[w][:, ch] = arrays
             for j, c in zip(ch, near_c, strict=True):
                 if c:
                     self._serial_check(idx[j], int(K[j]), None, None)
@@ -415,7 +421,7 @@ class _Batch:
         go = np.flatnonzero(live & ~last)
         if go.size:
             self.advance(idx[go], K[go], q[go], qd[go],
-                         {w: [a[go] for a in f] for w, f in factors.items()}, model[go])
+                         {w: f[:, go] for w, f in factors.items()}, model[go])
 
     def _serial_check(self, i, k, mon, j) -> None:
         """The serial code decides for run ``i`` at sample ``k``.
@@ -425,7 +431,7 @@ class _Batch:
         model 1 is singular in model 2, Stepper.monitor_rate gives the exit test
         (written into ``mon[j]``).
         """
-        st, cond = self.stepper(i), self.conds[i]
+        st, cond = self.reference(i), self.conds[i]
         qa = self.Q[i, k].copy()
         try:
             N = self.robots[i].network_matrix(qa)
@@ -456,13 +462,13 @@ class _Batch:
         for w, fac in factors.items():
             pos = np.flatnonzero(need & (model == w))
             if pos.size:
-                self.close(idx, q1, err, ok, pos, w, [a[pos] for a in fac], e[pos])
+                self.close(idx, q1, err, ok, pos, w, fac[:, pos], e[pos])
         for j in np.flatnonzero(~ok):  # the serial step: its answer, or its exact error
             i, k = idx[j], int(K[j])
-            st = self.stepper(i)
+            st = self.reference(i)
             try:
                 qd_j, lu = st.solve(q[j].copy(), k, self.conds[i])
-                hist = None if (self.euler[i] or k < 3) else st.history(k)
+                hist = None if (self.euler[i] or k < 3) else self.QD[i, k - 3:k + 1].copy()
                 q1[j], err[j] = st.advance(q[j].copy(), qd_j, k, lu, self.conds[i],
                                            history=hist)
             except ValueError as e:
@@ -493,12 +499,12 @@ class _Batch:
                 going = ~(err[live] <= _TOL)
                 if not going.all():
                     keep = np.flatnonzero(going)
-                    live, e, fac = live[keep], e[keep], [a[keep] for a in fac]
+                    live, e, fac = live[keep], e[keep], fac[:, keep]
                 if not live.size:
                     return
                 if it >= _CHORD:  # a full Newton step with N_s at the current q
-                    fac = factor(self.frame(idx[live], q[live]),
-                                 [g[idx[live]] for g in self.geo])[0]
+                    fac = np.array(factor(self.frame(idx[live], q[live]),
+                                          [g[idx[live]] for g in self.geo])[0])
                 dq = solve(fac, *e.T)
                 q[live[:, None], s] -= np.column_stack(dq)
             err[live] = np.abs(self.closure_error(idx[live], q[live])).max(axis=1)

@@ -12,8 +12,9 @@ by it, so the geometry of the motion is unchanged and every velocity scales by
 ``f`` (the approach rate at detection too).
 
 The runs go through the batched engine (:func:`p3rlib.p3r.batch.simulate_batch`):
-a chunk of a few hundred runs advances in lock-step in one process (a smaller chunk
-runs one by one in the float kernel), and the chunks are spread over processes with
+a chunk of up to a few thousand runs (one per worker) advances in lock-step in one
+process (a chunk under a few hundred runs goes one by one through the float kernel),
+and the chunks are spread over processes with
 :mod:`concurrent.futures`; a progress bar (tqdm) counts the runs as they end. A grid
 too big for one machine is a :class:`SweepPlan`: its chunks go to any executor (a
 Dask cluster, ``concurrent.futures``), :func:`run_chunk` runs one, and
@@ -55,6 +56,10 @@ __all__ = ["scaled", "RunMetrics", "run_metrics", "metrics_of", "SweepResult", "
 #: Largest grid :func:`sweep` accepts: a run takes about 0.01 s on one core in the
 #: batched engine, so a million runs is hours of computing; a larger grid is a typo.
 MAX_RUNS = 1_000_000
+
+#: Most runs :func:`sweep` puts in one chunk: the 2,500-run grid on two workers is
+#: one chunk of 1,250 runs each (``benchmarks/bench_sweep.py --chunks``).
+_SWEEP_CHUNK = 4 * BATCH_SIZE
 
 _ROBOT = slice(0, 4)  # A B C D
 _PR = 5
@@ -461,9 +466,11 @@ def sweep(scenario=None, t_in=None, speed=None, workers: int | None = None,
     grid = plan_sweep(scenario, t_in, speed, 1)  # validates the grid
     runs = grid.runs
     workers = min(int(workers), runs, usable_cpus())
-    # as few chunks as fill every worker evenly with batches of at most 2 BATCH_SIZE
-    # runs (the lock-step engine gains with the batch); the bar counts runs as they end
-    per = -(-runs // (workers * 2 * BATCH_SIZE))
+    # as few chunks as fill every worker evenly, of at most _SWEEP_CHUNK runs: a pass of
+    # the lock-step engine has a fixed cost, shared by more runs in a larger chunk, and
+    # a chunk holds every speed (the pass count is its slowest run's), so equal chunks
+    # take equal times; the bar counts runs as they end
+    per = -(-runs // (workers * _SWEEP_CHUNK))
     plan = plan_sweep(grid.scenario, grid.t_in, grid.speed, -(-runs // (workers * per)))
     bar = ticks = follower = None
     if progress:
