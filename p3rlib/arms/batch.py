@@ -1,0 +1,982 @@
+"""Many runs of the generic arm loop at once: a lock-step engine over stacked arrays.
+
+:func:`p3rlib.arms.loop.simulate_arm` runs one :class:`~p3rlib.arms.loop.ArmScenario`;
+a sweep over obstacle positions runs hundreds that share the mechanism's structure
+and differ in their numbers. :func:`simulate_arm_batch` advances them together, one
+sample ``k`` per pass, with every per-step quantity stacked over the runs, as
+:mod:`p3rlib.p3r.batch` does for the P3R's closed forms:
+
+* the product of exponentials of every chain (the arm, the main task's PPR / 3P3R
+  chain, the distance chain of each run's own obstacle), shape ``(m, joints + 1, d,
+  d)``, the current screws and the network matrices ``N``, shape ``(m, rows, n)``;
+* each run's ``N_s`` (model 1 or model 2, whichever is in force for that run), its
+  inverse (``numpy.linalg.inv`` on the ``(m, r, r)`` stack) and the model's unit-free
+  condition number, the rates of Eq. (7) and model 1's rate of the task's coordinate
+  (the exit test, by the self-motion as :meth:`~p3rlib.arms.loop.ArmStepper.monitor_rate`);
+* the step of Eq. (8) with the same Adams-Bashforth predictor, the primaries put on
+  their targets, and the Newton iteration of the error virtual chain with the
+  tolerances of :meth:`~p3rlib.arms.loop.ArmStepper.close` (1e-11; chord steps with
+  the inverse of the step's ``N_s``, then full steps; 30 at most).
+
+The switching stays per run and is the library's own: a vectorized test picks the
+runs whose condition *may* change at ``t_k`` (monitoring and approaching at or near
+the limit, avoid collision with model 1 moving away, a transition at its end), and
+only those ask their policy (:class:`~p3rlib.arms.policy.AbruptPolicy`,
+:class:`~p3rlib.arms.policy.SmoothPolicy`) with a view of their own rows of the
+stacked arrays. The matched output quartic is the serial fixed point
+(:func:`~p3rlib.arms.switching.matched_end_iterates`): its first candidate runs in
+the lock-step to the end of its transition, each later candidate re-closes that end
+state with the coordinate moved (as :func:`p3rlib.arms.loop.matched_quartic`), and
+the run then goes back to the start of the transition with the converged quartic.
+
+Anything rare (a model at or near its singularity, a closure that does not converge,
+a path leaving the reach, a fixed point that does not converge) hands the run to
+:func:`~p3rlib.arms.loop.simulate_arm`, which runs it from the start: its result, or
+the ``ValueError`` it raises with the serial message, takes the run's place.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import gc
+import math
+from collections.abc import Callable, Sequence
+from types import SimpleNamespace
+
+import numpy as np
+
+from ..kinematics.davies import COND_LIMIT
+from ..kinematics.screws import _log_pose, describe_value, wrap_angle
+from . import switching as sw
+from .loop import (
+    ARM_METHODS,
+    ArmResult,
+    ArmScenario,
+    _Kinematics,
+    path_samples,
+    policy_of,
+    simulate_arm,
+)
+from .policy import Condition, SmoothPolicy
+
+__all__ = ["simulate_arm_batch", "ARM_BATCH_SIZE"]
+
+#: Runs advanced together by default (a chunk's arrays are a few tens of MB at 1001
+#: samples of a 19-joint mechanism).
+ARM_BATCH_SIZE = 256
+
+_CODES = {c: i for i, c in enumerate(sw.CONDITIONS)}
+_MON, _IN, _AVOID, _OUT = (_CODES[c] for c in sw.CONDITIONS)
+# ArmStepper.close's tolerances: stop, steps, accept after the last step, chord steps
+_TOL, _MAX_ITER, _ACCEPT, _CHORD = 1e-11, 30, 1e-9, 8
+_ADAMS = np.array([-9.0, 37.0, -59.0, 55.0]) / 24.0
+# a condition number this close to the limit goes to the serial test (its inverse
+# comes from another factorization)
+_NEAR = COND_LIMIT * (1.0 - 1e-6)
+
+
+class _Serial(Exception):
+    """A run leaves the batch for :func:`simulate_arm` (a rare case)."""
+
+
+# -- the structure runs must share ----------------------------------------------------
+
+def _signature(sc: ArmScenario, kin: _Kinematics) -> dict:
+    """What every run of a batch must have in common, by name."""
+    arm = sc.mechanism.arm
+    return {
+        "arm's joints": arm.joints, "arm's joint kinds": arm.kinds,
+        "arm's home screws": arm.home_screws.tobytes(),
+        "arm's home pose": arm.home_pose.tobytes(),
+        "mechanism's joints": sc.mechanism.joint_names,
+        "task": sc.task, "task coordinate's joint": sc.coordinate.index,
+        "model1": sc.model1, "model2": sc.model2,
+        "dt": sc.dt, "duration": sc.duration, "t_in": sc.t_in, "t_out": sc.t_out,
+        "trigger": sc.trigger, "output_end": sc.output_end,
+        "differentiation": sc.differentiation, "predictor": sc.predictor,
+        "length": sc.length,
+        "circuits": tuple((int(L), int(c)) for L, _, _, c in kin.circuits),
+        "chains": tuple((tuple(np.asarray(idx).tolist()), tuple(m[0] for m in mats))
+                        for idx, mats in kin.chains),
+    }
+
+
+def _check_same(scs, kins) -> None:
+    first = _signature(scs[0], kins[0])
+    for i in range(1, len(scs)):
+        sig = _signature(scs[i], kins[i])
+        for key, value in first.items():
+            if sig[key] != value:
+                shown = "" if isinstance(value, bytes) else f" ({sig[key]!r}, not {value!r})"
+                raise ValueError(
+                    f"scenarios[{i}] differs from scenarios[0] in its {key}{shown}: the runs "
+                    f"of a batch share the arm, the joints, the models and the method's "
+                    f"settings, and may differ in the obstacle, q0, clearance_limit, "
+                    f"joint_rates and path")
+
+
+def _frozen_value(v):
+    try:
+        a = np.asarray(v, dtype=float)
+        return (a.shape, a.tobytes())
+    except (TypeError, ValueError):
+        hash(v)  # TypeError when it cannot be a key: the path is then keyed by identity
+        return v
+
+
+def _path_key(path):
+    """Runs whose paths have the same key share one sampling: the same object, or
+    equal frozen dataclasses (:class:`~p3rlib.arms.examples.CirclePath`)."""
+    if (dataclasses.is_dataclass(path) and not isinstance(path, type)
+            and path.__dataclass_params__.frozen):
+        try:
+            return (type(path), tuple((f.name, _frozen_value(getattr(path, f.name)))
+                                      for f in dataclasses.fields(path)))
+        except TypeError:
+            pass
+    return ("object", id(path))
+
+
+# -- stacked kinematics ---------------------------------------------------------------
+
+def _hat(S: np.ndarray, lam: int) -> np.ndarray:
+    """The matrices ``[S]`` of screws ``S`` (shape (..., lam)), shape (..., d, d)."""
+    d = 3 if lam == 3 else 4
+    A = np.zeros((*S.shape[:-1], d, d))
+    if lam == 3:
+        A[..., 0, 1], A[..., 1, 0] = -S[..., 0], S[..., 0]
+        A[..., :2, 2] = S[..., 1:]
+    else:
+        w = S[..., :3]
+        A[..., 0, 1], A[..., 0, 2] = -w[..., 2], w[..., 1]
+        A[..., 1, 0], A[..., 1, 2] = w[..., 2], -w[..., 0]
+        A[..., 2, 0], A[..., 2, 1] = -w[..., 1], w[..., 0]
+        A[..., :3, 3] = S[..., 3:]
+    return A
+
+
+def _shared(a: np.ndarray) -> np.ndarray:
+    """``a`` (one entry per run on axis 0) as one entry when every run has the same."""
+    return a[:1] if np.all(a == a[:1]) else a
+
+
+def _pick(a: np.ndarray, idx):
+    return a[0] if a.shape[0] == 1 else a[idx]
+
+
+class _Stack:
+    """``N(q)`` and the closure error of many runs of one mechanism structure at once.
+
+    The same products of exponentials as :class:`~p3rlib.arms.loop._Kinematics`
+    (``I + sin(q) [S] + (1 - cos q) [S]^2`` for a revolute, ``I + q [S]`` for a
+    prismatic joint), each run with its own home screws and circuit poses (a chain
+    whose every run has the same is stored once).
+    """
+
+    def __init__(self, kins: Sequence[_Kinematics]):
+        k0 = kins[0]
+        self.lam, self.d, self.n = k0.lam, k0.size, k0.n
+        self.chains = []
+        homes = []
+        for c, (idx, mats) in enumerate(k0.chains):
+            kinds = [m[0] for m in mats]
+            if any(kd not in ("R", "P") for kd in kinds):
+                raise ValueError(f"the batched engine knows revolute and prismatic joints, "
+                                 f"not {sorted(set(kinds) - {'R', 'P'})}")
+            S = _shared(np.array([[m[3] for m in kin.chains[c][1]] for kin in kins]))
+            A = _hat(S, self.lam)
+            self.chains.append((np.asarray(idx), np.array([kd == "R" for kd in kinds]), A,
+                                A @ A))
+            homes.append(np.broadcast_to(S, (len(kins), *S.shape[1:])))
+        self.H = _shared(np.concatenate(homes, axis=1))  # (m or 1, n, lam), chain order
+        self.circuits = [
+            (int(L), _shared(np.array([kin.circuits[j][1] for kin in kins])),
+             _shared(np.array([kin.circuits[j][2] for kin in kins])), int(c))
+            for j, (L, _, _, c) in enumerate(k0.circuits)]
+        self.order = np.asarray(k0._order)
+        self.Bx, self.rows = np.asarray(k0.Bx), np.asarray(k0.rows)
+        self.eye = np.eye(self.d)
+
+    def chain_products(self, c: int, idx, x: np.ndarray) -> np.ndarray:
+        """Running products of chain ``c`` at its displacements ``x`` (shape (m, L)):
+        shape (m, L + 1, d, d), the identity first."""
+        _, rev, A, A2 = self.chains[c]
+        a = np.where(rev, np.sin(x), x)
+        b = np.where(rev, 2.0 * np.sin(0.5 * x) ** 2, 0.0)
+        E = self.eye + a[..., None, None] * _pick(A, idx) + b[..., None, None] * _pick(A2, idx)
+        T = np.empty((x.shape[0], x.shape[1] + 1, self.d, self.d))
+        T[:, 0] = self.eye
+        for j in range(x.shape[1]):
+            T[:, j + 1] = T[:, j] @ E[:, j]
+        return T
+
+    def fk(self, idx, q: np.ndarray) -> list:
+        """Running products of every chain (arm first) of the runs ``idx`` at ``q``."""
+        return [self.chain_products(c, idx, q[:, ch[0]]) for c, ch in enumerate(self.chains)]
+
+    def network(self, idx, fk: list) -> np.ndarray:
+        """``N(q)`` of each run, shape (m, lam * circuits, n)."""
+        P = np.concatenate([T[:, :-1] for T in fk], axis=1)  # (m, n, d, d) prefixes
+        H = _pick(self.H, idx)
+        m = P.shape[0]
+        if self.lam == 3:
+            R, p = P[..., :2, :2], P[..., :2, 2]
+            w = np.broadcast_to(H[..., 0], (m, self.n))
+            v = (R @ H[..., 1:, None])[..., 0]
+            cur = np.stack([w, v[..., 0] + p[..., 1] * w, v[..., 1] - p[..., 0] * w], axis=-1)
+        else:
+            R, p = P[..., :3, :3], P[..., :3, 3]
+            w = (R @ H[..., :3, None])[..., 0]
+            v = (R @ H[..., 3:, None])[..., 0] + _cross(p, w)
+            cur = np.concatenate([w, v], axis=-1)
+        out = np.empty((m, self.n, self.lam))
+        out[:, self.order] = cur
+        return self.Bx * out.transpose(0, 2, 1)[:, self.rows, :]
+
+    def closure(self, idx, fk: list) -> np.ndarray:
+        """Error-chain twist of every circuit of each run, stacked, shape (m, rows)."""
+        out = []
+        for L, Mf, Mb, c in self.circuits:
+            F = fk[0][:, L] @ _pick(Mf, idx)
+            B = fk[c][:, -1] @ _pick(Mb, idx)
+            out.append(_log_many(F @ _inverse_many(B)))
+        return np.concatenate(out, axis=1)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a x b`` over the last axis (numpy.cross without its per-call overhead)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def _inverse_many(T: np.ndarray) -> np.ndarray:
+    d = T.shape[-1] - 1
+    out = np.zeros_like(T)
+    Rt = np.swapaxes(T[:, :d, :d], 1, 2)
+    out[:, :d, :d] = Rt
+    out[:, :d, d] = -(Rt @ T[:, :d, d, None])[..., 0]
+    out[:, d, d] = 1.0
+    return out
+
+
+def _log_many(T: np.ndarray) -> np.ndarray:
+    """:func:`~p3rlib.kinematics.screws.log_pose` of many displacements (no checks)."""
+    if T.shape[-1] == 3:
+        w = np.arctan2(T[:, 1, 0], T[:, 0, 0])
+        p0, p1 = T[:, 0, 2], T[:, 1, 2]
+        zero = w == 0.0
+        ws = np.where(zero, 1.0, w)
+        a = np.where(zero, 1.0, np.sin(w) / ws)
+        b = np.where(zero, 0.0, 2.0 * np.sin(w / 2) ** 2 / ws)
+        d = a * a + b * b
+        return np.column_stack([w, (a * p0 + b * p1) / d, (a * p1 - b * p0) / d])
+    R, p = T[:, :3, :3], T[:, :3, 3]
+    sk = np.column_stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0],
+                          R[:, 1, 0] - R[:, 0, 1]]) / 2
+    sin_a = np.sqrt(np.einsum("mi,mi->m", sk, sk))
+    cos_a = (R[:, 0, 0] + R[:, 1, 1] + R[:, 2, 2] - 1) / 2
+    ang = np.arctan2(sin_a, cos_a)
+    small = ang < 1e-12
+    out = np.empty((T.shape[0], 6))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = sk / sin_a[:, None]
+        Kp = _cross(k, p)
+        KKp = _cross(k, Kp)
+        c = 1 / ang - 0.5 / np.tan(ang / 2)
+        out[:, :3] = k * ang[:, None]
+        out[:, 3:] = (p / ang[:, None] - Kp / 2 + c[:, None] * KKp) * ang[:, None]
+    if small.any():
+        out[small, :3] = sk[small]
+        out[small, 3:] = p[small] - _cross(sk[small], p[small]) / 2
+    for j in np.flatnonzero(~small & ~(cos_a >= 0)):  # beyond a quarter turn (rare)
+        out[j] = _log_pose(T[j]) if np.all(np.isfinite(T[j])) else np.nan
+    return out
+
+
+# -- the batch ------------------------------------------------------------------------
+
+class _ArmBatch:
+    """The stacked state of ``m`` runs and the per-step work on any subset of them.
+
+    Each run has its own sample index ``K[i]``: all runs start together, but the
+    matched output quartic sends a run back to the start of its transition once its
+    fixed point has converged, while the others go on.
+    """
+
+    def __init__(self, scs, kins, method: str, progress):
+        self.scs, self.method, self.progress = scs, method, progress
+        self.m = M = len(scs)
+        sc0 = scs[0]
+        mech = sc0.mechanism
+        self.policies = [policy_of(sc, method) for sc in scs]
+        self.kin = _Stack(kins)
+        self.nj = nj = len(mech.joint_names)
+        self.n = n = sc0.n_steps
+        self.dt = dt = sc0.dt
+        self.t = np.arange(n) * dt  # as ArmStepper.t
+        self.adams = sc0.predictor == "adams"
+        self.main = mech.index(mech.main.joints)
+        imposed = [j for j in sc0.model1 if j in mech.arm.joints]
+        self.imp = {1: mech.index(imposed),
+                    2: mech.index([j for j in imposed if j in sc0.model2])}
+        self.cols = {1: np.arange(len(imposed)),
+                     2: np.array([i for i, j in enumerate(imposed) if j in sc0.model2],
+                                 dtype=int)}
+        (swapped,) = [j for j in sc0.model1 if j not in sc0.model2]
+        self.a = int(mech.index([swapped])[0])
+        self.swap_col = imposed.index(swapped)
+        self.models = {1: mech.model(sc0.model1, sc0.length),
+                       2: mech.model(sc0.model2, sc0.length)}
+        self.sec = {w: md.secondary_index for w, md in self.models.items()}
+        self.a_pos = int(np.flatnonzero(self.sec[2] == self.a)[0])
+        self.ci = sc0.coordinate.index
+        self.coords = [sc.coordinate for sc in scs]
+        self.csign = np.array([c.sign for c in self.coords])
+        self.coff = np.array([c.offset for c in self.coords])
+        self.limit = np.array([sc.clearance_limit for sc in scs])
+        # the path of each run, sampled once per distinct path
+        keys: dict = {}
+        P, V = [], []
+        self.pid = np.empty(M, dtype=int)
+        for i, sc in enumerate(scs):
+            key = _path_key(sc.path)
+            if key not in keys:
+                keys[key] = len(P)
+                p, v = path_samples(sc.path, self.t, mech.arm.planar, mech.main.joints)
+                P.append(p)
+                V.append(v)
+            self.pid[i] = keys[key]
+        self.PT, self.VT = np.array(P), np.array(V)
+        self.RI = np.array([np.column_stack([sc.imposed_rate(j, self.t) for j in imposed])
+                            for sc in scs])  # (m, n, r): model 1's imposed rates
+        self.INC = 0.5 * dt * (self.RI[:, :-1] + self.RI[:, 1:])  # the trapezoid rule
+        self.arm_index = mech.arm_index
+        self.home_pose = mech.arm.home_pose
+        self.planar = mech.arm.planar
+        self.Q = np.zeros((M, n, nj))
+        self.QD = np.zeros((M, n, nj))
+        self.MON = np.zeros((M, n))
+        self.codes = np.zeros((M, n), dtype=int)
+        self.closure = np.zeros((M, n))
+        for i, sc in enumerate(scs):
+            self.Q[i, 0] = sc.start_state
+        e = self.kin.closure(np.arange(M), self.kin.fk(np.arange(M), self.Q[:, 0]))
+        self.closure[:, 0] = np.abs(e).max(axis=1)
+        # what the policies read of a run: its times and its rows so far
+        self.views = [SimpleNamespace(t=self.t, dt=dt, qd=self.QD[i], monitor=self.MON[i])
+                      for i in range(M)]
+        self.K = np.zeros(M, dtype=int)
+        self.conds = [p.start() for p in self.policies]
+        self.code = np.full(M, _MON)
+        self.hold = np.zeros(M)
+        self.t0 = np.zeros(M)
+        self.dur = np.ones(M)
+        self.t_end = np.full(M, math.inf)
+        self.quintic = np.zeros(M, dtype=bool)
+        self.coef = np.zeros((M, 6))  # high power first, zero-padded
+        self.transitions = [[] for _ in range(M)]
+        self.active = np.ones(M, dtype=bool)
+        self.serial: set[int] = set()
+        self.probes: dict[int, dict] = {}
+        self.probing = np.zeros(M, dtype=bool)
+        self.anticipate = np.array([isinstance(p, SmoothPolicy) and p.trigger == "anticipate"
+                                    for p in self.policies])
+        self.t_in = np.array([getattr(p, "t_in", 1.0) for p in self.policies])
+        self.matched = [isinstance(p, SmoothPolicy) and p.output_end == "matched"
+                        for p in self.policies]
+        # the chains' products at each run's state K (the closure's last evaluation)
+        self.cache = [np.empty((M, len(ch[0]) + 1, self.kin.d, self.kin.d))
+                      for ch in self.kin.chains]
+        self.cache_k = np.full(M, -1)
+
+    # -- the pieces of one step -----------------------------------------------------
+    def fk_at(self, idx, K, q) -> list:
+        """The chains' products at the runs' states: the cache where it holds them."""
+        hit = self.cache_k[idx] == K
+        if hit.all():
+            return [c[idx] for c in self.cache]
+        fk = self.kin.fk(idx, q)
+        if hit.any():
+            h = np.flatnonzero(hit)
+            for T, c in zip(fk, self.cache, strict=True):
+                T[h] = c[idx[h]]
+        return fk
+
+    def _poly(self, idx, tau, order: int):
+        """Value (0) or rate (1) of each run's transition polynomial (Horner, as
+        :class:`~p3rlib.kinematics.polynomials.Polynomial`)."""
+        c = self.coef[idx]
+        y = np.zeros(len(idx))
+        if order == 0:
+            for i in range(6):
+                y = y * tau + c[:, i]
+        else:
+            for i in range(5):
+                y = y * tau + (5 - i) * c[:, i]
+        return y
+
+    def clearance_rate(self, idx, t):
+        """Condition.clearance_rate: 0 while holding, the transition's rate (clamped)."""
+        out = self._poly(idx, np.clip(t - self.t0[idx], 0.0, self.dur[idx]), 1)
+        return np.where(self.code[idx] == _AVOID, 0.0, out)
+
+    def clearance_target(self, idx, t):
+        """Condition.clearance_target: the hold, the clamped quintic, the continued quartic."""
+        tau = t - self.t0[idx]
+        clamp = self.quintic[idx] | (t <= self.t_end[idx])
+        tau = np.where(clamp, np.clip(tau, 0.0, self.dur[idx]), tau)
+        return np.where(self.code[idx] == _AVOID, self.hold[idx], self._poly(idx, tau, 0))
+
+    def measure(self, w: int, Ns, inv) -> np.ndarray:
+        """The model's unit-free condition number of each ``N_s`` (DaviesModel's test)."""
+        model = self.models[w]
+        scale = getattr(model, "_scale", None)
+        if scale is None:
+            return np.array([model._measure(a, b) for a, b in zip(Ns, inv, strict=True)])
+        r, c, ic = scale
+        return ((r @ np.abs(Ns)) * c).max(axis=1) * ((ic @ np.abs(inv)) / r).max(axis=1)
+
+    def rates(self, idx, K, N, model):
+        """Eq. (7) for the runs ``idx`` at their samples ``K`` (ArmStepper.solve and
+        ArmStepper.monitor_rate on stacks).
+
+        Returns
+        -------
+        qd : numpy.ndarray, shape (m, n)
+        monitor : numpy.ndarray, shape (m,)
+        inv : numpy.ndarray, shape (m, r, r)
+            Each run's ``N_s^-1`` (for the chord steps of the closure).
+        bad : numpy.ndarray of bool
+            Runs the serial loop must decide: a model at or near its singularity, or
+            model 1 singular where model 2 is in force.
+        """
+        m = len(idx)
+        qd = np.zeros((m, self.nj))
+        qd[:, self.main] = self.VT[self.pid[idx], K]
+        r = len(self.sec[1])
+        inv = np.empty((m, r, r))
+        mon = np.empty(m)
+        bad = np.zeros(m, dtype=bool)
+        RI = self.RI[idx, K]
+        for w in (1, 2):
+            pos = np.flatnonzero(model == w)
+            if not pos.size:
+                continue
+            s = self.sec[w]
+            Np = N[pos]
+            Ns = Np[:, :, s]
+            if self.imp[w].size:
+                qd[pos[:, None], self.imp[w]] = RI[pos][:, self.cols[w]]
+            if w == 2:
+                ii = idx[pos]
+                qd[pos, self.ci] = self.csign[ii] * self.clearance_rate(ii, self.t[K[pos]])
+            with np.errstate(all="ignore"):
+                Ni, sing = _inverses(Ns)
+                cond = self.measure(w, Ns, Ni)
+                bad[pos] = sing | ~(cond < _NEAR)
+                x = np.einsum("pij,pj->pi", Ni, np.einsum("prn,pn->pr", Np, qd[pos]))
+                qd[pos[:, None], s] = -x
+                inv[pos] = Ni
+                if w == 1:
+                    mon[pos] = self.csign[idx[pos]] * qd[pos, self.ci]
+                else:
+                    n_a = -np.einsum("pj,pj->p", Ni[:, self.a_pos], Np[:, :, self.ci])
+                    tiny = ~(np.abs(n_a) >= 1e-12)
+                    bad[pos] |= tiny
+                    rr = RI[pos, self.swap_col]
+                    mon[pos] = self.csign[idx[pos]] * (
+                        qd[pos, self.ci] + ((rr - qd[pos, self.a]) / np.where(tiny, 1.0, n_a))
+                        * 1.0)
+        return qd, mon, inv, bad
+
+    def may_switch(self, idx, K, q, mon):
+        """The runs whose condition may change at their ``t_k`` (a superset; the policy
+        decides): :meth:`SmoothPolicy.decide` and :meth:`AbruptPolicy.next` change
+        nothing anywhere else."""
+        code = self.code[idx]
+        x = self.csign[idx] * (q[:, self.ci] - self.coff[idx])
+        near = x <= self.limit[idx]
+        ant = self.anticipate[idx]
+        if ant.any():  # SmoothPolicy._dips_next, no acceleration at k = 0
+            dt = self.dt
+            prev = self.csign[idx] * self.QD[idx, np.maximum(K - 1, 0), self.ci]
+            acc = np.where(K > 0, (mon - prev) / dt, 0.0)
+            gap = x - self.limit[idx]
+            dip = _undershoot(gap + dt * (mon + 0.5 * dt * acc), mon + dt * acc, acc,
+                              self.t_in[idx])
+            near |= ant & (dip < 1e-12)
+        return (((code == _MON) & (mon < 0) & near) | ((code == _AVOID) & (mon > 0))
+                | (((code == _IN) | (code == _OUT)) & (self.t[K] >= self.t_end[idx] - 1e-9)))
+
+    def set_condition(self, i: int, cond: Condition) -> None:
+        """Copy run ``i``'s condition into the stacked arrays."""
+        self.conds[i] = cond
+        self.code[i] = _CODES[cond.name]
+        if cond.name == sw.AVOID_COLLISION:
+            self.hold[i] = cond.hold
+        p = cond.transition
+        if p is not None and cond.name in (sw.INPUT_TRANSITION, sw.OUTPUT_TRANSITION):
+            c = p.coefficients[::-1]
+            self.coef[i] = 0.0
+            self.coef[i, 6 - len(c):] = c
+            self.t0[i], self.dur[i], self.t_end[i] = p.t0, p.duration, p.t_end
+            self.quintic[i] = p.kind == "quintic"
+        else:
+            self.t_end[i] = math.inf
+
+    def next_condition(self, i: int, k: int, monitor_rate: float) -> Condition:
+        """The policy's condition for run ``i`` at sample ``k``.
+
+        The matched output quartic is not solved here: the run starts its fixed point
+        iteration instead (the first candidate), which :meth:`probe_end` takes on
+        when the candidate's transition has run.
+        """
+        policy, cond, q, view = self.policies[i], self.conds[i], self.Q[i, k], self.views[i]
+        if not self.matched[i]:
+            return policy.next(cond, k, q, monitor_rate, view)
+        name = policy.decide(cond, k, q, monitor_rate, view)
+        if name == cond.name:
+            return cond
+        if name != sw.OUTPUT_TRANSITION:
+            return policy.enter(name, cond, k, q, monitor_rate, view)
+        start, guess = policy.output_boundary(k, q, view)
+        t_k = float(self.t[k])
+        it = sw.matched_end_iterates(guess, t_k, self.dt, 1e-10, 25)  # ArmStepper's
+        self.probes[i] = {"it": it, "start": start, "k0": k, "end": None}
+        self.probing[i] = True
+        return Condition(sw.OUTPUT_TRANSITION, sw.quartic(t_k, policy.t_out, start, next(it)))
+
+    def restart(self, i: int, k0: int, cond: Condition) -> None:
+        """Run ``i`` goes back to sample ``k0`` with the output transition ``cond``."""
+        self.set_condition(i, cond)
+        self.transitions[i][-1] = (float(self.t[k0]), cond.name, cond.transition)
+        self.K[i] = k0
+        self.cache_k[i] = -1
+
+    def probe_end(self, i: int, ke: int) -> bool:
+        """Run ``i``'s candidate quartic has run to sample ``ke``: the fixed point goes on.
+
+        As :func:`p3rlib.arms.loop.matched_quartic`: model 1's rate of the coordinate
+        at the end state and one model-1 step later give ``g``; each later candidate
+        re-closes that end state with the coordinate moved (when that fails, the run
+        follows the new candidate from the start of the transition). Returns True
+        when the run goes back to the start of its transition; False when the run ends
+        inside the candidate, which then stands.
+        """
+        pr = self.probes[i]
+        it, start, k0 = pr["it"], pr["start"], pr["k0"]
+        t_out = self.policies[i].t_out
+        poly = self.conds[i].transition
+        if ke >= self.n - 1:  # the run ends inside the transition: this candidate stands
+            self.end_probe(i)
+            return False
+        qe = self.Q[i, ke].copy() if pr["end"] is None else pr["end"]
+        while True:
+            r0, r1 = self.exit_rates(i, qe, ke)
+            a_end = (r1 - r0) / self.dt
+            gx = np.array([r0 - a_end * (self.t[ke] - poly.t_end), a_end])
+            try:
+                x, final = it.send(gx), False
+            except StopIteration as stop:
+                x, final = stop.value, True
+            except ValueError:  # no convergence: the serial run raises it
+                raise _Serial from None
+            poly = sw.quartic(self.t[k0], t_out, start, tuple(x))
+            cond = Condition(sw.OUTPUT_TRANSITION, poly)
+            if final:
+                self.end_probe(i)
+                self.restart(i, k0, cond)
+                return True
+            qn = qe.copy()
+            qn[self.ci] = self.coords[i].joint_value(cond.clearance_target(self.t[ke]))
+            ok, qn = self.reclose(i, qn)
+            if ok:
+                qe = qn
+                continue
+            pr["end"] = None  # follow this candidate from the start of the transition
+            self.restart(i, k0, cond)
+            return True
+
+    def end_probe(self, i: int) -> None:
+        self.probes.pop(i, None)
+        self.probing[i] = False
+
+    def exit_rates(self, i: int, q, k: int) -> tuple[float, float]:
+        """Model 1's rate of the coordinate at sample ``k`` and one model-1 step later."""
+        idx, K, one = np.array([i]), np.array([k]), np.array([1])
+        q = q[None].copy()
+        qd, mon, inv, bad = self.rates(idx, K, self.kin.network(idx, self.kin.fk(idx, q)), one)
+        if bad[0]:
+            raise _Serial
+        q1 = self.predict(idx, K, q, qd, one, np.zeros(1, dtype=bool))
+        _, ok, fk = self.close(idx, q1, one, inv)
+        if not ok[0]:
+            raise _Serial
+        _, mon1, _, bad = self.rates(idx, K + 1, self.kin.network(idx, fk), one)
+        if bad[0]:
+            raise _Serial
+        return float(mon[0]), float(mon1[0])
+
+    def reclose(self, i: int, q) -> tuple[bool, np.ndarray]:
+        """Model 2's closure of run ``i``'s state ``q`` by full Newton steps (no chord)."""
+        q = q[None].copy()
+        _, ok, _ = self.close(np.array([i]), q, np.array([2]), None)
+        return bool(ok[0]), q[0]
+
+    def predict(self, idx, K, q, qd, model, adams) -> np.ndarray:
+        """ArmStepper.predict on stacks: Euler's or the Adams-Bashforth step (``adams``),
+        the primaries on their targets at ``t_k+1``."""
+        dt = self.dt
+        q1 = q + qd * dt
+        if adams.any():
+            rows = K[adams, None] + np.arange(-3, 1)
+            hist = self.QD[idx[adams, None], rows]
+            q1[adams] = q[adams] + np.einsum("j,ajn->an", dt * _ADAMS, hist)
+        q1[:, self.main] = self.PT[self.pid[idx], K + 1]
+        for w in (1, 2):
+            pos = np.flatnonzero(model == w)
+            if pos.size and self.imp[w].size:
+                q1[pos[:, None], self.imp[w]] = (q[pos][:, self.imp[w]]
+                                                  + self.INC[idx[pos], K[pos]][:, self.cols[w]])
+        pos = np.flatnonzero(model == 2)
+        if pos.size:
+            ii = idx[pos]
+            q1[pos, self.ci] = self.coff[ii] + self.csign[ii] * self.clearance_target(
+                ii, self.t[K[pos] + 1])
+        return q1
+
+    def close(self, idx, q, model, inv):
+        """The error virtual chain of ArmStepper.close on stacks, in place on ``q``.
+
+        Runs already within the tolerance do not iterate; the others take chord steps
+        with ``inv`` (their ``N_s^-1`` at the step's start; none when ``inv`` is None),
+        then full Newton steps.
+
+        Returns
+        -------
+        err : numpy.ndarray
+            Each run's closure error.
+        ok : numpy.ndarray of bool
+            False where the iteration failed (the serial loop decides).
+        fk : list
+            The chains' products at the closed states.
+        """
+        kin = self.kin
+        fk = kin.fk(idx, q)
+        e = kin.closure(idx, fk)
+        err = np.abs(e).max(axis=1)
+        ok = np.isfinite(err)
+        need = ok & ~(err <= _TOL)
+        for w in (1, 2):
+            pos = np.flatnonzero(need & (model == w))
+            if pos.size:
+                self._newton(idx, q, err, ok, fk, pos, w, None if inv is None else inv[pos],
+                             e[pos])
+        return err, ok, fk
+
+    def _newton(self, idx, q, err, ok, fk, live, w, inv, e) -> None:
+        s = self.sec[w]
+        kin = self.kin
+        with np.errstate(all="ignore"):
+            for it in range(_MAX_ITER):
+                if inv is not None and it < _CHORD:
+                    dq = np.einsum("pij,pj->pi", inv, e)
+                else:
+                    J = kin.network(idx[live], [T[live] for T in fk])[:, :, s]
+                    dq, sing = _solves(J, e)
+                    if sing.any():
+                        ok[live[sing]] = False
+                        keep = ~sing
+                        live, e, dq = live[keep], e[keep], dq[keep]
+                        inv = None if inv is None else inv[keep]
+                        if not live.size:
+                            return
+                q[live[:, None], s] -= dq
+                fk_l = kin.fk(idx[live], q[live])
+                e = kin.closure(idx[live], fk_l)
+                err[live] = np.abs(e).max(axis=1)
+                for T, Tl in zip(fk, fk_l, strict=True):
+                    T[live] = Tl
+                going = ~(err[live] <= _TOL)
+                if not going.all():
+                    keep = np.flatnonzero(going)
+                    live, e = live[keep], e[keep]
+                    inv = None if inv is None else inv[keep]
+                if not live.size:
+                    return
+        ok[live[~(err[live] <= _ACCEPT)]] = False
+
+    # -- one pass of the loop over every active run ---------------------------------
+    def to_serial(self, i: int) -> None:
+        if self.active[i]:
+            self.active[i] = False
+            self.serial.add(int(i))
+            self.end_probe(i)
+
+    def finish(self, i: int) -> None:
+        self.active[i] = False
+        self.end_probe(i)
+        if self.progress is not None:
+            self.progress(1)
+
+    def step(self) -> None:
+        """Every active run does one step from its own sample."""
+        idx = np.flatnonzero(self.active)
+        K = self.K[idx]
+        q = self.Q[idx, K]
+        model = np.where(self.code[idx] == _MON, 1, 2)
+        fk = self.fk_at(idx, K, q)
+        N = self.kin.network(idx, fk)
+        qd, mon, inv, bad = self.rates(idx, K, N, model)
+        for j in np.flatnonzero(bad):
+            self.to_serial(idx[j])
+        live = self.active[idx].copy()
+        self.MON[idx[live], K[live]] = mon[live]
+        flag = self.may_switch(idx, K, q, mon)
+        ask = (flag | (self.probing[idx] & (K == self.n - 1))) & live
+        changed = []
+        for j in np.flatnonzero(ask):
+            i, k = int(idx[j]), int(K[j])
+            try:
+                if self.probing[i]:
+                    if self.probe_end(i, k):
+                        live[j] = False  # back to the start of its transition
+                        continue
+                    if not flag[j]:
+                        continue
+                cond = self.conds[i]
+                new = self.next_condition(i, k, mon[j])
+            except (_Serial, ValueError):
+                self.to_serial(i)
+                live[j] = False
+                continue
+            if new is not cond:
+                self.transitions[i].append((float(self.t[k]), new.name, new.transition))
+                self.set_condition(i, new)
+                changed.append(j)
+        if changed:
+            ch = np.array(changed)
+            model[ch] = np.where(self.code[idx[ch]] == _MON, 1, 2)
+            qd_c, _, inv_c, bad_c = self.rates(idx[ch], K[ch], N[ch], model[ch])
+            qd[ch], inv[ch] = qd_c, inv_c
+            for j in ch[bad_c]:
+                self.to_serial(idx[j])
+        live &= self.active[idx]
+        il, kl = idx[live], K[live]
+        self.QD[il, kl] = qd[live]
+        self.codes[il, kl] = self.code[il]
+        last = live & (K == self.n - 1)
+        for i in idx[last]:
+            self.finish(i)
+        go = np.flatnonzero(live & ~last)
+        if go.size:
+            self.advance(idx[go], K[go], q[go], qd[go], inv[go], model[go])
+
+    def advance(self, idx, K, q, qd, inv, model) -> None:
+        """ArmStepper.advance for the runs ``idx``: predictor, primaries on target, closure."""
+        adams = (K >= 3) if self.adams else np.zeros(len(idx), dtype=bool)
+        q1 = self.predict(idx, K, q, qd, model, adams)
+        err, ok, fk = self.close(idx, q1, model, inv)
+        for j in np.flatnonzero(~ok):
+            self.to_serial(idx[j])
+        keep = ok & self.active[idx]
+        ik, k1 = idx[keep], K[keep] + 1
+        self.Q[ik, k1] = q1[keep]
+        self.closure[ik, k1] = err[keep]
+        self.K[ik] = k1
+        for c, T in zip(self.cache, fk, strict=True):
+            c[ik] = T[keep]
+        self.cache_k[ik] = k1
+
+    # -- the results ----------------------------------------------------------------
+    def tool_error(self, j: int) -> np.ndarray:
+        """Largest deviation of run ``j``'s tool from its path at every sample (as the
+        serial loop's, from the arm's own forward kinematics)."""
+        qa = self.Q[j][:, self.arm_index]
+        T = self.kin.chain_products(0, np.full(len(qa), j), qa)[:, -1] @ self.home_pose
+        P = self.PT[self.pid[j]]
+        if self.planar:
+            d = np.column_stack([T[:, 0, 2] - P[:, 0], T[:, 1, 2] - P[:, 1],
+                                 wrap_angle(np.arctan2(T[:, 1, 0], T[:, 0, 0]) - P[:, 2])])
+            return np.abs(d).max(axis=1)
+        dp = np.abs(T[:, :3, 3] - P[:, :3]).max(axis=1)
+        Rd = _xyz_rotations(P[:, 3], P[:, 4], P[:, 5])
+        E = np.swapaxes(Rd, 1, 2) @ T[:, :3, :3]
+        s = 0.5 * np.column_stack([E[:, 2, 1] - E[:, 1, 2], E[:, 0, 2] - E[:, 2, 0],
+                                   E[:, 1, 0] - E[:, 0, 1]])
+        ang = np.arctan2(np.linalg.norm(s, axis=1), (np.trace(E, axis1=1, axis2=2) - 1.0) / 2.0)
+        return np.maximum(dp, ang)
+
+    def result(self, j: int) -> ArmResult:
+        sc, dt = self.scs[j], self.dt
+        q, qd = self.Q[j].copy(), self.QD[j].copy()
+        if sc.differentiation == "central":
+            qdd = np.gradient(qd, dt, axis=0) if len(qd) > 1 else np.zeros_like(qd)
+        else:
+            qdd = np.vstack([np.zeros((1, qd.shape[1])), np.diff(qd, axis=0) / dt])
+            qdd[0] = qdd[1] if len(qd) > 1 else 0.0
+        names = np.array(sw.CONDITIONS)
+        return ArmResult(sc, self.policies[j].method, sc.mechanism.joint_names, self.t.copy(),
+                         q, qd, qdd, names[self.codes[j]], self.MON[j].copy(),
+                         self.closure[j].copy(), self.tool_error(j),
+                         tuple(self.transitions[j]))
+
+
+def _inverses(Ns: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Inverses of a stack of matrices, and which are exactly singular (NaN there)."""
+    try:
+        return np.linalg.inv(Ns), np.zeros(len(Ns), dtype=bool)
+    except np.linalg.LinAlgError:
+        out = np.full(Ns.shape, np.nan)
+        sing = np.zeros(len(Ns), dtype=bool)
+        for j, A in enumerate(Ns):
+            try:
+                out[j] = np.linalg.inv(A)
+            except np.linalg.LinAlgError:
+                sing[j] = True
+        return out, sing
+
+
+def _solves(J: np.ndarray, e: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``J^-1 e`` of a stack, and which ``J`` are exactly singular."""
+    try:
+        return np.linalg.solve(J, e[..., None])[..., 0], np.zeros(len(J), dtype=bool)
+    except np.linalg.LinAlgError:
+        out = np.full(e.shape, np.nan)
+        sing = np.zeros(len(J), dtype=bool)
+        for j, (A, b) in enumerate(zip(J, e, strict=True)):
+            try:
+                out[j] = np.linalg.solve(A, b)
+            except np.linalg.LinAlgError:
+                sing[j] = True
+        return out, sing
+
+
+def _xyz_rotations(a, b, c) -> np.ndarray:
+    """``Rx(a) Ry(b) Rz(c)`` of many angle triples (the 3P3R chain's orientation)."""
+    ca, sa, cb, sb, cc, sc = np.cos(a), np.sin(a), np.cos(b), np.sin(b), np.cos(c), np.sin(c)
+    one, zero = np.ones_like(a), np.zeros_like(a)
+    Rx = np.stack([one, zero, zero, zero, ca, -sa, zero, sa, ca], -1).reshape(-1, 3, 3)
+    Ry = np.stack([cb, zero, sb, zero, one, zero, -sb, zero, cb], -1).reshape(-1, 3, 3)
+    Rz = np.stack([cc, -sc, zero, sc, cc, zero, zero, zero, one], -1).reshape(-1, 3, 3)
+    return Rx @ Ry @ Rz
+
+
+def _undershoot(gap, rate, acc, T):
+    """:func:`p3rlib.arms.switching.undershoot_margin` of many runs at once."""
+    c0 = gap
+    c1 = 3.0 * gap + rate * T
+    c2 = 6.0 * gap + 3.0 * rate * T + 0.5 * acc * T * T
+    m = np.minimum(c0, c0 + c1 + c2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = -c1 / (2.0 * c2)
+        inner = c0 - c1 * c1 / (4.0 * c2)
+    return np.where((c2 > 0) & (s > 0) & (s < 1), np.minimum(m, inner), m)
+
+
+# -- the entry point ------------------------------------------------------------------
+
+def simulate_arm_batch(scenarios: Sequence[ArmScenario], method: str = "smooth", *,
+                       chunk: int = ARM_BATCH_SIZE,
+                       progress: Callable[[int], None] | None = None) -> list:
+    """Simulate many :class:`~p3rlib.arms.loop.ArmScenario` runs, ``chunk`` at a time in
+    lock-step.
+
+    Parameters
+    ----------
+    scenarios : sequence of ArmScenario
+        One per run. They share the mechanism's structure (the same arm, joint names,
+        task and models) and the method's settings (``dt``, ``duration``, ``t_in``,
+        ``t_out``, ``trigger``, ``output_end``, ``differentiation``, ``predictor``,
+        ``length``); each may have its own obstacle (its own
+        :class:`~p3rlib.arms.tasks.TaskMechanism`), ``q0``, ``clearance_limit``,
+        ``joint_rates`` and ``path``. A path is sampled once for the runs that share
+        it (the same object, or equal frozen dataclasses such as
+        :class:`~p3rlib.arms.examples.CirclePath`).
+    method : {"abrupt", "smooth"}
+        The switching method of every run (its policy: :func:`~p3rlib.arms.loop.policy_of`).
+    chunk : int
+        Runs advanced together (memory grows with ``chunk`` times the samples).
+    progress : callable, optional
+        Called with ``1`` each time a run finishes (e.g. a tqdm bar's ``update``).
+
+    Returns
+    -------
+    list
+        One entry per scenario, in order: its :class:`~p3rlib.arms.loop.ArmResult`
+        (the numbers of :func:`~p3rlib.arms.loop.simulate_arm` to round-off), or the
+        ``ValueError`` the serial run raises (a singular model, a path leaving the
+        reach), with its message.
+
+    Raises
+    ------
+    ValueError
+        An empty list, something that is not an ArmScenario, runs of different
+        structures or settings (naming the first difference), an unknown method, a
+        bad ``chunk``.
+
+    Examples
+    --------
+    The Panda's sphere 2 cm lower and 2 cm higher, batched against the serial loop:
+
+    >>> from p3rlib.arms import panda_example, panda_layout, simulate_arm
+    >>> c = panda_layout().centre
+    >>> scs = [panda_example(dt=0.002, centre=c + [0, 0, dz]) for dz in (-0.02, 0.02)]
+    >>> runs = simulate_arm_batch(scs, "smooth")
+    >>> [len(r.switches()) for r in runs]
+    [4, 4]
+    >>> bool(np.abs(runs[1].qd - simulate_arm(scs[1], "smooth").qd).max() < 1e-9)
+    True
+    """
+    if isinstance(scenarios, (str, bytes, dict, ArmScenario)) or not isinstance(
+            scenarios, Sequence):
+        raise ValueError("scenarios must be a sequence of ArmScenario (one per run), got "
+                         f"{type(scenarios).__name__}")
+    if not len(scenarios):
+        raise ValueError("scenarios is empty: give at least one ArmScenario")
+    for i, sc in enumerate(scenarios):
+        if not isinstance(sc, ArmScenario):
+            raise ValueError(f"scenarios[{i}] must be an ArmScenario, got {type(sc).__name__}")
+    if not isinstance(method, str) or method not in ARM_METHODS:
+        raise ValueError(f"method must be 'abrupt' or 'smooth', got {describe_value(method)}")
+    if isinstance(chunk, (bool, np.bool_)) or not isinstance(chunk, (int, np.integer)) \
+            or chunk < 1:
+        raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
+    if progress is not None and not callable(progress):
+        raise ValueError(f"progress must be a function of the number of finished runs, got "
+                         f"{type(progress).__name__}")
+    scs = list(scenarios)
+    kins = [_Kinematics(sc.mechanism) for sc in scs]
+    _check_same(scs, kins)
+    out: list = []
+    for lo in range(0, len(scs), chunk):
+        out.extend(_run_chunk(scs[lo:lo + chunk], kins[lo:lo + chunk], method, progress))
+    return out
+
+
+def _run_chunk(scs, kins, method, progress) -> list:
+    from threadpoolctl import threadpool_limits
+
+    b = _ArmBatch(scs, kins, method, progress)
+    enabled = gc.isenabled()
+    gc.disable()  # the loop allocates many short-lived arrays and no cycles
+    try:  # a threaded BLAS only waits on itself for thousands of small solves
+        with threadpool_limits(limits=1, user_api="blas"):
+            while b.active.any():
+                b.step()
+    finally:
+        if enabled:
+            gc.enable()
+    out: list = []
+    for j, sc in enumerate(scs):
+        if j in b.serial:
+            try:
+                out.append(simulate_arm(sc, method))
+            except ValueError as e:
+                out.append(e)
+            if progress is not None:
+                progress(1)
+        else:
+            out.append(b.result(j))
+    return out
