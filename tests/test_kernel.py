@@ -253,7 +253,7 @@ def test_a_run_that_leaves_the_reach_fails_like_the_stepper_run():
         with pytest.raises(ClosureError) as info:
             simulate(sc, "abrupt", engine=engine)
         messages.append(str(info.value))
-    assert "at t = 0.7320 s (the pose left the robot's reach)" in messages[0]
+    assert "at t = 0.7320 s (the path left the arm's reach)" in messages[0]
     # the error left after 30 failing Newton steps depends on round-off
     same = [re.sub(r"closure error \S+", "closure error ...", m) for m in messages]
     assert same[0] == same[1]
@@ -436,7 +436,7 @@ def test_a_leap_that_does_not_close_falls_back_to_following(monkeypatch, pairs):
     k = int(round(r.transitions[2][0] / SC.dt))
     cond = Condition(sw.OUTPUT_TRANSITION, r.transitions[2][2])
     want, ke = Stepper(SC).follow(r.q[k], k, cond, r.qd[k - 3:k])
-    close = P3R.close
+    close = Stepper.close
     fails = {"left": 1}
 
     def once(self, q, which, **kw):
@@ -445,7 +445,7 @@ def test_a_leap_that_does_not_close_falls_back_to_following(monkeypatch, pairs):
             raise ClosureError("refused once")
         return close(self, q, which, **kw)
 
-    monkeypatch.setattr(P3R, "close", once)
+    monkeypatch.setattr(Stepper, "close", once)
     got, k_end = Stepper(SC)._transition_end(r.q[k], k, cond, r.qd[k - 3:k], None)
     assert fails["left"] == 0 and k_end == ke
     assert np.abs(got - want).max() < 1e-13  # followed step by step, as follow() does

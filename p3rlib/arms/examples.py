@@ -96,6 +96,19 @@ def p3r_start(links, pose, q_A: float, elbow: str = "up") -> np.ndarray:
     return np.array([q_A, wrap_angle(qB), wrap_angle(qC), wrap_angle(phi - qB - qC)])
 
 
+@dataclass(frozen=True)
+class _TrajectoryPath:
+    """A P3R trajectory (``pose(t)``, ``velocity(t)``, vectorised) as a planar path."""
+
+    trajectory: object
+
+    def __call__(self, t):
+        return self.trajectory.pose(t), self.trajectory.velocity(t)
+
+    def samples(self, t):
+        return self.trajectory.pose(t).T, self.trajectory.velocity(t).T
+
+
 def p3r_scenario(scenario, q_start=None) -> ArmScenario:
     """The P3R experiment of a :class:`p3rlib.p3r.scenario.Scenario` as an :class:`ArmScenario`.
 
@@ -132,9 +145,7 @@ def p3r_scenario(scenario, q_start=None) -> ArmScenario:
     if q_start is None:
         q_start = p3r_start(sc.links, tr.pose(0.0), sc.q_A0, sc.elbow)
 
-    def path(t):
-        return tr.pose(t), tr.velocity(t)
-
+    path = _TrajectoryPath(tr)
     mech = p3r_mechanism(sc.links, sc.obstacle_center, sc.obstacle_radius)
     return ArmScenario(mech, path, q_start, sc.clearance_limit, dt=sc.dt, duration=sc.duration,
                        model1=("tool", "A"), model2=("tool", "pr"), joint_rates=sc.v_A,

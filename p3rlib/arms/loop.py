@@ -61,7 +61,8 @@ from .policy import (
 )
 from .tasks import JointLimitMargin, TaskMechanism, _xyz_angles
 
-__all__ = ["ArmScenario", "ArmStepper", "ArmResult", "simulate_arm", "policy_of",
+__all__ = ["ArmScenario", "ArmStepper", "ArmResult", "simulate_arm", "time_loop",
+           "matched_quartic", "policy_of",
            "path_samples", "ARM_METHODS", "ARM_MAX_STEPS", "ARM_MIN_DT"]
 
 #: The switching methods :func:`simulate_arm` knows by name.
@@ -73,7 +74,7 @@ ARM_MIN_DT: float = 1e-9
 _CODES = {c: i for i, c in enumerate(sw.CONDITIONS)}
 # the error virtual chain of a step: P3R.close's defaults
 _TOL, _MAX_ITER, _ACCEPT, _CHORD = 1e-11, 30, 1e-9, 8
-_ADAMS = np.array([-9.0, 37.0, -59.0, 55.0]) / 24.0
+_ADAMS = np.array([-9.0, 37.0, -59.0, 55.0])
 
 
 # -- the desired tool path ------------------------------------------------------------
@@ -81,7 +82,9 @@ _ADAMS = np.array([-9.0, 37.0, -59.0, 55.0]) / 24.0
 def path_samples(path: Callable, t, planar: bool, names: Sequence[str] = ()):
     """The main task's virtual joints and their rates along ``path`` at the times ``t``.
 
-    ``path(t)`` gives the desired tool pose and velocity at one time ``t`` (s):
+    ``path(t)`` gives the desired tool pose and velocity at one time ``t`` (s); a
+    planar path may also have ``path.samples(t)``, giving both for all the times at
+    once as two arrays of shape (n, 3):
 
     * planar: ``((x, y, phi), (x_dot, y_dot, phi_dot))``, which *are* the PPR chain's
       displacements and rates (m, rad);
@@ -123,8 +126,16 @@ def path_samples(path: Callable, t, planar: bool, names: Sequence[str] = ()):
     t = np.asarray(t, dtype=float)
     n = t.size
     dof = 3 if planar else 6
-    values, rates = np.empty((n, dof)), np.empty((n, dof))
     what = f" ({', '.join(names)})" if names else ""
+    if planar and hasattr(path, "samples"):  # every sample at once (the P3R's trajectory)
+        values, rates = (np.array(a, dtype=float) for a in path.samples(t))
+        if values.shape != (n, 3) or rates.shape != (n, 3):
+            raise ValueError(f"path.samples(t) must give two arrays of shape ({n}, 3), got "
+                             f"{values.shape} and {rates.shape}")
+        if not (np.all(np.isfinite(values)) and np.all(np.isfinite(rates))):
+            raise ValueError(f"path.samples(t) gave values that are not finite{what}")
+        return values, rates
+    values, rates = np.empty((n, dof)), np.empty((n, dof))
     for k, tk in enumerate(t.tolist()):
         try:
             pose, vel = path(tk)
@@ -628,12 +639,19 @@ class ArmStepper:
     (True, -0.0001)
     """
 
-    def __init__(self, scenario: ArmScenario, t_out: float | None = None):
+    #: Samples per leap of :meth:`_transition_end`: long enough to skip most steps,
+    #: short enough that each Newton start stays next to the run's branch.
+    LEAP = 8
+
+    def __init__(self, scenario: ArmScenario, t_out: float | None = None, kinematics=None):
         if not isinstance(scenario, ArmScenario):
             raise ValueError(f"scenario must be an ArmScenario, got {type(scenario).__name__}")
-        self.sc = sc = scenario
+        self.scenario = self.sc = sc = scenario
         mech = self.mech = sc.mechanism
-        self.kin = _Kinematics(mech)
+        # N(q) and the closure error: the mechanism's own (shared PoE), or any object
+        # with the same two methods (the P3R's closed forms, p3rlib.p3r.simulation)
+        self.kin = _Kinematics(mech) if kinematics is None else kinematics
+        self.predictor = sc.predictor
         self.dt = dt = sc.dt
         n = sc.n_steps
         self.t = np.arange(n) * dt
@@ -656,12 +674,12 @@ class ArmStepper:
                       2: np.array([i for i, j in enumerate(imposed) if j in sc.model2],
                                   dtype=int)}
         self._swap_col = imposed.index(swapped)
-        nj = len(mech.joint_names)
+        self.nj = nj = len(mech.joint_names)
         self.q = np.empty((n, nj))
         self.qd = np.empty((n, nj))
         self.monitor = np.empty(n)
         self._ci = c.index
-        self._adams = dt * _ADAMS
+        self._adams = dt * _ADAMS / 24.0  # (dt w) / 24: the rounding of the P3R kernel
 
     def solve(self, q, k: int, cond: Condition, N=None):
         """Rates at sample ``k`` of the model ``cond`` uses, and the LU of its ``N_s``.
@@ -679,7 +697,7 @@ class ArmStepper:
         """
         N = self.kin.network_matrix(q) if N is None else N
         w = cond.model
-        qd = np.zeros(self.kin.n)
+        qd = np.zeros(self.nj)
         qd[self.main] = self.V[k]
         qd[self.imposed[w]] = self.rates_imposed[k, self._cols[w]]
         if w == 2:
@@ -706,7 +724,7 @@ class ArmStepper:
 
         ci, a = self._ci, self._swap
         s = self.models[2].secondary_index
-        n = np.zeros(self.kin.n)
+        n = np.zeros(self.nj)
         n[ci] = 1.0
         n[s] = -_lapack.dgetrs(lu[0], lu[1], N[:, ci])[0]
         if abs(n[a]) < 1e-12:  # the self-motion leaves that joint still: model 1 singular
@@ -714,37 +732,48 @@ class ArmStepper:
         r = self.rates_imposed[k, self._swap_col]
         return self.coordinate.sign * (qd[ci] + ((r - qd[a]) / n[a]) * n[ci])
 
-    def advance(self, q, qd, k: int, lu, cond: Condition, history=None):
-        """State at ``k + 1``: a step of Eq. (8), primaries on target, closure.
+    def predict(self, q, qd, k: int, cond: Condition, history=None) -> np.ndarray:
+        """The explicit step of Eq. (8) from sample ``k``, primaries on target, no closure.
 
-        The tool joints go on the path at ``t_k+1``, the imposed arm joints move by
-        their increments, and in model 2 the coordinate goes on the target of
-        ``cond``. Without ``history`` the predictor is Euler's, ``q + dt qd``; with
-        the rates at samples k-3 to k (shape (4, n)) it is the fourth-order
-        Adams-Bashforth step. Then the error virtual chain closes every circuit.
-
-        Returns
-        -------
-        q, error : numpy.ndarray, float
+        Every joint moves by its rate (Euler's ``q + dt qd``, or with ``history``, the
+        rates at samples k-3 to k of shape (4, n), the fourth-order Adams-Bashforth
+        step); then the primaries go where they must be at ``t_k+1``: the tool joints
+        on the path, the imposed arm joints moved by their increments, and in model 2
+        the coordinate on the target of ``cond``. Returns a new array.
         """
         w = cond.model
         q_next = q + qd * self.dt if history is None else q + self._adams @ history
         q_next[self.main] = self.P[k + 1]
         idx = self.imposed[w]
         q_next[idx] = q[idx] + self.increments[k, self._cols[w]]
-        t1 = self.t[k + 1]
         if w == 2:
-            q_next[self._ci] = self.coordinate.joint_value(cond.clearance_target(t1))
+            q_next[self._ci] = self.coordinate.joint_value(cond.clearance_target(self.t[k + 1]))
+        return q_next
+
+    def advance(self, q, qd, k: int, lu, cond: Condition, history=None):
+        """State at ``k + 1``: :meth:`predict`, then the closure of every circuit.
+
+        The error virtual chain (:meth:`close`) corrects the secondaries of the model
+        in force; the predictor only gives it a better start (the closed positions do
+        not depend on it, to the closure tolerance).
+
+        Returns
+        -------
+        q, error : numpy.ndarray, float
+        """
+        w = cond.model
+        q_next = self.predict(q, qd, k, cond, history)
         try:
             return self.close(q_next, w, lu=lu)
         except SingularNetworkError as e:
             raise SingularNetworkError(e.condition_number, e.joints,
-                                       f"closing the circuits at t = {t1:.4f} s") from None
+                                       f"closing the circuits at t = {self.t[k + 1]:.4f} s"
+                                       ) from None
         except ClosureError as e:
             what = ("the path left the arm's reach" if w == 1 else
                     "the path left the arm's reach, or the coordinate model 2 imposes "
                     "cannot be held there")
-            raise ClosureError(f"{e} at t = {t1:.4f} s ({what})") from None
+            raise ClosureError(f"{e} at t = {self.t[k + 1]:.4f} s ({what})") from None
 
     def close(self, q, which: int, lu=None):
         """Close every circuit by moving the secondaries of model ``which`` (error chain).
@@ -765,7 +794,7 @@ class ArmStepper:
     def history(self, k: int):
         """Rates at samples k-3 to k for the Adams-Bashforth predictor (None before k = 3,
         and always with ``predictor="euler"``)."""
-        if self.sc.predictor == "euler" or k < 3:
+        if self.predictor == "euler" or k < 3:
             return None
         return self.qd[k - 3:k + 1]
 
@@ -776,9 +805,9 @@ class ArmStepper:
         Adams-Bashforth predictor. Returns ``(q, k)`` at the end.
         """
         t, end = self.t, cond.transition.t_end
-        if self.sc.predictor == "euler":
+        if self.predictor == "euler":
             rates = None
-        hist = None if rates is None else np.vstack([np.zeros(self.kin.n), rates])
+        hist = None if rates is None else np.vstack([np.zeros(self.nj), rates])
         while t[k] < end - 1e-9 and k < len(t) - 1:
             qd, lu = self.solve(q, k, cond)
             if hist is not None:
@@ -790,46 +819,50 @@ class ArmStepper:
 
     def matched_quartic(self, q, k: int, start, guess, iterations: int = 25,
                         tol: float = 1e-10, rates=None) -> sw.Transition:
-        """Quartic whose end rate and acceleration equal model 1's at its own end.
-
-        The fixed point of :func:`~p3rlib.arms.switching.matched_end_iterates`: for
-        each candidate end ``(v1, a1)``, run the quartic to its end (the first one
-        step by step, each later one by re-closing the previous end state) and read
-        model 1's rate of the coordinate there and one model-1 step later.
-        """
-        t = self.t
-        it = sw.matched_end_iterates(guess, float(t[k]), self.dt, tol, iterations)
-        x = next(it)
-        end = None
-        while True:
-            poly = sw.quartic(t[k], self.t_out, start, tuple(x))
-            end = self._transition_end(q, k, Condition(sw.OUTPUT_TRANSITION, poly), rates, end)
-            if end[1] >= len(t) - 1:  # the run ends inside the transition
-                return poly
-            r0, r1 = self._exit_rates(*end)
-            a_end = (r1 - r0) / self.dt
-            gx = np.array([r0 - a_end * (t[end[1]] - poly.t_end), a_end])
-            try:
-                x = it.send(gx)
-            except StopIteration as stop:
-                return sw.quartic(t[k], self.t_out, start, tuple(stop.value))
+        """Quartic whose end rate and acceleration equal model 1's at its own end
+        (:func:`matched_quartic`)."""
+        return matched_quartic(self, q, k, start, guess, iterations, tol, rates)
 
     def _transition_end(self, q, k: int, cond: Condition, rates, end):
-        """State and sample where the transition of ``cond`` from sample ``k`` ends.
+        """State and sample where the model-2 transition of ``cond`` from sample ``k`` ends.
 
-        With ``end`` (the previous candidate's end), the end state is that state with
-        the coordinate moved to this polynomial's value and the circuits closed again;
-        otherwise, or when that fails, the transition is followed step by step.
+        The end state is the closed configuration of model 2 at the end sample, whose
+        primaries are the tool pose, model 2's imposed joints and the coordinate the
+        polynomial reaches there: the path before it does not matter (up to the
+        closure tolerance). With ``end``, the ``(state, sample)`` this returned for a
+        transition from the same sample that differs only in its polynomial, it is
+        that state with the coordinate moved and the circuits closed again (a Newton
+        step or two). Without it, the transition is crossed in leaps of up to
+        :attr:`LEAP` samples, each an Euler step of Eq. (8) closed by Newton steps, so
+        that every Newton start lies next to the branch the run is on. When either
+        does not converge, the transition is followed step by step (:meth:`follow`);
+        ``rates`` are the rates at k-3 to k-1 for that.
         """
-        if end is not None:
-            qe, ke = end[0].copy(), end[1]
-            qe[self._ci] = self.coordinate.joint_value(cond.clearance_target(self.t[ke]))
-            try:
+        t, last, ci, c = self.t, len(self.t) - 1, self._ci, self.coordinate
+        try:
+            if end is not None:
+                qe, ke = end[0].copy(), end[1]
+                qe[ci] = c.joint_value(cond.clearance_target(t[ke]))
                 self.close(qe, 2)
                 return qe, ke
-            except ValueError:
-                pass
-        return self.follow(q.copy(), k, cond, rates)
+            kf = k  # the sample follow() ends on
+            while t[kf] < cond.transition.t_end - 1e-9 and kf < last:
+                kf += 1
+            qe, ki = np.array(q, dtype=float), k
+            idx, cols = self.imposed[2], self._cols[2]
+            while ki < kf:
+                k1 = min(ki + self.LEAP, kf)
+                qd, _ = self.solve(qe, ki, cond)
+                qe = qe + qd * (t[k1] - t[ki])
+                qe[self.main] = self.P[k1]
+                qe[idx] = qe[idx] - qd[idx] * (t[k1] - t[ki]) \
+                    + self.increments[ki:k1, cols].sum(axis=0)
+                qe[ci] = c.joint_value(cond.clearance_target(t[k1]))
+                self.close(qe, 2)
+                ki = k1
+            return qe, kf
+        except ValueError:
+            return self.follow(q, k, cond, rates)
 
     def _exit_rates(self, q, k: int) -> tuple[float, float]:
         """Model 1's rate of the coordinate at sample ``k`` and one model-1 step later."""
@@ -838,6 +871,79 @@ class ArmStepper:
         r1, _ = self.solve(q1, k + 1, MONITORING)
         c = self.coordinate
         return float(c.rate(r0)), float(c.rate(r1))
+
+
+def matched_quartic(run, q, k: int, start, guess, iterations: int = 25, tol: float = 1e-10,
+                    rates=None) -> sw.Transition:
+    """Quartic whose end rate and acceleration equal model 1's at its own end (Sec. 5).
+
+    A fixed point of ``g(v1, a1)``: run the quartic ending on ``(v1, a1)`` and read
+    model 1's rate of the coordinate at its end state and one model-1 step later
+    (the iteration: :func:`~p3rlib.arms.switching.matched_end_iterates`).
+
+    No evaluation follows the transition step by step: ``g`` needs only the state at
+    its end, which the first evaluation reaches in leaps and each later one by
+    closing the previous end state again (``run._transition_end``). ``run`` is an
+    :class:`ArmStepper`, or anything with its ``t``, ``dt``, ``t_out``,
+    ``_transition_end`` and ``_exit_rates`` (the P3R's float kernel,
+    :class:`p3rlib.p3r.kernel.Kernel`).
+
+    Parameters
+    ----------
+    run : ArmStepper
+    q : array_like
+        State at sample ``k``, where the output transition starts.
+    k : int
+    start : tuple
+        ``(value, rate, acceleration)`` of the coordinate at ``t_k``.
+    guess : tuple
+        ``(v1, a1)``: the first candidate end.
+    iterations : int
+    tol : float
+    rates : array_like, optional
+        The rates at k-3 to k-1 (for the step-by-step fallback).
+
+    Returns
+    -------
+    Transition
+
+    Examples
+    --------
+    The output quartic of the P3R's smooth run, found again from the state where it
+    starts:
+
+    >>> from p3rlib.arms.examples import p3r_scenario
+    >>> from p3rlib.p3r import Scenario
+    >>> sc = p3r_scenario(Scenario())
+    >>> r = simulate_arm(sc, "smooth")
+    >>> t0, name, quartic = r.transitions[2]
+    >>> k = round(t0 / sc.dt)
+    >>> policy = policy_of(sc, "smooth")
+    >>> run = ArmStepper(sc)
+    >>> run.qd[:k] = r.qd[:k]
+    >>> start, guess = policy.output_boundary(k, r.q[k], run)
+    >>> again = matched_quartic(run, r.q[k], k, start, guess, rates=r.qd[k - 3:k])
+    >>> name, bool(abs(again.at(0.77)[0] - quartic.at(0.77)[0]) < 1e-12)
+    ('output_transition', True)
+    """
+    t = run.t
+    end = None  # (state, sample) at the end of the last transition evaluated
+    it = sw.matched_end_iterates(guess, float(t[k]), run.dt, tol, iterations)
+    x = next(it)
+    while True:
+        poly = sw.quartic(t[k], run.t_out, start, tuple(x))
+        end = run._transition_end(q, k, Condition(sw.OUTPUT_TRANSITION, poly), rates, end)
+        if end[1] >= len(t) - 1:  # the run ends inside the transition
+            return poly
+        r0, r1 = run._exit_rates(*end)
+        a_end = (r1 - r0) / run.dt
+        # the end sample may lie up to one step past t_end (t_out off the grid): take
+        # the rate back to t_end
+        gx = np.array([r0 - a_end * (t[end[1]] - poly.t_end), a_end])
+        try:
+            x = it.send(gx)
+        except StopIteration as stop:
+            return sw.quartic(t[k], run.t_out, start, tuple(stop.value))
 
 
 # -- the result -----------------------------------------------------------------------
@@ -987,11 +1093,42 @@ def simulate_arm(scenario: ArmScenario, method="smooth") -> ArmResult:
         raise ValueError(f"method must be 'abrupt', 'smooth' or a SwitchingPolicy, "
                          f"got {describe_value(method)}")
     run = ArmStepper(scenario, getattr(policy, "t_out", None))
-    n, kin = scenario.n_steps, run.kin
+    codes, closure, transitions = time_loop(run, policy, scenario.start_state)
+    return _result(run, policy.method, codes, closure, transitions)
+
+
+def time_loop(run: ArmStepper, policy: SwitchingPolicy, q0):
+    """The time loop of Sec. 4-5: from the closed start ``q0``, every sample of ``run``.
+
+    It fills ``run.q``, ``run.qd`` and ``run.monitor`` and returns what else a result
+    needs. :func:`simulate_arm` runs it for any arm; :func:`p3rlib.p3r.simulation.simulate`
+    (``engine="stepper"``) for the P3R with its closed-form ``N(q)`` and closure error.
+
+    Returns
+    -------
+    codes : numpy.ndarray of int
+        Index in :data:`~p3rlib.arms.switching.CONDITIONS` of the condition in force at
+        each sample.
+    closure : numpy.ndarray
+        Largest closure error at each sample.
+    transitions : tuple
+        ``(t, condition, Transition or None)`` at every change of condition.
+
+    Examples
+    --------
+    >>> from p3rlib.arms.examples import p3r_scenario
+    >>> from p3rlib.p3r import Scenario
+    >>> sc = p3r_scenario(Scenario(duration=0.3))
+    >>> run = ArmStepper(sc)
+    >>> codes, closure, transitions = time_loop(run, policy_of(sc, "abrupt"), sc.start_state)
+    >>> transitions[0][:2], bool(closure.max() <= 1e-11), run.q.shape
+    ((0.276, 'avoid_collision'), True, (301, 10))
+    """
+    n, kin = len(run.t), run.kin
     codes = np.zeros(n, dtype=int)
     closure = np.empty(n)
     transitions = []
-    q = scenario.start_state.copy()
+    q = np.array(q0, dtype=float)
     err = float(np.abs(kin.closure_error(q)).max())
     cond = policy.start()
     for k in range(n):
@@ -1007,7 +1144,7 @@ def simulate_arm(scenario: ArmScenario, method="smooth") -> ArmResult:
         run.q[k], run.qd[k], closure[k] = q, qd, err
         if k < n - 1:                                           # 3. one step of Eq. (8)
             q, err = run.advance(q, qd, k, lu, cond, history=run.history(k))
-    return _result(run, policy.method, codes, closure, tuple(transitions))
+    return codes, closure, tuple(transitions)
 
 
 def _tool_error(run: ArmStepper) -> np.ndarray:
@@ -1016,7 +1153,7 @@ def _tool_error(run: ArmStepper) -> np.ndarray:
     arm = mech.arm
     qa = run.q[:, mech.arm_index]
     out = np.empty(len(qa))
-    kin = run.kin
+    kin = run.kin if isinstance(run.kin, _Kinematics) else _Kinematics(mech)
     M = arm.home_pose
     for k, x in enumerate(qa):
         T = kin.arm_pose(x) @ M
@@ -1051,7 +1188,7 @@ def _pose_of(values) -> np.ndarray:
 
 def _result(run: ArmStepper, method: str, codes, closure, transitions) -> ArmResult:
     """Accelerations, tool error and condition names of a finished run."""
-    sc, dt, qd = run.sc, run.dt, run.qd
+    sc, dt, qd = run.scenario, run.dt, run.qd
     if sc.differentiation == "central":
         qdd = np.gradient(qd, dt, axis=0) if len(qd) > 1 else np.zeros_like(qd)
     else:

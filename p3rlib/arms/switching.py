@@ -337,9 +337,8 @@ def matched_end_iterates(guess, t0: float, dt: float, tol: float = 1e-10,
     The quartic's end values ``x = (v1, a1)`` must equal ``g(x)``: model 1's
     rate and acceleration of the watched coordinate at the end of the transition
     that ends on ``x``. Evaluating ``g`` means running the transition, which the
-    caller does (one run at a time in :meth:`p3rlib.p3r.simulation.Stepper.matched_quartic`
-    and :class:`p3rlib.arms.loop.ArmRun`, many at once in :mod:`p3rlib.p3r.batch`); this
-    generator holds the iteration.
+    caller does (one run at a time in :func:`p3rlib.arms.loop.matched_quartic`,
+    many at once in :mod:`p3rlib.p3r.batch`); this generator holds the iteration.
     It yields each candidate ``x`` and receives ``g(x)`` through ``send``; it
     returns (``StopIteration.value``) the converged ``g(x)``.
 

@@ -87,14 +87,16 @@ and the runs then differ by what the error chain leaves (about 1e-11).
 from __future__ import annotations
 
 import math
+from functools import cached_property
 from math import cos, pi, sin
 
 import numpy as np
 
+from ..arms.loop import matched_quartic
 from ..kinematics.davies import COND_LIMIT, SingularNetworkError
 from . import switching as sw
 from .policy import MONITORING, AbruptPolicy, Condition, SmoothPolicy, SwitchingPolicy
-from .simulation import Result, Stepper, _result, initial_configuration
+from .simulation import Result, Stepper, _result, initial_configuration, robot_of
 
 __all__ = ["Kernel", "geometry", "frame_of", "factor1", "solve1", "factor2", "solve2", "SIGNS"]
 
@@ -335,14 +337,18 @@ def solve2(fac, e0: float, e1: float, e2: float, e3: float, e4: float, e5: float
     return xA, xB, xC, e0 - xB - xC, x1, xB - x1 - e3
 
 
-class Kernel(Stepper):
+class Kernel:
     """:func:`~p3rlib.p3r.simulation.simulate`'s loop with floats and closed-form solves.
 
-    A :class:`~p3rlib.p3r.simulation.Stepper` whose :meth:`run` is the loop of
-    ``simulate`` and whose :meth:`follow` (used by the matched output quartic)
-    runs model 2 the same way. The policy gets it as its ``run``, with ``q``,
-    ``qd`` and ``monitor`` filled up to the current sample, and the Stepper's own
-    methods keep working on it unchanged.
+    The steps of a :class:`~p3rlib.p3r.simulation.Stepper` (the generic arm loop on
+    the P3R) written out for the P3R: :meth:`run` is the loop of ``simulate``, and
+    :meth:`follow`, :meth:`_transition_end` and :meth:`_exit_rates` are the pieces
+    the matched output quartic (:func:`~p3rlib.arms.loop.matched_quartic`, shared
+    with the Stepper) needs. The policy gets it as its ``run``, with ``t``, ``dt``,
+    ``q``, ``qd`` and ``monitor`` filled up to the current sample. Anything unusual
+    (a model near singular, a closure that does not converge) is handed to a
+    Stepper of the same scenario (:attr:`reference`), whose errors and messages are
+    the library's.
 
     Examples
     --------
@@ -354,23 +360,46 @@ class Kernel(Stepper):
     ((0.276, 'input_transition'), True)
     """
 
+    #: Samples per leap of :meth:`_transition_end` (as the Stepper's).
+    LEAP = Stepper.LEAP
+
     def __init__(self, sc):
-        # q, qd and monitor (the Stepper's arrays) fill from flat lists of floats, which
+        # q, qd and monitor (the run's arrays) fill from flat lists of floats, which
         # are copied in when the arrays are read (by a policy, or by the result at the
         # end) and every _SYNC samples: a list of floats goes into numpy at half the
         # cost of row by row.
         self._flat = {"q": [], "qd": [], "monitor": []}
         self._done = {"q": 0, "qd": 0, "monitor": 0}  # floats already in each array
         self._arrays = {}
-        super().__init__(sc, "fast")
-        robot = self.robot
+        self.sc = sc
+        self.robot = robot = robot_of(sc)
+        self.dt = dt = sc.dt
+        self.t_out = sc.t_out
+        n = sc.n_steps
+        self.t = np.arange(n) * dt
+        self.pose = sc.trajectory.pose(self.t)
+        # per-sample (phi, x, y) and their rates as plain floats: cheap to index
+        self.P = self.pose[[2, 0, 1]].T.tolist()
+        self.V = sc.trajectory.velocity(self.t)[[2, 0, 1]].T.tolist()
+        self.q = np.empty((n, 10))
+        self.qd = np.empty((n, 10))
+        self.monitor = np.empty(n)
         self._dims = (*robot.links, *robot.obstacle_center, robot.obstacle_radius)
         self._geometry = geometry(robot)  # what factor1 and factor2 need
         self._times = self.t.tolist()
-        dt = self.dt
         self._v_A, self._carriage_step = sc.v_A, sc.v_A * dt  # model 1's imposed motion
         self._adams = tuple((dt * w) / 24.0 for w in (-9.0, 37.0, -59.0, 55.0))
         self._profile = (None, 0, [], [])  # see _clearance
+
+    @cached_property
+    def reference(self) -> Stepper:
+        """The Stepper of the same scenario, built when a step is handed to it."""
+        return Stepper(self.sc)
+
+    def matched_quartic(self, q, k: int, start, guess, iterations: int = 25,
+                        tol: float = 1e-10, rates=None) -> sw.Transition:
+        """:func:`~p3rlib.arms.loop.matched_quartic` with this kernel's float pieces."""
+        return matched_quartic(self, q, k, start, guess, iterations, tol, rates)
 
     def _synced(self, name: str) -> np.ndarray:
         arr, flat = self._arrays[name], self._flat[name]
@@ -511,8 +540,8 @@ class Kernel(Stepper):
         if abs(n_A) < 1e-12:  # model 1 is singular here: the Stepper decides
             qa = np.array(q)
             N = self.robot.network_matrix(qa)
-            _, lu = Stepper.solve(self, qa, k, cond, N)
-            return qd, fac, Stepper.monitor_rate(self, N, lu, np.array(qd), k, cond)
+            _, lu = self.reference.solve(qa, k, cond, N)
+            return qd, fac, self.reference.monitor_rate(N, lu, np.array(qd), k, cond)
         return qd, fac, v + (v_A - xA) / n_A
 
     def _clearance(self, cond: Condition, k: int) -> tuple[float, float]:
@@ -545,7 +574,7 @@ class Kernel(Stepper):
     def _decide(self, q, k, cond, fac):
         """Near the limit the library's own test decides: it raises with its message,
         or the step goes on with ``fac``."""
-        Stepper.solve(self, np.array(q), k, cond)
+        self.reference.solve(np.array(q), k, cond)
         if fac is None:  # pragma: no cover - a block exactly singular, but not N_s
             raise SingularNetworkError(math.inf, (), f"model {cond.model} at t = "
                                        f"{self._times[k]:.4f} s")
@@ -584,9 +613,9 @@ class Kernel(Stepper):
         except (_HandOver, ValueError, ZeroDivisionError, OverflowError):
             # the Stepper's advance decides: its error chain, errors and messages
             qa = np.array(q)
-            lu = Stepper.solve(self, qa, k, cond)[1]
+            lu = self.reference.solve(qa, k, cond)[1]
             hist = None if past is None else np.array([*past, qd])
-            out, _ = Stepper.advance(self, qa, np.array(qd), k, lu, cond, history=hist)
+            out, _ = self.reference.advance(qa, np.array(qd), k, lu, cond, history=hist)
             qn = out.tolist()
             err, _, frame = self.closure(qn)
         return qn, err, frame

@@ -1,6 +1,10 @@
 """The time loop of the P3R experiment, with abrupt or smooth model switching.
 
-Each step of length ``dt`` does what Sec. 4 describes, one method of
+The P3R is one instance of the generic arm loop (:mod:`p3rlib.arms.loop`): a
+:class:`Stepper` is an :class:`~p3rlib.arms.loop.ArmStepper` of the experiment
+(:func:`~p3rlib.arms.examples.p3r_scenario`) with the P3R's closed-form ``N(q)``,
+and ``simulate(..., engine="stepper")`` runs :func:`~p3rlib.arms.loop.time_loop`
+on it. Each step of length ``dt`` does what Sec. 4 describes, one method of
 :class:`Stepper` each:
 
 1. :meth:`Stepper.solve`: the Davies rates of the model in force (Eq. 7); model 1
@@ -9,13 +13,13 @@ Each step of length ``dt`` does what Sec. 4 describes, one method of
    state at ``t_k``; when it changes, the rates are solved again for the new one;
 3. :meth:`Stepper.advance`: one step of Eq. (8), the primaries put on their targets
    at ``t_k+1``, and the remaining closure error of both circuits removed by the
-   error virtual chain (:meth:`p3rlib.p3r.robot.P3R.close`).
+   error virtual chain (:func:`p3rlib.kinematics.closure.close_circuits`).
 
 :func:`simulate` runs that loop by default with the same steps written in plain
 floats (:class:`p3rlib.p3r.kernel.Kernel`: closed-form solves of the block
 structure of ``N_s``, several times faster); ``engine="stepper"`` runs it with the
 methods of :class:`Stepper` as listed above. The two give the same run to
-round-off.
+round-off (``tests/test_kernel.py``).
 
 Reported accelerations are finite differences of the Davies velocities
 (``Scenario.differentiation``).
@@ -29,12 +33,11 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..kinematics import lapack as _lapack
-from ..kinematics.closure import ClosureError
-from ..kinematics.davies import SingularNetworkError
+from ..arms.examples import p3r_scenario
+from ..arms.loop import ArmStepper, time_loop
 from ..kinematics.screws import wrap_angle
 from . import switching as sw
-from .policy import MONITORING, Condition, SwitchingPolicy, policy_for
+from .policy import SwitchingPolicy, policy_for
 from .robot import JOINTS, P3R, GenericP3R
 from .scenario import Scenario, load_scenario
 
@@ -43,9 +46,7 @@ __all__ = ["JointColumns", "Result", "Stepper", "simulate", "initial_configurati
 
 METHODS = ("abrupt", "smooth")
 _I = {n: i for i, n in enumerate(JOINTS)}
-_PR, _A = _I["pr"], _I["A"]
-_RZ, _PX, _PY = _I["rz"], _I["px"], _I["py"]
-_CODES = {c: i for i, c in enumerate(sw.CONDITIONS)}
+_PR = _I["pr"]
 
 
 class JointColumns:
@@ -208,12 +209,22 @@ def initial_configuration(scenario: Scenario) -> np.ndarray:
     return q
 
 
-class Stepper:
-    """The per-step work of one scenario: Davies rates, a step of Eq. (8), closure.
+class Stepper(ArmStepper):
+    """The per-step work of the P3R experiment: the generic arm loop's, on the P3R.
+
+    An :class:`~p3rlib.arms.loop.ArmStepper` of the scenario's
+    :func:`~p3rlib.arms.examples.p3r_scenario` (the arm, the PPR and RPR chains,
+    model 1 imposing ``v_A``, model 2 the clearance), with the P3R's closed-form
+    ``N(q)`` and closure error (:class:`~p3rlib.p3r.robot.P3R`, or the generic chain
+    code for ``kinematics="generic"``). Every piece of a step is the generic one:
+    :meth:`solve` (Eq. 7), :meth:`monitor_rate` (the exit test), :meth:`predict` and
+    :meth:`advance` (Eq. 8 and the error virtual chain), :meth:`matched_quartic`.
 
     It also holds the run's arrays as they fill: ``q`` and ``qd`` (the state and
-    the rates in force at each sample) and ``monitor`` (model 1's clearance rate at
-    each sample, the exit test).
+    the rates in force at each sample, columns in the order of
+    :data:`~p3rlib.p3r.robot.JOINTS`) and ``monitor`` (model 1's clearance rate at
+    each sample, the exit test). ``sc`` is the P3R :class:`Scenario`; ``scenario`` the
+    :class:`~p3rlib.arms.loop.ArmScenario` it becomes.
 
     Examples
     --------
@@ -229,202 +240,12 @@ class Stepper:
     (True, -0.0001)
     """
 
-    #: Samples per leap of :meth:`_transition_end`: long enough to skip most steps,
-    #: short enough that each Newton start stays next to the run's branch.
-    LEAP = 8
-
     def __init__(self, sc: Scenario, kinematics: str = "fast"):
+        robot = robot_of(sc, kinematics)
+        super().__init__(p3r_scenario(sc), sc.t_out, kinematics=robot)
         self.sc = sc
-        self.robot = robot_of(sc, kinematics)
-        self.dt = sc.dt
-        n = sc.n_steps
-        self.t = np.arange(n) * sc.dt
+        self.robot = robot
         self.pose = sc.trajectory.pose(self.t)
-        # per-sample (phi, x, y) and their rates as plain floats: cheap to index
-        self.P = self.pose[[2, 0, 1]].T.tolist()
-        self.V = sc.trajectory.velocity(self.t)[[2, 0, 1]].T.tolist()
-        self.q = np.empty((n, 10))
-        self.qd = np.empty((n, 10))
-        self.monitor = np.empty(n)
-        self._s2 = self.robot.model(2).secondary_index
-        # predictor: fourth-order Adams-Bashforth extrapolation of the Davies rates
-        # q_{k+1} ~ q_k + dt/24 (55 qd_k - 59 qd_{k-1} + 37 qd_{k-2} - 9 qd_{k-3})
-        self._adams = sc.dt * np.array([-9.0, 37.0, -59.0, 55.0]) / 24.0
-
-    def solve(self, q, k: int, cond: Condition, N=None):
-        """Rates at sample ``k`` of the model ``cond`` uses, and the LU of its ``N_s``.
-
-        Model 1 imposes ``v_A`` and the tool rates, model 2 the tool rates and the
-        clearance rate of ``cond``. ``N`` is the network matrix at ``q`` when known.
-
-        Returns
-        -------
-        qd, lu
-            See :meth:`p3rlib.p3r.robot.P3R.rates`.
-        """
-        N = self.robot.network_matrix(q) if N is None else N
-        try:
-            if cond.model == 1:
-                return self.robot.rates(1, N, (self.sc.v_A, *self.V[k]))
-            return self.robot.rates(2, N, (*self.V[k], cond.clearance_rate(self.t[k])))
-        except SingularNetworkError as e:  # say where (formatted only when it happens)
-            raise SingularNetworkError(e.condition_number, e.joints,
-                                       f"model {cond.model} at t = {self.t[k]:.4f} s") from None
-
-    def monitor_rate(self, N, lu, qd, k: int, cond: Condition) -> float:
-        """Clearance rate model 1 gives at sample ``k`` (m/s), whichever model is in force.
-
-        In model 2 it costs no second factorization. With the tool rates fixed the
-        robot keeps one degree of freedom (its redundancy): every solution of
-        ``N qd = 0`` is ``qd2 + lam * n`` with ``n`` the self-motion of model 2 (tool
-        still, clearance at unit rate: one more back-substitution with the same LU).
-        Model 1 is the member with ``qd_A = v_A``.
-        """
-        if cond.model == 1:
-            return qd[_PR]
-        n = np.zeros(10)
-        n[_PR] = 1.0
-        n[self._s2] = -_lapack.dgetrs(lu[0], lu[1], N[:, _PR])[0]
-        if abs(n[_A]) < 1e-12:  # the self-motion leaves the carriage still: model 1 singular
-            return self.solve(None, k, MONITORING, N)[0][_PR]
-        return qd[_PR] + ((self.sc.v_A - qd[_A]) / n[_A]) * n[_PR]
-
-    def advance(self, q, qd, k: int, lu, cond: Condition, history=None):
-        """State at ``k + 1``: a step of Eq. (8), primaries on target, closure.
-
-        Model 1 moves the carriage by ``v_A dt``; model 2 puts the clearance on the
-        target of ``cond`` at ``t_k+1``; the tool joints go on the desired pose.
-        Without ``history`` the predictor is Euler's, ``q + dt qd``. With
-        ``history``, the rates at samples k-3 to k (shape (4, 10)), it is the
-        fourth-order Adams-Bashforth step: only a better start for the error chain
-        (about one closure evaluation per step instead of two); the closed positions
-        do not depend on it.
-
-        Returns
-        -------
-        q, error : numpy.ndarray, float
-            The closed configuration at ``t_k+1`` and its closure error.
-        """
-        q_next = q + qd * self.dt if history is None else q + self._adams @ history
-        q_next[_RZ], q_next[_PX], q_next[_PY] = self.P[k + 1]
-        t1 = self.t[k + 1]
-        if cond.model == 1:
-            q_next[_A] = q[_A] + self.sc.v_A * self.dt
-        else:
-            q_next[_PR] = cond.clearance_target(t1)
-        try:
-            return self.robot.close(q_next, cond.model, lu=lu)
-        except SingularNetworkError as e:
-            raise SingularNetworkError(e.condition_number, e.joints,
-                                       f"closing the circuits at t = {t1:.4f} s") from None
-        except ClosureError as e:
-            what = ("the pose left the robot's reach" if cond.model == 1 else
-                    "the pose left the robot's reach, or the clearance model 2 imposes "
-                    "cannot be held there")
-            raise ClosureError(f"{e} at t = {t1:.4f} s ({what})") from None
-
-    def history(self, k: int):
-        """Rates at samples k-3 to k for the Adams-Bashforth predictor (None before k = 3)."""
-        return self.qd[k - 3:k + 1] if k >= 3 else None
-
-    def follow(self, q, k: int, cond: Condition, rates=None):
-        """Run model 2 along the transition of ``cond`` from sample ``k`` to its end.
-
-        ``rates`` (shape (3, 10), optional): the rates at k-3 to k-1, for the
-        Adams-Bashforth predictor of :meth:`advance`. Returns ``(q, k)`` at the end.
-        """
-        t, end = self.t, cond.transition.t_end
-        hist = None if rates is None else np.vstack([np.zeros(10), rates])
-        while t[k] < end - 1e-9 and k < len(t) - 1:
-            qd, lu = self.solve(q, k, cond)
-            if hist is not None:
-                hist[:-1] = hist[1:]
-                hist[-1] = qd
-            q, _ = self.advance(q, qd, k, lu, cond, history=hist)
-            k += 1
-        return q, k
-
-    def matched_quartic(self, q, k: int, start, guess, iterations: int = 25,
-                        tol: float = 1e-10, rates=None) -> sw.Transition:
-        """Quartic whose end rate and acceleration equal model 1's at its own end.
-
-        A fixed point of ``g(v1, a1)``: run the quartic ending on ``(v1, a1)``,
-        read model 1's clearance rate at the end state and one model-1 step later
-        (the iteration: :func:`p3rlib.p3r.switching.matched_end_iterates`).
-
-        No evaluation follows the transition step by step: ``g`` needs only the
-        state at its end, which the first evaluation reaches in leaps and each later
-        one by closing the previous end state again (:meth:`_transition_end`).
-        """
-        sc, t = self.sc, self.t
-        end = None  # (state, sample) at the end of the last transition evaluated
-
-        def g(x):
-            nonlocal end
-            poly = sw.quartic(t[k], sc.t_out, start, tuple(x))
-            end = self._transition_end(q, k, Condition(sw.OUTPUT_TRANSITION, poly), rates, end)
-            if end[1] >= len(t) - 1:
-                return None, poly
-            r0, r1 = self._exit_rates(*end)
-            a_end = (r1 - r0) / self.dt
-            # the end sample may lie up to one step past t_end (t_out off the grid):
-            # take the rate back to t_end
-            return np.array([r0 - a_end * (t[end[1]] - poly.t_end), a_end]), poly
-
-        iterates = sw.matched_end_iterates(guess, float(t[k]), self.dt, tol, iterations)
-        x = next(iterates)
-        try:
-            while True:
-                gx, poly = g(x)
-                if gx is None:  # the run ends inside the transition
-                    return poly
-                x = iterates.send(gx)
-        except StopIteration as converged:
-            return sw.quartic(t[k], sc.t_out, start, tuple(converged.value))
-
-    def _transition_end(self, q, k: int, cond: Condition, rates, end):
-        """State and sample where the model-2 transition of ``cond`` from sample ``k`` ends.
-
-        The end state is the closed configuration of model 2 at the end sample, whose
-        primaries are the tool pose and the clearance the polynomial reaches there: the
-        path before it does not matter (up to the closure tolerance). With ``end``, the
-        ``(state, sample)`` this returned for a transition from the same sample that
-        differs only in its polynomial, it is that state with the clearance moved and
-        the circuits closed again (a Newton step or two). Without it, the transition
-        is crossed in leaps of up to :attr:`LEAP` samples, each an Euler step of Eq. (8)
-        closed by Newton steps, so that every Newton start lies next to the branch the
-        run is on. When either does not converge, the transition is followed step by
-        step (:meth:`follow`); ``rates`` are the rates at k-3 to k-1 for that.
-        """
-        t, last = self.t, len(self.t) - 1
-        try:
-            if end is not None:
-                qe, ke = end[0].copy(), end[1]
-                qe[_PR] = cond.clearance_target(t[ke])
-                self.robot.close(qe, 2)
-                return qe, ke
-            kf = k  # the sample follow() ends on
-            while t[kf] < cond.transition.t_end - 1e-9 and kf < last:
-                kf += 1
-            qe, ki = np.array(q, dtype=float), k
-            while ki < kf:
-                k1 = min(ki + self.LEAP, kf)
-                qd, _ = self.solve(qe, ki, cond)
-                qe = qe + qd * (t[k1] - t[ki])
-                qe[_RZ], qe[_PX], qe[_PY] = self.P[k1]
-                qe[_PR] = cond.clearance_target(t[k1])
-                self.robot.close(qe, 2)
-                ki = k1
-            return qe, kf
-        except ValueError:
-            return self.follow(q, k, cond, rates)
-
-    def _exit_rates(self, q, k: int) -> tuple[float, float]:
-        """Model 1's clearance rate at sample ``k`` (state ``q``) and one model-1 step later."""
-        r0, lu = self.solve(q, k, MONITORING)
-        q1, _ = self.advance(q, r0, k, lu, MONITORING)
-        r1, _ = self.solve(q1, k + 1, MONITORING)
-        return float(r0[_PR]), float(r1[_PR])
 
 
 def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast",
@@ -475,28 +296,9 @@ def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast",
         from .kernel import Kernel
 
         return Kernel(sc).run(policy)
-    run = Stepper(sc, kinematics)
-    n, robot = sc.n_steps, run.robot
-    codes = np.zeros(n, dtype=int)
-    closure = np.empty(n)
-    transitions = []
-    q = initial_configuration(sc)
-    err = float(np.abs(robot.closure_error(q)).max())
-    cond = policy.start()
-    for k in range(n):
-        N = robot.network_matrix(q)
-        qd, lu = run.solve(q, k, cond, N)                        # 1. rates of the model in force
-        run.monitor[k] = run.monitor_rate(N, lu, qd, k, cond)
-        new = policy.next(cond, k, q, run.monitor[k], run)       # 2. the condition at t_k
-        if new is not cond:
-            transitions.append((float(run.t[k]), new.name, new.transition))
-            cond = new
-            qd, lu = run.solve(q, k, cond, N)
-        codes[k] = _CODES[cond.name]
-        run.q[k], run.qd[k], closure[k] = q, qd, err
-        if k < n - 1:                                            # 3. one step of Eq. (8)
-            q, err = run.advance(q, qd, k, lu, cond, history=run.history(k))
-    return _result(run, policy.method, codes, closure, tuple(transitions))
+    run = Stepper(sc, kinematics)  # the generic arm loop, on the P3R
+    codes, closure, transitions = time_loop(run, policy, initial_configuration(sc))
+    return _result(run, policy.method, codes, closure, transitions)
 
 
 def _engine(engine, kinematics) -> str:

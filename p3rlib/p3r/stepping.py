@@ -40,7 +40,7 @@ __all__ = ["predict_step", "LoopStep", "TimeLoop", "SteppedRun", "run_steps",
            "closed_form_deviation"]
 
 _I = {n: i for i, n in enumerate(JOINTS)}
-_A, _PR, _RZ, _PX, _PY = (_I[n] for n in ("A", "pr", "rz", "px", "py"))
+_A = _I["A"]
 #: Joints whose values are angles (compared modulo 2 pi).
 _ANGLES = [_I[n] for n in ("B", "C", "D", "rz1", "rz2", "rz")]
 
@@ -53,7 +53,8 @@ def predict_step(run: Stepper, q, qd, k: int, cond: Condition) -> np.ndarray:
     ``t_k+1``: the tool joints on the desired pose, and the carriage moved by
     ``v_A dt`` (model 1) or the clearance on the target of ``cond`` (model 2).
     This is the state :meth:`Stepper.advance` gives to the error virtual chain
-    (without its ``history``).
+    (without its ``history``): :meth:`~p3rlib.arms.loop.ArmStepper.predict`, with
+    the sample index checked.
 
     Parameters
     ----------
@@ -87,13 +88,7 @@ def predict_step(run: Stepper, q, qd, k: int, cond: Condition) -> np.ndarray:
             or not 0 <= k < n - 1:
         raise ValueError(f"k must be a sample index from 0 to {n - 2} (a step needs a "
                          f"sample after it), got {k!r}")
-    q_next = np.asarray(q, dtype=float) + np.asarray(qd, dtype=float) * run.dt
-    q_next[_RZ], q_next[_PX], q_next[_PY] = run.P[k + 1]
-    if cond.model == 1:
-        q_next[_A] = q[_A] + run.sc.v_A * run.dt
-    else:
-        q_next[_PR] = cond.clearance_target(run.t[k + 1])
-    return q_next
+    return run.predict(np.asarray(q, dtype=float), np.asarray(qd, dtype=float), k, cond)
 
 
 @dataclass(frozen=True)
