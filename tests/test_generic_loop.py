@@ -40,6 +40,7 @@ from p3rlib.kinematics.davies import PrimaryChoiceError
 from p3rlib.p3r import Scenario, initial_configuration
 from p3rlib.p3r import policy as p3r_policy
 from p3rlib.p3r import switching as p3r_switching
+from p3rlib.studies.paper_comparison import scorecard
 
 RNG_SEED = 20261217
 DTS = (0.002, 0.001, 0.0005)
@@ -164,6 +165,20 @@ def test_the_generic_loop_reproduces_the_p3r_runs(method, change):
     assert np.abs(run.qd - ref.qd).max() <= 1e-9
     assert np.abs(run.monitor_rate - ref.monitor_rate).max() <= 1e-9
     assert run.tool_error.max() <= 1e-9 and run.closure.max() <= 1e-9
+
+
+def test_the_scorecard_is_the_same_on_the_generic_chain_code_and_loop():
+    # the reproduction's numbers from the kernel, and from the generic loop over the generic
+    # chain code (nothing P3R-specific left but the geometry): every row to 1e-9
+    sc = Scenario()
+    kernel = scorecard(p3rlib.simulate(sc, "abrupt"), p3rlib.simulate(sc, "smooth"))
+    generic = scorecard(*(p3rlib.simulate(sc, m, kinematics="generic", engine="stepper")
+                          for m in ("abrupt", "smooth")))
+    assert [r["quantity"] for r in generic] == [r["quantity"] for r in kernel]
+    for a, b in zip(kernel, generic, strict=True):
+        assert math.isfinite(a["reproduced"]), a["quantity"]
+        assert abs(a["reproduced"] - b["reproduced"]) <= 1e-9 * max(1.0, abs(a["reproduced"])), \
+            a["quantity"]
 
 
 def test_a_p3r_policy_runs_the_generic_loop_too():
