@@ -39,3 +39,9 @@ from .tasks import *  # noqa: F401,F403
 
 __all__ = [*arm.__all__, *catalog.__all__, *examples.__all__, *io.__all__, *loop.__all__,
            *models.__all__, *policy.__all__, *switching.__all__, *tasks.__all__]
+
+# many runs in lock-step (:mod:`~p3rlib.arms.batch`)
+from . import batch  # noqa: E402
+from .batch import *  # noqa: E402,F401,F403
+
+__all__ += batch.__all__

@@ -57,3 +57,9 @@ from . import rate_reading  # noqa: E402
 from .rate_reading import *  # noqa: E402,F401,F403
 
 __all__ += rate_reading.__all__
+
+# a sweep over obstacle positions for a generic arm (:mod:`~p3rlib.studies.arm_sweep`)
+from . import arm_sweep  # noqa: E402
+from .arm_sweep import *  # noqa: E402,F401,F403
+
+__all__ += arm_sweep.__all__
