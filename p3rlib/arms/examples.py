@@ -234,6 +234,34 @@ class CirclePath:
         pd = self.radius * self.rate * (-s * self.u + c * self.v)
         return T, np.concatenate([self.spin * n, pd])
 
+    def samples(self, t):
+        """Poses (n, 4, 4) and velocities (n, 6) at the times ``t``: ``self(t)`` for each.
+
+        Examples
+        --------
+        >>> c = CirclePath([0.3, 0.0, 0.5], 0.1, [0, 1, 0], [0, 0, 1], np.pi, np.eye(3),
+        ...                spin=0.5)
+        >>> T, vel = c.samples([0.0, 0.5])
+        >>> bool(np.allclose(T[1], c(0.5)[0]) and np.allclose(vel[1], c(0.5)[1]))
+        True
+        """
+        t = np.asarray(t, dtype=float).reshape(-1)
+        th = self.phase + self.rate * t
+        c, s = np.cos(th)[:, None], np.sin(th)[:, None]
+        n = self.normal
+        a = self.spin * t
+        K = np.array([[0.0, -n[2], n[1]], [n[2], 0.0, -n[0]], [-n[1], n[0], 0.0]])
+        rot = (np.eye(3) + np.sin(a)[:, None, None] * K
+               + (1 - np.cos(a))[:, None, None] * (K @ K)) @ self.rotation
+        T = np.zeros((t.size, 4, 4))
+        T[:, :3, :3] = rot
+        T[:, :3, 3] = self.centre + self.radius * (c * self.u + s * self.v)
+        T[:, 3, 3] = 1.0
+        vel = np.empty((t.size, 6))
+        vel[:, :3] = self.spin * n
+        vel[:, 3:] = self.radius * self.rate * (-s * self.u + c * self.v)
+        return T, vel
+
 
 #: The Panda's "ready" configuration of Franka's examples (rad): elbow up, flange down.
 PANDA_READY: tuple[float, ...] = (0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2,

@@ -39,7 +39,6 @@ import numpy as np
 from ..kinematics.closure import ClosureError, close_circuits
 from ..kinematics.davies import PrimaryChoiceError, SingularNetworkError
 from ..kinematics.screws import (
-    _exp_twist,
     _log_pose,
     _pose_inverse,
     check_scalar,
@@ -83,8 +82,8 @@ def path_samples(path: Callable, t, planar: bool, names: Sequence[str] = ()):
     """The main task's virtual joints and their rates along ``path`` at the times ``t``.
 
     ``path(t)`` gives the desired tool pose and velocity at one time ``t`` (s); a
-    planar path may also have ``path.samples(t)``, giving both for all the times at
-    once as two arrays of shape (n, 3):
+    path may also have ``path.samples(t)``, giving both for all the times at once
+    (arrays of shape (n, 3) and (n, 3) in the plane, (n, 4, 4) and (n, 6) in space):
 
     * planar: ``((x, y, phi), (x_dot, y_dot, phi_dot))``, which *are* the PPR chain's
       displacements and rates (m, rad);
@@ -127,14 +126,8 @@ def path_samples(path: Callable, t, planar: bool, names: Sequence[str] = ()):
     n = t.size
     dof = 3 if planar else 6
     what = f" ({', '.join(names)})" if names else ""
-    if planar and hasattr(path, "samples"):  # every sample at once (the P3R's trajectory)
-        values, rates = (np.array(a, dtype=float) for a in path.samples(t))
-        if values.shape != (n, 3) or rates.shape != (n, 3):
-            raise ValueError(f"path.samples(t) must give two arrays of shape ({n}, 3), got "
-                             f"{values.shape} and {rates.shape}")
-        if not (np.all(np.isfinite(values)) and np.all(np.isfinite(rates))):
-            raise ValueError(f"path.samples(t) gave values that are not finite{what}")
-        return values, rates
+    if hasattr(path, "samples"):  # every sample at once
+        return _vector_samples(path, t, planar, what)
     values, rates = np.empty((n, dof)), np.empty((n, dof))
     for k, tk in enumerate(t.tolist()):
         try:
@@ -170,6 +163,59 @@ def path_samples(path: Callable, t, planar: bool, names: Sequence[str] = ()):
         cd = (ca * wz - sa * wy) / cb
         rates[k, :3] = vel[3:]
         rates[k, 3:] = wx - cd * math.sin(b), ca * wy + sa * wz, cd
+    return values, rates
+
+
+def _vector_samples(path, t: np.ndarray, planar: bool, what: str):
+    """:func:`path_samples` from ``path.samples(t)``: the same values, with numpy."""
+    n = t.size
+    try:
+        pose, vel = (np.array(a, dtype=float) for a in path.samples(t))
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"path.samples(t) must return (poses, velocities) arrays; it raised "
+                         f"{type(e).__name__}: {e}") from None
+    shapes = ((n, 3), (n, 3)) if planar else ((n, 4, 4), (n, 6))
+    if (pose.shape, vel.shape) != shapes:
+        raise ValueError(f"path.samples(t) must give arrays of shapes {shapes[0]} and "
+                         f"{shapes[1]}, got {pose.shape} and {vel.shape}")
+    bad = ~(np.isfinite(pose).reshape(n, -1).all(axis=1) & np.isfinite(vel).all(axis=1))
+    if bad.any():
+        raise ValueError(f"path.samples(t) gave values that are not finite at t = "
+                         f"{t[np.argmax(bad)]:.6g} s{what}")
+    if planar:
+        return pose, vel
+    R = pose[:, :3, :3]
+    off = np.abs(np.swapaxes(R, 1, 2) @ R - np.eye(3)).max(axis=(1, 2))
+    bottom = np.abs(pose[:, 3] - [0.0, 0.0, 0.0, 1.0]).max(axis=1)
+    bad = (off > 1e-9) | (bottom > 1e-9) | (np.linalg.det(R) < 0)
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise ValueError(f"the path's pose at t = {t[k]:.6g} s must be a rigid homogeneous "
+                         f"matrix: last row [0, 0, 0, 1] and an orthonormal rotation part "
+                         f"with determinant +1 (|R^T R - I| = {off[k]:.3g})")
+    b = np.arctan2(R[:, 0, 2], np.hypot(R[:, 0, 0], R[:, 0, 1]))   # _xyz_angles, per row
+    a = np.arctan2(-R[:, 1, 2], R[:, 2, 2])
+    c = np.arctan2(-R[:, 0, 1], R[:, 0, 0])
+    cb = np.cos(b)
+    sing = np.abs(cb) < 1e-3
+    if sing.any():
+        k = int(np.argmax(sing))
+        raise ValueError(f"the path's orientation at t = {t[k]:.6g} s is at the 3P3R "
+                         f"chain's singularity (ry = {b[k]:.6g}, +-pi/2): turn the tool "
+                         f"frame, or the path")
+    values = np.empty((n, 6))
+    values[:, :3] = pose[:, :3, 3]
+    two_pi = 2 * math.pi
+    for j, x in enumerate((a, b, c)):  # unwrapped as path_samples does, sample by sample
+        turns = np.concatenate([[0.0], np.cumsum(np.round((x[:-1] - x[1:]) / two_pi))])
+        values[:, 3 + j] = x + two_pi * turns
+    a, b = values[:, 3], values[:, 4]
+    ca, sa = np.cos(a), np.sin(a)
+    wx, wy, wz = vel[:, 0], vel[:, 1], vel[:, 2]
+    cd = (ca * wz - sa * wy) / np.cos(b)
+    rates = np.empty((n, 6))
+    rates[:, :3] = vel[:, 3:]
+    rates[:, 3], rates[:, 4], rates[:, 5] = wx - cd * np.sin(b), ca * wy + sa * wz, cd
     return values, rates
 
 
@@ -548,34 +594,63 @@ class _Kinematics:
         self._eye = np.eye(d)
         self._key = None
         self._cache = None
+        # every chain's joints in one padded stack (chains x longest chain), for one
+        # vectorised exponential and one prefix scan per configuration
+        lengths = [len(mats) for _, mats in self.chains]
+        C, L = len(lengths), max(lengths)
+        self._len = L
+        self._A = np.zeros((C, L, d, d))
+        self._A2 = np.zeros((C, L, d, d))
+        self._rev = np.zeros((C, L), dtype=bool)
+        self._valid = np.zeros((C, L), dtype=bool)
+        self._idx = np.zeros((C, L), dtype=int)
+        for c, (idx, mats) in enumerate(self.chains):
+            for j, (kind, A, A2, _) in enumerate(mats):
+                if kind not in ("R", "P"):  # pragma: no cover - TaskMechanism: R and P only
+                    raise ValueError("a TaskMechanism has revolute and prismatic joints only")
+                self._A[c, j], self._A2[c, j] = A, A2
+                self._rev[c, j], self._valid[c, j], self._idx[c, j] = kind == "R", True, idx[j]
+        # where each joint's prefix (the product before it) and each chain's end sit in
+        # the flattened (C * (L + 1), d, d) array of running products
+        self._before = np.array([c * (L + 1) + j for c, m in enumerate(lengths)
+                                 for j in range(m)])
+        self._ends = [c * (L + 1) + m for c, m in enumerate(lengths)]
 
-    def _exp(self, kind, A, A2, s, x):
-        if kind == "R":
-            return self._eye + math.sin(x) * A + (2.0 * math.sin(0.5 * x) ** 2) * A2
-        if kind == "P":
-            return self._eye + x * A
-        return _exp_twist(s * x)  # pragma: no cover - TaskMechanism has R and P joints only
+    def _exps(self, A, A2, revolute, x):
+        """Each joint's exponential ``I + c1 [S] + c2 [S]^2``, shape (..., d, d).
 
-    def _transforms(self, q: np.ndarray):
-        """Running products of every chain (arm first), cached for the last ``q``."""
+        ``c1 = sin x, c2 = 1 - cos x`` for a revolute (a normalized zero-pitch screw
+        has ``[S]^3 = -[S]``), ``c1 = x, c2 = 0`` for a prismatic joint.
+        """
+        c1 = np.where(revolute, np.sin(x), x)
+        h = np.sin(0.5 * x)
+        c2 = np.where(revolute, 2.0 * h * h, 0.0)
+        return self._eye + c1[..., None, None] * A + c2[..., None, None] * A2
+
+    def _transforms(self, q: np.ndarray) -> np.ndarray:
+        """Running products of every chain (arm first), flattened to (C * (L + 1), d, d):
+        chain ``c``'s product of its first ``j`` joints is row ``c (L + 1) + j``. Cached
+        for the last ``q``."""
         key = q.tobytes()
         if key == self._key:
             return self._cache
-        out = []
-        for idx, mats in self.chains:
-            T = self._eye
-            Ts = [T]
-            for (kind, A, A2, s), x in zip(mats, q[idx].tolist(), strict=True):
-                T = T @ self._exp(kind, A, A2, s, x)
-                Ts.append(T)
-            out.append(Ts)
+        x = np.where(self._valid, q[self._idx], 0.0)   # padding: exp(0) = I
+        P = self._exps(self._A, self._A2, self._rev, x)
+        off = 1
+        while off < self._len:  # inclusive prefix products, log2(L) batched matmuls
+            P[:, off:] = P[:, :-off] @ P[:, off:]
+            off *= 2
+        C, L, d = P.shape[0], self._len, self.size
+        out = np.empty((C, L + 1, d, d))
+        out[:, 0] = self._eye
+        out[:, 1:] = P
+        out = out.reshape(C * (L + 1), d, d)
         self._key, self._cache = key, out
         return out
 
     def screws(self, q: np.ndarray) -> np.ndarray:
         """Current screws of every joint, shape (n, lambda), in the mechanism's order."""
-        Ts = self._transforms(q)
-        P = np.array([T for chain in Ts for T in chain[:-1]])  # (n, d, d) prefixes
+        P = self._transforms(q)[self._before]  # (n, d, d) prefixes
         S = self._home
         out = np.empty((self.n, self.lam))
         if self.lam == 3:
@@ -601,16 +676,21 @@ class _Kinematics:
     def closure_error(self, q: np.ndarray) -> np.ndarray:
         """Error-chain twist of every circuit, stacked (as ``ClosedMechanism.closure_error``)."""
         Ts = self._transforms(q)
-        arm = Ts[0]
-        out = [_log_pose(arm[L] @ Mf @ _pose_inverse(Ts[c][-1] @ Mb))
+        out = [_log_pose(Ts[L] @ Mf @ _pose_inverse(Ts[self._ends[c]] @ Mb))
                for L, Mf, Mb, c in self.circuits]
         return np.concatenate(out)
 
     def arm_pose(self, qa) -> np.ndarray:
         """The arm's tool pose for its joints ``qa`` (forward kinematics, no cache)."""
-        T = self._eye
-        for (kind, A, A2, s), x in zip(self.chains[0][1], list(qa), strict=True):
-            T = T @ self._exp(kind, A, A2, s, float(x))
+        return self.arm_poses(np.asarray(qa, dtype=float)[None])[0]
+
+    def arm_poses(self, qa: np.ndarray) -> np.ndarray:
+        """The arm's tool pose at each row of ``qa`` (shape (k, arm joints)): (k, d, d)."""
+        m = len(self.chains[0][1])
+        E = self._exps(self._A[0, :m], self._A2[0, :m], self._rev[0, :m], qa)
+        T = np.broadcast_to(self._eye, (len(qa), self.size, self.size))
+        for i in range(m):
+            T = T @ E[:, i]
         return T
 
 
@@ -1152,37 +1232,38 @@ def _tool_error(run: ArmStepper) -> np.ndarray:
     mech = run.mech
     arm = mech.arm
     qa = run.q[:, mech.arm_index]
-    out = np.empty(len(qa))
     kin = run.kin if isinstance(run.kin, _Kinematics) else _Kinematics(mech)
-    M = arm.home_pose
-    for k, x in enumerate(qa):
-        T = kin.arm_pose(x) @ M
-        if arm.planar:
-            xd, yd, phid = run.P[k]
-            d = [T[0, 2] - xd, T[1, 2] - yd,
-                 wrap_angle(math.atan2(T[1, 0], T[0, 0]) - phid)]
-            out[k] = max(map(abs, d))
-            continue
-        Td = _pose_of(run.P[k])
-        dp = np.abs(T[:3, 3] - Td[:3, 3]).max()
-        E = Td[:3, :3].T @ T[:3, :3]
-        s = 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
-        ang = math.atan2(float(np.linalg.norm(s)), (np.trace(E) - 1.0) / 2.0)
-        out[k] = max(float(dp), ang)
-    return out
+    T = kin.arm_poses(qa) @ arm.home_pose
+    if arm.planar:
+        xd, yd, phid = run.P.T
+        d = np.column_stack([T[:, 0, 2] - xd, T[:, 1, 2] - yd,
+                             wrap_angle(np.arctan2(T[:, 1, 0], T[:, 0, 0]) - phid)])
+        return np.abs(d).max(axis=1)
+    Td = _poses_of(run.P)
+    dp = np.abs(T[:, :3, 3] - Td[:, :3, 3]).max(axis=1)
+    E = np.swapaxes(Td[:, :3, :3], 1, 2) @ T[:, :3, :3]
+    s = 0.5 * np.stack([E[:, 2, 1] - E[:, 1, 2], E[:, 0, 2] - E[:, 2, 0],
+                        E[:, 1, 0] - E[:, 0, 1]], axis=1)
+    ang = np.arctan2(np.linalg.norm(s, axis=1), (np.trace(E, axis1=1, axis2=2) - 1.0) / 2.0)
+    return np.maximum(dp, ang)
 
 
-def _pose_of(values) -> np.ndarray:
-    """The 3P3R chain's pose ``Trans(p) Rx Ry Rz`` of its displacements."""
-    px, py, pz, a, b, c = (float(x) for x in values)
-    ca, sa, cb, sb, cc, sc = (math.cos(a), math.sin(a), math.cos(b), math.sin(b),
-                              math.cos(c), math.sin(c))
-    Rx = np.array([[1, 0, 0], [0, ca, -sa], [0, sa, ca]])
-    Ry = np.array([[cb, 0, sb], [0, 1, 0], [-sb, 0, cb]])
-    Rz = np.array([[cc, -sc, 0], [sc, cc, 0], [0, 0, 1]])
-    T = np.eye(4)
-    T[:3, :3] = Rx @ Ry @ Rz
-    T[:3, 3] = px, py, pz
+def _poses_of(values) -> np.ndarray:
+    """The 3P3R chain's poses ``Trans(p) Rx Ry Rz`` of its displacements, one per row."""
+    v = np.asarray(values, dtype=float)
+    ca, sa = np.cos(v[:, 3]), np.sin(v[:, 3])
+    cb, sb = np.cos(v[:, 4]), np.sin(v[:, 4])
+    cc, sc = np.cos(v[:, 5]), np.sin(v[:, 5])
+    T = np.zeros((len(v), 4, 4))
+    T[:, 0, 0], T[:, 0, 1], T[:, 0, 2] = cb * cc, -cb * sc, sb
+    T[:, 1, 0] = ca * sc + sa * sb * cc
+    T[:, 1, 1] = ca * cc - sa * sb * sc
+    T[:, 1, 2] = -sa * cb
+    T[:, 2, 0] = sa * sc - ca * sb * cc
+    T[:, 2, 1] = sa * cc + ca * sb * sc
+    T[:, 2, 2] = ca * cb
+    T[:, :3, 3] = v[:, :3]
+    T[:, 3, 3] = 1.0
     return T
 
 

@@ -518,14 +518,20 @@ def _log_pose(T: np.ndarray) -> np.ndarray:
     if T.shape == (4, 4):
         R, p = T[:3, :3], T[:3, 3]
         # sin(ang) k from the antisymmetric part, cos(ang) from the trace: atan2 keeps
-        # the angle accurate near 0 and near a half turn, where arccos is not
-        sk = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) / 2
-        sin_ang = float(np.linalg.norm(sk))
-        cos_ang = (np.trace(R) - 1) / 2
-        ang = float(np.arctan2(sin_ang, cos_ang))
+        # the angle accurate near 0 and near a half turn, where arccos is not (in
+        # plain floats: a closure error is a pose next to the identity, evaluated
+        # thousands of times a run)
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+        kx, ky, kz = (r21 - r12) / 2, (r02 - r20) / 2, (r10 - r01) / 2
+        sin_ang = math.sqrt(kx * kx + ky * ky + kz * kz)
+        cos_ang = (r00 + r11 + r22 - 1) / 2
+        ang = math.atan2(sin_ang, cos_ang)
         if ang < 1e-12:
             # first order: omega = sin(ang) k, v = p - omega x p / 2
-            return np.concatenate([sk, p - np.cross(sk, p) / 2])
+            x, y, z = p.tolist()
+            return np.array([kx, ky, kz, x - (ky * z - kz * y) / 2, y - (kz * x - kx * z) / 2,
+                             z - (kx * y - ky * x) / 2])
+        sk = np.array([kx, ky, kz])
         if cos_ang < 0:
             # beyond a quarter turn the axis is better read from the symmetric part,
             # k k^T = (sym(R) - cos I) / (1 - cos), with its sign from sin(ang) k
