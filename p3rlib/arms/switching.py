@@ -10,8 +10,11 @@ acceleration are those of model 1). The abrupt method knows only ``monitoring`` 
 Nothing here depends on the robot: the polynomials act on one scalar coordinate, the
 clearance ``q_pr`` of the P3R (:mod:`p3rlib.p3r.switching` re-exports this module) or
 of a spatial arm, or a joint-limit margin (:mod:`p3rlib.arms.loop`). The
-coefficients are derived once, symbolically with sympy, from their boundary
-conditions, and then evaluated with numpy.
+coefficients are derived symbolically with sympy from their boundary conditions
+(:func:`quintic_coefficients_symbolic`, :func:`quartic_coefficients_symbolic`); the
+numeric transitions use the same solutions written out (:func:`quintic_coefficients`,
+:func:`quartic_coefficients`), so that no run waits a second for sympy (a test
+checks the two equal).
 """
 
 from __future__ import annotations
@@ -31,6 +34,8 @@ __all__ = [
     "CONDITIONS",
     "quintic_coefficients_symbolic",
     "quartic_coefficients_symbolic",
+    "quintic_coefficients",
+    "quartic_coefficients",
     "Transition",
     "quintic",
     "quartic",
@@ -64,7 +69,7 @@ def _derive(degree: int):
     sol = sp.solve(conds + ends, c, dict=True)[0]
     coeffs = [sp.simplify(sol[ci]) for ci in c]
     args = (q0, v0, a0, q1, v1, a1, T) if degree == 5 else (q0, v0, a0, v1, a1, T)
-    return tuple(coeffs), args, sp.lambdify(args, coeffs, "numpy")
+    return tuple(coeffs), args
 
 
 def quintic_coefficients_symbolic():
@@ -84,7 +89,7 @@ def quintic_coefficients_symbolic():
     >>> c[:3]
     (q0, v0, a0/2)
     """
-    coeffs, args, _ = _derive(5)
+    coeffs, args = _derive(5)
     return coeffs, args
 
 
@@ -105,8 +110,46 @@ def quartic_coefficients_symbolic():
     >>> len(c)
     5
     """
-    coeffs, args, _ = _derive(4)
+    coeffs, args = _derive(4)
     return coeffs, args
+
+
+def quintic_coefficients(q0, v0, a0, q1, v1, a1, T) -> tuple[float, ...]:
+    """``c0..c5`` of the quintic with ``q, q', q''`` = ``q0, v0, a0`` at 0, ``q1, v1, a1`` at ``T``.
+
+    The solution of :func:`quintic_coefficients_symbolic`, in floats:
+    ``c3 = (20 D - (8 v1 + 12 v0) T - (3 a0 - a1) T^2) / (2 T^3)``,
+    ``c4 = (-30 D + (14 v1 + 16 v0) T + (3 a0 - 2 a1) T^2) / (2 T^4)``,
+    ``c5 = (12 D - 6 (v1 + v0) T - (a0 - a1) T^2) / (2 T^5)`` with ``D = q1 - q0``.
+
+    Examples
+    --------
+    >>> quintic_coefficients(0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0)
+    (0.0, 0.0, 0.0, 10.0, -15.0, 6.0)
+    """
+    D, T2 = q1 - q0, T * T
+    return (q0, v0, a0 / 2,
+            (20 * D - (8 * v1 + 12 * v0) * T - (3 * a0 - a1) * T2) / (2 * T2 * T),
+            (-30 * D + (14 * v1 + 16 * v0) * T + (3 * a0 - 2 * a1) * T2) / (2 * T2 * T2),
+            (12 * D - 6 * (v1 + v0) * T - (a0 - a1) * T2) / (2 * T2 * T2 * T))
+
+
+def quartic_coefficients(q0, v0, a0, v1, a1, T) -> tuple[float, ...]:
+    """``c0..c4`` of the quartic with ``q, q', q''`` = ``q0, v0, a0`` at 0 and ``q', q''`` =
+    ``v1, a1`` at ``T`` (the end position free).
+
+    The solution of :func:`quartic_coefficients_symbolic`, in floats:
+    ``c3 = (v1 - v0) / T^2 - (a1 + 2 a0) / (3 T)``,
+    ``c4 = ((a1 + a0) T - 2 (v1 - v0)) / (4 T^3)``.
+
+    Examples
+    --------
+    >>> quartic_coefficients(0.0, 0.0, 0.0, 1.0, 0.0, 1.0)
+    (0.0, 0.0, 0.0, 1.0, -0.5)
+    """
+    dv = v1 - v0
+    return (q0, v0, a0 / 2, dv / (T * T) - (a1 + 2 * a0) / (3 * T),
+            ((a1 + a0) * T - 2 * dv) / (4 * T * T * T))
 
 
 @dataclass(frozen=True)
@@ -199,8 +242,8 @@ def quintic(t0: float, duration: float, start, end) -> Transition:
     (0.5, 0.9375, 0.0)
     """
     d = _check_duration(duration, "duration")
-    _, _, f = _derive(5)
-    c = f(*boundary_values(start, 3, "start"), *boundary_values(end, 3, "end"), d)
+    c = quintic_coefficients(*boundary_values(start, 3, "start"),
+                             *boundary_values(end, 3, "end"), d)
     return Transition(float(t0), d, tuple(float(x) for x in c), "quintic")
 
 
@@ -214,8 +257,8 @@ def quartic(t0: float, duration: float, start, end) -> Transition:
     (0.5, 1.0, 0.0)
     """
     d = _check_duration(duration, "duration")
-    _, _, f = _derive(4)
-    c = f(*boundary_values(start, 3, "start"), *boundary_values(end, 2, "end"), d)
+    c = quartic_coefficients(*boundary_values(start, 3, "start"),
+                             *boundary_values(end, 2, "end"), d)
     return Transition(float(t0), d, tuple(float(x) for x in c), "quartic")
 
 
