@@ -196,6 +196,38 @@ class _Stack:
         self.order = np.asarray(k0._order)
         self.Bx, self.rows = np.asarray(k0.Bx), np.asarray(k0.rows)
         self.eye = np.eye(self.d)
+        # every chain's joints in one row (one exponential build per evaluation)
+        self.m = len(kins)
+        # the chains side by side, padded with still joints to the longest: one matrix
+        # product per joint of the longest chain multiplies them all. Layout: joint
+        # position first, then the run, then the chain (contiguous products).
+        C = len(self.chains)
+        self.lengths = [len(ch[0]) for ch in self.chains]
+        self.Lmax = Lmax = max(self.lengths)
+        self.shape = (Lmax + 1, C, self.d, self.d)  # per run
+        pad_idx = np.zeros((Lmax, C), dtype=int)
+        pad_rev = np.zeros((Lmax, C), dtype=bool)
+        self.pad = np.zeros((Lmax, C), dtype=bool)
+        A_pad = np.zeros((Lmax, self.m, C, self.d, self.d))
+        A2_pad = np.zeros_like(A_pad)
+        for c, (idx, rev, A, A2) in enumerate(self.chains):
+            L = len(idx)
+            pad_idx[:L, c], pad_rev[:L, c], self.pad[:L, c] = idx, rev, True
+            A_pad[:L, :, c] = np.swapaxes(np.broadcast_to(A, (self.m, *A.shape[1:])), 0, 1)
+            A2_pad[:L, :, c] = np.swapaxes(np.broadcast_to(A2, (self.m, *A2.shape[1:])), 0, 1)
+        self.pad_idx, self.pad_rev = pad_idx, pad_rev
+        same = np.all(A_pad == A_pad[:, :1]) and np.all(A2_pad == A2_pad[:, :1])
+        self.A_pad = A_pad[:, :1] if same else A_pad
+        self.A2_pad = A2_pad[:, :1] if same else A2_pad
+        # home screws as (joint, run, 3, 2): the angular and the linear part side by side
+        Ht = np.swapaxes(self.H, 0, 1)
+        if self.lam == 3:
+            self.Ht = Ht
+        else:
+            self.Ht = np.stack([Ht[..., :3], Ht[..., 3:]], axis=-1)
+        # the prefixes of every joint, in chain order: (chain, position) in the products
+        self.pre_c = np.concatenate([np.full(L, c) for c, L in enumerate(self.lengths)])
+        self.pre_j = np.concatenate([np.arange(L) for L in self.lengths])
 
     def chain_products(self, c: int, idx, x: np.ndarray) -> np.ndarray:
         """Running products of chain ``c`` at its displacements ``x`` (shape (m, L)):
@@ -210,87 +242,103 @@ class _Stack:
             T[:, j + 1] = T[:, j] @ E[:, j]
         return T
 
-    def fk(self, idx, q: np.ndarray) -> list:
-        """Running products of every chain (arm first) of the runs ``idx`` at ``q``."""
-        return [self.chain_products(c, idx, q[:, ch[0]]) for c, ch in enumerate(self.chains)]
+    def fk(self, idx, q: np.ndarray) -> np.ndarray:
+        """Running products of every chain (arm first) of the runs ``idx`` at ``q``.
 
-    def network(self, idx, fk: list) -> np.ndarray:
+        Chain ``c``'s products are
+        ``[:L_c + 1, :, c]`` (shape (longest + 1, m, chains, d, d)), the identity first.
+        ``idx``: distinct run indices in increasing order (all runs: no gather).
+        """
+        x = q[:, self.pad_idx].transpose(1, 0, 2)  # (Lmax, m, C)
+        rev, pad = self.pad_rev[:, None], self.pad[:, None]
+        a = np.where(rev, np.sin(x), np.where(pad, x, 0.0))
+        b = np.where(rev, 2.0 * np.sin(0.5 * x) ** 2, 0.0)
+        A, A2 = self.A_pad, self.A2_pad
+        if A.shape[1] != 1 and len(idx) != self.m:
+            A, A2 = A[:, idx], A2[:, idx]
+        L1, C, d, _ = self.shape
+        E = np.multiply(a[..., None, None], A)
+        E += b[..., None, None] * A2
+        E += self.eye
+        T = np.empty((L1, x.shape[1], C, d, d))
+        T[0] = self.eye
+        for j in range(L1 - 1):
+            np.matmul(T[j], E[j], out=T[j + 1])
+        return T
+
+    def network(self, idx, fk: np.ndarray) -> np.ndarray:
         """``N(q)`` of each run, shape (m, lam * circuits, n)."""
-        P = np.concatenate([T[:, :-1] for T in fk], axis=1)  # (m, n, d, d) prefixes
-        H = _pick(self.H, idx)
-        m = P.shape[0]
+        P = fk[self.pre_j, :, self.pre_c]  # (n, m, d, d): each joint's prefix
+        H = self.Ht if self.Ht.shape[1] == 1 or len(idx) == self.m else self.Ht[:, idx]
+        m = P.shape[1]
+        out = np.empty((self.n, m, self.lam))
         if self.lam == 3:
-            R, p = P[..., :2, :2], P[..., :2, 2]
-            w = np.broadcast_to(H[..., 0], (m, self.n))
-            v = (R @ H[..., 1:, None])[..., 0]
-            cur = np.stack([w, v[..., 0] + p[..., 1] * w, v[..., 1] - p[..., 0] * w], axis=-1)
+            w = np.broadcast_to(H[..., 0], (self.n, m))
+            v = (P[..., :2, :2] @ H[..., 1:, None])[..., 0]
+            out[self.order] = np.stack([w, v[..., 0] + P[..., 1, 2] * w,
+                                        v[..., 1] - P[..., 0, 2] * w], axis=-1)
         else:
-            R, p = P[..., :3, :3], P[..., :3, 3]
-            w = (R @ H[..., :3, None])[..., 0]
-            v = (R @ H[..., 3:, None])[..., 0] + _cross(p, w)
-            cur = np.concatenate([w, v], axis=-1)
-        out = np.empty((m, self.n, self.lam))
-        out[:, self.order] = cur
-        return self.Bx * out.transpose(0, 2, 1)[:, self.rows, :]
+            RS = P[..., :3, :3] @ H  # (n, m, 3, 2): R w_home, R v_home
+            w, v = RS[..., 0], RS[..., 1]
+            p0, p1, p2 = P[..., 0, 3], P[..., 1, 3], P[..., 2, 3]
+            w0, w1, w2 = w[..., 0], w[..., 1], w[..., 2]
+            cur = np.empty((self.n, m, 6))
+            cur[..., :3] = w
+            cur[..., 3] = v[..., 0] + (p1 * w2 - p2 * w1)
+            cur[..., 4] = v[..., 1] + (p2 * w0 - p0 * w2)
+            cur[..., 5] = v[..., 2] + (p0 * w1 - p1 * w0)
+            out[self.order] = cur
+        return self.Bx * out.transpose(1, 2, 0)[:, self.rows, :]
 
-    def closure(self, idx, fk: list) -> np.ndarray:
+    def closure(self, idx, fk: np.ndarray) -> np.ndarray:
         """Error-chain twist of every circuit of each run, stacked, shape (m, rows)."""
         out = []
+        d = self.d - 1
         for L, Mf, Mb, c in self.circuits:
-            F = fk[0][:, L] @ _pick(Mf, idx)
-            B = fk[c][:, -1] @ _pick(Mb, idx)
-            out.append(_log_many(F @ _inverse_many(B)))
+            F = fk[L, :, 0] @ _pick(Mf, idx)
+            B = fk[self.lengths[c], :, c] @ _pick(Mb, idx)
+            R = F[:, :d, :d] @ np.swapaxes(B[:, :d, :d], 1, 2)  # F B^-1
+            p = F[:, :d, d] - (R @ B[:, :d, d, None])[..., 0]
+            out.append(_log_many(R, p))
         return np.concatenate(out, axis=1)
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``a x b`` over the last axis (numpy.cross without its per-call overhead)."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
-
-
-def _inverse_many(T: np.ndarray) -> np.ndarray:
-    d = T.shape[-1] - 1
-    out = np.zeros_like(T)
-    Rt = np.swapaxes(T[:, :d, :d], 1, 2)
-    out[:, :d, :d] = Rt
-    out[:, :d, d] = -(Rt @ T[:, :d, d, None])[..., 0]
-    out[:, d, d] = 1.0
-    return out
-
-
-def _log_many(T: np.ndarray) -> np.ndarray:
-    """:func:`~p3rlib.kinematics.screws.log_pose` of many displacements (no checks)."""
-    if T.shape[-1] == 3:
-        w = np.arctan2(T[:, 1, 0], T[:, 0, 0])
-        p0, p1 = T[:, 0, 2], T[:, 1, 2]
+def _log_many(R: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """:func:`~p3rlib.kinematics.screws.log_pose` of many displacements ``(R, p)`` (no
+    checks)."""
+    if R.shape[-1] == 2:
+        w = np.arctan2(R[:, 1, 0], R[:, 0, 0])
+        p0, p1 = p[:, 0], p[:, 1]
         zero = w == 0.0
         ws = np.where(zero, 1.0, w)
         a = np.where(zero, 1.0, np.sin(w) / ws)
         b = np.where(zero, 0.0, 2.0 * np.sin(w / 2) ** 2 / ws)
         d = a * a + b * b
         return np.column_stack([w, (a * p0 + b * p1) / d, (a * p1 - b * p0) / d])
-    R, p = T[:, :3, :3], T[:, :3, 3]
-    sk = np.column_stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0],
-                          R[:, 1, 0] - R[:, 0, 1]]) / 2
-    sin_a = np.sqrt(np.einsum("mi,mi->m", sk, sk))
+    s0 = (R[:, 2, 1] - R[:, 1, 2]) / 2
+    s1 = (R[:, 0, 2] - R[:, 2, 0]) / 2
+    s2 = (R[:, 1, 0] - R[:, 0, 1]) / 2
+    sin_a = np.sqrt(s0 * s0 + s1 * s1 + s2 * s2)
     cos_a = (R[:, 0, 0] + R[:, 1, 1] + R[:, 2, 2] - 1) / 2
     ang = np.arctan2(sin_a, cos_a)
     small = ang < 1e-12
-    out = np.empty((T.shape[0], 6))
     with np.errstate(divide="ignore", invalid="ignore"):
-        k = sk / sin_a[:, None]
-        Kp = _cross(k, p)
-        KKp = _cross(k, Kp)
-        c = 1 / ang - 0.5 / np.tan(ang / 2)
-        out[:, :3] = k * ang[:, None]
-        out[:, 3:] = (p / ang[:, None] - Kp / 2 + c[:, None] * KKp) * ang[:, None]
-    if small.any():
-        out[small, :3] = sk[small]
-        out[small, 3:] = p[small] - _cross(sk[small], p[small]) / 2
+        # omega = k ang; v = G^-1 p ang = p - omega x p / 2 + c / ang omega x (omega x p)
+        # with c = 1 / ang - cot(ang / 2) / 2 (first order below 1e-12 rad)
+        f = np.where(small, 1.0, ang / sin_a)
+        c = np.where(small, 0.0, (1 / ang - 0.5 / np.tan(ang / 2)) / ang)
+    w0, w1, w2 = s0 * f, s1 * f, s2 * f
+    p0, p1, p2 = p[:, 0], p[:, 1], p[:, 2]
+    x0, x1, x2 = w1 * p2 - w2 * p1, w2 * p0 - w0 * p2, w0 * p1 - w1 * p0
+    out = np.empty((R.shape[0], 6))
+    out[:, 0], out[:, 1], out[:, 2] = w0, w1, w2
+    out[:, 3] = p0 - x0 / 2 + c * (w1 * x2 - w2 * x1)
+    out[:, 4] = p1 - x1 / 2 + c * (w2 * x0 - w0 * x2)
+    out[:, 5] = p2 - x2 / 2 + c * (w0 * x1 - w1 * x0)
     for j in np.flatnonzero(~small & ~(cos_a >= 0)):  # beyond a quarter turn (rare)
-        out[j] = _log_pose(T[j]) if np.all(np.isfinite(T[j])) else np.nan
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = R[j], p[j]
+        out[j] = _log_pose(T) if np.all(np.isfinite(T)) else np.nan
     return out
 
 
@@ -386,8 +434,8 @@ class _ArmBatch:
         self.matched = [isinstance(p, SmoothPolicy) and p.output_end == "matched"
                         for p in self.policies]
         # the chains' products at each run's state K (the closure's last evaluation)
-        self.cache = [np.empty((M, len(ch[0]) + 1, self.kin.d, self.kin.d))
-                      for ch in self.kin.chains]
+        L1, C, d, _ = self.kin.shape
+        self.cache = np.empty((L1, M, C, d, d))
         self.cache_k = np.full(M, -1)
 
     # -- the pieces of one step -----------------------------------------------------
@@ -395,12 +443,12 @@ class _ArmBatch:
         """The chains' products at the runs' states: the cache where it holds them."""
         hit = self.cache_k[idx] == K
         if hit.all():
-            return [c[idx] for c in self.cache]
-        fk = self.kin.fk(idx, q)
-        if hit.any():
-            h = np.flatnonzero(hit)
-            for T, c in zip(fk, self.cache, strict=True):
-                T[h] = c[idx[h]]
+            return self.cache[:, idx]
+        miss = np.flatnonzero(~hit)
+        fk = np.empty((self.cache.shape[0], len(idx), *self.cache.shape[2:]))
+        fk[:, miss] = self.kin.fk(idx[miss], q[miss])
+        h = np.flatnonzero(hit)
+        fk[:, h] = self.cache[:, idx[h]]
         return fk
 
     def _poly(self, idx, tau, order: int):
@@ -659,7 +707,7 @@ class _ArmBatch:
             Each run's closure error.
         ok : numpy.ndarray of bool
             False where the iteration failed (the serial loop decides).
-        fk : list
+        fk : numpy.ndarray
             The chains' products at the closed states.
         """
         kin = self.kin
@@ -667,41 +715,46 @@ class _ArmBatch:
         e = kin.closure(idx, fk)
         err = np.abs(e).max(axis=1)
         ok = np.isfinite(err)
-        need = ok & ~(err <= _TOL)
-        for w in (1, 2):
-            pos = np.flatnonzero(need & (model == w))
-            if pos.size:
-                self._newton(idx, q, err, ok, fk, pos, w, None if inv is None else inv[pos],
-                             e[pos])
+        live = np.flatnonzero(ok & ~(err <= _TOL))
+        if live.size:
+            self._newton(idx, q, err, ok, fk, live, model[live],
+                         None if inv is None else inv[live], e[live])
         return err, ok, fk
 
-    def _newton(self, idx, q, err, ok, fk, live, w, inv, e) -> None:
-        s = self.sec[w]
+    def _newton(self, idx, q, err, ok, fk, live, model, inv, e) -> None:
+        """Newton steps of the runs ``idx[live]`` (their models ``model``), all together."""
         kin = self.kin
         with np.errstate(all="ignore"):
             for it in range(_MAX_ITER):
+                groups = [(w, np.flatnonzero(model == w)) for w in (1, 2)]
                 if inv is not None and it < _CHORD:
                     dq = np.einsum("pij,pj->pi", inv, e)
-                else:
-                    J = kin.network(idx[live], [T[live] for T in fk])[:, :, s]
-                    dq, sing = _solves(J, e)
+                else:  # a full step with N_s at the current q
+                    N = kin.network(idx[live], fk[:, live])
+                    dq = np.empty_like(e)
+                    sing = np.zeros(len(live), dtype=bool)
+                    for w, g in groups:
+                        if g.size:
+                            dq[g], sing[g] = _solves(N[g][:, :, self.sec[w]], e[g])
                     if sing.any():
                         ok[live[sing]] = False
-                        keep = ~sing
-                        live, e, dq = live[keep], e[keep], dq[keep]
+                        keep = np.flatnonzero(~sing)
+                        live, e, dq, model = live[keep], e[keep], dq[keep], model[keep]
                         inv = None if inv is None else inv[keep]
                         if not live.size:
                             return
-                q[live[:, None], s] -= dq
+                        groups = [(w, np.flatnonzero(model == w)) for w in (1, 2)]
+                for w, g in groups:
+                    if g.size:
+                        q[live[g][:, None], self.sec[w]] -= dq[g]
                 fk_l = kin.fk(idx[live], q[live])
                 e = kin.closure(idx[live], fk_l)
                 err[live] = np.abs(e).max(axis=1)
-                for T, Tl in zip(fk, fk_l, strict=True):
-                    T[live] = Tl
+                fk[:, live] = fk_l
                 going = ~(err[live] <= _TOL)
                 if not going.all():
                     keep = np.flatnonzero(going)
-                    live, e = live[keep], e[keep]
+                    live, e, model = live[keep], e[keep], model[keep]
                     inv = None if inv is None else inv[keep]
                 if not live.size:
                     return
@@ -785,8 +838,7 @@ class _ArmBatch:
         self.Q[ik, k1] = q1[keep]
         self.closure[ik, k1] = err[keep]
         self.K[ik] = k1
-        for c, T in zip(self.cache, fk, strict=True):
-            c[ik] = T[keep]
+        self.cache[:, ik] = fk[:, keep]
         self.cache_k[ik] = k1
 
     # -- the results ----------------------------------------------------------------
