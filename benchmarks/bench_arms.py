@@ -5,7 +5,16 @@ through the generic time loop (``p3rlib.arms.simulate_arm``), the P3R through th
 loop, and the P3R through ``p3rlib.simulate`` (the float kernel and the numpy
 Stepper loop), and reports medians and each one's ratio to the kernel.
 
+With ``--batch N``: N Panda runs (the sphere moved by seeded random offsets of up to
+3 cm) through the batched engine (``p3rlib.arms.simulate_arm_batch``) against the same
+runs one by one through ``simulate_arm`` in this process, as the cost per run and
+sample (us), their ratio, and next to them the P3R's batched engine
+(``p3rlib.p3r.batch.simulate_batch`` on N P3R runs, the obstacle moved by up to 5 cm)
+and its float kernel. The batched rows are medians of ``--repeat`` rounds (default 3);
+the serial runs are timed once each (their median and their sum).
+
 Run:  OPENBLAS_NUM_THREADS=1 python benchmarks/bench_arms.py [--repeat 7] [--json out.json]
+      OPENBLAS_NUM_THREADS=1 python benchmarks/bench_arms.py --batch 64 [--repeat 3]
 """
 
 from __future__ import annotations
@@ -25,13 +34,23 @@ from p3rlib.p3r import Scenario
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=7, help="timed rounds")
+    ap.add_argument("--repeat", type=int, default=None,
+                    help="timed rounds (default 7; 3 with --batch)")
+    ap.add_argument("--batch", type=int, default=None, metavar="N",
+                    help="N Panda runs batched against the same runs serial")
     ap.add_argument("--json", help="also write the numbers to this file")
     args = ap.parse_args(argv)
     print(machine.line())
+    if args.repeat is None:
+        args.repeat = 7 if args.batch is None else 3
     if args.repeat < 1:
         print("error: --repeat must be >= 1", file=sys.stderr)
         return 2
+    if args.batch is not None:
+        if args.batch < 1:
+            print("error: --batch must be >= 1", file=sys.stderr)
+            return 2
+        return batch_main(args)
     panda, p3r = panda_example(), p3r_scenario(Scenario())
     cases = {
         "panda smooth (generic loop)": lambda: simulate_arm(panda, "smooth"),
@@ -60,6 +79,80 @@ def main(argv=None) -> int:
     if args.json:
         with open(args.json, "w", encoding="utf-8") as f:
             json.dump({"machine": machine.describe(), "rows": rows}, f, indent=2)
+    return 0
+
+
+def batch_main(args) -> int:
+    """``--batch N``: the Panda's batched engine against its serial loop, and the P3R's."""
+    import numpy as np
+
+    from p3rlib.arms import panda_layout, simulate_arm_batch
+    from p3rlib.p3r.batch import simulate_batch
+
+    n = args.batch
+    rng = np.random.default_rng(20261216)
+    centre = panda_layout().centre
+    panda = [panda_example(centre=centre + rng.uniform(-0.03, 0.03, 3)) for _ in range(n)]
+    p3r = [Scenario(obstacle_center=(2.1 + dx, 3.5 + dy))
+           for dx, dy in rng.uniform(-0.05, 0.05, (n, 2))]
+    steps = panda[0].n_steps
+    simulate_arm_batch(panda[:2])  # warm-up: the sympy polynomials, LAPACK, caches
+    simulate_batch(p3r[:2], min_batch=1)
+    times = {"panda batched": [], "p3r batched": []}
+    serial_runs, serial = [], []
+    for r in range(args.repeat):  # interleaved: a change of load hits every case alike
+        t0 = time.perf_counter()
+        batched = simulate_arm_batch(panda, "smooth")
+        times["panda batched"].append(time.perf_counter() - t0)
+        if r == 0:  # the serial runs once, each timed
+            for sc in panda:
+                t0 = time.perf_counter()
+                try:
+                    serial_runs.append(simulate_arm(sc, "smooth"))
+                except ValueError as e:
+                    serial_runs.append(e)
+                serial.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        simulate_batch(p3r, "smooth", min_batch=1)
+        times["p3r batched"].append(time.perf_counter() - t0)
+    t0 = time.perf_counter()
+    for sc in p3r:
+        p3rlib.simulate(sc, "smooth")
+    kernel = time.perf_counter() - t0
+    us = 1e6 / steps
+    rows = {
+        "panda smooth, batched (simulate_arm_batch)":
+            statistics.median(times["panda batched"]) / n * us,
+        "panda smooth, serial (simulate_arm)": statistics.median(serial) * us,
+        "p3r smooth, batched (p3r.batch.simulate_batch)":
+            statistics.median(times["p3r batched"]) / n * us,
+        "p3r smooth, serial (simulate, kernel)": kernel / n * us,
+    }
+    base = rows["panda smooth, batched (simulate_arm_batch)"]
+    print(f"{n} runs x {steps} samples each (dt = 1 ms, 1 s)")
+    for k, v in rows.items():
+        print(f"{k:48s} {v:8.1f} us per run-step  {v / base:6.2f}x the Panda batched")
+    ratio = rows["panda smooth, serial (simulate_arm)"] / base
+    print(f"panda: batched is {ratio:.1f}x faster per run than serial "
+          f"(serial total {sum(serial):.1f} s, batched {min(times['panda batched']):.2f} s "
+          f"at best); the Panda batched costs "
+          f"{base / rows['p3r smooth, batched (p3r.batch.simulate_batch)']:.1f}x the P3R "
+          f"batched per run-step")
+    ok = [(b, s) for b, s in zip(batched, serial_runs, strict=True)
+          if not isinstance(s, Exception)]
+    same_errors = all(isinstance(b, Exception) and str(b) == str(s)
+                      for b, s in zip(batched, serial_runs, strict=True)
+                      if isinstance(s, Exception))
+    dq = max((float(np.abs(b.qd - s.qd).max()) for b, s in ok), default=float("nan"))
+    print(f"batched = serial: max |qd difference| {dq:.2g} over {len(ok)} runs, "
+          f"{n - len(ok)} failed runs with the same messages: {same_errors}")
+    print(f"(batched: medians of {args.repeat} rounds; serial: median of {n} runs)")
+    print(machine.line())
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as f:
+            json.dump({"machine": machine.describe(), "runs": n, "steps": steps,
+                       "us_per_run_step": rows, "serial_over_batched": ratio,
+                       "max_qd_difference": dq}, f, indent=2)
     return 0
 
 
