@@ -164,6 +164,11 @@ def _pick(a: np.ndarray, idx):
     return a[0] if a.shape[0] == 1 else a[idx]
 
 
+def _everyone(idx, m: int) -> bool:
+    """Distinct increasing run indices ``idx`` are all ``m`` runs in order."""
+    return len(idx) == m and idx[0] == 0 and idx[-1] == m - 1
+
+
 class _Stack:
     """``N(q)`` and the closure error of many runs of one mechanism structure at once.
 
@@ -229,19 +234,6 @@ class _Stack:
         self.pre_c = np.concatenate([np.full(L, c) for c, L in enumerate(self.lengths)])
         self.pre_j = np.concatenate([np.arange(L) for L in self.lengths])
 
-    def chain_products(self, c: int, idx, x: np.ndarray) -> np.ndarray:
-        """Running products of chain ``c`` at its displacements ``x`` (shape (m, L)):
-        shape (m, L + 1, d, d), the identity first."""
-        _, rev, A, A2 = self.chains[c]
-        a = np.where(rev, np.sin(x), x)
-        b = np.where(rev, 2.0 * np.sin(0.5 * x) ** 2, 0.0)
-        E = self.eye + a[..., None, None] * _pick(A, idx) + b[..., None, None] * _pick(A2, idx)
-        T = np.empty((x.shape[0], x.shape[1] + 1, self.d, self.d))
-        T[:, 0] = self.eye
-        for j in range(x.shape[1]):
-            T[:, j + 1] = T[:, j] @ E[:, j]
-        return T
-
     def fk(self, idx, q: np.ndarray) -> np.ndarray:
         """Running products of every chain (arm first) of the runs ``idx`` at ``q``.
 
@@ -254,7 +246,7 @@ class _Stack:
         a = np.where(rev, np.sin(x), np.where(pad, x, 0.0))
         b = np.where(rev, 2.0 * np.sin(0.5 * x) ** 2, 0.0)
         A, A2 = self.A_pad, self.A2_pad
-        if A.shape[1] != 1 and len(idx) != self.m:
+        if A.shape[1] != 1 and not _everyone(idx, self.m):
             A, A2 = A[:, idx], A2[:, idx]
         L1, C, d, _ = self.shape
         E = np.multiply(a[..., None, None], A)
@@ -269,7 +261,7 @@ class _Stack:
     def network(self, idx, fk: np.ndarray) -> np.ndarray:
         """``N(q)`` of each run, shape (m, lam * circuits, n)."""
         P = fk[self.pre_j, :, self.pre_c]  # (n, m, d, d): each joint's prefix
-        H = self.Ht if self.Ht.shape[1] == 1 or len(idx) == self.m else self.Ht[:, idx]
+        H = self.Ht if self.Ht.shape[1] == 1 or _everyone(idx, self.m) else self.Ht[:, idx]
         m = P.shape[1]
         out = np.empty((self.n, m, self.lam))
         if self.lam == 3:
@@ -411,6 +403,9 @@ class _ArmBatch:
             self.Q[i, 0] = sc.start_state
         e = self.kin.closure(np.arange(M), self.kin.fk(np.arange(M), self.Q[:, 0]))
         self.closure[:, 0] = np.abs(e).max(axis=1)
+        self.TE = np.zeros((M, n))  # the tool's deviation from the path at each sample
+        self.TE[:, 0] = self.tool_deviation(np.arange(M), np.zeros(M, dtype=int),
+                                            self.kin.fk(np.arange(M), self.Q[:, 0]))
         # what the policies read of a run: its times and its rows so far
         self.views = [SimpleNamespace(t=self.t, dt=dt, qd=self.QD[i], monitor=self.MON[i])
                       for i in range(M)]
@@ -602,75 +597,76 @@ class _ArmBatch:
         self.K[i] = k0
         self.cache_k[i] = -1
 
-    def probe_end(self, i: int, ke: int) -> bool:
-        """Run ``i``'s candidate quartic has run to sample ``ke``: the fixed point goes on.
+    def probe_ends(self, ends) -> None:
+        """Runs whose candidate quartic has run to its end sample: the fixed point goes on.
 
-        As :func:`p3rlib.arms.loop.matched_quartic`: model 1's rate of the coordinate
-        at the end state and one model-1 step later give ``g``; each later candidate
-        re-closes that end state with the coordinate moved (when that fails, the run
-        follows the new candidate from the start of the transition). Returns True
-        when the run goes back to the start of its transition; False when the run ends
-        inside the candidate, which then stands.
+        ``ends``: ``(run, end sample)`` pairs. As :func:`p3rlib.arms.loop.matched_quartic`,
+        for all of them at once: model 1's rate of the coordinate at the end state and
+        one model-1 step later give ``g``; each later candidate re-closes that end
+        state with the coordinate moved (when that fails, the run follows the new
+        candidate from the start of the transition). Every run goes back to the start
+        of its transition: with the converged quartic, or with a candidate to follow.
         """
-        pr = self.probes[i]
-        it, start, k0 = pr["it"], pr["start"], pr["k0"]
-        t_out = self.policies[i].t_out
-        poly = self.conds[i].transition
-        if ke >= self.n - 1:  # the run ends inside the transition: this candidate stands
-            self.end_probe(i)
-            return False
-        qe = self.Q[i, ke].copy() if pr["end"] is None else pr["end"]
-        while True:
-            r0, r1 = self.exit_rates(i, qe, ke)
-            a_end = (r1 - r0) / self.dt
-            gx = np.array([r0 - a_end * (self.t[ke] - poly.t_end), a_end])
-            try:
-                x, final = it.send(gx), False
-            except StopIteration as stop:
-                x, final = stop.value, True
-            except ValueError:  # no convergence: the serial run raises it
-                raise _Serial from None
-            poly = sw.quartic(self.t[k0], t_out, start, tuple(x))
-            cond = Condition(sw.OUTPUT_TRANSITION, poly)
-            if final:
-                self.end_probe(i)
-                self.restart(i, k0, cond)
-                return True
-            qn = qe.copy()
-            qn[self.ci] = self.coords[i].joint_value(cond.clearance_target(self.t[ke]))
-            ok, qn = self.reclose(i, qn)
-            if ok:
-                qe = qn
-                continue
-            pr["end"] = None  # follow this candidate from the start of the transition
-            self.restart(i, k0, cond)
-            return True
+        items = []
+        for i, ke in ends:
+            pr = self.probes[i]
+            qe = self.Q[i, ke].copy() if pr["end"] is None else pr["end"]
+            items.append((i, ke, qe, self.conds[i].transition))
+        while items:
+            idx = np.array([i for i, *_ in items])
+            K = np.array([ke for _, ke, *_ in items])
+            r0, r1, bad = self.exit_rates(idx, K, np.array([qe for *_, qe, _ in items]))
+            again = []
+            for j, (i, ke, qe, poly) in enumerate(items):
+                if bad[j]:
+                    self.to_serial(i)
+                    continue
+                pr = self.probes[i]
+                a_end = (r1[j] - r0[j]) / self.dt
+                gx = np.array([r0[j] - a_end * (self.t[ke] - poly.t_end), a_end])
+                try:
+                    x, final = pr["it"].send(gx), False
+                except StopIteration as stop:
+                    x, final = stop.value, True
+                except ValueError:  # no convergence: the serial run raises it
+                    self.to_serial(i)
+                    continue
+                k0 = pr["k0"]
+                cond = Condition(sw.OUTPUT_TRANSITION, sw.quartic(
+                    self.t[k0], self.policies[i].t_out, pr["start"], tuple(x)))
+                if final:
+                    self.end_probe(i)
+                    self.restart(i, k0, cond)
+                    continue
+                qn = qe.copy()
+                qn[self.ci] = self.coords[i].joint_value(cond.clearance_target(self.t[ke]))
+                again.append((i, ke, qn, cond))
+            items = []
+            if again:  # model 2's closure of the moved end states, full Newton steps
+                idx = np.array([i for i, *_ in again])
+                Qn = np.array([qn for _, _, qn, _ in again])
+                _, ok, _ = self.close(idx, Qn, np.full(len(idx), 2), None)
+                for j, (i, ke, _, cond) in enumerate(again):
+                    if ok[j]:
+                        items.append((i, ke, Qn[j], cond.transition))
+                    else:  # follow this candidate from the start of the transition
+                        self.probes[i]["end"] = None
+                        self.restart(i, self.probes[i]["k0"], cond)
 
     def end_probe(self, i: int) -> None:
         self.probes.pop(i, None)
         self.probing[i] = False
 
-    def exit_rates(self, i: int, q, k: int) -> tuple[float, float]:
-        """Model 1's rate of the coordinate at sample ``k`` and one model-1 step later."""
-        idx, K, one = np.array([i]), np.array([k]), np.array([1])
-        q = q[None].copy()
+    def exit_rates(self, idx, K, q):
+        """Model 1's rate of the coordinate at samples ``K`` and one model-1 step later,
+        for the runs ``idx`` at the states ``q``; and the runs the serial loop decides."""
+        one = np.ones(len(idx), dtype=int)
+        q = q.copy()
         qd, mon, inv, bad = self.rates(idx, K, self.kin.network(idx, self.kin.fk(idx, q)), one)
-        if bad[0]:
-            raise _Serial
-        q1 = self.predict(idx, K, q, qd, one, np.zeros(1, dtype=bool))
+        q1 = self.predict(idx, K, q, qd, one, np.zeros(len(idx), dtype=bool))
         _, ok, fk = self.close(idx, q1, one, inv)
-        if not ok[0]:
-            raise _Serial
-        _, mon1, _, bad = self.rates(idx, K + 1, self.kin.network(idx, fk), one)
-        if bad[0]:
-            raise _Serial
-        return float(mon[0]), float(mon1[0])
-
-    def reclose(self, i: int, q) -> tuple[bool, np.ndarray]:
-        """Model 2's closure of run ``i``'s state ``q`` by full Newton steps (no chord)."""
-        q = q[None].copy()
-        _, ok, _ = self.close(np.array([i]), q, np.array([2]), None)
-        return bool(ok[0]), q[0]
+        _, mon1, _, bad1 = self.rates(idx, K + 1, self.kin.network(idx, fk), one)
+        return mon, mon1, bad | ~ok | bad1
 
     def predict(self, idx, K, q, qd, model, adams) -> np.ndarray:
         """ArmStepper.predict on stacks: Euler's or the Adams-Bashforth step (``adams``),
@@ -788,14 +784,16 @@ class _ArmBatch:
         self.MON[idx[live], K[live]] = mon[live]
         flag = self.may_switch(idx, K, q, mon)
         ask = (flag | (self.probing[idx] & (K == self.n - 1))) & live
-        changed = []
+        changed, ends = [], []
         for j in np.flatnonzero(ask):
             i, k = int(idx[j]), int(K[j])
             try:
                 if self.probing[i]:
-                    if self.probe_end(i, k):
-                        live[j] = False  # back to the start of its transition
+                    if k < self.n - 1:  # the candidate has run: the fixed point goes on
+                        ends.append((i, k))
+                        live[j] = False  # it goes back to the start of its transition
                         continue
+                    self.end_probe(i)  # the run ends inside the candidate: it stands
                     if not flag[j]:
                         continue
                 cond = self.conds[i]
@@ -808,6 +806,8 @@ class _ArmBatch:
                 self.transitions[i].append((float(self.t[k]), new.name, new.transition))
                 self.set_condition(i, new)
                 changed.append(j)
+        if ends:
+            self.probe_ends(ends)
         if changed:
             ch = np.array(changed)
             model[ch] = np.where(self.code[idx[ch]] == _MON, 1, 2)
@@ -839,15 +839,15 @@ class _ArmBatch:
         self.closure[ik, k1] = err[keep]
         self.K[ik] = k1
         self.cache[:, ik] = fk[:, keep]
+        self.TE[ik, k1] = self.tool_deviation(ik, k1, fk[:, keep])
         self.cache_k[ik] = k1
 
     # -- the results ----------------------------------------------------------------
-    def tool_error(self, j: int) -> np.ndarray:
-        """Largest deviation of run ``j``'s tool from its path at every sample (as the
-        serial loop's, from the arm's own forward kinematics)."""
-        qa = self.Q[j][:, self.arm_index]
-        T = self.kin.chain_products(0, np.full(len(qa), j), qa)[:, -1] @ self.home_pose
-        P = self.PT[self.pid[j]]
+    def tool_deviation(self, idx, K, fk) -> np.ndarray:
+        """Largest deviation of the runs' tools from their paths at samples ``K`` (as the
+        serial loop's tool error: the arm's own forward kinematics, from ``fk``)."""
+        T = fk[self.kin.lengths[0], :, 0] @ self.home_pose
+        P = self.PT[self.pid[idx], K]
         if self.planar:
             d = np.column_stack([T[:, 0, 2] - P[:, 0], T[:, 1, 2] - P[:, 1],
                                  wrap_angle(np.arctan2(T[:, 1, 0], T[:, 0, 0]) - P[:, 2])])
@@ -871,7 +871,7 @@ class _ArmBatch:
         names = np.array(sw.CONDITIONS)
         return ArmResult(sc, self.policies[j].method, sc.mechanism.joint_names, self.t.copy(),
                          q, qd, qdd, names[self.codes[j]], self.MON[j].copy(),
-                         self.closure[j].copy(), self.tool_error(j),
+                         self.closure[j].copy(), self.TE[j].copy(),
                          tuple(self.transitions[j]))
 
 
