@@ -10,7 +10,18 @@ runs is before 0.6 s).
 import numpy as np
 import pytest
 
-from p3rlib.arms import p3r_scenario, panda_example, panda_layout, simulate_arm
+from p3rlib.arms import (
+    PANDA_READY,
+    ArmScenario,
+    JointLimitMargin,
+    TaskMechanism,
+    ToolTask,
+    p3r_scenario,
+    panda_arm,
+    panda_example,
+    panda_layout,
+    simulate_arm,
+)
 from p3rlib.arms.batch import simulate_arm_batch
 from p3rlib.p3r import Scenario
 
@@ -131,3 +142,25 @@ def test_mixed_arms_are_refused(p3r_sc):
     with pytest.raises(ValueError, match=r"scenarios\[1\] differs from scenarios\[0\] in its "
                                          r"arm's joints"):
         simulate_arm_batch([p3r_sc, panda])
+
+
+def test_joint_limit_margins_of_their_own_limits():
+    """The other secondary task: each run's margin of j1 from its own lower limit (the
+    coordinate's offset) and its own clearance_limit, j1 where model 1 alone goes 2
+    and 4 cm inside."""
+    arm, q0 = panda_arm(), np.array(PANDA_READY)
+    path = panda_example(dt=0.002).path
+    free = TaskMechanism(ToolTask(arm), [JointLimitMargin(arm, "j1", "upper")])
+    alone = simulate_arm(ArmScenario(free, path, q0, -1e3, model1=("tool", "j3"), dt=0.002),
+                         "abrupt")
+    low = float(alone.arm_q[:, 0].min())
+    scs = [ArmScenario(TaskMechanism(ToolTask(arm), [JointLimitMargin(arm, "j1", "lower",
+                                                                      limit=low - d)]),
+                       path, q0, lim, model1=("tool", "j3"), t_in=0.1, t_out=0.05, dt=0.002)
+           for d, lim in ((0.03, 0.05), (0.01, 0.05))]
+    assert scs[0].coordinate.offset != scs[1].coordinate.offset
+    runs = simulate_arm_batch(scs, "smooth")
+    serial = [simulate_arm(s, "smooth") for s in scs]
+    assert [_same_run(b, s) for b, s in zip(runs, serial, strict=True)] == ["ok", "ok"]
+    assert [len(s.switches()) for s in serial] == [4, 4]
+    assert serial[0].events()[1][0] != serial[1].events()[1][0]
