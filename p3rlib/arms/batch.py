@@ -26,8 +26,15 @@ only those ask their policy (:class:`~p3rlib.arms.policy.AbruptPolicy`,
 stacked arrays. The matched output quartic is the serial fixed point
 (:func:`~p3rlib.arms.switching.matched_end_iterates`): its first candidate runs in
 the lock-step to the end of its transition, each later candidate re-closes that end
-state with the coordinate moved (as :func:`p3rlib.arms.loop.matched_quartic`), and
-the run then goes back to the start of the transition with the converged quartic.
+state with the coordinate moved (as :func:`p3rlib.arms.loop.matched_quartic`; the
+runs whose candidates end in the same pass together), and the run then goes back to
+the start of the transition with the converged quartic. The end state is the closed
+configuration of model 2 at the end sample whichever way it is reached, so the
+quartic agrees with the serial one to the closure and fixed-point tolerances.
+
+On the 2-core development machine a batch of 256 Panda runs costs about 21 us per
+run and sample against about 134 us for :func:`~p3rlib.arms.loop.simulate_arm` run
+by run, 6.3x (``benchmarks/bench_arms.py --batch 256``, 2026-12-16, load about 0.7).
 
 Anything rare (a model at or near its singularity, a closure that does not converge,
 a path leaving the reach, a fixed point that does not converge) hands the run to
