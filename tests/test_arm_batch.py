@@ -164,3 +164,25 @@ def test_joint_limit_margins_of_their_own_limits():
     assert [_same_run(b, s) for b, s in zip(runs, serial, strict=True)] == ["ok", "ok"]
     assert [len(s.switches()) for s in serial] == [4, 4]
     assert serial[0].events()[1][0] != serial[1].events()[1][0]
+
+
+def test_runs_the_batch_cannot_decide_go_to_the_serial_loop(monkeypatch):
+    """Every model counted as near its singularity: each run is handed to simulate_arm,
+    which decides (here: runs them through), and the results are its own."""
+    from p3rlib.arms import batch
+
+    scs = [p3r_scenario(Scenario(dt=0.002, duration=0.4, obstacle_center=(2.1 + dx, 3.5)))
+           for dx in (0.0, 0.1)]
+    calls = []
+    serial = batch.simulate_arm
+
+    def counted(sc, method):
+        calls.append(sc)
+        return serial(sc, method)
+
+    monkeypatch.setattr(batch, "_NEAR", 0.0)
+    monkeypatch.setattr(batch, "simulate_arm", counted)
+    runs = simulate_arm_batch(scs, "smooth")
+    assert calls == scs
+    for b, s in zip(runs, scs, strict=True):
+        assert _same_run(b, serial(s, "smooth")) == "ok"
