@@ -186,3 +186,20 @@ def test_runs_the_batch_cannot_decide_go_to_the_serial_loop(monkeypatch):
     assert calls == scs
     for b, s in zip(runs, scs, strict=True):
         assert _same_run(b, serial(s, "smooth")) == "ok"
+
+
+def test_runs_off_their_branch_are_the_serial_ones():
+    """j3 driven at -2 rad/s with the sphere 6 to 8 cm aside: paths leave the reach, and
+    some closures jump to another branch of the distance chain (the clearance changes
+    by more than 0.1 m in one step). Every such run is the serial loop's own: the same
+    error, or the same branch."""
+    c = panda_layout().centre
+    scs = [panda_example(dt=0.002, centre=c + [-0.025, y, z]).replace(joint_rates=-2.0,
+                                                                       duration=0.4)
+           for y in (0.06, 0.07, 0.08) for z in (0.0, 0.01, 0.02)]
+    runs = simulate_arm_batch(scs, "abrupt")
+    serial = [_serial(sc, "abrupt") for sc in scs]
+    outcome = [_same_run(b, s) for b, s in zip(runs, serial, strict=True)]
+    jumps = [float(np.abs(np.diff(s.task_value)).max()) for s in serial
+             if not isinstance(s, Exception)]
+    assert "failed" in outcome and max(jumps) > 0.1

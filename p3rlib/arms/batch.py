@@ -80,6 +80,10 @@ _ADAMS = np.array([-9.0, 37.0, -59.0, 55.0]) / 24.0
 # a condition number this close to the limit goes to the serial test (its inverse
 # comes from another factorization)
 _NEAR = COND_LIMIT * (1.0 - 1e-6)
+# largest correction of the closure to a prediction the batch accepts (rad or m): a
+# floor, and a multiple of the step's largest motion dt |qd| (the Adams predictor
+# misses by a few of those across an abrupt switch)
+_LEAP, _LEAP_RATE = 0.01, 10.0
 
 
 class _Serial(Exception):
@@ -837,7 +841,13 @@ class _ArmBatch:
         """ArmStepper.advance for the runs ``idx``: predictor, primaries on target, closure."""
         adams = (K >= 3) if self.adams else np.zeros(len(idx), dtype=bool)
         q1 = self.predict(idx, K, q, qd, model, adams)
+        guess = q1.copy()
         err, ok, fk = self.close(idx, q1, model, inv)
+        # a correction far beyond what the predictor can miss by means the iteration
+        # left the run's branch (a virtual chain at its singularity, say): whichever
+        # branch the serial loop takes there is its own, so the serial loop decides
+        leap = np.abs(q1 - guess).max(axis=1)
+        ok &= leap <= _LEAP + _LEAP_RATE * self.dt * np.abs(qd).max(axis=1)
         for j in np.flatnonzero(~ok):
             self.to_serial(idx[j])
         keep = ok & self.active[idx]
