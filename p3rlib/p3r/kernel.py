@@ -87,7 +87,7 @@ and the runs then differ by what the error chain leaves (about 1e-11).
 from __future__ import annotations
 
 import math
-from functools import cached_property
+from functools import cached_property, lru_cache
 from math import cos, pi, sin
 
 import numpy as np
@@ -123,6 +123,22 @@ _SQRT2 = math.sqrt(2.0)
 #: The ring of start guesses (q_B, q_C) of initial_configuration.
 _SEEDS = [(qb, qc) for qb in np.linspace(-math.pi, math.pi, 12, endpoint=False).tolist()
           for qc in (-math.pi / 2, math.pi / 2)]
+
+
+@lru_cache(maxsize=64)
+def _timeline(trajectory, dt: float, n: int):
+    """``(t, pose, P, V, times)`` of :class:`Kernel` for a trajectory sampled every ``dt``.
+
+    Many kernels share a path (a sweep, a widget moving anything but the path): the
+    lists are built once. Nobody writes to them.
+    """
+    t = np.arange(n) * dt
+    t.flags.writeable = False
+    pose = trajectory.pose(t)
+    pose.flags.writeable = False
+    P = pose[[2, 0, 1]].T.tolist()
+    V = trajectory.velocity(t)[[2, 0, 1]].T.tolist()
+    return t, pose, P, V, t.tolist()
 
 
 class _HandOver(Exception):
@@ -376,17 +392,14 @@ class Kernel:
         self.dt = dt = sc.dt
         self.t_out = sc.t_out
         n = sc.n_steps
-        self.t = np.arange(n) * dt
-        self.pose = sc.trajectory.pose(self.t)
-        # per-sample (phi, x, y) and their rates as plain floats: cheap to index
-        self.P = self.pose[[2, 0, 1]].T.tolist()
-        self.V = sc.trajectory.velocity(self.t)[[2, 0, 1]].T.tolist()
+        # the sample times, the desired poses and their rates: per-sample (phi, x, y)
+        # as plain floats, cheap to index; shared by the runs of one path (read only)
+        self.t, self.pose, self.P, self.V, self._times = _timeline(sc.trajectory, dt, n)
         self.q = np.empty((n, 10))
         self.qd = np.empty((n, 10))
         self.monitor = np.empty(n)
         self._dims = (*robot.links, *robot.obstacle_center, robot.obstacle_radius)
         self._geometry = geometry(robot)  # what factor1 and factor2 need
-        self._times = self.t.tolist()
         self._v_A, self._carriage_step = sc.v_A, sc.v_A * dt  # model 1's imposed motion
         self._adams = tuple((dt * w) / 24.0 for w in (-9.0, 37.0, -59.0, 55.0))
         self._profile = (None, 0, [], [])  # see _clearance

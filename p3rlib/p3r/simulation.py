@@ -326,5 +326,5 @@ def _result(run: Stepper, method: str, codes, closure, transitions) -> Result:
     dev = run.robot.tool_poses(run.q) - run.pose.T
     dev[:, 2] = wrap_angle(dev[:, 2])
     names = np.array(sw.CONDITIONS)
-    return Result(sc, method, run.t, run.q, qd, qdd, names[codes], run.monitor, closure,
+    return Result(sc, method, run.t.copy(), run.q, qd, qdd, names[codes], run.monitor, closure,
                   np.abs(dev).max(axis=1), transitions)
