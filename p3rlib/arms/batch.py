@@ -171,10 +171,6 @@ def _shared(a: np.ndarray) -> np.ndarray:
     return a[:1] if np.all(a == a[:1]) else a
 
 
-def _pick(a: np.ndarray, idx):
-    return a[0] if a.shape[0] == 1 else a[idx]
-
-
 def _everyone(idx, m: int) -> bool:
     """Distinct increasing run indices ``idx`` are all ``m`` runs in order."""
     return len(idx) == m and idx[0] == 0 and idx[-1] == m - 1
@@ -235,6 +231,15 @@ class _Stack:
         same = np.all(A_pad == A_pad[:, :1]) and np.all(A2_pad == A2_pad[:, :1])
         self.A_pad = A_pad[:, :1] if same else A_pad
         self.A2_pad = A2_pad[:, :1] if same else A2_pad
+        # every circuit at once: its prefix of the arm, its chain's end, its home poses
+        self.c_L = np.array([L for L, _, _, _ in self.circuits])
+        self.c_chain = np.array([c for _, _, _, c in self.circuits])
+        self.c_end = np.array([self.lengths[c] for c in self.c_chain])
+        size = (self.m, self.d, self.d)
+        Mf = np.array([np.broadcast_to(f, size) for _, f, _, _ in self.circuits])
+        Mb = np.array([np.broadcast_to(b, size) for _, _, b, _ in self.circuits])
+        self.Mf = Mf[:, :1] if np.all(Mf == Mf[:, :1]) else Mf
+        self.Mb = Mb[:, :1] if np.all(Mb == Mb[:, :1]) else Mb
         # home screws as (joint, run, 3, 2): the angular and the linear part side by side
         Ht = np.swapaxes(self.H, 0, 1)
         if self.lam == 3:
@@ -295,15 +300,17 @@ class _Stack:
 
     def closure(self, idx, fk: np.ndarray) -> np.ndarray:
         """Error-chain twist of every circuit of each run, stacked, shape (m, rows)."""
-        out = []
         d = self.d - 1
-        for L, Mf, Mb, c in self.circuits:
-            F = fk[L, :, 0] @ _pick(Mf, idx)
-            B = fk[self.lengths[c], :, c] @ _pick(Mb, idx)
-            R = F[:, :d, :d] @ np.swapaxes(B[:, :d, :d], 1, 2)  # F B^-1
-            p = F[:, :d, d] - (R @ B[:, :d, d, None])[..., 0]
-            out.append(_log_many(R, p))
-        return np.concatenate(out, axis=1)
+        every = _everyone(idx, self.m)
+        Mf = self.Mf if self.Mf.shape[1] == 1 or every else self.Mf[:, idx]
+        Mb = self.Mb if self.Mb.shape[1] == 1 or every else self.Mb[:, idx]
+        F = fk[self.c_L, :, 0] @ Mf  # (circuits, m, d, d)
+        B = fk[self.c_end, :, self.c_chain] @ Mb
+        R = F[..., :d, :d] @ np.swapaxes(B[..., :d, :d], -1, -2)  # F B^-1
+        p = F[..., :d, d] - (R @ B[..., :d, d, None])[..., 0]
+        nc, m = F.shape[:2]
+        e = _log_many(R.reshape(nc * m, d, d), p.reshape(nc * m, d))
+        return e.reshape(nc, m, self.lam).transpose(1, 0, 2).reshape(m, nc * self.lam)
 
 
 def _log_many(R: np.ndarray, p: np.ndarray) -> np.ndarray:
