@@ -32,9 +32,10 @@ the start of the transition with the converged quartic. The end state is the clo
 configuration of model 2 at the end sample whichever way it is reached, so the
 quartic agrees with the serial one to the closure and fixed-point tolerances.
 
-On the 2-core development machine a batch of 256 Panda runs costs about 21 us per
-run and sample against about 134 us for :func:`~p3rlib.arms.loop.simulate_arm` run
-by run, 6.3x (``benchmarks/bench_arms.py --batch 256``, 2026-12-16, load about 0.7).
+On the 2-core development machine a batch of 256 Panda runs costs about 20 us per
+run and sample against about 137 us for :func:`~p3rlib.arms.loop.simulate_arm` run
+by run, 6.7x; 64 runs about 27 us, 5.0x (``benchmarks/bench_arms.py --batch 256``
+and ``--batch 64``, 2026-12-16, load average about 1.1).
 
 Anything rare (a model at or near its singularity, a closure that does not converge,
 a path leaving the reach, a fixed point that does not converge) hands the run to
