@@ -284,3 +284,45 @@ def test_a_live_figure_moves_the_obstacle():
     assert live.last_figure.get_suptitle().startswith("no collision episode")
     slider.value = 0.0
     assert live.renders == 3 and live.last_figure.get_suptitle() == before
+
+
+@pytest.fixture(scope="module")
+def sweeps():
+    from p3rlib.studies.arm_sweep import obstacle_sweep, offset_grid, panda_obstacle
+
+    # one position that switches, one out of the elbow's way, one inside the limit at t = 0
+    grid = offset_grid([0.0], [-0.15, 0.0, 0.05], [0.0, 0.01])
+    make = panda_obstacle(dt=0.002)
+    return {m: obstacle_sweep(make, grid, m) for m in ("abrupt", "smooth")}
+
+
+def test_the_sweep_maps_colour_each_run_by_its_jump(sweeps):
+    a, s = sweeps["abrupt"], sweeps["smooth"]
+    assert len(a.failures) == 2 and np.isnan(a.jump[0, 2]).all() and (a.jump[0, 1] > 0).all()
+    fig = af.obstacle_sweep_figure(a, s)
+    for ax, sw in zip(fig.axes[:2], (a, s), strict=True):
+        failed, jump = ax.collections  # the grey failures, then the jumps
+        # cells in the order of the (y, z) grid, transposed as drawn: z rows, y columns
+        got = np.ma.filled(jump.get_array(), np.nan).reshape(2, 3)
+        assert np.allclose(got, sw.jump[0].T, equal_nan=True)
+        grey = ~np.ma.getmaskarray(failed.get_array()).reshape(2, 3)
+        assert grey.sum() == len(sw.failures) and grey[:, 0].all()
+    norms = [ax.collections[1].norm for ax in fig.axes[:2]]
+    assert norms[0] is norms[1]  # one colour scale for both methods
+    assert norms[0].vmin == pytest.approx(np.nanmin(s.jump))
+    assert norms[0].vmax == pytest.approx(np.nanmax(a.jump))
+    assert fig.axes[0].get_xlabel() == "sphere offset along y (cm)"
+    assert fig.axes[0].get_ylabel() == "sphere offset along z (cm)"
+
+
+def test_the_sweep_maps_refuse_what_they_cannot_draw(sweeps):
+    from p3rlib.studies.arm_sweep import obstacle_sweep, offset_grid, panda_obstacle
+
+    a = sweeps["abrupt"]
+    with pytest.raises(ValueError, match="must be an ObstacleSweep"):
+        af.obstacle_sweep_figure(a, "smooth")
+    line = obstacle_sweep(panda_obstacle(dt=0.002), offset_grid([0.0], [0.0, 0.01], [0.0]))
+    with pytest.raises(ValueError, match="the same grid"):
+        af.obstacle_sweep_figure(a, line)
+    with pytest.raises(ValueError, match="exactly two axes"):
+        af.obstacle_sweep_figure(line, line)

@@ -18,7 +18,10 @@ of Figures 3 to 6.
   inside the page, so a saved notebook and the book show it without a kernel, the
   way :func:`~p3rlib.viz.animation.side_by_side_animation` does for the P3R);
 * :func:`panda_obstacle_figure`: the Panda example with its sphere moved along one
-  axis, re-simulated (abrupt and smooth, cached) and drawn, for notebook 10's widget.
+  axis, re-simulated (abrupt and smooth, cached) and drawn, for notebook 10's widget;
+* :func:`obstacle_sweep_figure`: maps of the velocity jump at the switches over a grid
+  of the obstacle's positions (:func:`~p3rlib.studies.arm_sweep.obstacle_sweep`),
+  abrupt against smooth.
 
 Functions return a :class:`matplotlib.figure.Figure` and never call ``plt.show``.
 """
@@ -58,6 +61,7 @@ __all__ = [
     "arm_animation",
     "ARM_FRAMES",
     "panda_obstacle_runs",
+    "obstacle_sweep_figure",
     "panda_obstacle_figure",
 ]
 
@@ -764,4 +768,88 @@ def panda_obstacle_figure(offset: float = 0.0, axis: str = "y", dt: float = 0.00
         times = ", ".join(f"{n.replace('_', ' ')} {t:.3f} s" for t, n in events)
         fig.suptitle(f"smooth: {times}; {closest}\nsphere moved {offset:+.3f} m along {axis}",
                      fontsize=10)
+    return fig
+
+
+# -- a sweep over obstacle positions (p3rlib.studies.arm_sweep) -------------------------------
+
+def _sweep_plane(sweep) -> tuple[tuple[int, int], tuple[np.ndarray, np.ndarray], tuple]:
+    """The two grid axes a sweep varies, their offsets (cm) and the index of the plane."""
+    shape = sweep.shape
+    varied = [i for i, n in enumerate(shape) if n > 1]
+    if len(shape) == 2 and len(varied) < 2:
+        varied = [0, 1]
+    if len(varied) != 2:
+        raise ValueError(f"the sweep's grid must vary along exactly two axes to be drawn as a "
+                         f"map, got shape {shape}")
+    i, j = varied
+    cut = tuple(slice(None) if a in varied else 0 for a in range(len(shape)))
+    off = sweep.offsets[cut]
+    return (i, j), (off[:, 0, i] * 100, off[0, :, j] * 100), cut
+
+
+def obstacle_sweep_figure(abrupt, smooth) -> Figure:
+    """Maps of :func:`~p3rlib.studies.arm_sweep.obstacle_sweep`: the velocity jump, abrupt
+    against smooth, over the obstacle's offsets.
+
+    Each panel colours a grid cell by :func:`~p3rlib.studies.arm_sweep.switch_jump`
+    of its run (the largest change of an arm joint's rate over the step into a
+    switch), on one logarithmic scale for both panels, so the orders of magnitude
+    between the two methods show as colour. White cells did not switch (the sphere
+    is out of the elbow's way); grey cells failed (their messages are in
+    ``failures``).
+
+    Parameters
+    ----------
+    abrupt, smooth : ObstacleSweep
+        The same grid run with each method; it must vary along two axes.
+
+    Returns
+    -------
+    Figure
+
+    Examples
+    --------
+    >>> from p3rlib.studies.arm_sweep import obstacle_sweep, offset_grid, panda_obstacle
+    >>> g = offset_grid([0.0], [-0.01, 0.01], [-0.01, 0.01])
+    >>> a, s = (obstacle_sweep(panda_obstacle(dt=0.002), g, m) for m in ("abrupt", "smooth"))
+    >>> fig = obstacle_sweep_figure(a, s)
+    >>> fig.axes[0].get_xlabel(), fig.axes[0].get_title()
+    ('sphere offset along y (cm)', 'abrupt')
+    """
+    from matplotlib.colors import LogNorm
+
+    for name, s in (("abrupt", abrupt), ("smooth", smooth)):
+        if not hasattr(s, "jump") or not hasattr(s, "offsets"):
+            raise ValueError(f"{name} must be an ObstacleSweep, got {type(s).__name__}")
+    if abrupt.shape != smooth.shape or not np.array_equal(abrupt.offsets, smooth.offsets):
+        raise ValueError("abrupt and smooth must be sweeps of the same grid of offsets")
+    (i, j), (x, y), cut = _sweep_plane(abrupt)
+    names = "xyz" if abrupt.offsets.shape[-1] == 3 else "xy"
+    values = np.concatenate([abrupt.jump[cut].ravel(), smooth.jump[cut].ravel()])
+    finite = values[np.isfinite(values) & (values > 0)]
+    norm = LogNorm(vmin=finite.min(), vmax=finite.max()) if finite.size else None
+    fig = Figure(figsize=(11, 4.4), layout="constrained")
+    axes = fig.subplots(1, 2, sharey=True)
+    mesh = None
+    for ax, s in zip(axes, (abrupt, smooth), strict=True):
+        jump = s.jump[cut]
+        failed = np.zeros(jump.shape, dtype=bool)
+        for idx in s.failures:
+            if all(c == slice(None) or idx[a] == 0 for a, c in enumerate(cut)):
+                failed[idx[i], idx[j]] = True
+        ax.set_facecolor("white")
+        ax.pcolormesh(x, y, np.ma.masked_where(~failed, failed.astype(float)).T,
+                      cmap="Greys", vmin=0.0, vmax=2.0, shading="nearest")
+        mesh = ax.pcolormesh(x, y, np.ma.masked_invalid(np.where(jump > 0, jump, np.nan)).T,
+                             norm=norm, cmap="magma", shading="nearest")
+        ax.set_title(s.method)
+        ax.set_xlabel(f"sphere offset along {names[i]} (cm)")
+    axes[0].set_ylabel(f"sphere offset along {names[j]} (cm)")
+    if mesh is not None and finite.size:
+        fig.colorbar(mesh, ax=list(axes), label="largest joint-rate change at a switch (rad/s)")
+    axes[1].legend(handles=[Patch(facecolor="white", edgecolor="0.5", label="no switch"),
+                            Patch(facecolor="#808080", label="failed")],
+                   loc="upper right", fontsize="small", framealpha=0.9)
+    fig.suptitle(f"{abrupt.runs} positions of the sphere: the velocity jump at the switches")
     return fig
