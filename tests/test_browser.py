@@ -349,8 +349,20 @@ EXTRA = {"02_kirchhoff_davies.ipynb": _extra_02,
          "08_reproduce_figures_3_to_6.ipynb": _extra_slider("y (m)", "obstacle_y")}
 
 
-@pytest.mark.parametrize("notebook", NOTEBOOKS)
+#: The notebooks of this module; the others run in ``tests/test_browser_2.py``, a module
+#: (and so a pytest worker, a JupyterLab server and a Chromium) of their own, so that the
+#: two halves run side by side.
+HERE = ["01_screw_theory.ipynb", "02_kirchhoff_davies.ipynb", "05b_time_loop.ipynb",
+        "10_beyond_the_p3r.ipynb"]
+
+
+@pytest.mark.parametrize("notebook", HERE)
 def test_widget_renders_and_responds(lab, browser, notebook, record_property):
+    check_notebook(lab, browser, notebook, record_property)
+
+
+def check_notebook(lab, browser, notebook, record_property):
+    """Open ``notebook`` in the server of ``lab``, run it, move its widgets, check the page."""
     shots = lab["shots"]
     shots.mkdir(exist_ok=True)
     page = browser.new_page(viewport={"width": 1400, "height": 1000})

@@ -54,8 +54,9 @@ PROJECT = PYPROJECT["project"]
 DATA_FILES = ("paper_reported.json", "sweep_grid.npz")
 FIGURES = ("fig3_positions.png", "fig4_velocities.png", "fig5_accelerations.png",
            "fig6_pr.png")
-#: Imported by p3rlib but not needed to reproduce: they come with the notebooks extra.
-NOTEBOOK_ONLY_IMPORTS = {"ipywidgets", "ipython"}
+#: Imported by p3rlib but not needed to reproduce: they come with the notebooks extra
+#: (the widgets; ``python -m p3rlib export``, which says what to install without them).
+NOTEBOOK_ONLY_IMPORTS = {"ipywidgets", "ipython", "nbformat", "nbconvert", "nbclient"}
 
 
 def _names(reqs) -> dict[str, Requirement]:

@@ -8,11 +8,11 @@ embedded. Links between notebooks (``[08](08_reproduce_figures_3_to_6.ipynb)``)
 are pointed to the pages. The pages load MathJax from its CDN, as nbconvert's own
 pages do, so formulas need a connection; everything else reads offline.
 
-nbconvert does the work, through its command line (``python -m nbconvert``, with
-a kernel of this interpreter): it comes with JupyterLab (the ``notebooks``
-extra), and without it the export stops with a one-line message. Each notebook
-is executed to a notebook first, so a failing cell is reported from its error
-output (``ValueError: ...``), then the executed notebooks are converted to HTML.
+nbconvert does the work, in this process (its execution engine, nbclient, on a
+kernel of this interpreter; then its HTML exporter): it comes with JupyterLab (the
+``notebooks`` extra), and without it the export stops with a one-line message. Each
+notebook is executed first, so a failing cell is reported from its error output
+(``ValueError: ...``), then the executed notebooks are converted to HTML.
 
 The pages are written by the rules of :mod:`p3rlib.files`: every target is
 checked before the first notebook runs, and the pages appear only once every
@@ -22,7 +22,6 @@ notebook has run; a failing cell is a one-line error that writes nothing.
 from __future__ import annotations
 
 import importlib.util
-import json
 import math
 import os
 import re
@@ -41,7 +40,6 @@ FOLDERS = ("", "exercises")
 #: A relative link to a notebook in Markdown or HTML: ``](name.ipynb`` or ``href="x.ipynb``.
 _LINK = re.compile(r"(\]\(|href=[\"'])(?![a-z][a-z0-9+.-]*:|/)([^)\"'#\s]+)\.ipynb(?=[)#\"'])")
 _ANSI = re.compile(r"\x1b\[[0-9;]*[A-Za-z]")
-_ERROR_LINE = re.compile(r"^([A-Za-z_][\w.]*(?:Error|Exception|Interrupt|Exit)): (.*)$")
 _MISSING = ("export needs nbconvert, which comes with JupyterLab: python -m pip install "
             "-r environment.txt (or python -m pip install nbconvert)")
 
@@ -137,41 +135,39 @@ def _link_pages(nb: dict) -> None:
             cell["source"] = _LINK.sub(r"\1\2.html", text)
 
 
-
-
 def _one_line(text) -> str:
     lines = [s.strip() for s in _ANSI.sub("", str(text)).splitlines() if s.strip()]
     line = lines[0] if lines else ""
     return line if len(line) <= 300 else line[:297] + "..."
 
 
-def _nbconvert_failure(stderr: bytes) -> str:
-    """The error nbconvert ended with, on one line (its last ``SomeError: message``)."""
-    text = _ANSI.sub("", stderr.decode("utf-8", "replace"))
-    lines = [s.strip() for s in text.splitlines() if s.strip()]
-    errors = [m for m in map(_ERROR_LINE.match, lines) if m]
-    if errors:
-        name, message = errors[-1].groups()
-        return _one_line(f"{name.rsplit('.', 1)[-1]}: {message}")
-    return _one_line(lines[-1] if lines else "it stopped without a message")
+def _failed(rel: str, error: Exception) -> ValueError:
+    """The one-line error of a notebook nbconvert could not run (a timeout, a dead
+    kernel, a file that is not a notebook)."""
+    return ValueError(f"{rel}: nbconvert failed: {type(error).__name__}: {_one_line(error)}")
 
 
-def _nbconvert(args, cwd, stdin=None) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "nbconvert", "--log-level=ERROR", *args],
-                          input=stdin, capture_output=True, cwd=cwd)
-
-
-def _execute(path: Path, rel: str, timeout: float) -> dict:
+def _execute(path: Path, rel: str, timeout: float):
     """``path`` executed in its own folder on a kernel of this interpreter (whatever
     kernel label the notebook carries): the executed notebook, or a one-line ValueError.
-    The kernel's log lines stay in the captured stderr, off the progress bar."""
-    proc = _nbconvert(["--to", "notebook", "--execute", "--allow-errors", "--stdin",
-                       "--stdout", "--ExecutePreprocessor.kernel_name=python3",
-                       f"--ExecutePreprocessor.timeout={max(1, math.ceil(timeout))}"],
-                      cwd=path.parent, stdin=path.read_bytes())
-    if proc.returncode != 0:  # a timeout, a dead kernel, a file that is not a notebook
-        raise ValueError(f"{rel}: nbconvert failed: {_nbconvert_failure(proc.stderr)}")
-    nb = json.loads(proc.stdout.decode("utf-8"))
+
+    nbconvert's execution engine (nbclient) runs in this process, so only the kernel
+    starts per notebook; the kernel's own output and log lines go nowhere, off the
+    progress bar.
+    """
+    import nbformat
+    from nbclient import NotebookClient
+
+    try:
+        nb = nbformat.reads(path.read_text(encoding="utf-8"), as_version=4)
+    except Exception as e:  # not UTF-8, not JSON, not a notebook
+        raise _failed(rel, e) from None
+    client = NotebookClient(nb, timeout=max(1, math.ceil(timeout)), kernel_name="python3",
+                            allow_errors=True, resources={"metadata": {"path": str(path.parent)}})
+    try:
+        client.execute(stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    except Exception as e:  # a cell that timed out, a kernel that died or never started
+        raise _failed(rel, e) from None
     for cell in nb.get("cells", []):
         for output in cell.get("outputs", []):
             if output.get("output_type") == "error":
@@ -237,20 +233,25 @@ def export_html(out, root=None, only=None, progress: bool = True,
         work = Path(tmp)
         with tqdm(total=len(notebooks) + 1, desc="export", unit="step", leave=False,
                   file=sys.stderr, disable=not progress) as bar:
+            executed = {}
             for rel in notebooks:
                 bar.set_postfix_str(str(rel))
-                nb = _execute(root / rel, str(rel), timeout)
+                executed[rel] = nb = _execute(root / rel, str(rel), timeout)
                 _link_pages(nb)
-                (work / rel).parent.mkdir(parents=True, exist_ok=True)
-                (work / rel).write_text(json.dumps(nb, ensure_ascii=False), encoding="utf-8")
                 bar.update()
             bar.set_postfix_str("HTML pages")
-            for folder in sorted({(work / rel).parent for rel in notebooks}):
-                names = sorted(p.name for p in folder.glob("*.ipynb"))
-                proc = _nbconvert(["--to", "html", *names], cwd=folder)
-                if proc.returncode != 0:
-                    raise ValueError("nbconvert could not write the HTML pages: "
-                                     f"{_nbconvert_failure(proc.stderr)}")
+            from nbconvert import HTMLExporter
+
+            exporter = HTMLExporter()
+            for rel, nb in executed.items():
+                try:
+                    body, _ = exporter.from_notebook_node(nb)
+                except Exception as e:  # pragma: no cover - nbconvert's own failure
+                    raise ValueError(f"nbconvert could not write the HTML page of {rel}: "
+                                     f"{type(e).__name__}: {_one_line(e)}") from None
+                page = (work / rel).with_suffix(".html")
+                page.parent.mkdir(parents=True, exist_ok=True)
+                page.write_text(body, encoding="utf-8")
             bar.update()
         for page in pages:
             shutil.copyfile(work / page, staged[out / page])
