@@ -60,36 +60,52 @@ def main(argv=None) -> int:
                     help="time batches of 32-512 runs against the same runs one by one")
     ap.add_argument("--chunks", action="store_true",
                     help="time one sweep chunk of 312, 625 and 1,250 runs (CPU per run)")
+    ap.add_argument("--rounds", type=int, default=1, help="sweeps of each, alternating; "
+                    "the medians are compared")
     ap.add_argument("--json", help="also write the numbers to this file")
     args = ap.parse_args(argv)
     print(machine.line())
-    if args.n < 2 or args.workers < 1 or args.serial < 0:
-        print("error: --n must be >= 2, --workers >= 1 and --serial >= 0", file=sys.stderr)
+    if args.n < 2 or args.workers < 1 or args.serial < 0 or args.rounds < 1:
+        print("error: --n must be >= 2, --workers >= 1, --serial >= 0 and --rounds >= 1",
+              file=sys.stderr)
         return 2
     grid = {"t_in": np.linspace(0.05, 0.6, args.n), "speed": np.linspace(0.5, 2.0, args.n)}
-    simulate(Scenario(), "smooth")  # warm-up: the sympy derivation of the polynomials
-    t0 = time.perf_counter()
-    new = sweep(**grid, workers=args.workers, progress=False)
-    new_s = time.perf_counter() - t0
-    rows = {"runs": new.runs, "workers": new.workers, "batched_s": new_s,
-            "left_reach": len(new.failures)}
-    print(f"batched sweep: {new.runs} runs on {new.workers} workers in {new_s:.1f} s "
-          f"({new_s / new.runs * new.workers * 1e3:.1f} ms of one core per run; "
-          f"{len(new.failures)} runs left the reach)")
+    simulate(Scenario(), "smooth")  # warm-up
+    old_sweep, folder = None, None
     if args.base != "none":
         folder = Path(tempfile.mkdtemp(prefix="p3rlib_base_"))
-        try:
-            base = import_revision(args.base, folder)
-            base.simulate(base.Scenario(), "smooth")  # its warm-up too
-            old_sweep = importlib.import_module("p3rlib_base.studies.sensitivity").sweep
+        base = import_revision(args.base, folder)
+        base.simulate(base.Scenario(), "smooth")  # its warm-up too
+        old_sweep = importlib.import_module("p3rlib_base.studies.sensitivity").sweep
+    new_times, old_times = [], []
+    try:
+        for _ in range(args.rounds):  # alternating: a change of load hits both alike
             t0 = time.perf_counter()
-            old = old_sweep(**grid, workers=args.workers, progress=False)
-            old_s = time.perf_counter() - t0
-        finally:
+            new = sweep(**grid, workers=args.workers, progress=False)
+            new_times.append(time.perf_counter() - t0)
+            if old_sweep is not None:
+                t0 = time.perf_counter()
+                old = old_sweep(**grid, workers=args.workers, progress=False)
+                old_times.append(time.perf_counter() - t0)
+    finally:
+        if folder is not None:
             shutil.rmtree(folder, ignore_errors=True)
+    new_s = statistics.median(new_times)
+    rows = {"runs": new.runs, "workers": new.workers, "batched_s": new_s,
+            "batched_all_s": new_times, "left_reach": len(new.failures)}
+    each = "" if args.rounds == 1 else f" (median of {args.rounds}: " + ", ".join(
+        f"{x:.1f}" for x in new_times) + " s)"
+    print(f"batched sweep: {new.runs} runs on {new.workers} workers in {new_s:.1f} s{each} "
+          f"({new_s / new.runs * new.workers * 1e3:.1f} ms of one core per run; "
+          f"{len(new.failures)} runs left the reach)")
+    if old_sweep is not None:
+        old_s = statistics.median(old_times)
         diff = compare(new, old)
-        rows.update(base=args.base, base_s=old_s, speedup=old_s / new_s, max_rel_diff=diff)
-        print(f"serial sweep at {args.base}: {old_s:.1f} s on {args.workers} workers; "
+        rows.update(base=args.base, base_s=old_s, base_all_s=old_times, speedup=old_s / new_s,
+                    max_rel_diff=diff)
+        each = "" if args.rounds == 1 else f" (median of {args.rounds}: " + ", ".join(
+            f"{x:.1f}" for x in old_times) + " s)"
+        print(f"serial sweep at {args.base}: {old_s:.1f} s on {args.workers} workers{each}; "
               f"batched is {old_s / new_s:.1f}x faster; peaks agree to {diff:.1e} (relative)")
     if args.serial:
         rng = np.random.default_rng(0)
