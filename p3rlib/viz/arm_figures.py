@@ -43,7 +43,7 @@ from .animation import animation_frames, pair_animation
 from .plots import (
     CONDITION_COLORS,
     METHOD_STYLE,
-    _abrupt_band_handle,
+    abrupt_band_handle,
     mark_abrupt_avoidance,
     shade_conditions,
 )
@@ -342,7 +342,7 @@ def clearance_figure(results, title: str = "") -> Figure:
     handles += [Patch(color=CONDITION_COLORS[c], label=c.replace("_", " "))
                 for c in sw.CONDITIONS[1:]]
     if abrupt:
-        handles.append(_abrupt_band_handle())
+        handles.append(abrupt_band_handle())
     fig.legend(handles=handles, loc="outside lower center", ncol=4, fontsize=8, frameon=False)
     lows = ", ".join(f"{r.method} {r.task_value.min():.4f} m" for r in runs)
     fig.suptitle(title or f"the {name} against time (closest: {lows})", fontsize=10)

@@ -21,6 +21,7 @@ __all__ = [
     "UNITS",
     "shade_conditions",
     "mark_abrupt_avoidance",
+    "abrupt_band_handle",
     "ABRUPT_BAND",
     "joint_figure",
     "figure3_positions",
@@ -114,7 +115,14 @@ def mark_abrupt_avoidance(ax, result: Result) -> int:
     return n
 
 
-def _abrupt_band_handle() -> Patch:
+def abrupt_band_handle() -> Patch:
+    """The legend entry of :func:`mark_abrupt_avoidance`'s hatched band.
+
+    Examples
+    --------
+    >>> abrupt_band_handle().get_label()
+    'avoid collision (abrupt)'
+    """
     return Patch(facecolor="none", edgecolor=METHOD_STYLE["abrupt"]["color"],
                  hatch=ABRUPT_BAND["hatch"], label="avoid collision (abrupt)")
 
@@ -196,7 +204,7 @@ def joint_figure(results: list[Result], joints, kind: str = "q", shade: Result |
     handles += [Patch(color=CONDITION_COLORS[k], label=k.replace("_", " "))
                 for k in sw.CONDITIONS[1:]]
     if abrupt:
-        handles.append(_abrupt_band_handle())
+        handles.append(abrupt_band_handle())
     fig.legend(handles=handles, loc="outside lower center", ncol=4 if abrupt else 5,
                fontsize=8, frameon=False)
     if title:
@@ -294,7 +302,7 @@ def figure6_pr(abrupt: Result, smooth: Result) -> Figure:
     handles, labels = axes[0].get_legend_handles_labels()
     handles += [Patch(color=CONDITION_COLORS[k], label=k.replace("_", " "))
                 for k in sw.CONDITIONS[1:]]
-    handles.append(_abrupt_band_handle())
+    handles.append(abrupt_band_handle())
     fig.legend(handles=handles, loc="outside lower center", ncol=4, fontsize=8, frameon=False)
     fig.suptitle("Figure 6: the virtual joint pr (clearance)")
     return fig
