@@ -343,3 +343,41 @@ def test_a_profile_of_the_imposed_joint_is_integrated_by_the_trapezoid_rule():
     # q_A(t) = q_A0 - 0.1 t - 0.1 t^2, exact for the trapezoid rule of a linear rate
     assert q[0] == pytest.approx(sc.start_state[0] - 0.1 * 0.1 - 0.1 * 0.01, abs=1e-14)
     assert math.isclose(qd[0], -0.1 - 0.2 * 0.099, abs_tol=1e-15)
+
+
+def _numbers(x, path=()):
+    """Every number in a JSON document, with where it sits."""
+    if isinstance(x, dict):
+        for k, v in x.items():
+            yield from _numbers(v, (*path, k))
+    elif isinstance(x, list):
+        for i, v in enumerate(x):
+            yield from _numbers(v, (*path, i))
+    elif isinstance(x, (int, float)) and not isinstance(x, bool):
+        yield path, float(x)
+
+
+def test_the_reproduction_on_the_generic_loop_gives_the_same_files(tmp_path):
+    # `reproduce --engine stepper`: every simulation of the reproduction (the runs, the
+    # scorecard, the dt study, the continuity table) on the generic arm loop
+    import json
+
+    from p3rlib.cli.reproduction import reproduce
+    from p3rlib.p3r.io import read_csv
+
+    out = {e: tmp_path / e for e in ("kernel", "stepper")}
+    summary = {e: reproduce(out[e], fit=False, progress=False, engine=e) for e in out}
+    assert summary["stepper"]["engine"] == "stepper" and summary["kernel"]["engine"] == "kernel"
+    docs = {e: json.loads((out[e] / "scorecard.json").read_text(encoding="utf-8")) for e in out}
+    a, b = (list(_numbers(docs[e])) for e in ("kernel", "stepper"))
+    assert [p for p, _ in a] == [p for p, _ in b] and len(a) > 50
+    for (where, x), (_, y) in zip(a, b, strict=True):  # 182 numbers, none of them a wall time
+        assert abs(x - y) <= 1e-9 * max(1.0, abs(x)), where
+    for name in ("abrupt.csv", "smooth.csv"):
+        ka, kb = read_csv(out["kernel"] / name), read_csv(out["stepper"] / name)
+        assert ka.keys() == kb.keys()
+        for col in ka:
+            if np.asarray(ka[col]).dtype.kind == "f":
+                assert np.abs(np.asarray(ka[col]) - np.asarray(kb[col])).max() <= 1e-9, col
+            else:
+                assert list(ka[col]) == list(kb[col]), col

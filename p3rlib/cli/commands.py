@@ -22,6 +22,7 @@ from pathlib import Path
 
 from ..files import OutputFiles
 from ..kinematics.davies import SingularNetworkError
+from ..p3r.simulation import ENGINES
 from .options import DEFAULT_DPI, FIGURE_FORMATS, MAX_DPI, MIN_DPI, check_dpi, figure_formats
 
 __all__ = ["main", "USAGE_ERROR", "summary_text"]
@@ -66,6 +67,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--dpi", type=_dpi, default=DEFAULT_DPI,
                    help=f"dots per inch of the PNG figures, {MIN_DPI} to {MAX_DPI} "
                         f"(default: {DEFAULT_DPI})")
+    r.add_argument("--engine", choices=ENGINES, default="kernel",
+                   help="what runs every simulation: kernel (the float kernel, default) or "
+                        "stepper (the generic arm loop: the same numbers, slower)")
     r.add_argument("--json", action="store_true",
                    help="print the summary as JSON (only JSON on stdout)")
     r.add_argument("--quiet", action="store_true", help="no progress bars")
@@ -76,6 +80,9 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--scenario", help="scenario JSON file (default: the reconstruction; "
                                       "--robot p3r only)")
     s.add_argument("--method", choices=("abrupt", "smooth"), required=True)
+    s.add_argument("--engine", choices=ENGINES, default="kernel",
+                   help="--robot p3r: kernel (the float kernel, default) or stepper (the "
+                        "generic arm loop; the same run)")
     s.add_argument("--out", required=True, help="CSV file to write")
     w = sub.add_parser("sweep", help="smooth runs over a grid of t_in and speed factors "
                                      "(heat-map data, .npz)")
@@ -164,7 +171,7 @@ def _simulate(args) -> int:
     out = args.out
     with OutputFiles([out]) as staged:  # checks --out before computing
         sc = load_scenario(args.scenario)
-        result = simulate(sc, args.method)
+        result = simulate(sc, args.method, engine=args.engine)
         with staged[out].open("w", newline="", encoding="utf-8") as f:  # already staged
             write_csv(result, f)
     print(f"wrote {out} ({len(result.t)} samples, {args.method} switching)")
@@ -204,7 +211,8 @@ def _reproduce(args) -> int:
     from .reproduction import reproduce
 
     summary = reproduce(args.out, scenario=args.scenario, fit=not args.no_fit,
-                        progress=not args.quiet, formats=args.formats, dpi=args.dpi)
+                        progress=not args.quiet, formats=args.formats, dpi=args.dpi,
+                        engine=args.engine)
     if args.json:
         print(json.dumps(summary, indent=2, allow_nan=False))
     else:

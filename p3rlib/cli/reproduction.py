@@ -16,7 +16,7 @@ from pathlib import Path
 from ..files import OutputError, OutputFiles
 from ..p3r.io import write_csv
 from ..p3r.scenario import load_scenario
-from ..p3r.simulation import simulate
+from ..p3r.simulation import ENGINES, default_engine, simulate
 from ..studies.convergence import dt_study
 from ..studies.fit import fit_reconstruction
 from ..studies.paper_comparison import (
@@ -71,7 +71,7 @@ def _clean(x):
 
 
 def reproduce(out, scenario=None, fit: bool = True, progress: bool = True,
-              formats=("png",), dpi: float = DEFAULT_DPI) -> dict:
+              formats=("png",), dpi: float = DEFAULT_DPI, engine: str = "kernel") -> dict:
     """Run the reproduction and write its files into the folder ``out``.
 
     Writes ``scenario.json`` (the fitted scenario, readable by
@@ -99,6 +99,9 @@ def reproduce(out, scenario=None, fit: bool = True, progress: bool = True,
     dpi : float
         Dots per inch of the PNG figures (and of anything rasterized in a PDF or
         SVG), 10 to 600 (:mod:`p3rlib.cli.options`).
+    engine : {"kernel", "stepper"}
+        What runs every simulation (:func:`~p3rlib.p3r.simulation.default_engine`):
+        the float kernel, or the generic arm loop (the same numbers, slower).
 
     Raises
     ------
@@ -124,13 +127,16 @@ def reproduce(out, scenario=None, fit: bool = True, progress: bool = True,
     """
     formats = figure_formats(formats)
     dpi = check_dpi(dpi)
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be 'kernel' or 'stepper', got {engine!r}")
     out = Path(out)
     if os.path.lexists(out) and not out.is_dir():
         raise OutputError(f"--out {out} exists and is not a folder")
     names = output_files(formats)
-    with OutputFiles([out / name for name in names]) as staged:
-        return _reproduce(out, {name: staged[out / name] for name in names}, scenario, fit,
-                          progress, dpi)
+    with OutputFiles([out / name for name in names]) as staged, default_engine(engine):
+        summary = _reproduce(out, {name: staged[out / name] for name in names}, scenario, fit,
+                             progress, dpi)
+    return {**summary, "engine": engine}
 
 
 def _figure_bar(total: int, progress: bool):

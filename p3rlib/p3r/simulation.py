@@ -27,7 +27,9 @@ Reported accelerations are finite differences of the Davies velocities
 
 from __future__ import annotations
 
+import contextvars
 import math
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -42,9 +44,13 @@ from .robot import JOINTS, P3R, GenericP3R
 from .scenario import Scenario, load_scenario
 
 __all__ = ["JointColumns", "Result", "Stepper", "simulate", "initial_configuration",
-           "robot_of", "METHODS"]
+           "robot_of", "default_engine", "METHODS", "ENGINES"]
 
 METHODS = ("abrupt", "smooth")
+#: What may run :func:`simulate`'s loop (see its ``engine``).
+ENGINES = ("kernel", "stepper")
+# the engine of a simulate() call that names none (default_engine sets it for a block)
+_ENGINE = contextvars.ContextVar("p3rlib_default_engine", default="kernel")
 _I = {n: i for i, n in enumerate(JOINTS)}
 _PR = _I["pr"]
 
@@ -263,12 +269,13 @@ def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast",
         ``"generic"`` rebuilds every screw and ``N`` from the chains at each step:
         the same numbers, many times slower (the benchmark's baseline).
     engine : {"stepper", "kernel"}, optional
-        What runs the loop below. ``"stepper"`` runs it as written here, one
-        :class:`Stepper` method per piece: the reference, and the only engine for
-        ``kinematics="generic"``. ``"kernel"`` (the default for ``"fast"``) runs the
-        same steps with plain floats and closed-form solves of ``N_s``
-        (:class:`p3rlib.p3r.kernel.Kernel`), several times faster; the two give the
-        same run to round-off.
+        What runs the loop. ``"stepper"`` runs the generic arm loop
+        (:func:`~p3rlib.arms.loop.time_loop`) on a :class:`Stepper`, one method per
+        piece: the reference, and the only engine for ``kinematics="generic"``.
+        ``"kernel"`` (the default for ``"fast"``, unless :func:`default_engine` says
+        otherwise) runs the same steps with plain floats and closed-form solves of
+        ``N_s`` (:class:`p3rlib.p3r.kernel.Kernel`), several times faster; the two
+        give the same run to round-off.
 
     Returns
     -------
@@ -301,12 +308,38 @@ def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast",
     return _result(run, policy.method, codes, closure, transitions)
 
 
+@contextmanager
+def default_engine(engine: str):
+    """Inside the block, every :func:`simulate` call that names no ``engine`` uses ``engine``.
+
+    ``default_engine("stepper")`` runs everything built on ``simulate`` (the fit, the
+    scorecard, the studies, ``reproduce``) on the generic arm loop instead of the
+    float kernel: the same numbers (``tests/test_generic_loop.py``), about four times
+    slower. Per thread and per task (a :mod:`contextvars` variable); worker
+    processes do not inherit it.
+
+    Examples
+    --------
+    >>> with default_engine("stepper"):
+    ...     r = simulate(Scenario(duration=0.3), "smooth")
+    >>> type(r).__name__, r.events()[1]
+    ('Result', (0.276, 'input_transition'))
+    """
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be 'kernel' or 'stepper', got {engine!r}")
+    token = _ENGINE.set(engine)
+    try:
+        yield
+    finally:
+        _ENGINE.reset(token)
+
+
 def _engine(engine, kinematics) -> str:
     """The engine :func:`simulate` uses: ``"kernel"`` or ``"stepper"``."""
     if kinematics not in ("fast", "generic"):
         raise ValueError(f"kinematics must be 'fast' or 'generic', got {kinematics!r}")
     if engine is None:
-        return "kernel" if kinematics == "fast" else "stepper"
+        return _ENGINE.get() if kinematics == "fast" else "stepper"
     if engine not in ("kernel", "stepper"):
         raise ValueError(f"engine must be 'kernel' or 'stepper', got {engine!r}")
     if engine == "kernel" and kinematics == "generic":
