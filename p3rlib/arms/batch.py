@@ -976,7 +976,8 @@ def simulate_arm_batch(scenarios: Sequence[ArmScenario], method: str = "smooth",
     chunk : int
         Runs advanced together (memory grows with ``chunk`` times the samples).
     progress : callable, optional
-        Called with ``1`` each time a run finishes (e.g. a tqdm bar's ``update``).
+        Called with ``1`` each time a run finishes (e.g. a tqdm bar's ``update``). It is
+        the caller's code: an exception it raises stops the batch and propagates as it is.
 
     Returns
     -------

@@ -27,7 +27,7 @@ import numpy as np
 
 from ..arms.batch import ARM_BATCH_SIZE, simulate_arm_batch
 from ..arms.examples import panda_example, panda_layout
-from ..arms.loop import ARM_METHODS, ArmScenario
+from ..arms.loop import ARM_METHODS, ArmResult, ArmScenario
 from ..kinematics.screws import describe_value
 
 __all__ = ["offset_grid", "panda_obstacle", "switch_jump", "ObstacleSweep",
@@ -61,17 +61,42 @@ def offset_grid(*axes) -> np.ndarray:
                          f"{len(axes)}")
     arrays = []
     for i, a in enumerate(axes):
-        a = np.asarray(a, dtype=float)
-        if a.ndim != 1 or not a.size or not np.all(np.isfinite(a)):
-            raise ValueError(f"axis {i} must be a non-empty 1-D sequence of finite offsets "
-                             f"in m, got {describe_value(axes[i])}")
+        a = _axis(i, a)
         arrays.append(a)
+    runs = math.prod(len(a) for a in arrays)
+    if runs > MAX_SWEEP_RUNS:
+        raise ValueError(f"the grid has {runs} offsets, more than the {MAX_SWEEP_RUNS} a sweep "
+                         f"accepts")
     return np.stack(np.meshgrid(*arrays, indexing="ij"), axis=-1)
 
 
+def _axis(i: int, a) -> np.ndarray:
+    """Axis ``i`` of :func:`offset_grid` as a 1-D float array, or a ValueError naming it."""
+    bad = ValueError(f"axis {i} must be a non-empty 1-D sequence of finite offsets in m, got "
+                     f"{describe_value(a)}")
+    if isinstance(a, (str, bytes, dict, set, frozenset)) or not hasattr(a, "__len__"):
+        raise bad  # a generator, a scalar, None, a mapping or an unordered set
+    try:
+        raw = np.asarray(a)
+        arr = np.asarray(a, dtype=float)
+    except (TypeError, ValueError):
+        raise bad from None
+    if raw.dtype.kind not in "iuf" or arr.ndim != 1 or not arr.size \
+            or not np.all(np.isfinite(arr)):
+        raise bad  # booleans and complex numbers are no offsets either
+    return arr
+
+
 def _moved_panda(dt, t_in, t_out, trigger, output_end, duration, offset) -> ArmScenario:
+    try:
+        off = np.asarray(offset, dtype=float)
+    except (TypeError, ValueError):
+        off = None
+    if off is None or off.shape != (3,) or not np.all(np.isfinite(off)):
+        raise ValueError(f"offset must be three finite numbers (the sphere's move along x, y "
+                         f"and z, m), got {describe_value(offset)}")
     sc = panda_example(dt, t_in, t_out, trigger, output_end,
-                       centre=panda_layout().centre + np.asarray(offset, dtype=float))
+                       centre=panda_layout().centre + off)
     return sc if duration is None else sc.replace(duration=duration)
 
 
@@ -82,7 +107,9 @@ def panda_obstacle(dt: float = 0.001, t_in: float = 0.1, t_out: float = 0.05,
 
     The arguments are :func:`~p3rlib.arms.examples.panda_example`'s (and the run's
     ``duration``, default 1 s); the sphere is :func:`~p3rlib.arms.examples.panda_layout`'s,
-    moved. The function is picklable (a :func:`functools.partial`).
+    moved. The function is picklable (a :func:`functools.partial`); its ``offset_dim``
+    (3) lets :func:`obstacle_sweep` refuse a grid of planar offsets before it runs, and
+    an offset that is not three finite numbers is a ``ValueError``.
 
     Examples
     --------
@@ -91,7 +118,9 @@ def panda_obstacle(dt: float = 0.001, t_in: float = 0.1, t_out: float = 0.05,
     >>> (sc.mechanism.tasks["clearance"].centre - panda_layout().centre).round(12).tolist()
     [0.0, 0.0, 0.01]
     """
-    return functools.partial(_moved_panda, dt, t_in, t_out, trigger, output_end, duration)
+    make = functools.partial(_moved_panda, dt, t_in, t_out, trigger, output_end, duration)
+    make.offset_dim = 3  # obstacle_sweep checks the grid's offsets against it
+    return make
 
 
 def switch_jump(run) -> float:
@@ -101,6 +130,12 @@ def switch_jump(run) -> float:
     arm's joints (the jump of :func:`p3rlib.studies.continuity.switch_changes` with
     ``window=0``); the largest over the run's switches, NaN when nothing switches.
 
+    Raises
+    ------
+    ValueError
+        ``run`` is not an :class:`~p3rlib.arms.loop.ArmResult` (a failed entry of
+        :func:`~p3rlib.arms.batch.simulate_arm_batch`'s list is its ``ValueError``).
+
     Examples
     --------
     >>> from p3rlib.arms import simulate_arm
@@ -109,6 +144,10 @@ def switch_jump(run) -> float:
     >>> bool(abrupt > 10 * smooth)
     True
     """
+    if not isinstance(run, ArmResult):
+        raise ValueError(f"run must be an ArmResult (simulate_arm's or simulate_arm_batch's), "
+                         f"got {type(run).__name__}"
+                         + (f": {run}" if isinstance(run, Exception) else ""))
     ks = run.switches()
     if not ks:
         return math.nan
@@ -173,6 +212,9 @@ def _check_offsets(offsets) -> np.ndarray:
     except (TypeError, ValueError):
         raise ValueError(f"offsets must be an array of offsets (m), shape grid + (2 or 3,), "
                          f"got {describe_value(offsets)}") from None
+    if g.ndim >= 1 and g.size and np.asarray(offsets).dtype.kind not in "iuf":
+        raise ValueError(f"offsets must be numbers (m), got an array of "
+                         f"{np.asarray(offsets).dtype}")
     if g.ndim < 1 or g.shape[-1] not in (2, 3) or g.size == 0:
         raise ValueError(f"offsets must have shape grid + (2,) or grid + (3,) (one offset "
                          f"per run, as offset_grid gives), got shape {g.shape}")
@@ -195,14 +237,17 @@ def obstacle_sweep(make: Callable[[np.ndarray], ArmScenario], offsets, method: s
         ``make(offset) -> ArmScenario``, e.g. :func:`panda_obstacle`. Every scenario
         must share one structure (:func:`~p3rlib.arms.batch.simulate_arm_batch`); a
         ``ValueError`` it raises (a start already inside the limit) is recorded as
-        that run's failure.
+        that run's failure; any other exception is make's own bug and propagates,
+        with a note naming the offset. If ``make`` has an ``offset_dim`` attribute
+        (:func:`panda_obstacle`'s is 3), the offsets' last axis must have that length.
     offsets : array_like, shape grid + (dim,)
         One offset per run (:func:`offset_grid`).
     method : {"abrupt", "smooth"}
     chunk : int
         Runs made and advanced together.
     progress : callable, optional
-        Called with ``1`` as each run ends (a tqdm bar's ``update``).
+        Called with ``1`` as each run ends (a tqdm bar's ``update``); an exception it
+        raises stops the sweep and propagates.
 
     Returns
     -------
@@ -211,8 +256,9 @@ def obstacle_sweep(make: Callable[[np.ndarray], ArmScenario], offsets, method: s
     Raises
     ------
     ValueError
-        Bad offsets, method, chunk or progress; ``make`` returning something that is
-        not an ArmScenario; runs of different structures.
+        Bad offsets (not numbers, booleans, the wrong last axis, not finite, more than
+        :data:`MAX_SWEEP_RUNS`), method, chunk or progress; ``make`` returning something
+        that is not an ArmScenario; runs of different structures.
 
     Examples
     --------
@@ -236,6 +282,10 @@ def obstacle_sweep(make: Callable[[np.ndarray], ArmScenario], offsets, method: s
     if progress is not None and not callable(progress):
         raise ValueError(f"progress must be a function of the number of finished runs, got "
                          f"{type(progress).__name__}")
+    dim = getattr(make, "offset_dim", None)
+    if dim is not None and g.shape[-1] != dim:
+        raise ValueError(f"offsets must have shape grid + ({dim},) for this make (it moves its "
+                         f"obstacle along {dim} axes), got shape {g.shape}")
     shape = g.shape[:-1]
     flat = g.reshape(-1, g.shape[-1])
     jump = np.full(len(flat), math.nan)
@@ -253,6 +303,10 @@ def obstacle_sweep(make: Callable[[np.ndarray], ArmScenario], offsets, method: s
                 if progress is not None:
                     progress(1)
                 continue
+            except Exception as e:  # make's own bug: it goes on, saying where
+                e.add_note(f"raised by make(offset) for offset {flat[i].tolist()} (grid index "
+                           f"{tuple(int(x) for x in np.unravel_index(i, shape))})")
+                raise
             if not isinstance(sc, ArmScenario):
                 raise ValueError(f"make(offset) must give an ArmScenario, got "
                                  f"{type(sc).__name__} for offset {flat[i].tolist()}")
