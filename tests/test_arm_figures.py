@@ -321,8 +321,14 @@ def test_the_sweep_maps_refuse_what_they_cannot_draw(sweeps):
     a = sweeps["abrupt"]
     with pytest.raises(ValueError, match="must be an ObstacleSweep"):
         af.obstacle_sweep_figure(a, "smooth")
+    with pytest.raises(ValueError, match="smooth must be a sweep of the smooth method"):
+        af.obstacle_sweep_figure(a, a)
+    with pytest.raises(ValueError, match="abrupt must be a sweep of the abrupt method"):
+        af.obstacle_sweep_figure(sweeps["smooth"], a)
     line = obstacle_sweep(panda_obstacle(dt=0.002), offset_grid([0.0], [0.0, 0.01], [0.0]))
     with pytest.raises(ValueError, match="the same grid"):
         af.obstacle_sweep_figure(a, line)
+    line_a = obstacle_sweep(panda_obstacle(dt=0.002), offset_grid([0.0], [0.0, 0.01], [0.0]),
+                            "abrupt")
     with pytest.raises(ValueError, match="exactly two axes"):
-        af.obstacle_sweep_figure(line, line)
+        af.obstacle_sweep_figure(line_a, line)

@@ -94,6 +94,7 @@ def test_a_bad_robot_is_one_line_and_exit_2(tmp_path):
 
 @pytest.mark.parametrize("extra, message", [
     (["--scenario", "s.json"], "--scenario is a P3R scenario"),
+    (["--engine", "kernel"], "--robot panda always runs on the generic arm loop"),
     (["--method", "smooth"], "the following arguments are required: --out"),
 ])
 def test_panda_usage_errors_are_one_line(tmp_path, capsys, extra, message):

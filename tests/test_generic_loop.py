@@ -357,6 +357,13 @@ def _numbers(x, path=()):
         yield path, float(x)
 
 
+def test_default_engine_refuses_a_bad_engine_at_the_call():
+    from p3rlib.p3r.simulation import default_engine
+
+    with pytest.raises(ValueError, match="engine must be 'kernel' or 'stepper', got 'bogus'"):
+        default_engine("bogus")
+
+
 def test_the_reproduction_on_the_generic_loop_gives_the_same_files(tmp_path):
     # `reproduce --engine stepper`: every simulation of the reproduction (the runs, the
     # scorecard, the dt study, the continuity table) on the generic arm loop

@@ -80,9 +80,10 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--scenario", help="scenario JSON file (default: the reconstruction; "
                                       "--robot p3r only)")
     s.add_argument("--method", choices=("abrupt", "smooth"), required=True)
-    s.add_argument("--engine", choices=ENGINES, default="kernel",
+    s.add_argument("--engine", choices=ENGINES, default=None,
                    help="--robot p3r: kernel (the float kernel, default) or stepper (the "
-                        "generic arm loop; the same run)")
+                        "generic arm loop; the same run); --robot panda always runs on the "
+                        "generic arm loop")
     s.add_argument("--out", required=True, help="CSV file to write")
     w = sub.add_parser("sweep", help="smooth runs over a grid of t_in and speed factors "
                                      "(heat-map data, .npz)")
@@ -152,6 +153,9 @@ def _simulate_panda(args) -> int:
 
     if args.scenario is not None:
         raise ValueError("--scenario is a P3R scenario: it cannot be used with --robot panda")
+    if args.engine == "kernel":
+        raise ValueError("--engine kernel is the P3R's float kernel: --robot panda always runs "
+                         "on the generic arm loop (--engine stepper)")
     out = args.out
     with OutputFiles([out]) as staged:  # checks --out before computing
         result = simulate_arm(panda_example(), args.method)
@@ -171,7 +175,7 @@ def _simulate(args) -> int:
     out = args.out
     with OutputFiles([out]) as staged:  # checks --out before computing
         sc = load_scenario(args.scenario)
-        result = simulate(sc, args.method, engine=args.engine)
+        result = simulate(sc, args.method, engine=args.engine or "kernel")
         with staged[out].open("w", newline="", encoding="utf-8") as f:  # already staged
             write_csv(result, f)
     print(f"wrote {out} ({len(result.t)} samples, {args.method} switching)")

@@ -308,9 +308,11 @@ def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast",
     return _result(run, policy.method, codes, closure, transitions)
 
 
-@contextmanager
 def default_engine(engine: str):
     """Inside the block, every :func:`simulate` call that names no ``engine`` uses ``engine``.
+
+    A context manager (``with default_engine("stepper"): ...``); a bad ``engine`` is
+    refused at the call.
 
     ``default_engine("stepper")`` runs everything built on ``simulate`` (the fit, the
     scorecard, the studies, ``reproduce``) on the generic arm loop instead of the
@@ -327,6 +329,11 @@ def default_engine(engine: str):
     """
     if engine not in ENGINES:
         raise ValueError(f"engine must be 'kernel' or 'stepper', got {engine!r}")
+    return _engine_block(engine)
+
+
+@contextmanager
+def _engine_block(engine: str):
     token = _ENGINE.set(engine)
     try:
         yield

@@ -822,6 +822,10 @@ def obstacle_sweep_figure(abrupt, smooth) -> Figure:
     for name, s in (("abrupt", abrupt), ("smooth", smooth)):
         if not hasattr(s, "jump") or not hasattr(s, "offsets"):
             raise ValueError(f"{name} must be an ObstacleSweep, got {type(s).__name__}")
+    for name, s in (("abrupt", abrupt), ("smooth", smooth)):
+        if s.method != name:
+            raise ValueError(f"{name} must be a sweep of the {name} method, got one of "
+                             f"{s.method!r}")
     if abrupt.shape != smooth.shape or not np.array_equal(abrupt.offsets, smooth.offsets):
         raise ValueError("abrupt and smooth must be sweeps of the same grid of offsets")
     (i, j), (x, y), cut = _sweep_plane(abrupt)
