@@ -166,13 +166,23 @@ def closure_drift_figure(runs: dict, tolerance: float = 1e-11, predicted: str | 
     >>> fig.axes[0].get_yscale(), len(fig.axes[0].get_lines())
     ('log', 4)
     """
+    _check_drift_runs(runs, predicted)
+    fig = Figure(figsize=(8, 4.6), layout="constrained")
+    _draw_closure_drift(fig.subplots(), runs, tolerance, predicted, title)
+    fig.legend(fontsize=8, loc="outside lower center", ncols=2)
+    return fig
+
+
+def _check_drift_runs(runs: dict, predicted) -> None:
     if not runs:
         raise ValueError("runs must hold at least one run (label -> SteppedRun)")
     if predicted is not None and predicted not in runs:
         raise ValueError(f"predicted must be one of the labels {list(runs)}, got {predicted!r}")
+
+
+def _draw_closure_drift(ax, runs: dict, tolerance: float, predicted, title: str) -> None:
+    """What :func:`closure_drift_figure` draws into its axes (the figure legend aside)."""
     floor = 1e-17
-    fig = Figure(figsize=(8, 4.6), layout="constrained")
-    ax = fig.subplots()
     shade_conditions(ax, next(iter(runs.values())), legend=False)
     colors = ["#c0392b", "#1f4e79", "#27ae60", "#8e44ad"]
     for (label, r), col in zip(runs.items(), colors, strict=False):
@@ -186,13 +196,11 @@ def closure_drift_figure(runs: dict, tolerance: float = 1e-11, predicted: str | 
     ax.set_xlabel("t (s)")
     ax.set_ylabel("largest closure error (m or rad)")
     ax.grid(alpha=0.3, which="major")
-    fig.legend(fontsize=8, loc="outside lower center", ncols=2)
     ax.legend(handles=[Patch(color=CONDITION_COLORS[c], label=c.replace("_", " "))
                        for c in CONDITIONS[1:]], fontsize=7, loc="upper center", ncols=3,
               frameon=False)
     if title:
         ax.set_title(title, fontsize=9)
-    return fig
 
 
 @lru_cache(maxsize=32)
@@ -202,22 +210,15 @@ def _stepped_run(scenario, newton_steps):
     return run_steps(scenario, "smooth", newton_steps)
 
 
-def closure_drift_figure_live(dt_ms: float = 1.0, newton_steps: int = 1,
-                              scenario=None) -> Figure:
-    """Re-run the smooth loop at ``dt_ms`` (ms): no closure against ``newton_steps`` Newton steps.
+def _drift_axes(fig: Figure) -> tuple:
+    """The live figure's axes, laid out once (constrained layout costs ~50 ms a move)."""
+    ax = fig.subplots()
+    fig.subplots_adjust(left=0.1, right=0.98, top=0.92, bottom=0.23)
+    return (ax,)
 
-    Both runs are :func:`~p3rlib.p3r.stepping.run_steps` of the scenario (default
-    :class:`~p3rlib.p3r.scenario.Scenario`) with ``dt = dt_ms / 1000``; the title
-    gives the error the plain explicit integration reaches at the end and the
-    largest error left with the Newton steps.
 
-    Examples
-    --------
-    >>> from p3rlib.p3r import Scenario
-    >>> fig = closure_drift_figure_live(2.0, 2, Scenario(duration=0.05))
-    >>> fig.axes[0].get_title().startswith("dt = 2 ms")
-    True
-    """
+def _fill_drift(axes, dt_ms: float = 1.0, newton_steps: int = 1, scenario=None) -> None:
+    """Run and draw :func:`closure_drift_figure_live` into kept axes."""
     from ..p3r.scenario import Scenario
 
     n = int(newton_steps)
@@ -228,9 +229,44 @@ def closure_drift_figure_live(dt_ms: float = 1.0, newton_steps: int = 1,
     word, verb = ("step", "keeps") if n == 1 else ("steps", "keep")
     title = (f"dt = {dt_ms:g} ms: without closure the error ends at {drift.closure[-1]:.2e}; "
              f"{n} Newton {word} per time step {verb} it below {np.nanmax(closed.closure):.1e}")
-    return closure_drift_figure({"no closure (explicit Eq. 8 only)": drift,
-                                 f"{n} Newton {word} of the error chain": closed},
-                                predicted=f"{n} Newton {word} of the error chain", title=title)
+    closed_label = f"{n} Newton {word} of the error chain"
+    (ax,) = axes
+    fig = ax.figure
+    for legend in list(fig.legends):
+        legend.remove()
+    _draw_closure_drift(ax, {"no closure (explicit Eq. 8 only)": drift, closed_label: closed},
+                        1e-11, closed_label, title)
+    fig.legend(fontsize=8, loc="lower center", ncols=2, bbox_to_anchor=(0.5, 0.0))
+
+
+def _drift_drawing():
+    from .widgets import _Refilled
+
+    return _Refilled((8, 4.6), _drift_axes, _fill_drift)
+
+
+def closure_drift_figure_live(dt_ms: float = 1.0, newton_steps: int = 1,
+                              scenario=None) -> Figure:
+    """Re-run the smooth loop at ``dt_ms`` (ms): no closure against ``newton_steps`` Newton steps.
+
+    Both runs are :func:`~p3rlib.p3r.stepping.run_steps` of the scenario (default
+    :class:`~p3rlib.p3r.scenario.Scenario`) with ``dt = dt_ms / 1000``; the title
+    gives the error the plain explicit integration reaches at the end and the
+    largest error left with the Newton steps. Drawn as :func:`closure_drift_figure`
+    draws, into axes laid out once, so a :class:`~p3rlib.viz.widgets.LiveFigure`
+    keeps the figure and redraws it in place.
+
+    Examples
+    --------
+    >>> from p3rlib.p3r import Scenario
+    >>> fig = closure_drift_figure_live(2.0, 2, Scenario(duration=0.05))
+    >>> fig.axes[0].get_title().startswith("dt = 2 ms")
+    True
+    """
+    return _drift_drawing().update(dt_ms=dt_ms, newton_steps=newton_steps, scenario=scenario)
+
+
+closure_drift_figure_live.drawing = _drift_drawing
 
 
 __all__ += ["closure_drift_figure", "closure_drift_figure_live"]
