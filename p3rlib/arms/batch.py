@@ -61,6 +61,7 @@ from .loop import (
     ArmResult,
     ArmScenario,
     _Kinematics,
+    accelerations,
     path_samples,
     policy_of,
     simulate_arm,
@@ -465,18 +466,9 @@ class _ArmBatch:
         fk[:, h] = self.cache[:, idx[h]]
         return fk
 
-    def _poly(self, idx, tau, order: int):
-        """Value (0) or rate (1) of each run's transition polynomial (Horner, as
-        :class:`~p3rlib.kinematics.polynomials.Polynomial`)."""
-        c = self.coef[idx]
-        y = np.zeros(len(idx))
-        if order == 0:
-            for i in range(6):
-                y = y * tau + c[:, i]
-        else:
-            for i in range(5):
-                y = y * tau + (5 - i) * c[:, i]
-        return y
+    def _poly(self, idx, tau, order):
+        """Value (0) or rate (1) of each run's transition polynomial at ``tau``."""
+        return sw.transition_rows(self.coef[idx], tau, order)
 
     def clearance_rate(self, idx, t):
         """Condition.clearance_rate: 0 while holding, the transition's rate (clamped)."""
@@ -888,11 +880,7 @@ class _ArmBatch:
     def result(self, j: int) -> ArmResult:
         sc, dt = self.scs[j], self.dt
         q, qd = self.Q[j].copy(), self.QD[j].copy()
-        if sc.differentiation == "central":
-            qdd = np.gradient(qd, dt, axis=0) if len(qd) > 1 else np.zeros_like(qd)
-        else:
-            qdd = np.vstack([np.zeros((1, qd.shape[1])), np.diff(qd, axis=0) / dt])
-            qdd[0] = qdd[1] if len(qd) > 1 else 0.0
+        qdd = accelerations(qd, dt, sc.differentiation)
         names = np.array(sw.CONDITIONS)
         return ArmResult(sc, self.policies[j].method, sc.mechanism.joint_names, self.t.copy(),
                          q, qd, qdd, names[self.codes[j]], self.MON[j].copy(),

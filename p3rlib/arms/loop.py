@@ -61,7 +61,7 @@ from .policy import (
 from .tasks import JointLimitMargin, TaskMechanism, _xyz_angles
 
 __all__ = ["ArmScenario", "ArmStepper", "ArmResult", "simulate_arm", "time_loop",
-           "matched_quartic", "policy_of",
+           "matched_quartic", "accelerations", "policy_of",
            "path_samples", "ARM_METHODS", "ARM_MAX_STEPS", "ARM_MIN_DT"]
 
 #: The switching methods :func:`simulate_arm` knows by name.
@@ -1267,14 +1267,37 @@ def _poses_of(values) -> np.ndarray:
     return T
 
 
+def accelerations(qd: np.ndarray, dt: float, differentiation: str = "central") -> np.ndarray:
+    """The reported accelerations of a run: finite differences of its Davies rates ``qd``.
+
+    ``"central"``: :func:`numpy.gradient` (central inside, one-sided at the ends);
+    ``"backward"``: ``(qd[k] - qd[k-1]) / dt``, the first row repeating the second. A
+    single sample has zero acceleration.
+
+    Examples
+    --------
+    >>> accelerations(np.array([[0.0], [1.0], [4.0]]), 0.5, "backward").ravel().tolist()
+    [2.0, 2.0, 6.0]
+    >>> accelerations(np.array([[0.0], [1.0], [4.0]]), 0.5).ravel().tolist()
+    [2.0, 4.0, 6.0]
+    """
+    if differentiation not in ("central", "backward"):
+        raise ValueError(f"differentiation must be 'central' or 'backward', got "
+                         f"{differentiation!r}")
+    qd = np.asarray(qd, dtype=float)
+    if len(qd) < 2:
+        return np.zeros_like(qd)
+    if differentiation == "central":
+        return np.gradient(qd, dt, axis=0)
+    qdd = np.vstack([np.zeros((1, qd.shape[1])), np.diff(qd, axis=0) / dt])
+    qdd[0] = qdd[1]
+    return qdd
+
+
 def _result(run: ArmStepper, method: str, codes, closure, transitions) -> ArmResult:
     """Accelerations, tool error and condition names of a finished run."""
     sc, dt, qd = run.scenario, run.dt, run.qd
-    if sc.differentiation == "central":
-        qdd = np.gradient(qd, dt, axis=0) if len(qd) > 1 else np.zeros_like(qd)
-    else:
-        qdd = np.vstack([np.zeros((1, qd.shape[1])), np.diff(qd, axis=0) / dt])
-        qdd[0] = qdd[1] if len(qd) > 1 else 0.0
+    qdd = accelerations(qd, dt, sc.differentiation)
     names = np.array(sw.CONDITIONS)
     return ArmResult(sc, method, run.mech.joint_names, run.t, run.q, qd, qdd, names[codes],
                      run.monitor, closure, _tool_error(run), transitions)

@@ -36,6 +36,7 @@ __all__ = [
     "quartic_coefficients_symbolic",
     "quintic_coefficients",
     "quartic_coefficients",
+    "transition_rows",
     "Transition",
     "quintic",
     "quartic",
@@ -150,6 +151,37 @@ def quartic_coefficients(q0, v0, a0, v1, a1, T) -> tuple[float, ...]:
     dv = v1 - v0
     return (q0, v0, a0 / 2, dv / (T * T) - (a1 + 2 * a0) / (3 * T),
             ((a1 + a0) * T - 2 * dv) / (4 * T * T * T))
+
+
+def transition_rows(coefficients, tau, order: int = 0) -> np.ndarray:
+    """Many transitions at once: value (``order=0``) or rate (``1``) of row ``i`` at ``tau[i]``.
+
+    ``coefficients`` (shape (m, 6)) holds each polynomial's ``c5, c4, ..., c0``,
+    highest degree first (a quartic has ``c5 = 0``); Horner's rule, as
+    :class:`~p3rlib.kinematics.polynomials.Polynomial` evaluates one. What the
+    batched engines (:mod:`p3rlib.p3r.batch`, :mod:`p3rlib.arms.batch`) evaluate at
+    every step for the runs in a transition.
+
+    Examples
+    --------
+    >>> p = quintic(0.0, 1.0, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0))
+    >>> rows = np.array([p.coefficients[::-1]] * 2)
+    >>> transition_rows(rows, np.array([0.5, 1.0])).tolist(), p.at(0.5)[0]
+    ([0.5, 1.0], 0.5)
+    >>> float(transition_rows(rows, np.array([0.5]), order=1)[0]) == p.at(0.5)[1]
+    True
+    """
+    c = np.asarray(coefficients, dtype=float)
+    y = np.zeros(len(c))
+    if order == 0:
+        for i in range(6):
+            y = y * tau + c[:, i]
+    elif order == 1:
+        for i in range(5):
+            y = y * tau + (5 - i) * c[:, i]
+    else:
+        raise ValueError(f"order must be 0 (value) or 1 (rate), got {order!r}")
+    return y
 
 
 @dataclass(frozen=True)

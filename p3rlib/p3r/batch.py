@@ -240,16 +240,8 @@ class _Batch:
         return qd, mon, factors, near
 
     def _poly(self, idx, tau, order):
-        """Value (0) or first derivative (1) of each run's transition polynomial at ``tau``."""
-        c = self.coef[idx]
-        y = np.zeros(len(idx))
-        if order == 0:
-            for i in range(6):
-                y = y * tau + c[:, i]
-        else:
-            for i in range(5):
-                y = y * tau + (5 - i) * c[:, i]
-        return y
+        """Value (0) or rate (1) of each run's transition polynomial at ``tau``."""
+        return sw.transition_rows(self.coef[idx], tau, order)
 
     def _clearance_rate(self, idx, t):
         """Condition.clearance_rate: 0 while holding, the transition's rate (clamped)."""

@@ -36,7 +36,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..arms.examples import p3r_scenario
-from ..arms.loop import ArmStepper, time_loop
+from ..arms.loop import ArmStepper, accelerations, time_loop
 from ..kinematics.screws import wrap_angle
 from . import switching as sw
 from .policy import SwitchingPolicy, policy_for
@@ -358,11 +358,7 @@ def _engine(engine, kinematics) -> str:
 def _result(run: Stepper, method: str, codes, closure, transitions) -> Result:
     """Accelerations, tool error and condition names of a finished run."""
     sc, dt, qd = run.sc, run.sc.dt, run.qd
-    if sc.differentiation == "central":
-        qdd = np.gradient(qd, dt, axis=0)
-    else:
-        qdd = np.vstack([np.zeros((1, 10)), np.diff(qd, axis=0) / dt])
-        qdd[0] = qdd[1] if len(qd) > 1 else 0.0
+    qdd = accelerations(qd, dt, sc.differentiation)
     dev = run.robot.tool_poses(run.q) - run.pose.T
     dev[:, 2] = wrap_angle(dev[:, 2])
     names = np.array(sw.CONDITIONS)

@@ -33,9 +33,12 @@ from ..arms.switching import (
     matched_end_iterates,
     output_transition,
     quartic,
+    quartic_coefficients,
     quartic_coefficients_symbolic,
     quintic,
+    quintic_coefficients,
     quintic_coefficients_symbolic,
+    transition_rows,
     undershoot_margin,
 )
 
@@ -47,6 +50,9 @@ __all__ = [
     "CONDITIONS",
     "quintic_coefficients_symbolic",
     "quartic_coefficients_symbolic",
+    "quintic_coefficients",
+    "quartic_coefficients",
+    "transition_rows",
     "Transition",
     "quintic",
     "quartic",
