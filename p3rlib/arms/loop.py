@@ -60,7 +60,7 @@ from .policy import (
 )
 from .tasks import JointLimitMargin, TaskMechanism, _xyz_angles
 
-__all__ = ["ArmScenario", "ArmStepper", "ArmResult", "simulate_arm", "time_loop",
+__all__ = ["ArmScenario", "ArmStepper", "ArmResult", "RunEvents", "simulate_arm", "time_loop",
            "matched_quartic", "accelerations", "policy_of",
            "path_samples", "ARM_METHODS", "ARM_MAX_STEPS", "ARM_MIN_DT"]
 
@@ -1028,8 +1028,35 @@ def matched_quartic(run, q, k: int, start, guess, iterations: int = 25, tol: flo
 
 # -- the result -----------------------------------------------------------------------
 
+class RunEvents:
+    """:meth:`events` and :meth:`switches` of a run that has ``t`` and ``condition``.
+
+    The one reader of a run's conditions, shared by every run type with them
+    (:class:`ArmResult`, :class:`p3rlib.p3r.simulation.Result`,
+    :class:`p3rlib.p3r.stepping.SteppedRun`).
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> run = SimpleNamespace(t=np.array([0.0, 0.1, 0.2]),
+    ...                       condition=np.array(["monitoring", "avoid_collision", "monitoring"]))
+    >>> RunEvents.events(run), RunEvents.switches(run)
+    ([(0.0, 'monitoring'), (0.1, 'avoid_collision'), (0.2, 'monitoring')], [1, 2])
+    """
+
+    def switches(self) -> list[int]:
+        """Sample indices where the condition changes (the first sample of the new one)."""
+        c = self.condition
+        return [i for i in range(1, len(c)) if c[i] != c[i - 1]]
+
+    def events(self) -> list[tuple[float, str]]:
+        """``(time, condition entered)`` at every change of condition, first sample included."""
+        c = self.condition
+        return [(float(self.t[i]), str(c[i])) for i in [0, *RunEvents.switches(self)]]
+
+
 @dataclass(frozen=True, eq=False)
-class ArmResult:
+class ArmResult(RunEvents):
     """One simulated run of an :class:`ArmScenario` (the shape of the P3R's ``Result``).
 
     Attributes
@@ -1078,12 +1105,6 @@ class ArmResult:
 
     kinds = ("q", "qd", "qdd")
 
-    def events(self) -> list[tuple[float, str]]:
-        """``(time, condition entered)`` at every change of condition, first sample included."""
-        c = self.condition
-        idx = [0] + [i for i in range(1, len(c)) if c[i] != c[i - 1]]
-        return [(float(self.t[i]), str(c[i])) for i in idx]
-
     def column(self, joint: str, kind: str = "q") -> np.ndarray:
         """One joint's column of ``q``, ``qd`` or ``qdd``."""
         if kind not in self.kinds:
@@ -1119,11 +1140,6 @@ class ArmResult:
         the clearance ``|point - centre| - radius``, or the margin."""
         t = self.scenario.mechanism.tasks[self.scenario.task]
         return np.array([t.measure(qa) for qa in self.arm_q])
-
-    def switches(self) -> list[int]:
-        """Sample indices where the condition changes (the first sample of the new one)."""
-        c = self.condition
-        return [i for i in range(1, len(c)) if c[i] != c[i - 1]]
 
 
 def simulate_arm(scenario: ArmScenario, method="smooth") -> ArmResult:

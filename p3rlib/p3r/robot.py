@@ -32,6 +32,7 @@ from functools import cached_property
 
 import numpy as np
 
+from ..arms.examples import p3r_start
 from ..kinematics.chains import ClosedMechanism, OpenChain, ppr_chain, rpr_chain
 from ..kinematics.closure import close_circuits
 from ..kinematics.davies import DaviesModel
@@ -379,25 +380,8 @@ def closed_form_configuration(robot: P3R, pose, q_A: float, elbow: str = "up") -
     >>> np.allclose(robot.tool_pose(q), [4.5, 0.9, np.pi / 3])
     True
     """
-    x, y, phi = check_vector(pose, "pose", 3)
-    L1, L2, L3 = robot.links
-    wx, wy = x - L3 * math.cos(phi) - q_A, y - L3 * math.sin(phi)
-    d2 = wx * wx + wy * wy
-    cos_c = (d2 - L1 * L1 - L2 * L2) / (2 * L1 * L2)
-    if not -1.0 <= cos_c <= 1.0:
-        raise ValueError(f"tool pose {[x, y, phi]} is out of reach with the carriage at "
-                         f"q_A = {q_A} m")
-    best = None
-    for sign in (1.0, -1.0):
-        qC = sign * math.acos(cos_c)
-        qB = math.atan2(wy, wx) - math.atan2(L2 * math.sin(qC), L1 + L2 * math.cos(qC))
-        ey = L1 * math.sin(qB)
-        if best is None or (ey > best[0]) == (elbow == "up"):
-            best = (ey, qB, qC)
-    if elbow not in ("up", "down"):
-        raise ValueError(f"elbow must be 'up' or 'down', got {elbow!r}")
-    _, qB, qC = best
-    return robot.configuration([q_A, qB, qC, wrap_angle(phi - qB - qC)])
+    # the 2R inverse kinematics of the wrist, with the carriage held
+    return robot.configuration(p3r_start(robot.links, check_vector(pose, "pose", 3), q_A, elbow))
 
 
 class GenericP3R(P3R):

@@ -36,7 +36,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..arms.examples import p3r_scenario
-from ..arms.loop import ArmStepper, accelerations, time_loop
+from ..arms.loop import ArmStepper, RunEvents, accelerations, time_loop
 from ..kinematics.screws import wrap_angle
 from . import switching as sw
 from .policy import SwitchingPolicy, policy_for
@@ -89,7 +89,7 @@ class JointColumns:
 
 
 @dataclass(frozen=True)
-class Result(JointColumns):
+class Result(JointColumns, RunEvents):
     """One simulated run.
 
     Attributes
@@ -134,11 +134,6 @@ class Result(JointColumns):
     tool_error: np.ndarray
     transitions: tuple = field(default=())
 
-    def events(self) -> list[tuple[float, str]]:
-        """``(time, condition entered)`` at every change of condition, first sample included."""
-        c = self.condition
-        idx = [0] + [i for i in range(1, len(c)) if c[i] != c[i - 1]]
-        return [(float(self.t[i]), str(c[i])) for i in idx]
 
 
 def robot_of(scenario: Scenario, kinematics: str = "fast") -> P3R:

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..arms.loop import RunEvents
 from ..kinematics.screws import wrap_angle
 from .policy import Condition, SwitchingPolicy, policy_for
 from .robot import JOINTS, closed_form_configuration
@@ -142,7 +143,7 @@ class LoopStep:
 
 
 @dataclass(frozen=True)
-class SteppedRun(JointColumns):
+class SteppedRun(JointColumns, RunEvents):
     """A run of a :class:`TimeLoop`: the arrays of a simulation plus both closure errors.
 
     Attributes
@@ -181,11 +182,6 @@ class SteppedRun(JointColumns):
     predicted: np.ndarray
     closure: np.ndarray
 
-    def events(self) -> list[tuple[float, str]]:
-        """``(time, condition entered)`` at every change of condition, first sample included."""
-        c = self.condition
-        idx = [0] + [i for i in range(1, len(c)) if c[i] != c[i - 1]]
-        return [(float(self.t[i]), str(c[i])) for i in idx]
 
 
 class TimeLoop:
