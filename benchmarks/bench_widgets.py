@@ -33,7 +33,7 @@ import machine  # benchmarks/machine.py: what this ran on
 
 from p3rlib.p3r.scenario import Scenario
 from p3rlib.p3r.simulation import simulate
-from p3rlib.viz import widgets
+from p3rlib.viz import arm_figures, widgets
 
 
 def _float_slider(value, lo, hi):
@@ -98,6 +98,16 @@ def cases(n: int) -> dict:
     out["self_motion_figure_live (q_A)"] = (
         widgets.self_motion_figure_live, "q_A", _float_slider(3.0, 0.3, 3.9),
         [2.5 + 0.02 * i for i in range(n)], [2.51 + 0.02 * i for i in range(n)], {}, None)
+    # notebook 10: the Panda's sphere moved. Kept: the slider's positions run beforehand by
+    # the batched engine (prefetch_panda_obstacle, as the notebook does), so a move draws;
+    # fresh: a position never run (half a step off the grid) is simulated serially, abrupt
+    # and smooth, and drawn into a new figure
+    off_k = [round(-0.1 + 0.01 * i, 9) for i in range(n)]
+    off_f = [round(-0.1 + 0.01 * (i + shift), 9) for i in range(n)]
+    arm_figures.prefetch_panda_obstacle(off_k, ["y"], dt=0.001)
+    out["panda_obstacle_figure (offset)"] = (
+        arm_figures.panda_obstacle_figure, "offset", _float_slider(0.0, -0.15, 0.1), off_k,
+        off_f, {"axis": "y", "dt": 0.001}, None)
     trig = ["limit", "anticipate"]
     out["switches_figure (trigger)"] = (
         widgets.switches_figure, "trigger", w.ToggleButtons(options=trig, value="limit"),

@@ -12,6 +12,7 @@ matplotlib.use("Agg")
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+from numpy.testing import assert_allclose  # noqa: E402
 
 from p3rlib.arms import (  # noqa: E402
     PANDA_DH,
@@ -332,3 +333,60 @@ def test_the_sweep_maps_refuse_what_they_cannot_draw(sweeps):
                             "abrupt")
     with pytest.raises(ValueError, match="exactly two axes"):
         af.obstacle_sweep_figure(line_a, line)
+
+
+def _drawn(fig):
+    """Title, and the data of every line of both axes (3-D lines as (x, y, z) columns)."""
+    ax3d, tx = fig.axes
+    lines = [np.array(x.get_data_3d()).T for x in ax3d.get_lines()]
+    lines += [np.array(x.get_xydata()) for x in tx.get_lines()]
+    return fig.get_suptitle(), [ax.get_visible() for ax in fig.axes], lines
+
+
+def test_prefetched_positions_draw_what_the_serial_runs_draw():
+    from p3rlib.arms import panda_example, panda_layout
+
+    dt, offsets, axes = 0.004, [-0.15, -0.02, 0.05], ["y", "z"]
+    refused = 0
+    for a in axes:
+        for o in offsets:
+            centre = panda_layout().centre.copy()
+            centre["xyz".index(a)] += o
+            try:
+                panda_example(dt=dt, centre=centre)
+            except ValueError:
+                refused += 1
+    assert refused >= 1                                      # -0.15 along y starts inside
+    done = af.prefetch_panda_obstacle(offsets, axes, dt=dt)
+    assert done == af.Prefetched(ran=6 - refused, kept=0, refused=refused)
+    assert af.prefetch_panda_obstacle(offsets, axes, dt=dt) == af.Prefetched(0, 6, 0)
+    for a in axes:
+        for o in offsets:
+            title, visible, lines = _drawn(af.panda_obstacle_figure(o, a, dt))   # the batch's
+            af._VIEWS.pop((o, a, dt))
+            title_s, visible_s, lines_s = _drawn(af.panda_obstacle_figure(o, a, dt))  # serial
+            assert title == title_s and visible == visible_s and len(lines) == len(lines_s)
+            for x, y in zip(lines, lines_s, strict=True):
+                assert_allclose(x, y, rtol=0, atol=1e-9)
+
+
+def test_the_kept_obstacle_drawing_draws_what_a_fresh_figure_draws():
+    drawing = af.panda_obstacle_figure.drawing()
+    for offset in (-0.15, 0.0, 0.05, -0.15, 0.01):       # through a refused position and back
+        kept = _drawn(drawing.update(offset=offset, axis="y", dt=0.005))
+        fresh = _drawn(af.panda_obstacle_figure(offset, "y", 0.005))
+        assert kept[:2] == fresh[:2] and len(kept[2]) == len(fresh[2])
+        for x, y in zip(kept[2], fresh[2], strict=True):
+            assert np.array_equal(x, y)
+    assert kept[1] == [True, True] and not _drawn(drawing.update(offset=-0.15))[1][0]
+
+
+def test_prefetch_refuses_bad_positions():
+    for bad, words in ((dict(axes="xy"), "axes must be a sequence"),
+                       (dict(axes=["w"]), "axis must be one of"),
+                       (dict(offsets=None), "offsets must be a sequence"),
+                       (dict(offsets=[float("inf")]), "offset must be a finite length"),
+                       (dict(offsets=["a"]), "offset and dt must be numbers")):
+        kw = {"offsets": [0.0], "axes": ["y"], "dt": 0.005, **bad}
+        with pytest.raises(ValueError, match=words):
+            af.prefetch_panda_obstacle(**kw)

@@ -498,3 +498,16 @@ def test_every_arm_joint_choice_is_counted_once():
     choices = propose_primaries(mech, q, top=None)
     extra = [c.primaries[3:] for c in choices]
     assert len(extra) == len(set(extra)) == len(list(itertools.combinations("abcde", 2)))
+
+
+def test_tool_poses_and_point_paths_equal_the_one_by_one_kinematics(panda):
+    Q = random_configurations(panda, 50)
+    assert_allclose(panda.tool_poses(Q), np.array([panda.tool_pose(q) for q in Q]),
+                    rtol=0, atol=1e-14)
+    for name in ("elbow", "wrist"):
+        assert_allclose(panda.point_path(Q, name), np.array([panda.point(q, name) for q in Q]),
+                        rtol=0, atol=1e-14)
+    with pytest.raises(ValueError, match="has no point 'knee'"):
+        panda.point_path(Q, "knee")
+    with pytest.raises(ValueError, match=r"shape \(configurations, 7\)"):
+        panda.tool_poses(Q[:, :6])

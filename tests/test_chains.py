@@ -514,3 +514,41 @@ def test_network_matrix_matches_davies_function():
     q = np.concatenate([[0.4, 0.8, -0.5], np.zeros(3), [-0.5, 0.9, 1.5]])
     assert_allclose(mech.network_matrix(q),
                     network_matrix(mech.graph, mech.screws(q), mech.circuits), atol=0)
+
+
+# -- many configurations at once ----------------------------------------------------------
+
+def _mixed_spatial_chain() -> OpenChain:
+    """R, P and H joints on skew axes: every branch of the exponential."""
+    S = [sc.revolute([0, 0, 1], [0.1, 0, 0]), sc.prismatic([0.6, 0.8, 0]),
+         sc.helical([1, 0, 0], [0, 0.2, 0.3], 0.05), sc.revolute([0, 1, 0], [0, 0, 0.4])]
+    M = sc.exp_twist(sc.revolute([1, 1, 0] / np.sqrt(2), [0.2, 0, 0]), 0.3)
+    M[:3, 3] += [0.5, 0.1, 0.2]
+    return OpenChain(("r1", "p", "h", "r2"), S, M, ("R", "P", "H", "R"))
+
+
+@pytest.mark.parametrize("chain", [ppr_chain(), _mixed_spatial_chain()], ids=["planar", "spatial"])
+def test_stacked_transforms_equal_the_one_by_one_products(chain):
+    rng = np.random.default_rng(7)
+    Q = rng.uniform(-3, 3, size=(200, len(chain.joints)))
+    Q[:3] = 0.0                       # the identity
+    Q[3:6] = 1e-14                    # below the near-zero branch of the rotation
+    Ts = chain.stacked_transforms(Q)
+    ref = np.array([chain.transforms(q) for q in Q])
+    assert Ts.shape == ref.shape
+    assert_allclose(Ts, ref, rtol=0, atol=1e-14)
+
+
+def test_stacked_transforms_refuse_bad_configurations():
+    chain = ppr_chain()
+    with pytest.raises(ValueError, match=r"shape \(configurations, 3\)"):
+        chain.stacked_transforms([0.1, 0.2, 0.3])
+    with pytest.raises(ValueError, match=r"shape \(configurations, 3\)"):
+        chain.stacked_transforms(np.zeros((4, 2)))
+    with pytest.raises(ValueError, match="must be finite"):
+        chain.stacked_transforms([[0.0, np.nan, 0.0]])
+    with pytest.raises(ValueError, match="array of numbers"):
+        chain.stacked_transforms([["a", "b", "c"]])
+    far = OpenChain(("a",), [sc.planar_revolute([0.0, 5.0])], np.eye(3), ("R",))
+    with pytest.raises(ValueError, match="overflows"):
+        far.stacked_transforms([[1e308]])     # 5 m from the axis times 1e308 rad

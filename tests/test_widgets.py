@@ -319,3 +319,16 @@ def test_measure_latency_kept_and_fresh():
     kept = widgets.measure_latency(widgets.fourbar_figure, sets)
     fresh = widgets.measure_latency(widgets.fourbar_figure, sets, keep=False)
     assert kept > 0 and fresh > 0 and math.isfinite(kept + fresh)
+
+
+def test_control_values_list_what_a_control_can_take():
+    from p3rlib.viz.widgets import control_values
+
+    grid = control_values(w.FloatSlider(min=-0.15, max=0.1, step=0.01))
+    assert len(grid) == 26 and grid[0] == -0.15 and grid[-1] == 0.1 and 0.07 in grid
+    assert control_values(w.IntSlider(min=2, max=8, step=3)) == [2, 5, 8]
+    assert control_values(w.Dropdown(options=[("along x", "x"), ("along y", "y")])) == ["x", "y"]
+    assert control_values(w.ToggleButtons(options=["limit", "anticipate"])) == ["limit",
+                                                                                "anticipate"]
+    with pytest.raises(ValueError, match="a selection or a slider"):
+        control_values(w.Text())

@@ -349,6 +349,35 @@ got shape (1,)
         d = T.shape[0] - 1
         return T[:d, :d] @ p.home + T[:d, d]
 
+    def tool_poses(self, Q) -> np.ndarray:
+        """:meth:`tool_pose` at each row of ``Q`` (shape (k, n), e.g. a run's ``arm_q``):
+        (k, d, d), every joint's exponentials evaluated at once
+        (:meth:`~p3rlib.kinematics.chains.OpenChain.stacked_transforms`).
+
+        Examples
+        --------
+        >>> arm = Arm(("a",), ("P",), [[0, 1, 0]], np.eye(3), length=1.0)
+        >>> arm.tool_poses([[0.25], [0.5]])[:, :2, 2].tolist()
+        [[0.25, 0.0], [0.5, 0.0]]
+        """
+        return self.chain.stacked_transforms(Q)[:, -1] @ self.home_pose
+
+    def point_path(self, Q, name: str) -> np.ndarray:
+        """:meth:`point` ``name`` at each row of ``Q`` (shape (k, n)): (k, 2 or 3) (m).
+
+        Examples
+        --------
+        >>> arm = Arm(("a", "b"), ("R", "R"), [[1, 0, 0], [1, 0, -1]], np.eye(3),
+        ...           points={"elbow": ("a", [1.0, 0.0])})
+        >>> np.round(arm.point_path([[0.0, 0.0], [np.pi / 2, 0.3]], "elbow"), 12) + 0.0
+        array([[1., 0.],
+               [0., 1.]])
+        """
+        p = self.link_point(name)
+        T = self.chain.stacked_transforms(Q)[:, p.link]
+        d = T.shape[-1] - 1
+        return T[:, :d, :d] @ p.home + T[:, :d, d]
+
     def link_point(self, name: str) -> LinkPoint:
         """The :class:`LinkPoint` called ``name``, or a ``ValueError`` listing the points.
 

@@ -28,6 +28,7 @@ from .screws import (
     _adjoint,
     _check_pose,
     _exp_twist,
+    _exp_twists,
     _log_pose,
     _pose_inverse,
     check_scalar,
@@ -131,6 +132,52 @@ class OpenChain:
         for S, qi in zip(self.home_screws, q, strict=True):
             t = S * qi  # both finite; only an overflow to inf needs the checked path
             out.append(out[-1] @ (_exp_twist(t) if np.isfinite(t).all() else exp_twist(S, qi)))
+        return out
+
+    def stacked_transforms(self, Q) -> np.ndarray:
+        """:meth:`transforms` at each row of ``Q``, stacked: shape (k, joints + 1, d, d).
+
+        One configuration per row (``Q`` of shape (k, joints), e.g. a run's samples);
+        entry ``[r, i]`` is the product of the first ``i`` exponentials at ``Q[r]``
+        (the identity for ``i = 0``), as :meth:`transforms` gives it to round-off, with
+        every joint's exponentials evaluated at once.
+
+        Raises
+        ------
+        ValueError
+            ``Q`` is not a 2-D array of finite numbers with one column per joint, or a
+            displacement times its screw overflows.
+
+        Examples
+        --------
+        >>> arm = ppr_chain()
+        >>> Q = [[0.5, 0.0, 0.0], [0.0, 0.2, np.pi / 2]]
+        >>> Ts = arm.stacked_transforms(Q)
+        >>> Ts.shape, bool(np.allclose(Ts[1, 3], arm.transforms(Q[1])[3]))
+        ((2, 4, 3, 3), True)
+        """
+        n = len(self.joints)
+        try:
+            q = np.asarray(Q, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"Q must be an array of numbers, shape (configurations, {n}), "
+                             f"got {type(Q).__name__}") from None
+        if q.ndim != 2 or q.shape[1] != n:
+            raise ValueError(f"Q must have shape (configurations, {n}) for chain "
+                             f"{self.joints}, got {q.shape}")
+        if not np.all(np.isfinite(q)):
+            raise ValueError(f"Q of chain {self.joints} must be finite")
+        with np.errstate(over="ignore", invalid="ignore"):
+            t = q[:, :, None] * self.home_screws  # (k, joints, lambda)
+        if not np.all(np.isfinite(t)):
+            raise ValueError(f"a displacement of Q times its screw overflows (chain "
+                             f"{self.joints})")
+        k, d = q.shape[0], self.home_pose.shape[0]
+        E = _exp_twists(t.reshape(k * n, -1)).reshape(k, n, d, d)
+        out = np.empty((k, n + 1, d, d))
+        out[:, 0] = np.eye(d)
+        for i in range(n):
+            np.matmul(out[:, i], E[:, i], out=out[:, i + 1])
         return out
 
     def pose(self, q) -> np.ndarray:

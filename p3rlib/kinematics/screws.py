@@ -476,6 +476,47 @@ def _exp_twist(t: np.ndarray) -> np.ndarray:
     return T
 
 
+def _exp_twists(t: np.ndarray) -> np.ndarray:
+    """:func:`_exp_twist` of each row of ``t`` (shape (k, 3) or (k, 6)): (k, d, d).
+
+    The same formulas on stacked arrays, with the pure translation of a twist
+    without rotation (``|w| < 1e-12`` in space, ``w == 0`` in the plane) picked per row.
+    """
+    k = t.shape[0]
+    if t.shape[1] == 3:
+        w, v = t[:, 0], t[:, 1:]
+        c, s = np.cos(w), np.sin(w)
+        still = w == 0.0
+        safe = np.where(still, 1.0, w)
+        a = np.where(still, 1.0, s / safe)
+        b = np.where(still, 0.0, 2 * np.sin(w / 2) ** 2 / safe)
+        T = np.zeros((k, 3, 3))
+        T[:, 0, 0], T[:, 0, 1], T[:, 1, 0], T[:, 1, 1] = c, -s, s, c
+        T[:, 0, 2] = a * v[:, 0] - b * v[:, 1]
+        T[:, 1, 2] = b * v[:, 0] + a * v[:, 1]
+        T[:, 2, 2] = 1.0
+        return T
+    w, v = t[:, :3], t[:, 3:]
+    ang = np.sqrt(np.einsum("ij,ij->i", w, w))
+    still = ang < _EPS
+    safe = np.where(still, 1.0, ang)
+    u = w / safe[:, None]
+    K = np.zeros((k, 3, 3))
+    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -u[:, 2], u[:, 1], -u[:, 0]
+    K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = u[:, 2], -u[:, 1], u[:, 0]
+    KK = K @ K
+    one_minus_cos = (2 * np.sin(ang / 2) ** 2)[:, None, None]
+    sin = np.sin(ang)[:, None, None]
+    eye = np.eye(3)
+    R = eye + sin * K + one_minus_cos * KK
+    G = eye * ang[:, None, None] + one_minus_cos * K + (ang[:, None, None] - sin) * KK
+    T = np.zeros((k, 4, 4))
+    T[:, :3, :3] = np.where(still[:, None, None], eye, R)
+    T[:, :3, 3] = np.where(still[:, None], v, (G @ (v / safe[:, None])[..., None])[..., 0])
+    T[:, 3, 3] = 1.0
+    return T
+
+
 def log_pose(T) -> np.ndarray:
     """Twist ``S`` with ``exp_twist(S) == T``: the inverse of :func:`exp_twist`.
 

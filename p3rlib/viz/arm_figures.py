@@ -28,13 +28,18 @@ Functions return a :class:`matplotlib.figure.Figure` and never call ``plt.show``
 
 from __future__ import annotations
 
+from collections import OrderedDict
+from dataclasses import dataclass
 from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
+from matplotlib.ticker import MaxNLocator
 
 from ..arms import switching as sw
+from ..arms.batch import simulate_arm_batch
 from ..arms.catalog import PANDA_DH, PANDA_FLANGE, dh_frames
 from ..arms.examples import panda_example, panda_layout
 from ..arms.loop import ArmResult, simulate_arm
@@ -47,10 +52,12 @@ from .plots import (
     mark_abrupt_avoidance,
     shade_conditions,
 )
+from .widgets import Drawing, _drawn_by, _Refilled
 
 __all__ = [
     "arm_home_points",
     "arm_polyline",
+    "arm_polylines",
     "arm_joint_figure",
     "arm_velocity_figure",
     "arm_acceleration_figure",
@@ -63,6 +70,8 @@ __all__ = [
     "panda_obstacle_runs",
     "obstacle_sweep_figure",
     "panda_obstacle_figure",
+    "prefetch_panda_obstacle",
+    "Prefetched",
 ]
 
 #: Evenly spaced frames of :func:`arm_animation` (the condition changes are added).
@@ -166,13 +175,32 @@ def arm_polyline(arm, q, home_points=None) -> np.ndarray:
     >>> line.shape, bool(np.allclose(line[-1], arm.tool_pose(PANDA_READY)[:3, 3]))
     ((9, 3), True)
     """
+    return arm_polylines(arm, arm.check_q(q)[None], home_points)[0]
+
+
+def arm_polylines(arm, Q, home_points=None) -> np.ndarray:
+    """:func:`arm_polyline` at each row of ``Q`` (shape (k, n), e.g. a run's ``arm_q``).
+
+    Returns
+    -------
+    numpy.ndarray, shape (k, points + 1, 3)
+
+    Examples
+    --------
+    >>> from p3rlib.arms import PANDA_READY, panda_arm
+    >>> arm = panda_arm()
+    >>> half = np.multiply(0.5, PANDA_READY)
+    >>> lines = arm_polylines(arm, [PANDA_READY, half])
+    >>> lines.shape, bool(np.allclose(lines[1], arm_polyline(arm, half)))
+    ((2, 9, 3), True)
+    """
     pts = arm_home_points(arm) if home_points is None else list(home_points)
-    Ts = arm.chain.transforms(arm.check_q(q))
-    out = [np.zeros(3)]
-    for link, home in pts:
-        T = Ts[int(link)]
-        out.append(T[:3, :3] @ np.asarray(home, dtype=float) + T[:3, 3])
-    return np.array(out)
+    Ts = arm.chain.stacked_transforms(Q)
+    out = np.zeros((Ts.shape[0], len(pts) + 1, 3))
+    for j, (link, home) in enumerate(pts, start=1):
+        T = Ts[:, int(link)]
+        out[:, j] = T[:, :3, :3] @ np.asarray(home, dtype=float) + T[:, :3, 3]
+    return out
 
 
 # -- joint curves against time -----------------------------------------------------------
@@ -379,11 +407,12 @@ def _clearance_task(r: ArmResult) -> ClearanceTask:
     return task
 
 
-def _draw_scene(ax, r: ArmResult, task: ClearanceTask, tool, point) -> None:
-    """Spheres, tool path and the watched point's path, equal axes."""
+def _draw_scene(ax, limit: float, task: ClearanceTask, tool, point) -> None:
+    """Spheres (the obstacle, and its radius plus ``limit``), tool path and the watched
+    point's path."""
     ax.plot_surface(*sphere_mesh(task.centre, task.radius, 20), color=_OBSTACLE, alpha=0.55,
                     lw=0, gid="obstacle")
-    ax.plot_surface(*sphere_mesh(task.centre, task.radius + r.scenario.clearance_limit, 24),
+    ax.plot_surface(*sphere_mesh(task.centre, task.radius + limit, 24),
                     color=_LIMIT, alpha=0.12, lw=0, gid="limit sphere")
     ax.plot(tool[:, 0], tool[:, 1], tool[:, 2], color="#2c3e50", lw=1.0, gid="tool path",
             label="tool path")
@@ -398,6 +427,8 @@ def _cube_limits(ax, pts: np.ndarray) -> None:
     ax.set_ylim(mid[1] - half, mid[1] + half)
     ax.set_zlim(mid[2] - half, mid[2] + half)
     ax.set_box_aspect((1, 1, 1))
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):  # five ticks: a 3-D figure draws fast
+        axis.set_major_locator(MaxNLocator(5))
     ax.set_xlabel("x (m)", fontsize=8)
     ax.set_ylabel("y (m)", fontsize=8)
     ax.set_zlabel("z (m)", fontsize=8)
@@ -406,10 +437,7 @@ def _cube_limits(ax, pts: np.ndarray) -> None:
 
 def _paths(r: ArmResult, task: ClearanceTask):
     arm = r.scenario.mechanism.arm
-    Q = r.arm_q
-    tool = np.array([arm.tool_pose(q)[:3, 3] for q in Q])
-    point = np.array([arm.point(q, task.point) for q in Q])
-    return tool, point
+    return arm.tool_poses(r.arm_q)[:, :3, 3], arm.point_path(r.arm_q, task.point)
 
 
 def arm_figure_3d(result: ArmResult, samples=None, elev: float = 18.0,
@@ -466,7 +494,7 @@ def arm_figure_3d(result: ArmResult, samples=None, elev: float = 18.0,
     fig = Figure(figsize=(7, 6.4), layout="constrained")
     ax = fig.add_subplot(projection="3d")
     tool, point = _paths(result, task)
-    _draw_scene(ax, result, task, tool, point)
+    _draw_scene(ax, result.scenario.clearance_limit, task, tool, point)
     color = METHOD_STYLE.get(result.method, {"color": "k"})["color"]
     lines = []
     for j, k in enumerate(samples):
@@ -535,10 +563,10 @@ class ArmPair3D:
             arm = r.scenario.mechanism.arm
             home = arm_home_points(arm)
             tool, point = _paths(r, task)
-            lines = np.array([arm_polyline(arm, q, home) for q in r.arm_q])
+            lines = arm_polylines(arm, r.arm_q, home)
             self._lines.append(lines)
             self._points.append(point)
-            _draw_scene(ax, r, task, tool, point[:0])
+            _draw_scene(ax, r.scenario.clearance_limit, task, tool, point[:0])
             (trail,) = ax.plot([], [], [], color="#e67e22", lw=1.5)
             style = METHOD_STYLE.get(r.method, {"color": "k"})
             (chain,) = ax.plot([], [], [], "-o", color=style["color"], lw=3, ms=4, gid="arm")
@@ -697,6 +725,248 @@ def _obstacle_args(offset, axis, dt) -> tuple[float, str, float]:
     return round(off, 9), axis, step
 
 
+@dataclass(frozen=True)
+class _Trace:
+    """What the clearance panel draws of one run: its method, times, conditions, clearance.
+
+    The conditions are kept as codes (:data:`~p3rlib.arms.switching.CONDITIONS`), so a
+    table of many positions stays small; ``condition`` gives them back as names.
+    """
+
+    method: str
+    t: np.ndarray
+    codes: np.ndarray
+    task_value: np.ndarray
+
+    @classmethod
+    def of(cls, r: ArmResult) -> _Trace:
+        codes = np.searchsorted(_CONDITION_ORDER, r.condition)
+        return cls(r.method, r.t, _CONDITION_CODES[codes].astype(np.uint8), r.task_value)
+
+    @property
+    def condition(self) -> np.ndarray:
+        return np.asarray(sw.CONDITIONS)[self.codes]
+
+
+_CONDITION_ORDER = np.sort(np.asarray(sw.CONDITIONS))
+_CONDITION_CODES = np.array([sw.CONDITIONS.index(c) for c in _CONDITION_ORDER])
+
+
+@dataclass(frozen=True)
+class _ObstacleView:
+    """Everything :func:`panda_obstacle_figure` draws for one position of the sphere.
+
+    Made from the two runs (:func:`_view_of`), or from the one-line reason a position
+    cannot run (``failure``, and every other field ``None``).
+    """
+
+    title: str
+    failure: str | None = None
+    abrupt: _Trace | None = None
+    smooth: _Trace | None = None
+    task: ClearanceTask | None = None
+    limit: float | None = None
+    tool: np.ndarray | None = None
+    point: np.ndarray | None = None
+    line: np.ndarray | None = None
+    line_label: str = ""
+
+
+def _view_of(args, abrupt: ArmResult, smooth: ArmResult) -> _ObstacleView:
+    offset, axis, _ = args
+    task = _clearance_task(smooth)
+    k = int(np.argmin(smooth.task_value))
+    tool, point = _paths(smooth, task)
+    lim = smooth.scenario.clearance_limit
+    closest = f"closest approach {smooth.task_value.min():.4f} m"
+    events = smooth.events()[1:]
+    if not events:
+        title = (f"no collision episode: {closest} (limit {lim:g} m), "
+                 f"sphere moved {offset:+.3f} m along {axis}")
+    else:
+        times = ", ".join(f"{n.replace('_', ' ')} {t:.3f} s" for t, n in events)
+        title = f"smooth: {times}; {closest}\nsphere moved {offset:+.3f} m along {axis}"
+    return _ObstacleView(title, None, _Trace.of(abrupt), _Trace.of(smooth), task, lim, tool,
+                         point, arm_polyline(task.arm, smooth.arm_q[k]),
+                         f"smooth, t = {smooth.t[k]:.3f} s")
+
+
+def _failed_view(error: Exception) -> _ObstacleView:
+    text = str(error).splitlines()[0] if str(error) else type(error).__name__
+    return _ObstacleView(f"cannot simulate: {text}", failure=text)
+
+
+#: Drawn positions kept (:func:`_obstacle_view`), oldest dropped first; a view is about
+#: 80 kB (the paths and the clearances, not the runs).
+_VIEW_CACHE_SIZE = 512
+_VIEWS: OrderedDict = OrderedDict()
+
+
+def _keep_view(args, view: _ObstacleView) -> _ObstacleView:
+    _VIEWS[args] = view
+    _VIEWS.move_to_end(args)
+    while len(_VIEWS) > _VIEW_CACHE_SIZE:
+        _VIEWS.popitem(last=False)
+    return view
+
+
+def _obstacle_view(args) -> _ObstacleView:
+    """The view of one position: from the table, else from the two serial runs (kept)."""
+    view = _VIEWS.get(args)
+    if view is not None:
+        _VIEWS.move_to_end(args)
+        return view
+    try:
+        abrupt, smooth = _obstacle_runs(*args)
+    except ValueError as e:                       # a scenario that cannot run: one line
+        return _keep_view(args, _failed_view(e))
+    return _keep_view(args, _view_of(args, abrupt, smooth))
+
+
+class Prefetched(NamedTuple):
+    """What :func:`prefetch_panda_obstacle` did with each position: ``ran`` (both methods,
+    batched), ``kept`` (drawn or run before: nothing to do), ``refused`` (the start is
+    already inside the limit: nothing can run).
+
+    Examples
+    --------
+    >>> done = Prefetched(ran=73, kept=1, refused=4)
+    >>> sum(done), done.refused
+    (78, 4)
+    """
+
+    ran: int
+    kept: int
+    refused: int
+
+
+def prefetch_panda_obstacle(offsets, axes=("x", "y", "z"), dt: float = 0.001,
+                            progress: bool = False) -> Prefetched:
+    """Run every position of the sphere a widget can reach at once, for
+    :func:`panda_obstacle_figure` to draw without simulating.
+
+    Each offset along each axis is a position; those not drawn before are run, abrupt
+    and smooth, by the batched engine (:func:`~p3rlib.arms.batch.simulate_arm_batch`,
+    the serial loop's numbers to round-off), and what the figure shows of them (the
+    paths, the clearances, the conditions: not the runs) is kept. A slider move then
+    costs only the drawing. The offsets of a slider are
+    :func:`~p3rlib.viz.widgets.control_values` of it.
+
+    Parameters
+    ----------
+    offsets : sequence of float
+        Offsets of the sphere's centre (m).
+    axes : sequence of {"x", "y", "z"}
+        The axes the offsets are taken along (each offset along each axis).
+    dt : float
+        Time step (s).
+    progress : bool
+        Show a tqdm bar over the runs.
+
+    Returns
+    -------
+    Prefetched
+        How many positions ran, were kept from before, were refused.
+
+    Raises
+    ------
+    ValueError
+        A bad offset, axis or ``dt`` (as :func:`panda_obstacle_figure`).
+
+    Examples
+    --------
+    >>> prefetch_panda_obstacle([0.04, 0.05, -0.15], ["y"], dt=0.008)
+    Prefetched(ran=2, kept=0, refused=1)
+    >>> prefetch_panda_obstacle([0.05], ["y"], dt=0.008)   # kept: nothing runs
+    Prefetched(ran=0, kept=1, refused=0)
+    >>> panda_obstacle_figure(0.05, "y", 0.008).get_suptitle()[:20]
+    'no collision episode'
+    """
+    if isinstance(axes, str) or not hasattr(axes, "__iter__"):
+        raise ValueError(f"axes must be a sequence of 'x', 'y', 'z', got {axes!r}")
+    if isinstance(offsets, (str, bytes)) or not hasattr(offsets, "__iter__"):
+        raise ValueError(f"offsets must be a sequence of offsets in m, got {offsets!r}")
+    wanted = list(dict.fromkeys(_obstacle_args(o, a, dt) for a in list(axes)
+                                for o in list(offsets)))
+    todo, scenarios = [], []
+    kept = refused = 0
+    for args in wanted:
+        if args in _VIEWS:
+            kept += 1
+            continue
+        offset, axis, step = args
+        centre = panda_layout().centre.copy()
+        centre[_AXES[axis]] += offset
+        try:
+            sc = panda_example(dt=step, centre=centre)
+        except ValueError as e:                   # the start is already inside the limit
+            _keep_view(args, _failed_view(e))
+            refused += 1
+            continue
+        todo.append(args)
+        scenarios.append(sc)
+    done = Prefetched(len(todo), kept, refused)
+    if not todo:
+        return done
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=2 * len(scenarios), desc="sphere positions", unit="run", leave=False)
+    try:
+        update = None if bar is None else bar.update
+        runs = {m: simulate_arm_batch(scenarios, m, progress=update)
+                for m in ("abrupt", "smooth")}
+    finally:
+        if bar is not None:
+            bar.close()
+    for args, abrupt, smooth in zip(todo, runs["abrupt"], runs["smooth"], strict=True):
+        failed = next((r for r in (abrupt, smooth) if isinstance(r, Exception)), None)
+        _keep_view(args, _failed_view(failed) if failed is not None
+                   else _view_of(args, abrupt, smooth))
+    return done
+
+
+def _obstacle_axes(fig: Figure) -> tuple:
+    gs = fig.add_gridspec(1, 2, width_ratios=[1.0, 1.3], left=0.0, right=0.985, top=0.86,
+                          bottom=0.11, wspace=0.2)
+    return fig.add_subplot(gs[0, 0], projection="3d"), fig.add_subplot(gs[0, 1])
+
+
+def _fill_obstacle(axes, offset: float = 0.0, axis: str = "y", dt: float = 0.001) -> None:
+    ax, tx = axes
+    view = _obstacle_view(_obstacle_args(offset, axis, dt))   # bad arguments raise
+    ax.figure.suptitle(view.title, fontsize=10)
+    for a in axes:                                # nothing to draw: the title says why
+        a.set_visible(view.failure is None)
+    if view.failure is not None:
+        return
+    smooth, abrupt, task, lim = view.smooth, view.abrupt, view.task, view.limit
+    _draw_scene(ax, lim, task, view.tool, view.point)
+    line = view.line
+    ax.plot(line[:, 0], line[:, 1], line[:, 2], "-o", color=METHOD_STYLE["smooth"]["color"],
+            lw=2.4, ms=3, gid="arm", label=view.line_label)
+    _cube_limits(ax, np.vstack([view.tool, view.point, line, task.centre - task.radius - lim,
+                                task.centre + task.radius + lim]))
+    ax.view_init(elev=18.0, azim=-50.0)
+    ax.legend(loc="upper left", fontsize=7, framealpha=0.8)
+    shade_conditions(tx, smooth)
+    mark_abrupt_avoidance(tx, abrupt)
+    for r in (abrupt, smooth):
+        tx.plot(r.t, r.task_value, **METHOD_STYLE[r.method])
+    tx.axhline(lim, color="k", lw=0.9, ls=":", label=f"limit {lim:g} m", gid="limit")
+    tx.set_xlabel("t (s)")
+    tx.set_ylabel("clearance (m)")
+    tx.set_xlim(smooth.t[0], smooth.t[-1])
+    tx.grid(alpha=0.3)
+    tx.legend(loc="upper right", fontsize=7)
+
+
+def _obstacle_drawing() -> Drawing:
+    return _Refilled((11, 4.6), _obstacle_axes, _fill_obstacle)
+
+
+@_drawn_by(_obstacle_drawing)
 def panda_obstacle_figure(offset: float = 0.0, axis: str = "y", dt: float = 0.001) -> Figure:
     """The Panda example with its sphere moved along ``axis`` by ``offset``, re-simulated.
 
@@ -706,6 +976,12 @@ def panda_obstacle_figure(offset: float = 0.0, axis: str = "y", dt: float = 0.00
     times and closest approach; when nothing switches it starts with ``no collision
     episode``, and a scenario that cannot run gives a one-line ``cannot simulate: ...``
     instead of an error.
+
+    A position is simulated the first time it is drawn (:func:`panda_obstacle_runs`),
+    unless :func:`prefetch_panda_obstacle` has run it already; what the figure shows
+    of it is kept for the next time. The figure is drawn by a kept drawing
+    (``panda_obstacle_figure.drawing()``: fixed axes, refilled), so a
+    :class:`~p3rlib.viz.widgets.LiveFigure` redraws one figure in place.
 
     Parameters
     ----------
@@ -724,51 +1000,7 @@ def panda_obstacle_figure(offset: float = 0.0, axis: str = "y", dt: float = 0.00
     >>> panda_obstacle_figure(-0.15, "y").get_suptitle()[:47]
     'cannot simulate: the start is already inside th'
     """
-    fig = Figure(figsize=(11, 4.6), layout="constrained")
-    gs = fig.add_gridspec(1, 2, width_ratios=[1.0, 1.3])
-    args = _obstacle_args(offset, axis, dt)       # bad arguments raise
-    try:
-        abrupt, smooth = _obstacle_runs(*args)
-    except ValueError as e:                       # a scenario that cannot run: one line
-        text = str(e).splitlines()[0] if str(e) else type(e).__name__
-        fig.add_subplot(gs[0, 0], projection="3d")
-        fig.add_subplot(gs[0, 1])
-        fig.suptitle(f"cannot simulate: {text}", fontsize=10)
-        return fig
-    task = _clearance_task(smooth)
-    k = int(np.argmin(smooth.task_value))
-    ax = fig.add_subplot(gs[0, 0], projection="3d")
-    tool, point = _paths(smooth, task)
-    _draw_scene(ax, smooth, task, tool, point)
-    line = arm_polyline(task.arm, smooth.arm_q[k])
-    ax.plot(line[:, 0], line[:, 1], line[:, 2], "-o", color=METHOD_STYLE["smooth"]["color"],
-            lw=2.4, ms=3, gid="arm", label=f"smooth, t = {smooth.t[k]:.3f} s")
-    lim = smooth.scenario.clearance_limit
-    _cube_limits(ax, np.vstack([tool, point, line, task.centre - task.radius - lim,
-                                task.centre + task.radius + lim]))
-    ax.view_init(elev=18.0, azim=-50.0)
-    ax.legend(loc="upper left", fontsize=7, framealpha=0.8)
-    tx = fig.add_subplot(gs[0, 1])
-    shade_conditions(tx, smooth)
-    mark_abrupt_avoidance(tx, abrupt)
-    for r in (abrupt, smooth):
-        tx.plot(r.t, r.task_value, **METHOD_STYLE[r.method])
-    tx.axhline(lim, color="k", lw=0.9, ls=":", label=f"limit {lim:g} m", gid="limit")
-    tx.set_xlabel("t (s)")
-    tx.set_ylabel("clearance (m)")
-    tx.set_xlim(smooth.t[0], smooth.t[-1])
-    tx.grid(alpha=0.3)
-    tx.legend(loc="upper right", fontsize=7)
-    closest = f"closest approach {smooth.task_value.min():.4f} m"
-    events = smooth.events()[1:]
-    if not events:
-        fig.suptitle(f"no collision episode: {closest} (limit {lim:g} m), "
-                     f"sphere moved {offset:+.3f} m along {axis}", fontsize=10)
-    else:
-        times = ", ".join(f"{n.replace('_', ' ')} {t:.3f} s" for t, n in events)
-        fig.suptitle(f"smooth: {times}; {closest}\nsphere moved {offset:+.3f} m along {axis}",
-                     fontsize=10)
-    return fig
+    return _obstacle_drawing().update(offset=offset, axis=axis, dt=dt)
 
 
 # -- a sweep over obstacle positions (p3rlib.studies.arm_sweep) -------------------------------

@@ -57,6 +57,7 @@ __all__ = [
     "robot_frame_figure",
     "measure_latency",
     "figure_png",
+    "control_values",
     "LiveFigure",
 ]
 
@@ -569,6 +570,37 @@ def figure_png(fig: Figure, dpi: int = 80) -> bytes:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi)
     return buf.getvalue()
+
+
+def control_values(control) -> list:
+    """Every value a control can take: a slider's grid (``min``, ``min + step``, ...,
+    ``max``, rounded to 9 decimals as a browser's values are) or a selection's options.
+
+    For tabulating what a widget will draw before it is moved (e.g.
+    :func:`~p3rlib.viz.arm_figures.prefetch_panda_obstacle`).
+
+    Raises
+    ------
+    ValueError
+        A control with neither options nor a ``min``, ``max`` and positive ``step``.
+
+    Examples
+    --------
+    >>> import ipywidgets as w
+    >>> control_values(w.FloatSlider(min=-0.02, max=0.01, step=0.01))
+    [-0.02, -0.01, 0.0, 0.01]
+    >>> control_values(w.Dropdown(options=["x", "y"]))
+    ['x', 'y']
+    """
+    options = getattr(control, "options", None)
+    if options is not None:
+        return list(getattr(control, "_options_values", options))
+    lo, hi, step = (getattr(control, k, None) for k in ("min", "max", "step"))
+    if not all(isinstance(v, (int, float)) for v in (lo, hi, step)) or not step > 0:
+        raise ValueError(f"control must be a selection or a slider with min, max and a positive "
+                         f"step, got {type(control).__name__}")
+    n = int(np.floor((hi - lo) / step + 1e-9)) + 1
+    return [round(lo + i * step, 9) for i in range(n)]
 
 
 def _from_front_end(change) -> bool:
