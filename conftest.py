@@ -14,6 +14,23 @@ The BLAS libraries run single-threaded: every matrix here is 6 x 6 or smaller,
 and on a 2-core machine with two pytest workers OpenBLAS threads only contend
 (a single simulation measured 0.26 s with threads and 0.09 s without, under
 load). Workers, CLI subprocesses and notebook kernels inherit the setting.
+
+A notebook that the browser test opens (``tests/test_browser.py``: the eight with a
+widget) runs there, in JupyterLab, cell by cell, with every assert; when that test
+is selected and can run (Chromium and Playwright are here), the same notebook's
+nbval items are deselected, so it is not executed twice. The browser test fails on
+the first cell that shows an error, naming it. Without Chromium (the browser test
+skips) or when the browser test is not selected (``-m "not browser"``, a run of
+``notebooks/`` alone), nbval runs every notebook.
+
+A notebook kernel that nbval starts is started again (twice at most) when it dies
+before its first reply. jupyter_client picks free ports and closes them, and the
+kernel binds them a moment later with no second try (ipykernel makes one attempt
+at a given port); with four workers starting kernels and JupyterLab servers side by
+side, another process sometimes takes a port in between, and the kernel exits.
+That failure ("Kernel died before replying to kernel_info") says nothing about the
+notebook; any other failure to start, and everything a notebook does, is reported
+as it is.
 """
 
 import os
@@ -27,6 +44,62 @@ _COURSE = (_ROOT / "notebooks" / "course", _ROOT / "notebooks" / "exercises")
 os.environ.setdefault("P3RLIB_TEST_MODE", "1")
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
+
+
+_KERNEL_STARTS = 3
+
+
+def _start_kernels_again_after_a_port_race() -> None:
+    try:
+        from nbval import kernel
+    except ImportError:  # pragma: no cover - nbval is in environment.txt
+        return
+    start = kernel.start_new_kernel
+
+    def start_new_kernel(*args, **kwargs):
+        for attempt in range(1, _KERNEL_STARTS + 1):
+            try:
+                return start(*args, **kwargs)
+            except RuntimeError as e:
+                if "died before replying" not in str(e) or attempt == _KERNEL_STARTS:
+                    raise
+
+    kernel.start_new_kernel = start_new_kernel
+
+
+_start_kernels_again_after_a_port_race()
+
+
+def _browser_can_run() -> bool:
+    """Chromium and Playwright are here (what ``tests/test_browser.py`` needs)."""
+    import importlib.util
+    import shutil
+
+    return bool(shutil.which("chromium") or shutil.which("chromium-browser")) and \
+        importlib.util.find_spec("playwright") is not None
+
+
+class _RunEachNotebookOnce:
+    """Deselect the nbval items of the notebooks a selected browser test runs."""
+
+    @pytest.hookimpl(trylast=True)  # after -m and -k have deselected what they do
+    def pytest_collection_modifyitems(self, config, items):
+        in_browser = {item.callspec.params["notebook"] for item in items
+                      if item.get_closest_marker("browser") is not None
+                      and "notebook" in getattr(getattr(item, "callspec", None), "params", {})}
+        if not in_browser or not _browser_can_run():
+            return
+        top = _ROOT / "notebooks"
+        twice = [item for item in items if Path(str(item.fspath)).suffix == ".ipynb"
+                 and Path(str(item.fspath)).resolve().parent == top
+                 and Path(str(item.fspath)).name in in_browser]
+        if twice:
+            config.hook.pytest_deselected(items=twice)
+            items[:] = [item for item in items if item not in set(twice)]
+
+
+def pytest_configure(config):
+    config.pluginmanager.register(_RunEachNotebookOnce(), "run-each-notebook-once")
 
 
 @pytest.hookimpl(tryfirst=True)  # before -m deselects by marker

@@ -2,9 +2,11 @@
 
 nbval checks the kernel side of a notebook; this checks what a student sees. For
 each notebook below the test opens it in JupyterLab, runs every cell, waits for
-the kernel to go idle, moves the first slider with the keyboard and asserts that
+the kernel to go idle (failing on the first cell that raises, assert or not, with
+its number and message), moves the first slider with the keyboard and asserts that
 the figure of that widget changed (the image differs) and that no cell shows
-an error. It also checks that the notebook shows at least one static figure (a
+an error. When this test runs, it is these notebooks' only run: ``conftest.py``
+deselects their nbval items, so each notebook executes once per test run. It also checks that the notebook shows at least one static figure (a
 picture outside every widget, which a saved notebook keeps), and for some
 notebooks it works one more control (:data:`EXTRA`): a link length and the
 primary joint in 02, the side-by-side animation's player in 06, the trigger and
@@ -168,13 +170,27 @@ _KERNEL_IDLE = """() => {
   }
 }"""
 
-_ALL_RUN = """() => {
+#: "done" once every code cell has run and the kernel is idle; the first error output
+#: (cell number, exception and message) as soon as one shows; false meanwhile. The
+#: notebooks run here are not run again under nbval (``conftest.py``), so this is
+#: their check that every cell runs and every assert holds.
+_RUN_STATE = """() => {
   try {
     const w = window.jupyterapp.shell.currentWidget;
+    const all = w.content.widgets;
+    for (let i = 0; i < all.length; i++) {
+      const outs = all[i].model.type === 'code' ? all[i].model.outputs : null;
+      for (let j = 0; outs && j < outs.length; j++) {
+        const o = outs.get(j).toJSON();
+        if (o.output_type === 'error') {
+          return `cell ${i} raised ${o.ename}: ${o.evalue}`;
+        }
+      }
+    }
     const k = w.sessionContext.session.kernel;
     if (!k || k.status !== 'idle') return false;
-    const cells = w.content.widgets.filter(c => c.model.type === 'code');
-    return cells.length > 0 && cells.every(c => c.model.executionCount !== null);
+    const cells = all.filter(c => c.model.type === 'code');
+    return cells.length > 0 && cells.every(c => c.model.executionCount !== null) && 'done';
   } catch (e) {
     return false;  // the notebook panel is still being set up
   }
@@ -380,7 +396,8 @@ def check_notebook(lab, browser, notebook, record_property):
                   wait_until="domcontentloaded")
         page.wait_for_function(_KERNEL_IDLE, timeout=60_000)
         page.evaluate("() => { window.jupyterapp.commands.execute('notebook:run-all-cells'); }")
-        page.wait_for_function(_ALL_RUN, timeout=120_000, polling=500)
+        state = page.wait_for_function(_RUN_STATE, timeout=120_000, polling=250).json_value()
+        assert state == "done", f"{notebook}: {state}"
         slider = page.locator(".jp-OutputArea .widget-slider").first
         slider.wait_for(timeout=30_000)
         box = slider.locator("xpath=ancestor::div[contains(@class,'widget-vbox')][1]")
