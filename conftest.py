@@ -49,13 +49,9 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 _KERNEL_STARTS = 3
 
 
-def _start_kernels_again_after_a_port_race() -> None:
-    try:
-        from nbval import kernel
-    except ImportError:  # pragma: no cover - nbval is in environment.txt
-        return
-    start = kernel.start_new_kernel
-
+def _again_after_a_port_race(start):
+    """``start`` (nbval's ``start_new_kernel``), called again when the kernel died before
+    its first reply, up to :data:`_KERNEL_STARTS` times in all."""
     def start_new_kernel(*args, **kwargs):
         for attempt in range(1, _KERNEL_STARTS + 1):
             try:
@@ -64,7 +60,17 @@ def _start_kernels_again_after_a_port_race() -> None:
                 if "died before replying" not in str(e) or attempt == _KERNEL_STARTS:
                     raise
 
-    kernel.start_new_kernel = start_new_kernel
+    start_new_kernel.retried = start
+    return start_new_kernel
+
+
+def _start_kernels_again_after_a_port_race() -> None:
+    try:
+        from nbval import kernel
+    except ImportError:  # pragma: no cover - nbval is in environment.txt
+        return
+    if not hasattr(kernel.start_new_kernel, "retried"):
+        kernel.start_new_kernel = _again_after_a_port_race(kernel.start_new_kernel)
 
 
 _start_kernels_again_after_a_port_race()
@@ -95,7 +101,8 @@ class _RunEachNotebookOnce:
                  and Path(str(item.fspath)).name in in_browser]
         if twice:
             config.hook.pytest_deselected(items=twice)
-            items[:] = [item for item in items if item not in set(twice)]
+            gone = {id(item) for item in twice}
+            items[:] = [item for item in items if id(item) not in gone]
 
 
 def pytest_configure(config):
