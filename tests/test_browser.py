@@ -6,8 +6,9 @@ the kernel to go idle (failing on the first cell that raises, assert or not, wit
 its number and message), moves the first slider with the keyboard and asserts that
 the figure of that widget changed (the image differs) and that no cell shows
 an error. When this test runs, it is these notebooks' only run: ``conftest.py``
-deselects their nbval items, so each notebook executes once per test run. It also checks that the notebook shows at least one static figure (a
-picture outside every widget, which a saved notebook keeps), and for some
+deselects their nbval items, so each notebook executes once per test run. It also
+checks that the notebook shows at least one static figure (a picture outside every
+widget, which a saved notebook keeps), and for some
 notebooks it works one more control (:data:`EXTRA`): a link length and the
 primary joint in 02, the side-by-side animation's player in 06, the trigger and
 output-end switches in 07. Screenshots go to a temporary folder, printed when a

@@ -388,3 +388,22 @@ def test_the_reproduction_on_the_generic_loop_gives_the_same_files(tmp_path):
                 assert np.abs(np.asarray(ka[col]) - np.asarray(kb[col])).max() <= 1e-9, col
             else:
                 assert list(ka[col]) == list(kb[col]), col
+
+
+@pytest.mark.parametrize("dt", [0.00201, 0.0015, 0.0007])
+def test_a_time_step_that_does_not_divide_the_duration_ends_before_it_on_every_loop(dt):
+    """One sample rule (arms.loop.sample_count): the kernel, the generic loop, an arm
+    scenario and the teaching loop stop at the last sample before the duration."""
+    from p3rlib.arms.examples import p3r_scenario
+    from p3rlib.p3r.simulation import simulate
+    from p3rlib.p3r.stepping import run_steps
+
+    sc = Scenario(dt=dt)
+    n = math.floor(sc.duration / dt) + 1
+    assert sc.n_steps == p3r_scenario(sc).n_steps == n
+    for method in ("abrupt", "smooth"):
+        kernel, generic = simulate(sc, method), simulate(sc, method, engine="stepper")
+        assert len(kernel.t) == len(generic.t) == n and kernel.t[-1] <= sc.duration
+        assert kernel.events() == generic.events()
+        assert np.abs(kernel.q - generic.q).max() < 1e-9
+    assert len(run_steps(sc, newton_steps=1).t) == n   # the teaching loop's arrays fit

@@ -62,10 +62,27 @@ from .tasks import JointLimitMargin, TaskMechanism, _xyz_angles
 
 __all__ = ["ArmScenario", "ArmStepper", "ArmResult", "RunEvents", "simulate_arm", "time_loop",
            "matched_quartic", "accelerations", "policy_of",
-           "path_samples", "ARM_METHODS", "ARM_MAX_STEPS", "ARM_MIN_DT"]
+           "path_samples", "ARM_METHODS", "ARM_MAX_STEPS", "ARM_MIN_DT", "sample_count"]
 
 #: The switching methods :func:`simulate_arm` knows by name.
 ARM_METHODS: tuple[str, ...] = ("abrupt", "smooth")
+def sample_count(duration: float, dt: float) -> int:
+    """Samples of a run: ``t = k dt`` for every ``k`` with ``k dt <= duration``, t = 0
+    included, so ``floor(duration / dt) + 1`` (a ratio within 1e-9 of an integer counts
+    as that integer: 1 s / 1 ms gives 1001 samples, not 1000).
+
+    The one rule for every run (the P3R's :attr:`~p3rlib.p3r.scenario.Scenario.n_steps`
+    and :attr:`ArmScenario.n_steps`): a ``dt`` that does not divide ``duration`` ends
+    the run at the last sample before it, never after.
+
+    Examples
+    --------
+    >>> sample_count(1.0, 0.001), sample_count(1.0, 0.00201), sample_count(0.3, 0.1)
+    (1001, 498, 4)
+    """
+    return int(math.floor(duration / dt + 1e-9)) + 1
+
+
 #: Most samples a scenario may ask for (as :data:`p3rlib.p3r.scenario.MAX_STEPS`).
 ARM_MAX_STEPS: int = 10**6
 #: Smallest time step in s (as :data:`p3rlib.p3r.scenario.MIN_DT`).
@@ -452,8 +469,8 @@ class ArmScenario:
 
     @property
     def n_steps(self) -> int:
-        """Number of samples ``round(duration / dt) + 1`` (t = 0 included)."""
-        return int(round(self.duration / self.dt)) + 1
+        """Number of samples, t = 0 included (:func:`sample_count`)."""
+        return sample_count(self.duration, self.dt)
 
     @cached_property
     def coordinate(self) -> TaskCoordinate:

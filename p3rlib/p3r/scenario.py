@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..arms.loop import sample_count
 from ..kinematics.screws import check_scalar, describe_value
 
 __all__ = ["Trajectory", "Scenario", "load_scenario", "PAPER_DEFAULTS", "TRIGGERS",
@@ -175,7 +176,8 @@ than one time step has no sample inside it
 
     @property
     def n_steps(self) -> int:
-        """Number of samples ``round(duration / dt) + 1`` (t = 0 included)."""
+        """Number of samples, t = 0 included: ``floor(duration / dt) + 1``
+        (:func:`~p3rlib.arms.loop.sample_count`)."""
         return _n_steps(self.duration, self.dt)
 
     def replace(self, **changes) -> Scenario:
@@ -246,7 +248,7 @@ def _n_steps(duration: float, dt: float) -> int:
                          f"steps; at most {MAX_STEPS:,} steps are allowed ({mb:.0f} MB for "
                          f"each array of 10 joint columns, and a run keeps several): raise "
                          f"dt or shorten duration")
-    return int(math.floor(ratio + 1e-9)) + 1
+    return sample_count(duration, dt)
 
 
 _CHOICES = {"elbow": ("up", "down"), "differentiation": ("central", "backward"),
