@@ -33,7 +33,7 @@ import machine  # benchmarks/machine.py: what this ran on
 
 from p3rlib.p3r.scenario import Scenario
 from p3rlib.p3r.simulation import simulate
-from p3rlib.viz import arm_figures, widgets
+from p3rlib.viz import arm_figures, nbfigures, widgets
 
 
 def _float_slider(value, lo, hi):
@@ -108,6 +108,13 @@ def cases(n: int) -> dict:
     out["panda_obstacle_figure (offset)"] = (
         arm_figures.panda_obstacle_figure, "offset", _float_slider(0.0, -0.15, 0.1), off_k,
         off_f, {"axis": "y", "dt": 0.001}, None)
+    # notebook 05b: the time step of the teaching loop (two runs of run_steps per move;
+    # a slider here so that every move is a time step not run before)
+    dt_k = [round(2.0 + 0.01 * i, 9) for i in range(n)]
+    dt_f = [round(2.0 + 0.01 * (i + shift), 9) for i in range(n)]
+    out["closure_drift_figure_live (dt_ms)"] = (
+        nbfigures.closure_drift_figure_live, "dt_ms", _float_slider(1.0, 0.25, 4.0), dt_k,
+        dt_f, {"newton_steps": 1}, None)
     trig = ["limit", "anticipate"]
     out["switches_figure (trigger)"] = (
         widgets.switches_figure, "trigger", w.ToggleButtons(options=trig, value="limit"),
