@@ -11,8 +11,9 @@ imported as ``p3rlib_base`` (``bench_simulate.import_revision``).
 other on one core, the per-run cost the batch is spread against. ``--crossover``
 times batches of 32 to 512 grid runs against the same runs one by one, the figures
 behind ``p3rlib.p3r.batch.MIN_BATCH``. ``--chunks`` times one sweep chunk
-(``run_chunk``) of 312, 625 and 1,250 grid runs in this process (CPU time per run),
-the figures behind the sweep's chunk size (``sensitivity._SWEEP_CHUNK``).
+(``run_chunk``) of 312, 625 and 1,250 grid runs in this process (CPU time per run;
+the runs dealt out as ``sweep`` deals them), the figures behind the sweep's chunk
+size (``sensitivity._SWEEP_CHUNK``).
 
 Run:  python benchmarks/bench_sweep.py [--n 50] [--workers 2] [--base a80aab9]
       [--serial 100] [--crossover] [--chunks] [--json out.json]
@@ -143,7 +144,7 @@ def main(argv=None) -> int:
                   f"{serial * 1e3:5.1f} ms ({serial / batched:.2f}x)")
     if args.chunks:
         for size in (312, 625, 1250):
-            chunk = plan_sweep(**grid, chunk=size).chunks[0]
+            chunk = plan_sweep(**grid, chunk=size, deal=True).chunks[0]  # as sweep() does
             t0 = time.process_time()
             run_chunk(chunk)
             cpu = (time.process_time() - t0) / len(chunk[1])

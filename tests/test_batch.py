@@ -7,11 +7,12 @@ from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 import numpy as np
 import pytest
 
+from p3rlib.p3r import kernel
 from p3rlib.p3r.batch import simulate_batch
 from p3rlib.p3r.policy import AbruptPolicy
 from p3rlib.p3r.scenario import Scenario
 from p3rlib.p3r.simulation import simulate
-from p3rlib.studies.sensitivity import metrics_of, plan_sweep, run_chunk, scaled, sweep
+from p3rlib.studies.sensitivity import _summary, metrics_of, plan_sweep, run_chunk, scaled, sweep
 
 REL = 1e-9  # the issue's tolerance for batched against serial metrics
 
@@ -170,3 +171,53 @@ def test_plan_sweep_rejects_bad_chunks(chunk):
         return
     with pytest.raises(ValueError, match="chunk"):
         plan_sweep(t_in=[0.1], speed=[1.0], chunk=chunk)
+
+
+def test_a_summary_takes_the_place_of_each_result():
+    """simulate_batch(summary=...) hands every finished run to it, batched (a namespace
+    of the Result's own arrays) or one by one (the Result); errors stay errors."""
+    scs = [scaled(Scenario(t_in=a), f) for a, f in ((0.1, 1.0), (0.55, 2.0), (0.3, 0.7))]
+    scs.append(Scenario(q_A0=20.0))  # an unreachable start
+    for min_batch in (1, 10):  # batched, and run by run
+        full = simulate_batch(scs, "smooth", min_batch=min_batch)
+        got = simulate_batch(scs, "smooth", min_batch=min_batch, summary=lambda run: run)
+        assert any(isinstance(r, Exception) for r in full)
+        for g, r in zip(got, full, strict=True):
+            if isinstance(r, Exception):
+                assert type(g) is type(r) and str(g) == str(r)
+                continue
+            assert g.scenario == r.scenario and g.method == r.method
+            assert g.transitions == r.transitions
+            for name in ("t", "q", "qd", "condition", "monitor_rate", "closure"):
+                np.testing.assert_array_equal(getattr(g, name), getattr(r, name))
+    with pytest.raises(ValueError, match="a summary's own error"):  # not the run's
+        def bad(run):
+            raise ValueError("a summary's own error")
+        simulate_batch(scs[:1], "smooth", min_batch=1, summary=bad)
+
+
+def test_the_sweeps_summary_gives_the_metrics_of_the_result():
+    scs = [scaled(Scenario(t_in=a), f) for a, f in ((0.1, 1.0), (0.55, 2.0), (0.3, 0.7))]
+    for min_batch in (1, 10):
+        for r, m in zip(simulate_batch(scs, "smooth", min_batch=min_batch),
+                        simulate_batch(scs, "smooth", min_batch=min_batch, summary=_summary),
+                        strict=True):
+            if isinstance(r, Exception):
+                assert str(m) == str(r)
+                continue
+            want = metrics_of(r)  # the same arrays: the same numbers, exactly
+            np.testing.assert_array_equal(m.peaks, want.peaks)
+            assert (m.approach, m.min_clearance, m.status) == (
+                want.approach, want.min_clearance, want.status)
+
+
+def test_runs_near_the_condition_limit_are_decided_by_the_serial_code(monkeypatch):
+    """With the kernel's bound of the condition number never below its limit, every
+    step and every probe of the matched quartic (several at once) is decided by the
+    library's own code, and the runs are the same."""
+    monkeypatch.setattr(kernel, "SURE", 0.0)
+    scs = [Scenario(duration=0.8), Scenario(duration=0.8), Scenario(t_in=0.2, duration=0.8)]
+    for b, sc in zip(simulate_batch(scs, "smooth", min_batch=1), scs, strict=True):
+        s = _serial(sc, "smooth")
+        assert [n for _, n, _ in s.transitions][-1] == "monitoring"  # probes were made
+        _same_run(b, s)

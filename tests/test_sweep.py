@@ -7,7 +7,14 @@ import pytest
 
 from p3rlib.p3r.scenario import Scenario
 from p3rlib.p3r.simulation import simulate
-from p3rlib.studies.sensitivity import SweepResult, run_metrics, scaled, sweep
+from p3rlib.studies.sensitivity import (
+    SweepResult,
+    plan_sweep,
+    run_chunk,
+    run_metrics,
+    scaled,
+    sweep,
+)
 
 
 def test_scaled_runs_the_same_path_faster():
@@ -89,3 +96,17 @@ def test_cli_sweep_writes_a_grid_and_rejects_bad_input(tmp_path, capsys):
         err = capsys.readouterr().err
         assert err.startswith("error: ") and err.count("\n") == 1
     assert sorted(p.name for p in tmp_path.iterdir()) == ["grid.npz"]
+
+
+def test_a_dealt_plan_holds_every_run_once_and_assembles_to_the_same_grid():
+    t_in, speed = [0.1, 0.3, 0.5], [0.8, 2.0]
+    cut = plan_sweep(t_in=t_in, speed=speed, chunk=4)
+    dealt = plan_sweep(t_in=t_in, speed=speed, chunk=4, deal=True)  # as sweep() plans
+    assert [len(jobs) for _, jobs in dealt.chunks] == [3, 3]
+    assert sorted(j for _, jobs in dealt.chunks for j in jobs) == sorted(
+        j for _, jobs in cut.chunks for j in jobs)
+    a = cut.assemble(run_chunk(c) for c in cut.chunks)
+    b = dealt.assemble(run_chunk(c) for c in dealt.chunks)
+    for name in ("approach", "peaks", "min_clearance"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    assert a.failures == b.failures and a.failures  # (0.5, 2.0) leaves the reach

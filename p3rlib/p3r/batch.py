@@ -5,13 +5,18 @@ that differ only in their numbers (transition time, speed, start pose, obstacle)
 :func:`simulate_batch` advances a batch of them together, one sample ``k`` per
 pass, with every per-step quantity stacked over the runs:
 
-* the screws and the network matrices ``N`` of Eq. (9), shape ``(m, 6, 10)``;
-* each run's ``N_s`` (model 1 or model 2, whichever is in force for that run),
-  its inverse and its unit-free condition number, shape ``(m, 6, 6)``;
+* the screws of the network matrix ``N`` of Eq. (9) (the kernel's *frame*), one
+  array per number, over the runs;
+* each run's ``N_s`` (model 1 or model 2, whichever is in force for that run) in
+  the closed form of :mod:`p3rlib.p3r.kernel`: its factor and a bound of its
+  unit-free condition number;
 * the rates of Eq. (7), model 1's clearance rate (the exit test), the step of
   Eq. (8) with the same Adams-Bashforth predictor, and the Newton iteration of
-  the error virtual chain (chord steps with the inverse of ``N_s``, then full
+  the error virtual chain (chord steps with the factor of ``N_s``, then full
   steps), run until every run's closure error is below the same tolerance.
+
+Every run's samples lie one after the other in flat arrays, and a pass gathers and
+scatters one row of each active run.
 
 The switching itself stays per run and is the library's own: a vectorized test
 picks the runs whose condition *may* change at ``t_k`` (monitoring and
@@ -51,19 +56,18 @@ __all__ = ["simulate_batch", "BATCH_SIZE", "MIN_BATCH"]
 #: spread thin, small enough that a chunk's arrays stay a few tens of MB.
 BATCH_SIZE = 512
 #: Below this many runs a chunk goes through the serial float kernel run by run: a
-#: pass of the lock-step loop costs about a millisecond of numpy calls whatever the
-#: number of runs, which pays off only from about 250 runs on (on the development
-#: machine: 0.76x at 128 runs, 1.04x at 256, 1.38x at 512;
-#: ``benchmarks/bench_sweep.py --crossover``).
+#: pass of the lock-step loop costs some 0.2 ms of numpy calls whatever the number of
+#: runs, which pays off only from about 200 runs on (on the development machine:
+#: 0.83x at 128 runs, 1.23x at 256, 1.63x at 512; ``benchmarks/bench_sweep.py
+#: --crossover``).
 MIN_BATCH = 256
 
 _I = {n: i for i, n in enumerate(JOINTS)}
 _A, _PR, _RZ, _PX, _PY = (_I[n] for n in ("A", "pr", "rz", "px", "py"))
 _CODES = {c: i for i, c in enumerate(sw.CONDITIONS)}
 _MON, _IN, _AVOID, _OUT = (_CODES[c] for c in sw.CONDITIONS)
-_COMPONENTS = np.tile(np.arange(3), 2)
-# the Adams-Bashforth weights of Stepper.advance (divided by dt)
-_ADAMS = np.array([-9.0, 37.0, -59.0, 55.0]) / 24.0
+# the Adams-Bashforth weights of Stepper.advance (times dt / 24), oldest rate first
+_ADAMS_WEIGHTS = np.array([-9.0, 37.0, -59.0, 55.0])
 _TOL, _MAX_ITER, _ACCEPT, _CHORD = 1e-11, 30, 1e-9, 8  # P3R.close's defaults
 
 
@@ -81,35 +85,60 @@ class _Batch:
         self.scs, self.policies = scenarios, policies
         self.robots = robots = [robot_of(sc) for sc in scenarios]
         self.n = np.array([sc.n_steps for sc in scenarios])
-        nmax = int(self.n.max())
         self.dt = np.array([sc.dt for sc in scenarios])
         self.v_A = np.array([sc.v_A for sc in scenarios])
         self.limit = np.array([sc.clearance_limit for sc in scenarios])
         self.L = np.array([r.links for r in robots])
         self.O = np.array([r.obstacle_center for r in robots])
         self.R = np.array([r.obstacle_radius for r in robots])
+        # the same, one array per number: a gather of a 1-D array is the cheapest
+        self.L1, self.L2, self.L3 = self.L.T.copy()
+        self.Ox, self.Oy = self.O.T.copy()
         # the constants of the kernel's closed forms, one array each (kernel.geometry)
         self.geo = tuple(np.array(g) for g in zip(*(kernel.geometry(r) for r in robots),
                                                   strict=True))
-        self.Q = np.zeros((m, nmax, 10))
-        self.QD = np.zeros((m, nmax, 10))
-        self.MON = np.zeros((m, nmax))
-        self.codes = np.zeros((m, nmax), dtype=np.int8)
-        self.closure = np.zeros((m, nmax))
-        self.P = np.zeros((m, nmax, 3))  # desired (phi, x, y) and their rates per sample
-        self.V = np.zeros((m, nmax, 3))
+        # Every run's samples, one after the other in flat arrays (a run takes its own
+        # length, not the longest: a sweep's runs span four times in duration, and
+        # half the memory is half the page faults): run i's rows start at row0[i].
+        # Each pass reads and writes one sample of every active run, at rows
+        # ``row0[idx] + K``: one index array on the first axis, numpy's cheapest
+        # gather and scatter (two index arrays cost three to four times as much).
+        ends = np.cumsum(self.n)
+        self.row0 = ends - self.n
+        total = int(ends[-1])
+        self._Q, self._QD = _zeros((total, 10)), _zeros((total, 10))
+        self._MON, self._closure = _zeros(total), _zeros(total)
+        self._codes = _zeros(total, dtype=np.int8)
+        # ... and each run's own views of them, (n_i, 10) or (n_i,)
+        cut = self.row0[1:].tolist()
+        self.Q, self.QD = np.split(self._Q, cut), np.split(self._QD, cut)
+        self.MON, self.codes = np.split(self._MON, cut), np.split(self._codes, cut)
+        self.closure = np.split(self._closure, cut)
+        # The desired (phi, x, y) and their rates per sample, once per path: a sweep's
+        # runs share a few (each speed one), sampled once; run i's at prow0[i]
         self.t, self.pose, self.views = [], [], []
+        paths: dict = {}
+        P, V, self.prow0 = [], [], np.empty(m, dtype=int)
         for i, sc in enumerate(scenarios):
             n = sc.n_steps
-            t = np.arange(n) * sc.dt  # as Stepper.t
-            pose = sc.trajectory.pose(t)
-            self.P[i, :n] = pose[[2, 0, 1]].T
-            self.V[i, :n] = sc.trajectory.velocity(t)[[2, 0, 1]].T
+            key = (sc.trajectory, sc.dt, n)
+            if key not in paths:
+                t = np.arange(n) * sc.dt  # as Stepper.t
+                pose = sc.trajectory.pose(t)
+                for a in (t, pose):
+                    a.flags.writeable = False  # shared by the runs of the path
+                P.append(pose[[2, 0, 1]].T)
+                V.append(sc.trajectory.velocity(t)[[2, 0, 1]].T)
+                paths[key] = t, pose, sum(len(x) for x in P) - n
+            t, pose, self.prow0[i] = paths[key]
             self.t.append(t)
             self.pose.append(pose)
             # what the built-in policies read of a run: its times and its arrays so far
-            self.views.append(SimpleNamespace(sc=sc, t=t, dt=sc.dt, qd=self.QD[i, :n],
-                                              monitor=self.MON[i, :n]))
+            self.views.append(SimpleNamespace(sc=sc, t=t, dt=sc.dt, qd=self.QD[i],
+                                              monitor=self.MON[i]))
+        # (C order: the rows are gathered; a gather from a Fortran-ordered array of
+        # transposed samples costs forty times as much)
+        self._P, self._V = (np.ascontiguousarray(np.concatenate(x)) for x in (P, V))
         self._steppers: dict[int, kernel.Kernel] = {}
         self.K = np.zeros(m, dtype=int)
         self.conds = [p.start() for p in policies]
@@ -138,8 +167,7 @@ class _Batch:
         st = self._steppers.get(i)
         if st is None:
             st = self._steppers[i] = kernel.Kernel(self.scs[i])
-            n = self.n[i]
-            st.q, st.qd, st.monitor = self.Q[i, :n], self.QD[i, :n], self.MON[i, :n]
+            st.q, st.qd, st.monitor = self.Q[i], self.QD[i], self.MON[i]
         return st
 
     def reference(self, i: int):
@@ -150,47 +178,61 @@ class _Batch:
         return getattr(st, "reference", st)
 
     # -- kinematics of many configurations at once ------------------------------------
+    # A pass holds its configurations and rates component-major, ``q[c]`` the array of
+    # joint ``c`` over the runs (shape (10, k)): every formula below works on whole
+    # rows, and a row is written or read without stacking columns (``column_stack``
+    # and a reduction along the short axis cost ten to fifty times an addition).
     def frame(self, idx, q):
         """The kernel's frame of each configuration (:func:`p3rlib.p3r.kernel.frame_of`).
 
-        The carriage, elbow, wrist, the collision chain's direction and elbow, and the
-        trajectory chain's tool point: the screws of ``N(q)``, 11 arrays.
+        ``q``: the configurations, component-major (10, k). The carriage, elbow,
+        wrist, the collision chain's direction and elbow, and the trajectory chain's
+        tool point: the screws of ``N(q)``, 11 arrays.
         """
         L1, L2, ox, oy, _ = (g[idx] for g in self.geo)
-        qA, qB, qC = q[:, 0], q[:, 1], q[:, 2]
+        qA, qB, qC = q[0], q[1], q[2]
         cx, cy = qA + L1 * np.cos(qB), L1 * np.sin(qB)
         a2 = qB + qC
-        u0, u1 = np.cos(q[:, 4]), np.sin(q[:, 4])
-        rho = self.R[idx] + q[:, 5]
+        u0, u1 = np.cos(q[4]), np.sin(q[4])
+        rho = self.R[idx] + q[5]
         return (qA, cx, cy, cx + L2 * np.cos(a2), cy + L2 * np.sin(a2), u0, u1,
-                ox + rho * u0, oy + rho * u1, q[:, 8], q[:, 9])
+                ox + rho * u0, oy + rho * u1, q[8], q[9])
 
     def closure_error(self, idx, q):
-        """The error-chain twists of both circuits, shape (k, 6) (P3R.closure_tuple)."""
-        L, O, R = self.L[idx], self.O[idx], self.R[idx]
-        qA, qB, qC, qD, rz1, pr, rz2, rz, px, py = q.T
+        """The error-chain twists of both circuits (P3R.closure_tuple) and their size.
+
+        ``q``: component-major (10, k). Returns ``(err, e)``: the largest component
+        of each run's error, and the six components (a tuple of arrays).
+        """
+        qA, qB, qC, qD, rz1, pr, rz2, rz, px, py = q
+        L1, L2, L3 = self.L1[idx], self.L2[idx], self.L3[idx]
         a2 = qB + qC
         a3 = a2 + qD
-        cx, cy = qA + L[:, 0] * np.cos(qB), L[:, 0] * np.sin(qB)
-        tx = cx + L[:, 1] * np.cos(a2) + L[:, 2] * np.cos(a3)
-        ty = cy + L[:, 1] * np.sin(a2) + L[:, 2] * np.sin(a3)
-        rho = R + pr
-        ex, ey = O[:, 0] + rho * np.cos(rz1), O[:, 1] + rho * np.sin(rz1)
-        return np.column_stack([*_log_rel(tx, ty, a3, px, py, rz),
-                                *_log_rel(cx, cy, qB, ex, ey, rz1 + rz2)])
+        cx, cy = qA + L1 * np.cos(qB), L1 * np.sin(qB)
+        tx = cx + L2 * np.cos(a2) + L3 * np.cos(a3)
+        ty = cy + L2 * np.sin(a2) + L3 * np.sin(a3)
+        rho = self.R[idx] + pr
+        ex, ey = self.Ox[idx] + rho * np.cos(rz1), self.Oy[idx] + rho * np.sin(rz1)
+        e = (*_log_rel(tx, ty, a3, px, py, rz), *_log_rel(cx, cy, qB, ex, ey, rz1 + rz2))
+        err = np.abs(e[0])
+        for x in e[1:]:  # max(|e|) over the six, NaN-propagating as ndarray.max
+            err = np.maximum(err, np.abs(x), out=err)
+        return err, e
 
     # -- the pieces of one step -----------------------------------------------------
-    def rates(self, idx, K, fr, model):
+    def rates(self, idx, K, prow, fr, model):
         """Eq. (7) for the runs ``idx`` at their samples ``K``, with the kernel's closed forms.
 
         :meth:`p3rlib.p3r.kernel.Kernel.rates` on arrays: each run's ``N_s`` is
         factored in closed form (:func:`~p3rlib.p3r.kernel.factor1`,
         :func:`~p3rlib.p3r.kernel.factor2`), the rates and model 1's clearance rate
-        (the exit test) follow from it.
+        (the exit test) follow from it. ``prow``: the runs' rows of their paths
+        (``prow0[idx] + K``).
 
         Returns
         -------
-        qd : numpy.ndarray, shape (k, 10)
+        qd : numpy.ndarray, shape (10, k)
+            Component-major.
         monitor : numpy.ndarray, shape (k,)
             NaN where model 1 is singular (the serial fallback decides).
         factors : dict
@@ -203,40 +245,46 @@ class _Batch:
             own test decides for them.
         """
         m = len(idx)
-        qd, mon = np.empty((m, 10)), np.empty(m)
-        near = np.zeros(m, dtype=bool)
+        qd, mon = np.empty((10, m)), np.empty(m)
+        near = np.empty(m, dtype=bool)
         factors = {}
-        V = self.V[idx, K]
+        V = self._V.take(prow, axis=0).T  # (phi, x, y) rates, component-major
         for w in (1, 2):
             pos = np.flatnonzero(model == w)
             if not pos.size:
                 continue
-            f = [a[pos] for a in fr]
-            geo = [g[idx[pos]] for g in self.geo]
+            every = pos.size == m  # one model for all: no gathers, no scatters
+            sel = slice(None) if every else pos
+            f = fr if every else [a[pos] for a in fr]
+            ids = idx[sel]
+            geo = [g[ids] for g in self.geo]
             with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
                 fac, bound = (kernel.factor1 if w == 1 else kernel.factor2)(f, geo)
-                near[pos] = ~(bound < kernel.SURE)
-                phid, xd, yd = V[pos, 0], V[pos, 1], V[pos, 2]
+                near[sel] = ~(bound < kernel.SURE)
+                phid, xd, yd = V[0, sel], V[1, sel], V[2, sel]
                 px, py = f[9], f[10]
-                v_A = self.v_A[idx[pos]]
+                v_A = self.v_A[ids]
                 # the imposed rates on the right-hand side: -N_p qd_p
                 if w == 1:
                     xB, xC, xD, x1, xp, x2 = kernel.solve1(fac, phid, xd + py * phid - v_A,
                                                            yd - px * phid, 0.0, -v_A, 0.0)
-                    qd[pos] = np.column_stack([v_A, xB, xC, xD, x1, xp, x2, phid, xd, yd])
-                    mon[pos] = xp
+                    qd[:, sel] = (v_A, xB, xC, xD, x1, xp, x2, phid, xd, yd)
+                    mon[sel] = xp
                 else:
                     u0, u1 = f[5], f[6]
-                    v = self._clearance_rate(idx[pos], K[pos] * self.dt[idx[pos]])
+                    v = self._clearance_rate(ids, K[sel] * self.dt[ids])
                     xA, xB, xC, xD, x1, x2 = kernel.solve2(fac, phid, xd + py * phid,
                                                            yd - px * phid, 0.0, u0 * v, u1 * v)
-                    qd[pos] = np.column_stack([xA, xB, xC, xD, x1, v, x2, phid, xd, yd])
+                    qd[:, sel] = (xA, xB, xC, xD, x1, v, x2, phid, xd, yd)
                     # the self-motion's carriage rate (Kernel.rates)
                     n_A = fac[10] * -(fac[8] * u0 + fac[7] * u1)
-                    mon[pos] = np.where(np.abs(n_A) < 1e-12, np.nan, v + (v_A - xA) / n_A)
-            full = np.empty((len(fac), m))
-            full[:, pos] = fac
-            factors[w] = full
+                    mon[sel] = np.where(np.abs(n_A) < 1e-12, np.nan, v + (v_A - xA) / n_A)
+            if every:
+                factors[w] = np.array(fac)
+            else:
+                full = np.empty((len(fac), m))
+                full[:, pos] = fac
+                factors[w] = full
         return qd, mon, factors, near
 
     def _poly(self, idx, tau, order):
@@ -257,6 +305,8 @@ class _Batch:
     def may_switch(self, idx, K, q, mon):
         """The runs whose condition may change at their ``t_k`` (a superset; the policy decides).
 
+        ``q``: the runs' configurations, component-major (10, k).
+
         Monitoring and approaching at the limit (or, with ``trigger="anticipate"``,
         where the quintic would dip below it), avoid collision with model 1 moving
         away, a transition at its end: :meth:`SmoothPolicy.decide` and
@@ -265,11 +315,12 @@ class _Batch:
         if not self.known:
             return np.ones(len(idx), dtype=bool)
         code, dt = self.code[idx], self.dt[idx]
-        gap = q[:, _PR] - self.limit[idx]
+        gap = q[_PR] - self.limit[idx]
         near = gap <= 0.0
         ant = self.anticipate[idx]
         if ant.any():  # SmoothPolicy._dips_next, with no acceleration at k = 0
-            acc = np.where(K > 0, (mon - self.QD[idx, np.maximum(K - 1, 0), _PR]) / dt, 0.0)
+            before = self._QD[self.row0[idx] + np.maximum(K - 1, 0), _PR]
+            acc = np.where(K > 0, (mon - before) / dt, 0.0)
             dip = _undershoot(gap + dt * (mon + 0.5 * dt * acc), mon + dt * acc, acc,
                               self.t_in[idx])
             near |= ant & (dip < 1e-12)
@@ -305,7 +356,7 @@ class _Batch:
         point iteration instead (the first candidate quartic), and
         :meth:`probe_end` takes it on when the candidate's transition has run.
         """
-        policy, cond, q = self.policies[i], self.conds[i], self.Q[i, k]
+        policy, cond, q = self.policies[i], self.conds[i], self.Q[i][k]
         if not self.known:
             return policy.next(cond, k, q, monitor_rate, self.stepper(i))
         view = self.views[i]
@@ -323,13 +374,14 @@ class _Batch:
         self.euler[i] = k < 3  # Stepper.follow has no rate history before k = 3
         return Condition(sw.OUTPUT_TRANSITION, sw.quartic(t_k, policy.t_out, start, next(it)))
 
-    def probe_end(self, i: int, k: int) -> bool:
+    def probe_end(self, i: int, k: int, rates: tuple[float, float] | None = None) -> bool:
         """Run ``i``'s candidate quartic has ended at sample ``k``: next candidate or final.
 
         ``g`` is evaluated as :meth:`Stepper.matched_quartic` does: model 1's
         clearance rate at ``k`` and one model-1 step later, the rate taken back
-        to the transition's end. Returns True when the run goes back to the start
-        of its transition (for a new candidate, or for the final quartic).
+        to the transition's end (``rates``, from :meth:`exit_rates`; None: the
+        kernel's own, serial). Returns True when the run goes back to the start of
+        its transition (for a new candidate, or for the final quartic).
         """
         it, start, k0 = self.probes[i]
         poly = self.conds[i].transition
@@ -339,7 +391,7 @@ class _Batch:
             return False
         st = self.stepper(i)
         try:
-            r0, r1 = st._exit_rates(self.Q[i, k].tolist(), k)
+            r0, r1 = rates if rates is not None else st._exit_rates(self.Q[i][k].tolist(), k)
             a_end = (r1 - r0) / st.dt
             gx = np.array([r0 - a_end * (st.t[k] - poly.t_end), a_end])
             x, final = it.send(gx), False
@@ -359,23 +411,69 @@ class _Batch:
         self.K[i] = k0
         return True
 
+    def exit_rates(self, idx, K, prow, q, fr) -> dict:
+        """The kernel's ``_exit_rates`` of many runs at once (:class:`~p3rlib.p3r.kernel.Kernel`).
+
+        Model 1's clearance rate at ``K`` and one model-1 step later (Euler's, as the
+        kernel's, then the closure): the end states of the matched quartic's probes
+        (:meth:`probe_end`). The probes come in bunches (the runs of one speed end
+        their candidate transitions together: tens at a time in a sweep's chunk), and
+        each costs tens of microseconds in floats. ``q``: the runs' configurations
+        (k, 10), ``fr`` their frames.
+
+        Returns
+        -------
+        dict
+            ``{position: (r0, r1)}``, without the runs near the condition limit or
+            whose closure did not converge: the kernel hands those over to its
+            Stepper, whose errors and messages are the library's (:meth:`probe_end`
+            asks it).
+        """
+        one = np.ones(len(idx), dtype=int)
+        qd, r0, factors, near = self.rates(idx, K, prow, fr, one)
+        dt = self.dt[idx]
+        q1 = (q + qd.T * dt[:, None]).T.copy()  # (Kernel.step without a past)
+        q1[[_RZ, _PX, _PY]] = self._P.take(prow + 1, axis=0).T
+        q1[_A] = q[:, _A] + self.v_A[idx] * dt
+        with np.errstate(invalid="ignore", over="ignore"):
+            err, e = self.closure_error(idx, q1)
+        ok = np.ones(len(idx), dtype=bool)
+        pos = np.flatnonzero(~(err <= _TOL))
+        if pos.size:
+            self.close(idx, q1, err, ok, pos, one, factors, tuple(x[pos] for x in e))
+        _, r1, _, near1 = self.rates(idx, K + 1, prow + 1, self.frame(idx, q1), one)
+        good = ok & ~near & ~near1 & np.isfinite(r0) & np.isfinite(r1)
+        return {j: (float(r0[j]), float(r1[j])) for j in np.flatnonzero(good).tolist()}
+
     # -- one pass of the loop over every active run ---------------------------------
     def step(self) -> None:
         """Every active run does one step from its own sample."""
         idx = np.flatnonzero(self.active)
         K = self.K[idx]
-        q = self.Q[idx, K]
+        rows, prow = self.row0[idx] + K, self.prow0[idx] + K  # (the runs' and paths')
+        q = self._Q.take(rows, axis=0)  # (k, 10): a row per run
+        qc = q.T  # the same, component-major
         model = np.where(self.code[idx] == _MON, 1, 2)
-        fr = self.frame(idx, q)
-        qd, mon, factors, near = self.rates(idx, K, fr, model)
-        for j in np.flatnonzero(near | np.isnan(mon)):
-            self._serial_check(idx[j], int(K[j]), mon, j)
+        fr = self.frame(idx, qc)
+        qd, mon, factors, near = self.rates(idx, K, prow, fr, model)
+        for j in np.flatnonzero(near | np.isnan(mon)).tolist():
+            self._serial_check(int(idx[j]), int(K[j]), mon, j)
         live = self.active[idx]
-        self.MON[idx[live], K[live]] = mon[live]
+        self._MON[rows[live]] = mon[live]
         changed = []
-        for j in np.flatnonzero(self.may_switch(idx, K, q, mon) & live):
-            i, k = idx[j], int(K[j])
-            if i in self.probes and self.code[i] == _OUT and self.probe_end(i, k):
+        turn = np.flatnonzero(self.may_switch(idx, K, qc, mon) & live)
+        # the matched quartic's probes that end here (not at a run's last sample): their
+        # end states together
+        probing = [j for j in turn.tolist() if int(idx[j]) in self.probes
+                   and self.code[idx[j]] == _OUT and K[j] < self.n[idx[j]] - 1]
+        ends = {}
+        if len(probing) > 1:
+            p = np.array(probing)
+            ends = self.exit_rates(idx[p], K[p], prow[p], q[p], [a[p] for a in fr])
+            ends = {probing[j]: r for j, r in ends.items()}
+        for j in turn.tolist():
+            i, k = int(idx[j]), int(K[j])
+            if i in self.probes and self.code[i] == _OUT and self.probe_end(i, k, ends.get(j)):
                 live[j] = False  # back to the start of its transition, or failed
                 continue
             cond = self.conds[i]
@@ -392,27 +490,34 @@ class _Batch:
         if changed:
             ch = np.array(changed)
             model[ch] = np.where(self.code[idx[ch]] == _MON, 1, 2)
-            qd_c, mon_c, fac_c, near_c = self.rates(idx[ch], K[ch], [a[ch] for a in fr],
-                                                    model[ch])
-            qd[ch] = qd_c
+            qd_c, mon_c, fac_c, near_c = self.rates(idx[ch], K[ch], prow[ch],
+                                                    [a[ch] for a in fr], model[ch])
+            qd[:, ch] = qd_c
             for w, arrays in fac_c.items():
                 if w not in factors:
                     factors[w] = np.empty((len(arrays), len(idx)))
                 factors[w][:, ch] = arrays
-            for j, c in zip(ch, near_c, strict=True):
+            for j, c in zip(ch.tolist(), near_c.tolist(), strict=True):
                 if c:
-                    self._serial_check(idx[j], int(K[j]), None, None)
+                    self._serial_check(int(idx[j]), int(K[j]), None, None)
         live &= self.active[idx]
-        self.QD[idx[live], K[live]] = qd[live]
-        self.codes[idx[live], K[live]] = self.code[idx[live]]
+        if not live.all():
+            self._QD[rows[live]] = qd.T[live]
+            self._codes[rows[live]] = self.code[idx[live]]
+        else:  # (the common case: no gathers of the pass's arrays)
+            self._QD[rows] = qd.T
+            self._codes[rows] = self.code[idx]
         last = live & (K == self.n[idx] - 1)
-        for i in idx[last]:
+        for i in idx[last].tolist():
             self.active[i] = False
             if self.progress is not None:
                 self.progress(1)
-        go = np.flatnonzero(live & ~last)
-        if go.size:
-            self.advance(idx[go], K[go], q[go], qd[go],
+        go = live & ~last
+        if go.all():
+            self.advance(idx, K, rows, prow, q, qd, factors, model)
+        elif go.any():
+            go = np.flatnonzero(go)
+            self.advance(idx[go], K[go], rows[go], prow[go], q[go], qd[:, go],
                          {w: f[:, go] for w, f in factors.items()}, model[go])
 
     def _serial_check(self, i, k, mon, j) -> None:
@@ -424,7 +529,7 @@ class _Batch:
         (written into ``mon[j]``).
         """
         st, cond = self.reference(i), self.conds[i]
-        qa = self.Q[i, k].copy()
+        qa = self.Q[i][k].copy()
         try:
             N = self.robots[i].network_matrix(qa)
             qd_s, lu = st.solve(qa, k, cond, N)
@@ -433,73 +538,125 @@ class _Batch:
         except ValueError as e:
             self.fail(i, e)
 
-    def advance(self, idx, K, q, qd, factors, model) -> None:
-        """Stepper.advance for the runs ``idx``: predictor, primaries on target, closure."""
+    def advance(self, idx, K, rows, prow, q, qd, factors, model) -> None:
+        """Stepper.advance for the runs ``idx``: predictor, primaries on target, closure.
+
+        ``q``: the runs' configurations at ``K`` (k, 10); ``qd``: their rates,
+        component-major (10, k); ``rows``, ``prow``: their rows of the flat arrays and
+        of their paths.
+        """
         dt = self.dt[idx]
-        q1 = q + qd * dt[:, None]  # Euler's predictor before k = 3
+        qdr = qd.T  # (k, 10), as q
         adams = (K >= 3) & ~self.euler[idx]
-        if adams.any():
-            rows = K[adams, None] + np.arange(-3, 1)
-            hist = self.QD[idx[adams, None], rows]
-            q1[adams] = q[adams] + dt[adams, None] * np.einsum("j,kjn->kn", _ADAMS, hist)
-        q1[:, [_RZ, _PX, _PY]] = self.P[idx, K + 1]
+        if adams.all():  # every run past its third sample (the common case)
+            q1 = q + self._adams_step(rows, dt, qdr)
+        else:
+            q1 = q + qdr * dt[:, None]  # Euler's predictor before k = 3
+            if adams.any():
+                a = np.flatnonzero(adams)
+                q1[a] = q[a] + self._adams_step(rows[a], dt[a], qdr[a])
+        q1 = q1.T.copy()  # component-major from here on
+        q1[[_RZ, _PX, _PY]] = self._P.take(prow + 1, axis=0).T  # the primaries on target
         one = model == 1
-        q1[:, _A] = np.where(one, q[:, _A] + self.v_A[idx] * dt, q1[:, _A])
-        q1[:, _PR] = np.where(one, q1[:, _PR], self._clearance_target(idx, (K + 1) * dt))
+        q1[_A] = np.where(one, q[:, _A] + self.v_A[idx] * dt, q1[_A])
+        if not one.all():
+            q1[_PR] = np.where(one, q1[_PR], self._clearance_target(idx, (K + 1) * dt))
         with np.errstate(invalid="ignore", over="ignore"):
-            e = self.closure_error(idx, q1)  # most predictions are closed already
-        err = np.abs(e).max(axis=1)
+            err, e = self.closure_error(idx, q1)  # most predictions are closed already
         ok = np.ones(len(idx), dtype=bool)
-        need = ~(err <= _TOL)
-        for w, fac in factors.items():
-            pos = np.flatnonzero(need & (model == w))
-            if pos.size:
-                self.close(idx, q1, err, ok, pos, w, fac[:, pos], e[pos])
-        for j in np.flatnonzero(~ok):  # the serial step: its answer, or its exact error
-            i, k = idx[j], int(K[j])
+        pos = np.flatnonzero(~(err <= _TOL))
+        if pos.size:
+            self.close(idx, q1, err, ok, pos, model, factors, tuple(x[pos] for x in e))
+        for j in np.flatnonzero(~ok).tolist():  # the serial step: its answer, or its error
+            i, k = int(idx[j]), int(K[j])
             st = self.reference(i)
             try:
                 qd_j, lu = st.solve(q[j].copy(), k, self.conds[i])
-                hist = None if (self.euler[i] or k < 3) else self.QD[i, k - 3:k + 1].copy()
-                q1[j], err[j] = st.advance(q[j].copy(), qd_j, k, lu, self.conds[i],
-                                           history=hist)
+                hist = None if (self.euler[i] or k < 3) else self.QD[i][k - 3:k + 1].copy()
+                q1[:, j], err[j] = st.advance(q[j].copy(), qd_j, k, lu, self.conds[i],
+                                              history=hist)
             except ValueError as e:
                 self.fail(i, e)
         keep = self.active[idx]
-        self.Q[idx[keep], K[keep] + 1] = q1[keep]
-        self.closure[idx[keep], K[keep] + 1] = err[keep]
-        self.K[idx[keep]] += 1
+        if keep.all():
+            self._Q[rows + 1] = q1.T
+            self._closure[rows + 1] = err
+            self.K[idx] += 1
+        else:
+            self._Q[rows[keep] + 1] = q1.T[keep]
+            self._closure[rows[keep] + 1] = err[keep]
+            self.K[idx[keep]] += 1
 
-    def close(self, idx, q, err, ok, pos, model, fac, e) -> None:
-        """close_circuits for the runs ``idx[pos]`` of one model, in place on ``q``.
+    def _adams_step(self, rows, dt, qd):
+        """The fourth-order Adams-Bashforth step of runs at their samples ``rows`` (k, 10).
 
-        ``e``: their closure errors now, all above the tolerance. Chord steps with
-        the factor of the rates (``fac``), then full Newton steps with the factor at
-        the current configuration; ``err`` gets the closure errors, ``ok`` is
-        cleared where the iteration did not converge (the serial code redoes those
-        steps).
+        ``qd``: the rates at those samples (k, 10); the three before are read from
+        the run's rates. The rounding of :meth:`p3rlib.p3r.kernel.Kernel.step`:
+        ``(dt w) / 24`` for each weight, then the sum from the oldest rate.
         """
-        s = kernel.SECONDARIES[model]
-        factor, solve = ((kernel.factor1, kernel.solve1) if model == 1
-                         else (kernel.factor2, kernel.solve2))
-        live = pos
+        w = (dt[:, None] * _ADAMS_WEIGHTS) / 24.0
+        step = w[:, :1] * self._QD.take(rows - 3, axis=0)
+        step += w[:, 1:2] * self._QD.take(rows - 2, axis=0)
+        step += w[:, 2:3] * self._QD.take(rows - 1, axis=0)
+        step += w[:, 3:] * qd
+        return step
+
+    def close(self, idx, q, err, ok, pos, model, factors, e) -> None:
+        """close_circuits for the runs ``idx[pos]``, in place on ``q``.
+
+        ``q``: component-major (10, k); ``model``: each run's model (k,), ``factors``
+        as :meth:`rates` gives them (a column per run). ``e``: the six error
+        components of the runs ``pos`` now, all above the tolerance. Chord steps with
+        the factor of the rates, then full Newton steps with the factor at the current
+        configuration; ``err`` gets the closure errors, ``ok`` is cleared where the
+        iteration did not converge (the serial code redoes those steps). The runs of
+        both models iterate together: one closure error per iteration, the solves
+        model by model.
+
+        A run whose error a full Newton step did not reduce is handed to the serial
+        code at once: its iteration is the serial one (the same steps, tolerances and
+        limits), so the batch would only repeat it, up to the last of ``_MAX_ITER``
+        steps, before the serial code redoes the step anyway (a run leaving the reach,
+        one pass at a time, with every other run of the pass waiting).
+        """
+        live, before = pos, None
+        models = [(w, model[pos] == w) for w in (1, 2)]
+        # each model's factors, a column per run of ``live`` of that model
+        fac = {w: factors[w][:, pos[mask]] for w, mask in models if mask.any()}
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             for it in range(_MAX_ITER):
                 if it:
-                    e = self.closure_error(idx[live], q[live])
-                    err[live] = np.abs(e).max(axis=1)
+                    err[live], e = self.closure_error(idx[live], q[:, live])
                 going = ~(err[live] <= _TOL)
+                if it > _CHORD:  # after a full Newton step
+                    lost = going & ~(err[live] < before)
+                    ok[live[lost]] = False
+                    going &= ~lost
                 if not going.all():
+                    for w, mask in models:
+                        if w in fac:
+                            fac[w] = fac[w][:, going[mask]]
                     keep = np.flatnonzero(going)
-                    live, e, fac = live[keep], e[keep], fac[:, keep]
+                    live, e = live[keep], tuple(x[keep] for x in e)
+                    models = [(w, mask[keep]) for w, mask in models]
                 if not live.size:
                     return
-                if it >= _CHORD:  # a full Newton step with N_s at the current q
-                    fac = np.array(factor(self.frame(idx[live], q[live]),
-                                          [g[idx[live]] for g in self.geo])[0])
-                dq = solve(fac, *e.T)
-                q[live[:, None], s] -= np.column_stack(dq)
-            err[live] = np.abs(self.closure_error(idx[live], q[live])).max(axis=1)
+                before = err[live]
+                for w, mask in models:
+                    sub = slice(None) if mask.all() else np.flatnonzero(mask)
+                    cols = live[sub]
+                    if not cols.size:
+                        continue
+                    if it >= _CHORD:  # a full Newton step with N_s at the current q
+                        ids = idx[cols]
+                        factor = kernel.factor1 if w == 1 else kernel.factor2
+                        fac[w] = np.array(factor(self.frame(ids, q[:, cols]),
+                                                 [g[ids] for g in self.geo])[0])
+                    solve = kernel.solve1 if w == 1 else kernel.solve2
+                    ew = e if isinstance(sub, slice) else tuple(x[sub] for x in e)
+                    for c, x in zip(kernel.SECONDARIES[w], solve(fac[w], *ew), strict=True):
+                        q[c, cols] -= x
+            err[live] = self.closure_error(idx[live], q[:, live])[0]
         ok[live[~(err[live] <= _ACCEPT)]] = False
         ok[pos[~np.isfinite(err[pos])]] = False
 
@@ -512,6 +669,9 @@ def _log_rel(fx, fy, fa, bx, by, ba):
     py = fy - (s * bx + c * by)
     small = np.abs(w) < 1e-12
     a, b = 1 - c, s
+    if not small.any():  # (the common case: three selections less)
+        det = a * a + b * b
+        return w, w * ((b * px + a * py) / det), -w * ((a * px - b * py) / det)
     det = np.where(small, 1.0, a * a + b * b)
     cx = (a * px - b * py) / det
     cy = (b * px + a * py) / det
@@ -532,7 +692,7 @@ def _undershoot(gap, rate, acc, T):
 
 def simulate_batch(scenarios: Sequence, method="smooth", *, chunk: int = BATCH_SIZE,
                    progress: Callable[[int], None] | None = None,
-                   min_batch: int = MIN_BATCH) -> list:
+                   min_batch: int = MIN_BATCH, summary: Callable | None = None) -> list:
     """Simulate many scenarios, ``chunk`` of them in lock-step at a time.
 
     Parameters
@@ -550,14 +710,24 @@ def simulate_batch(scenarios: Sequence, method="smooth", *, chunk: int = BATCH_S
     min_batch : int
         A chunk of fewer runs goes through :func:`~p3rlib.p3r.simulation.simulate`
         run by run (the float kernel), which is faster there; 1 always batches.
+    summary : callable, optional
+        Called with each finished run instead of keeping it; the list holds what it
+        returns. A batched run is passed as a namespace of the arrays a
+        :class:`~p3rlib.p3r.simulation.Result` has, without the ones derived for every
+        joint and sample (``qdd``, ``tool_error``: a sweep needs four columns of
+        accelerations): ``scenario``, ``method``, ``t``, ``q``, ``qd``, ``condition``,
+        ``monitor_rate``, ``closure`` and ``transitions``. They are views of the
+        batch's arrays (copy what you keep). A run of a chunk under ``min_batch`` is
+        passed as its Result, which has the same attributes.
 
     Returns
     -------
     list
         One entry per scenario, in order: its :class:`~p3rlib.p3r.simulation.Result`
-        (the same numbers as :func:`~p3rlib.p3r.simulation.simulate` to round-off),
-        or the ``ValueError`` the serial run raises (an unreachable start, a path
-        leaving the reach, a singular model), with the same message.
+        (the same numbers as :func:`~p3rlib.p3r.simulation.simulate` to round-off)
+        or what ``summary`` made of it, or the ``ValueError`` the serial run raises
+        (an unreachable start, a path leaving the reach, a singular model), with the
+        same message.
 
     Examples
     --------
@@ -587,24 +757,28 @@ def simulate_batch(scenarios: Sequence, method="smooth", *, chunk: int = BATCH_S
     out: list = []
     for lo in range(0, len(scs), chunk):
         part, how = scs[lo:lo + chunk], methods[lo:lo + chunk]
-        out.extend(_run_chunk(part, how, progress) if len(part) >= min_batch
-                   else _run_serially(part, how, progress))
+        out.extend(_run_chunk(part, how, progress, summary) if len(part) >= min_batch
+                   else _run_serially(part, how, progress, summary))
     return out
 
 
-def _run_serially(scs, methods, progress) -> list:
+def _run_serially(scs, methods, progress, summary) -> list:
     out = []
     for sc, m in zip(scs, methods, strict=True):
         try:
-            out.append(simulate(sc, m))
+            run = simulate(sc, m)
         except ValueError as e:
-            out.append(e)
+            run = e
+        else:  # (outside the try: an error of the summary is not the run's)
+            if summary is not None:
+                run = summary(run)
+        out.append(run)
         if progress is not None:
             progress(1)
     return out
 
 
-def _run_chunk(scs, methods, progress) -> list:
+def _run_chunk(scs, methods, progress, summary) -> list:
     out: list = [None] * len(scs)
     starts = {}
     ready, pols, where = [], [], []
@@ -630,14 +804,15 @@ def _run_chunk(scs, methods, progress) -> list:
         return out
     b = _Batch(ready, pols, progress)
     for j, (_, q0) in enumerate(where):
-        b.Q[j, 0] = q0
-        b.closure[j, 0] = float(np.abs(b.robots[j].closure_error(q0)).max())
+        b.Q[j][0] = q0
+        b.closure[j][0] = float(np.abs(b.robots[j].closure_error(q0)).max())
     from threadpoolctl import threadpool_limits
 
     enabled = gc.isenabled()
     gc.disable()  # the loop allocates many short-lived arrays and no cycles
-    # a threaded BLAS only waits on itself for thousands of 6 x 6 inverses: one thread
-    # (without this, two sweep workers on two cores ran 7x slower here)
+    # a threaded BLAS only waits on itself for the few small products left (the solves
+    # are closed forms): one thread (without this, two sweep workers on two cores ran
+    # 7x slower here when the batch still inverted its 6 x 6 matrices with LAPACK)
     try:
         with threadpool_limits(limits=1, user_api="blas"):
             while b.active.any():
@@ -645,13 +820,32 @@ def _run_chunk(scs, methods, progress) -> list:
     finally:
         if enabled:
             gc.enable()
+    names = np.array(sw.CONDITIONS)
     for j, (i, _) in enumerate(where):
         if j in b.errors:
             out[i] = b.errors[j]
             continue
-        n = b.n[j]
+        if summary is not None:  # the run's own arrays, as the Result would hold them
+            out[i] = summary(SimpleNamespace(
+                scenario=b.scs[j], method=b.policies[j].method, t=b.t[j], q=b.Q[j],
+                qd=b.QD[j], condition=names[b.codes[j]], monitor_rate=b.MON[j],
+                closure=b.closure[j], transitions=tuple(b.transitions[j])))
+            continue
         run = SimpleNamespace(sc=b.scs[j], robot=b.robots[j], t=b.t[j], pose=b.pose[j],
-                              q=b.Q[j, :n], qd=b.QD[j, :n], monitor=b.MON[j, :n])
-        out[i] = _result(run, b.policies[j].method, b.codes[j, :n], b.closure[j, :n],
+                              q=b.Q[j], qd=b.QD[j], monitor=b.MON[j])
+        out[i] = _result(run, b.policies[j].method, b.codes[j], b.closure[j],
                          tuple(b.transitions[j]))
+    return out
+
+
+def _zeros(shape, dtype=float) -> np.ndarray:
+    """``np.zeros`` for the large per-sample arrays, allocated by ``np.empty`` and filled.
+
+    ``np.zeros`` asks for pages the kernel zeroes on first touch, one small page at a
+    time; ``np.empty`` of a large array gets huge pages (numpy advises them), and the
+    fill touches them in one sweep. On the development machine, 200 MB (a sweep
+    chunk's arrays) took 0.47 s of page faults from ``np.zeros``, 0.04 s this way.
+    """
+    out = np.empty(shape, dtype)
+    out.fill(0)
     return out

@@ -45,6 +45,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..arms.loop import accelerations
 from ..files import write_file
 from ..p3r.batch import BATCH_SIZE, simulate_batch
 from ..p3r.scenario import Scenario, load_scenario
@@ -53,8 +54,8 @@ from ..p3r.simulation import simulate
 __all__ = ["scaled", "RunMetrics", "run_metrics", "metrics_of", "SweepResult", "SweepPlan",
            "plan_sweep", "run_chunk", "sweep", "usable_cpus", "MAX_RUNS"]
 
-#: Largest grid :func:`sweep` accepts: a run takes about 0.01 s on one core in the
-#: batched engine, so a million runs is hours of computing; a larger grid is a typo.
+#: Largest grid :func:`sweep` accepts: a run takes about 4 ms of one core in the
+#: batched engine, so a million runs is an hour of computing; a larger grid is a typo.
 MAX_RUNS = 1_000_000
 
 #: Most runs :func:`sweep` puts in one chunk: the 2,500-run grid on two workers is
@@ -133,10 +134,27 @@ def metrics_of(run) -> RunMetrics:
     """
     if isinstance(run, Exception):
         return RunMetrics(math.nan, np.full(4, math.nan), math.nan, str(run))
+    return _metrics(run, run.qdd[:, _ROBOT])
+
+
+def _metrics(run, qdd) -> RunMetrics:
+    """:class:`RunMetrics` of a finished run whose robot joints' accelerations are ``qdd``."""
     ks = np.flatnonzero(run.condition != "monitoring")
     approach = abs(float(run.monitor_rate[ks[0]])) if ks.size else math.nan
-    peaks = np.abs(run.qdd[:, _ROBOT]).max(axis=0)
+    peaks = np.abs(qdd).max(axis=0)
     return RunMetrics(approach, peaks, float(run.q[:, _PR].min()), "ok")
+
+
+def _summary(run) -> RunMetrics:
+    """:func:`metrics_of` as :func:`~p3rlib.p3r.batch.simulate_batch`'s ``summary``.
+
+    ``run`` has no ``qdd`` (a namespace of the run's arrays, or a Result): the
+    accelerations of the robot joints alone, by the Result's own rule
+    (:func:`~p3rlib.arms.loop.accelerations`, column by column, so the same numbers
+    as ``qdd[:, :4]``).
+    """
+    sc = run.scenario
+    return _metrics(run, accelerations(run.qd[:, _ROBOT], sc.dt, sc.differentiation))
 
 
 def usable_cpus() -> int:
@@ -200,9 +218,31 @@ def run_chunk(chunk, progress=None) -> list[tuple]:
     if _orphaned():  # the parent is gone (no PDEATHSIG on this system)
         os._exit(1)
     base = load_scenario(sc_dict)
-    scs = [scaled(base.replace(t_in=t_in), f) for _, _, t_in, f in jobs]
-    runs = simulate_batch(scs, "smooth", chunk=max(1, len(scs)), progress=progress)
-    return [(i, j, *metrics_of(r)) for (i, j, _, _), r in zip(jobs, runs, strict=True)]
+    scs = _scenarios(base, jobs)
+    # each finished run straight to its metrics (no Result: its accelerations of all
+    # ten joints and its tool error cost more than the metrics themselves)
+    rows = simulate_batch(scs, "smooth", chunk=max(1, len(scs)), progress=progress,
+                          summary=_summary)
+    return [(i, j, *(r if isinstance(r, RunMetrics) else metrics_of(r)))
+            for (i, j, _, _), r in zip(jobs, rows, strict=True)]
+
+
+def _scenarios(base: Scenario, jobs) -> list[Scenario]:
+    """``scaled(base.replace(t_in=t_in), f)`` of every job, one validation each.
+
+    A chunk holds a few speeds and a few ``t_in``: each speed is scaled once, and each
+    run is that with its ``t_in``, the same fields (a Scenario checks each field alone
+    or against ``dt``, so the same ones pass). Should any fail, the runs are made as
+    the formula says, which raises its error.
+    """
+    speeds: dict = {}
+    try:
+        for _, _, _, f in jobs:
+            if f not in speeds:
+                speeds[f] = scaled(base, f)
+        return [speeds[f].replace(t_in=t_in) for _, _, t_in, f in jobs]
+    except ValueError:
+        return [scaled(base.replace(t_in=t_in), f) for _, _, t_in, f in jobs]
 
 
 def _counted_chunk(chunk) -> list[tuple]:
@@ -392,7 +432,8 @@ class SweepPlan:
                            workers, self.scenario.clearance_limit)
 
 
-def plan_sweep(scenario=None, t_in=None, speed=None, chunk: int | None = None) -> SweepPlan:
+def plan_sweep(scenario=None, t_in=None, speed=None, chunk: int | None = None,
+               deal: bool = False) -> SweepPlan:
     """The grid of :func:`sweep` cut into chunks of at most ``chunk`` runs.
 
     Parameters
@@ -402,12 +443,23 @@ def plan_sweep(scenario=None, t_in=None, speed=None, chunk: int | None = None) -
     chunk : int, optional
         Runs per chunk (default :data:`p3rlib.p3r.batch.BATCH_SIZE`). A chunk runs
         in lock-step in one process; more chunks spread over more workers.
+    deal : bool
+        Deal the runs out to the chunks in turn, as cards, instead of cutting the grid
+        into consecutive runs: each chunk is then a sample of the whole grid (for two
+        chunks and an even number of speeds, every ``t_in`` at every other speed).
+        The runs cost unequally: the long transitions at high speeds leave the reach,
+        each such run handed to the serial code to fail with its message (cut in two,
+        the 50 x 50 grid's half with the 417 runs leaving it took 40 % longer than the
+        other); dealt chunks take equal times.
 
     Examples
     --------
     >>> plan = plan_sweep(t_in=[0.1, 0.2, 0.3], speed=[1.0, 2.0], chunk=4)
     >>> plan.runs, [len(jobs) for _, jobs in plan.chunks]
     (6, [4, 2])
+    >>> dealt = plan_sweep(t_in=[0.1, 0.2, 0.3], speed=[1.0, 2.0], chunk=4, deal=True)
+    >>> [[(i, j) for i, j, *_ in jobs] for _, jobs in dealt.chunks]
+    [[(0, 0), (1, 0), (2, 0)], [(0, 1), (1, 1), (2, 1)]]
     """
     base = load_scenario(scenario)
     t_in = np.linspace(0.05, 0.6, 50) if t_in is None else np.asarray(t_in, dtype=float)
@@ -419,13 +471,16 @@ def plan_sweep(scenario=None, t_in=None, speed=None, chunk: int | None = None) -
     runs = t_in.size * speed.size
     if runs > MAX_RUNS:
         raise ValueError(f"{runs} runs is more than the {MAX_RUNS} a sweep accepts "
-                         "(about 0.01 s of CPU each)")
+                         "(about 4 ms of CPU each)")
     chunk = BATCH_SIZE if chunk is None else chunk
     if isinstance(chunk, (bool, np.bool_)) or not isinstance(chunk, (int, np.integer)) \
             or chunk < 1:
         raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
     jobs = [(i, j, float(a), float(f)) for i, a in enumerate(t_in) for j, f in enumerate(speed)]
     d = base.to_dict()
+    if deal:
+        n = -(-len(jobs) // chunk)
+        return SweepPlan(base, t_in, speed, [(d, jobs[c::n]) for c in range(n)])
     return SweepPlan(base, t_in, speed, [(d, jobs[k:k + chunk])
                                          for k in range(0, len(jobs), chunk)])
 
@@ -467,11 +522,13 @@ def sweep(scenario=None, t_in=None, speed=None, workers: int | None = None,
     runs = grid.runs
     workers = min(int(workers), runs, usable_cpus())
     # as few chunks as fill every worker evenly, of at most _SWEEP_CHUNK runs: a pass of
-    # the lock-step engine has a fixed cost, shared by more runs in a larger chunk, and
-    # a chunk holds every speed (the pass count is its slowest run's), so equal chunks
-    # take equal times; the bar counts runs as they end
+    # the lock-step engine has a fixed cost, shared by more runs in a larger chunk; the
+    # runs are dealt out to the chunks (each a sample of the whole grid: about the same
+    # speeds, so the same pass count, and its share of the runs leaving the reach), so
+    # equal chunks take equal times; the bar counts runs as they end
     per = -(-runs // (workers * _SWEEP_CHUNK))
-    plan = plan_sweep(grid.scenario, grid.t_in, grid.speed, -(-runs // (workers * per)))
+    plan = plan_sweep(grid.scenario, grid.t_in, grid.speed, -(-runs // (workers * per)),
+                      deal=True)
     bar = ticks = follower = None
     if progress:
         from tqdm.auto import tqdm
