@@ -105,8 +105,40 @@ class _RunEachNotebookOnce:
             items[:] = [item for item in items if id(item) not in gone]
 
 
+#: The modules that take longest (wall time, on four workers: the two browser halves
+#: about 75 s each, the fault and hostile-exercise tests about 40 s, the packaging tests
+#: 35 s), collected first: pytest-xdist hands modules to the workers in collection
+#: order, so these start at once instead of being the last ones running (collected in
+#: file order, the browser halves started after 80 s and ended the run at 166 s; the
+#: other workers were done by 129 s).
+_LONGEST_FIRST = ("tests/test_browser.py", "tests/test_browser_2.py", "tests/test_faults.py",
+                  "tests/test_hostile_exercises.py", "tests/test_packaging.py")
+
+
+def _longest_first(items) -> None:
+    """:data:`_LONGEST_FIRST`, then the other modules by their number of tests, most first
+    (what pytest-xdist's own ordering does, which ``--no-loadscope-reorder`` in
+    ``pyproject.toml`` turns off so that this order holds); within a module, file order."""
+    rank = {name: i for i, name in enumerate(_LONGEST_FIRST)}
+    names = {}
+    for item in items:
+        path = Path(str(item.fspath)).resolve()
+        names[id(item)] = path.relative_to(_ROOT).as_posix() if _ROOT in path.parents else ""
+    count = {}
+    for name in names.values():
+        count[name] = count.get(name, 0) + 1
+    items.sort(key=lambda item: (rank.get(names[id(item)], len(rank)), -count[names[id(item)]]))
+
+
+class _LongestFirst:
+    @pytest.hookimpl(trylast=True)
+    def pytest_collection_modifyitems(self, items):
+        _longest_first(items)
+
+
 def pytest_configure(config):
     config.pluginmanager.register(_RunEachNotebookOnce(), "run-each-notebook-once")
+    config.pluginmanager.register(_LongestFirst(), "longest-first")
 
 
 @pytest.hookimpl(tryfirst=True)  # before -m deselects by marker
