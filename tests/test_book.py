@@ -286,3 +286,29 @@ def test_search_and_navigation_work_offline(book, tmp_path):
         finally:
             browser.close()
     assert not outside, f"the book asked the network for {outside[:5]}"
+
+
+def test_a_widget_its_layout_hides_is_left_out_of_the_page():
+    """A finished progress bar (tqdm's ``leave=False`` hides it) shows nothing, in the book
+    as in JupyterLab; one still showing is drawn with its controls' text."""
+    import sys
+
+    sys.path.insert(0, str(ROOT / "docs" / "_ext"))
+    try:
+        from offline_book import widget_html
+    finally:
+        sys.path.remove(str(ROOT / "docs" / "_ext"))
+
+    def bar(visibility):
+        return {
+            "bar": {"model_name": "HBoxModel",
+                    "state": {"children": ["IPY_MODEL_text", "IPY_MODEL_progress"],
+                              "layout": "IPY_MODEL_lay"}},
+            "lay": {"model_name": "LayoutModel", "state": {"visibility": visibility}},
+            "text": {"model_name": "HTMLModel", "state": {"value": "sphere positions:  51%"}},
+            "progress": {"model_name": "FloatProgressModel",
+                         "state": {"min": 0, "max": 146, "value": 146}},
+        }
+
+    assert widget_html("bar", bar("hidden")) == ""
+    assert "51%" in widget_html("bar", bar(None)) and "<progress" in widget_html("bar", bar(None))

@@ -103,6 +103,8 @@ def _render(model_id: str, state: dict, ctx: dict) -> str:
         return ""
     ctx["seen"].add(model_id)
     name, s = model.get("model_name", ""), model.get("state", {})
+    if _hidden(s, state):  # e.g. a finished progress bar (tqdm's leave=False)
+        return ""
     if name == "OutputModel":
         inner = "".join(_output_html(o) for o in s.get("outputs", []))
         return f'<div class="static-widget-output">{inner}</div>'
@@ -131,8 +133,21 @@ def _render(model_id: str, state: dict, ctx: dict) -> str:
             f'{desc}</span> {value}</span>')
 
 
+def _hidden(s: dict, state: dict) -> bool:
+    """True when the widget's layout hides it (``visibility: hidden`` or ``display:
+    none``), as JupyterLab shows it: nothing."""
+    layout = s.get("layout")
+    if not isinstance(layout, str):
+        return False
+    ls = state.get(layout.removeprefix("IPY_MODEL_"), {}).get("state", {})
+    return ls.get("visibility") == "hidden" or ls.get("display") == "none"
+
+
 def widget_html(model_id: str, state: dict) -> str:
     """Plain HTML for the widget ``model_id``: its controls and the outputs it showed."""
+    top = state.get(model_id)
+    if top is not None and _hidden(top.get("state", {}), state):
+        return ""  # hidden in JupyterLab too (a finished progress bar): nothing to show
     ctx = {"seen": set(), "controls": 0}
     body = _render(model_id, state, ctx)
     if not body:
