@@ -356,7 +356,33 @@ def _log_many(R: np.ndarray, p: np.ndarray) -> np.ndarray:
 
 # -- the batch ------------------------------------------------------------------------
 
-class _ArmBatch:
+class _ConditionRows:
+    """Each run's condition as rows of stacked arrays: the part of a lock-step batch
+    that the P3R's (:mod:`p3rlib.p3r.batch`) and the arms' engine share.
+
+    The batch holds ``conds`` (a list), ``code``, ``hold``, ``coef`` (the active
+    transition's coefficients, highest power first, padded to six), ``t0``, ``dur``,
+    ``t_end`` and ``quintic``, one row per run.
+    """
+
+    def set_condition(self, i: int, cond: Condition) -> None:
+        """Copy run ``i``'s condition into the stacked arrays."""
+        self.conds[i] = cond
+        self.code[i] = _CODES[cond.name]
+        if cond.name == sw.AVOID_COLLISION:
+            self.hold[i] = cond.hold
+        p = cond.transition
+        if p is not None and cond.name in (sw.INPUT_TRANSITION, sw.OUTPUT_TRANSITION):
+            c = p.coefficients[::-1]
+            self.coef[i] = 0.0
+            self.coef[i, 6 - len(c):] = c
+            self.t0[i], self.dur[i], self.t_end[i] = p.t0, p.duration, p.t_end
+            self.quintic[i] = p.kind == "quintic"
+        else:
+            self.t_end[i] = math.inf
+
+
+class _ArmBatch(_ConditionRows):
     """The stacked state of ``m`` runs and the per-step work on any subset of them.
 
     Each run has its own sample index ``K[i]``: all runs start together, but the
@@ -557,27 +583,11 @@ class _ArmBatch:
             prev = self.csign[idx] * self.QD[idx, np.maximum(K - 1, 0), self.ci]
             acc = np.where(K > 0, (mon - prev) / dt, 0.0)
             gap = x - self.limit[idx]
-            dip = _undershoot(gap + dt * (mon + 0.5 * dt * acc), mon + dt * acc, acc,
+            dip = sw.undershoot_margins(gap + dt * (mon + 0.5 * dt * acc), mon + dt * acc, acc,
                               self.t_in[idx])
             near |= ant & (dip < 1e-12)
         return (((code == _MON) & (mon < 0) & near) | ((code == _AVOID) & (mon > 0))
                 | (((code == _IN) | (code == _OUT)) & (self.t[K] >= self.t_end[idx] - 1e-9)))
-
-    def set_condition(self, i: int, cond: Condition) -> None:
-        """Copy run ``i``'s condition into the stacked arrays."""
-        self.conds[i] = cond
-        self.code[i] = _CODES[cond.name]
-        if cond.name == sw.AVOID_COLLISION:
-            self.hold[i] = cond.hold
-        p = cond.transition
-        if p is not None and cond.name in (sw.INPUT_TRANSITION, sw.OUTPUT_TRANSITION):
-            c = p.coefficients[::-1]
-            self.coef[i] = 0.0
-            self.coef[i, 6 - len(c):] = c
-            self.t0[i], self.dur[i], self.t_end[i] = p.t0, p.duration, p.t_end
-            self.quintic[i] = p.kind == "quintic"
-        else:
-            self.t_end[i] = math.inf
 
     def next_condition(self, i: int, k: int, monitor_rate: float) -> Condition:
         """The policy's condition for run ``i`` at sample ``k``.
@@ -926,18 +936,6 @@ def _xyz_rotations(a, b, c) -> np.ndarray:
     Ry = np.stack([cb, zero, sb, zero, one, zero, -sb, zero, cb], -1).reshape(-1, 3, 3)
     Rz = np.stack([cc, -sc, zero, sc, cc, zero, zero, zero, one], -1).reshape(-1, 3, 3)
     return Rx @ Ry @ Rz
-
-
-def _undershoot(gap, rate, acc, T):
-    """:func:`p3rlib.arms.switching.undershoot_margin` of many runs at once."""
-    c0 = gap
-    c1 = 3.0 * gap + rate * T
-    c2 = 6.0 * gap + 3.0 * rate * T + 0.5 * acc * T * T
-    m = np.minimum(c0, c0 + c1 + c2)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = -c1 / (2.0 * c2)
-        inner = c0 - c1 * c1 / (4.0 * c2)
-    return np.where((c2 > 0) & (s > 0) & (s < 1), np.minimum(m, inner), m)
 
 
 # -- the entry point ------------------------------------------------------------------

@@ -43,6 +43,7 @@ __all__ = [
     "input_transition",
     "output_transition",
     "undershoot_margin",
+    "undershoot_margins",
     "boundary_values",
     "matched_end_iterates",
 ]
@@ -403,6 +404,30 @@ def undershoot_margin(gap: float, rate: float, acceleration: float, duration: fl
         if 0.0 < s < 1.0:
             m = min(m, c0 - c1 * c1 / (4.0 * c2))
     return m
+
+
+def undershoot_margins(gap, rate, acceleration, duration) -> np.ndarray:
+    """:func:`undershoot_margin` of many starts at once (arrays broadcast together).
+
+    The batched engines' form: the same ``min G`` over ``[0, 1]``, element by element.
+
+    Examples
+    --------
+    >>> m = undershoot_margins(np.array([0.1, 0.0]), np.array([-0.1, -0.9]), np.array([0.0, 4.2]),
+    ...                        0.333)
+    >>> [bool(x == undershoot_margin(*a, 0.333)) for x, a in zip(m, [(0.1, -0.1, 0.0),
+    ...                                                             (0.0, -0.9, 4.2)])]
+    [True, True]
+    """
+    T = duration
+    c0 = gap
+    c1 = 3.0 * gap + rate * T
+    c2 = 6.0 * gap + 3.0 * rate * T + 0.5 * acceleration * T * T
+    m = np.minimum(c0, c0 + c1 + c2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = -c1 / (2.0 * c2)
+        inner = c0 - c1 * c1 / (4.0 * c2)
+    return np.where((c2 > 0) & (s > 0) & (s < 1), np.minimum(m, inner), m)
 
 
 def matched_end_iterates(guess, t0: float, dt: float, tol: float = 1e-10,

@@ -43,6 +43,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from ..arms.batch import _ConditionRows
 from . import kernel
 from . import switching as sw
 from .policy import AbruptPolicy, Condition, SmoothPolicy, SwitchingPolicy, policy_for
@@ -71,7 +72,7 @@ _ADAMS_WEIGHTS = np.array([-9.0, 37.0, -59.0, 55.0])
 _TOL, _MAX_ITER, _ACCEPT, _CHORD = 1e-11, 30, 1e-9, 8  # P3R.close's defaults
 
 
-class _Batch:
+class _Batch(_ConditionRows):
     """The stacked state of ``m`` runs and the per-step work on any subset of them.
 
     Each run has its own sample index ``K[i]``: all runs start together, but the
@@ -321,27 +322,11 @@ class _Batch:
         if ant.any():  # SmoothPolicy._dips_next, with no acceleration at k = 0
             before = self._QD[self.row0[idx] + np.maximum(K - 1, 0), _PR]
             acc = np.where(K > 0, (mon - before) / dt, 0.0)
-            dip = _undershoot(gap + dt * (mon + 0.5 * dt * acc), mon + dt * acc, acc,
+            dip = sw.undershoot_margins(gap + dt * (mon + 0.5 * dt * acc), mon + dt * acc, acc,
                               self.t_in[idx])
             near |= ant & (dip < 1e-12)
         return (((code == _MON) & (mon < 0) & near) | ((code == _AVOID) & (mon > 0))
                 | (((code == _IN) | (code == _OUT)) & (K * dt >= self.t_end[idx] - 1e-9)))
-
-    def set_condition(self, i, cond: Condition) -> None:
-        """Copy run ``i``'s new condition into the stacked arrays."""
-        self.conds[i] = cond
-        self.code[i] = _CODES[cond.name]
-        if cond.name == sw.AVOID_COLLISION:
-            self.hold[i] = cond.hold
-        p = cond.transition
-        if p is not None and cond.name in (sw.INPUT_TRANSITION, sw.OUTPUT_TRANSITION):
-            c = p.coefficients[::-1]
-            self.coef[i] = 0.0
-            self.coef[i, 6 - len(c):] = c
-            self.t0[i], self.dur[i], self.t_end[i] = p.t0, p.duration, p.t_end
-            self.quintic[i] = p.kind == "quintic"
-        else:
-            self.t_end[i] = math.inf
 
     def fail(self, i, error: Exception) -> None:
         self.errors[i] = error
@@ -676,18 +661,6 @@ def _log_rel(fx, fy, fa, bx, by, ba):
     cx = (a * px - b * py) / det
     cy = (b * px + a * py) / det
     return w, np.where(small, px, w * cy), np.where(small, py, -w * cx)
-
-
-def _undershoot(gap, rate, acc, T):
-    """:func:`p3rlib.p3r.switching.undershoot_margin` of many runs at once."""
-    c0 = gap
-    c1 = 3.0 * gap + rate * T
-    c2 = 6.0 * gap + 3.0 * rate * T + 0.5 * acc * T * T
-    m = np.minimum(c0, c0 + c1 + c2)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = -c1 / (2.0 * c2)
-        inner = c0 - c1 * c1 / (4.0 * c2)
-    return np.where((c2 > 0) & (s > 0) & (s < 1), np.minimum(m, inner), m)
 
 
 def simulate_batch(scenarios: Sequence, method="smooth", *, chunk: int = BATCH_SIZE,

@@ -40,6 +40,7 @@ from ..arms.switching import (
     quintic_coefficients_symbolic,
     transition_rows,
     undershoot_margin,
+    undershoot_margins,
 )
 
 __all__ = [
@@ -59,6 +60,7 @@ __all__ = [
     "input_transition",
     "output_transition",
     "undershoot_margin",
+    "undershoot_margins",
     "boundary_values",
     "matched_end_iterates",
 ]
