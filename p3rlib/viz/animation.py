@@ -30,6 +30,7 @@ from .plots import (
     CONDITION_COLORS,
     METHOD_STYLE,
     mark_abrupt_avoidance,
+    sample_index,
     set_workspace_limits,
     shade_conditions,
 )
@@ -42,6 +43,7 @@ __all__ = [
     "pair_animation",
     "html_frame_count",
     "condition_diagram",
+    "clearance_panel",
 ]
 
 _PR = JOINTS.index("pr")
@@ -94,6 +96,53 @@ def animation_frames(left: Result, right: Result, count: int | None = None,
             c = r.condition
             ks.update(i for i in range(1, n) if c[i] != c[i - 1])
     return sorted(ks)
+
+
+def clearance_panel(tx, runs, values, limit: float, ylabel: str):
+    """The bottom panel of a pair animation: each run's clearance against time.
+
+    The smooth run's conditions shade the background, the abrupt run's avoid-collision
+    interval is hatched (:func:`~p3rlib.viz.plots.mark_abrupt_avoidance`), the limit is
+    dotted; returns the time cursor (a vertical line at the first sample), which the
+    animation moves.
+
+    Parameters
+    ----------
+    tx : Axes
+    runs : sequence of runs
+        Anything with ``t``, ``condition`` and ``method`` (a P3R ``Result``, an
+        ``ArmResult``).
+    values : sequence of arrays
+        The clearance of each run, one value per sample (m).
+    limit : float
+        The clearance limit (m).
+    ylabel : str
+
+    Examples
+    --------
+    >>> from matplotlib.figure import Figure
+    >>> from p3rlib.p3r.simulation import simulate
+    >>> runs = [simulate(method="abrupt"), simulate(method="smooth")]
+    >>> cursor = clearance_panel(Figure().subplots(), runs, [r.column("pr") for r in runs],
+    ...                          0.8, "q_pr (m)")
+    >>> [float(x) for x in cursor.get_xdata()], len(cursor.axes.get_lines())
+    ([0.0, 0.0], 4)
+    """
+    smooth = next((r for r in runs if r.method == "smooth"), runs[-1])
+    shade_conditions(tx, smooth)
+    for r, y in zip(runs, values, strict=True):
+        if r.method == "abrupt":
+            mark_abrupt_avoidance(tx, r)
+        style = dict(METHOD_STYLE.get(r.method, {"color": "k"}))
+        style.setdefault("label", r.method)
+        tx.plot(r.t, y, **style)
+    tx.axhline(limit, color="k", ls=":", lw=0.8)
+    tx.set_xlim(runs[0].t[0], runs[0].t[-1])
+    tx.set_xlabel("t (s)")
+    tx.set_ylabel(ylabel)
+    tx.grid(alpha=0.3)
+    tx.legend(loc="upper right", fontsize=7)
+    return tx.axvline(runs[0].t[0], color="k", lw=1.2)
 
 
 class RobotPair:
@@ -168,25 +217,12 @@ class RobotPair:
             set_workspace_limits(ax, sc, [p[j] for p in pts[::10]
                                           for j in ("B", "C", "D", "tool")])
             ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
-        tx = self.axes[2]
-        smooth = next((r for r in self.runs if r.method == "smooth"), self.runs[1])
-        shade_conditions(tx, smooth)
-        for r in self.runs:
-            if r.method == "abrupt":
-                mark_abrupt_avoidance(tx, r)
-            style = dict(METHOD_STYLE.get(r.method, {"color": "k"}))
-            style.setdefault("label", r.method)
-            tx.plot(r.t, r.column("pr"), **style)
-        tx.axhline(left.scenario.clearance_limit, color="k", ls=":", lw=0.8)
-        pr = np.concatenate([r.column("pr") for r in self.runs])
-        pad = 0.1 * (pr.max() - pr.min() or 1)
-        tx.set_ylim(pr.min() - pad, pr.max() + pad)
-        tx.set_xlim(left.t[0], left.t[-1])
-        tx.set_xlabel("t (s)")
-        tx.set_ylabel("$q_{pr}$ (m)")
-        tx.grid(alpha=0.3)
-        tx.legend(loc="upper right", fontsize=7)
-        self.cursor = tx.axvline(left.t[0], color="k", lw=1.2)
+        pr = [r.column("pr") for r in self.runs]
+        self.cursor = clearance_panel(self.axes[2], self.runs, pr,
+                                      left.scenario.clearance_limit, "$q_{pr}$ (m)")
+        both = np.concatenate(pr)
+        pad = 0.1 * (both.max() - both.min() or 1)
+        self.axes[2].set_ylim(both.min() - pad, both.max() + pad)
 
     def update(self, k: int) -> list:
         """Draw both runs at sample ``k``; returns the artists that changed.
@@ -201,10 +237,7 @@ class RobotPair:
         ...
         ValueError: sample index must be in [0, 1000], got 1001
         """
-        n = len(self.runs[0].t)
-        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= k < n:
-            raise ValueError(f"sample index must be in [0, {n - 1}], got {k!r}")
-        k = int(k)
+        k = sample_index(k, len(self.runs[0].t))
         changed = []
         for i, r in enumerate(self.runs):
             ax, p = self.axes[i], self._points[i][k]

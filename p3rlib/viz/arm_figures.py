@@ -44,12 +44,13 @@ from ..arms.catalog import PANDA_DH, PANDA_FLANGE, dh_frames
 from ..arms.examples import panda_example, panda_layout
 from ..arms.loop import ArmResult, simulate_arm
 from ..arms.tasks import ClearanceTask
-from .animation import animation_frames, pair_animation
+from .animation import animation_frames, clearance_panel, pair_animation
 from .plots import (
     CONDITION_COLORS,
     METHOD_STYLE,
     abrupt_band_handle,
     mark_abrupt_avoidance,
+    sample_index,
     shade_conditions,
 )
 from .widgets import Drawing, _drawn_by, _Refilled
@@ -488,9 +489,7 @@ def arm_figure_3d(result: ArmResult, samples=None, elev: float = 18.0,
     samples = list(samples)
     if not samples:
         raise ValueError("samples must hold at least one sample index")
-    for k in samples:
-        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= k < n:
-            raise ValueError(f"sample index must be in [0, {n - 1}], got {k!r}")
+    samples = [sample_index(k, n) for k in samples]
     fig = Figure(figsize=(7, 6.4), layout="constrained")
     ax = fig.add_subplot(projection="3d")
     tool, point = _paths(result, task)
@@ -577,22 +576,10 @@ class ArmPair3D:
                                         task.centre - task.radius - lim,
                                         task.centre + task.radius + lim]))
             ax.view_init(elev=18.0, azim=-50.0)
-        tx = self.axes[2]
-        smooth = next((r for r in self.runs if r.method == "smooth"), self.runs[1])
-        shade_conditions(tx, smooth)
-        for r in self.runs:
-            if r.method == "abrupt":
-                mark_abrupt_avoidance(tx, r)
-            style = dict(METHOD_STYLE.get(r.method, {"color": "k"}))
-            style.setdefault("label", r.method)
-            tx.plot(r.t, r.task_value, **style)
-        tx.axhline(left.scenario.clearance_limit, color="k", ls=":", lw=0.8)
-        tx.set_xlim(left.t[0], left.t[-1])
-        tx.set_xlabel("t (s)")
-        tx.set_ylabel(f"{left.scenario.task} (m)")
-        tx.grid(alpha=0.3)
-        tx.legend(loc="upper right", fontsize=7)
-        self.cursor = tx.axvline(left.t[0], color="k", lw=1.2)
+        self.cursor = clearance_panel(self.axes[2], self.runs,
+                                      [r.task_value for r in self.runs],
+                                      left.scenario.clearance_limit,
+                                      f"{left.scenario.task} (m)")
 
     def update(self, k: int) -> list:
         """Draw both runs at sample ``k``; returns the artists that changed.
@@ -606,10 +593,7 @@ class ArmPair3D:
         ...
         ValueError: sample index must be in [0, 100], got 101
         """
-        n = len(self.runs[0].t)
-        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= k < n:
-            raise ValueError(f"sample index must be in [0, {n - 1}], got {k!r}")
-        k = int(k)
+        k = sample_index(k, len(self.runs[0].t))
         for i, r in enumerate(self.runs):
             line, trail = self._lines[i][k], self._points[i][: k + 1]
             self.arms[i].set_data_3d(line[:, 0], line[:, 1], line[:, 2])

@@ -16,6 +16,7 @@ from ..p3r.robot import JOINTS
 from ..p3r.simulation import Result, robot_of
 
 __all__ = [
+    "sample_index",
     "CONDITION_COLORS",
     "METHOD_STYLE",
     "UNITS",
@@ -61,6 +62,23 @@ def _condition_spans(result: Result) -> list[tuple[str, float, float]]:
     edges = [0] + [i for i in range(1, len(c)) if c[i] != c[i - 1]] + [len(c) - 1]
     return [(str(c[a]), float(t[a]), float(t[b]))
             for a, b in zip(edges[:-1], edges[1:], strict=True)]
+
+
+def sample_index(k, n: int) -> int:
+    """``k`` as a sample index of a run of ``n`` samples, or a ``ValueError`` saying the range.
+
+    Examples
+    --------
+    >>> sample_index(3, 10)
+    3
+    >>> sample_index(10, 10)
+    Traceback (most recent call last):
+    ...
+    ValueError: sample index must be in [0, 9], got 10
+    """
+    if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= k < n:
+        raise ValueError(f"sample index must be in [0, {n - 1}], got {k!r}")
+    return int(k)
 
 
 def shade_conditions(ax, result: Result, legend: bool = False) -> None:
@@ -320,8 +338,7 @@ def draw_robot(ax, result: Result, k: int, trail: bool = True) -> None:
     >>> ax.get_title()[:20]
     'smooth, t = 0.400 s,'
     """
-    if not 0 <= k < len(result.t):
-        raise ValueError(f"sample index must be in [0, {len(result.t) - 1}], got {k}")
+    k = sample_index(k, len(result.t))
     sc = result.scenario
     robot = robot_of(sc)
     q = result.q[k]

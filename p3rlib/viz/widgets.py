@@ -43,6 +43,7 @@ from .plots import (
     CONDITION_COLORS,
     METHOD_STYLE,
     axis_label,
+    sample_index,
     set_workspace_limits,
     shade_conditions,
 )
@@ -485,9 +486,7 @@ class _RobotFrame(Drawing):
         self.result = result
 
     def update(self, result: Result, k: int) -> Figure:
-        if not 0 <= k < len(result.t):
-            raise ValueError(f"sample index must be in [0, {len(result.t) - 1}], got {k}")
-        k = int(k)
+        k = sample_index(k, len(result.t))
         if result is not self.result:
             self._start(result)
         P, sc = self.pts, result.scenario
