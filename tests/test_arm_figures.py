@@ -386,7 +386,26 @@ def test_prefetch_refuses_bad_positions():
                        (dict(axes=["w"]), "axis must be one of"),
                        (dict(offsets=None), "offsets must be a sequence"),
                        (dict(offsets=[float("inf")]), "offset must be a finite length"),
-                       (dict(offsets=["a"]), "offset and dt must be numbers")):
+                       (dict(offsets=["a"]), "offset must be a finite length"),
+                       (dict(offsets=[True]), "offset must be a finite length"),
+                       (dict(offsets=0.05), "offsets must be a sequence"),
+                       (dict(axes=[["y"]]), "axis must be one of"),
+                       (dict(dt=0.0), "dt must be a positive time step"),
+                       (dict(dt=True), "dt must be a positive time step"),
+                       (dict(progress="yes"), "progress must be True or False"),
+                       (dict(offsets=np.linspace(-1, 1, 600)), "at most 512 are kept")):
         kw = {"offsets": [0.0], "axes": ["y"], "dt": 0.005, **bad}
         with pytest.raises(ValueError, match=words):
             af.prefetch_panda_obstacle(**kw)
+
+
+def test_a_bad_call_leaves_the_kept_obstacle_drawing_as_it_was():
+    drawing = af.panda_obstacle_figure.drawing()
+    before = _drawn(drawing.update(offset=0.05, axis="y", dt=0.005))
+    with pytest.raises(ValueError, match="axis must be one of"):
+        drawing.update(offset=0.0, axis="w", dt=0.005)
+    after = _drawn(drawing.fig)
+    assert after[:2] == before[:2] and len(after[2]) == len(before[2])
+    # -0.0 is the position 0.0 (one entry of the kept views, one title)
+    assert af.panda_obstacle_figure(-0.0, "y", 0.005).get_suptitle().endswith(
+        "sphere moved +0.000 m along y")

@@ -552,3 +552,13 @@ def test_stacked_transforms_refuse_bad_configurations():
     far = OpenChain(("a",), [sc.planar_revolute([0.0, 5.0])], np.eye(3), ("R",))
     with pytest.raises(ValueError, match="overflows"):
         far.stacked_transforms([[1e308]])     # 5 m from the axis times 1e308 rad
+
+
+def test_stacked_transforms_of_no_configuration_and_of_what_is_no_displacement():
+    chain = _mixed_spatial_chain()
+    assert chain.stacked_transforms(np.zeros((0, 4))).shape == (0, 5, 4, 4)
+    for Q, words in ((np.zeros((1, 4), complex), "real displacements"),
+                     (np.zeros((1, 4), bool), "real displacements"),
+                     (np.full((1, 4), 1e160), "too large")):
+        with pytest.raises(ValueError, match=words):
+            chain.stacked_transforms(Q)

@@ -407,3 +407,16 @@ def test_a_time_step_that_does_not_divide_the_duration_ends_before_it_on_every_l
         assert kernel.events() == generic.events()
         assert np.abs(kernel.q - generic.q).max() < 1e-9
     assert len(run_steps(sc, newton_steps=1).t) == n   # the teaching loop's arrays fit
+
+
+@pytest.mark.parametrize("args, words", [((1.0, 0.0), "dt must be a positive"),
+                                         ((1.0, -1e-3), "dt must be a positive"),
+                                         ((-1.0, 1e-3), "duration must be a positive"),
+                                         ((True, 1e-3), "duration must be a positive"),
+                                         ((1.0, "0.001"), "dt must be a positive"),
+                                         ((1e300, 1e-300), "not a finite number of steps")])
+def test_sample_count_refuses_what_is_no_duration_or_time_step(args, words):
+    from p3rlib.arms.loop import sample_count
+
+    with pytest.raises(ValueError, match=words):
+        sample_count(*args)

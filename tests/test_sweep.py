@@ -110,3 +110,21 @@ def test_a_dealt_plan_holds_every_run_once_and_assembles_to_the_same_grid():
     for name in ("approach", "peaks", "min_clearance"):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
     assert a.failures == b.failures and a.failures  # (0.5, 2.0) leaves the reach
+
+
+@pytest.mark.parametrize("kw, words", [(dict(deal="no"), "deal must be True or False"),
+                                       (dict(t_in=[float("nan")]), "must be finite"),
+                                       (dict(speed=[float("inf")]), "must be finite"),
+                                       (dict(t_in=(x for x in [0.1])), "t_in must be a sequence"),
+                                       (dict(speed={1.0}), "speed must be a sequence"),
+                                       (dict(t_in=[0.1 + 0j]), "t_in must be a sequence")])
+def test_plan_sweep_refuses_bad_grids_and_deals(kw, words):
+    with pytest.raises(ValueError, match=words):
+        plan_sweep(**{"t_in": [0.1], "speed": [1.0], **kw})
+
+
+def test_simulate_batch_refuses_a_summary_that_is_no_function_before_running():
+    from p3rlib.p3r.batch import simulate_batch
+
+    with pytest.raises(ValueError, match="summary must be a function"):
+        simulate_batch([Scenario(duration=0.01)], summary=5)

@@ -330,5 +330,13 @@ def test_control_values_list_what_a_control_can_take():
     assert control_values(w.Dropdown(options=[("along x", "x"), ("along y", "y")])) == ["x", "y"]
     assert control_values(w.ToggleButtons(options=["limit", "anticipate"])) == ["limit",
                                                                                 "anticipate"]
-    with pytest.raises(ValueError, match="a selection or a slider"):
+    with pytest.raises(ValueError, match="a selection, or a slider"):
         control_values(w.Text())
+    for control in (w.FloatLogSlider(min=-3, max=0, step=1), w.IntRangeSlider(),
+                    w.SelectMultiple(options=["a", "b"])):   # values that are not a grid
+        with pytest.raises(ValueError, match="not of a"):
+            control_values(control)
+    with pytest.raises(ValueError, match="more than the 100,000"):
+        control_values(w.FloatSlider(min=0, max=1e3, step=1e-3))
+    grid = control_values(w.FloatSlider(min=-0.45, max=0.0, step=0.03))
+    assert len(grid) == 16 and all(str(v) != "-0.0" for v in grid)   # 0.0, never -0.0

@@ -79,8 +79,19 @@ def sample_count(duration: float, dt: float) -> int:
     --------
     >>> sample_count(1.0, 0.001), sample_count(1.0, 0.00201), sample_count(0.3, 0.1)
     (1001, 498, 4)
+    >>> sample_count(1.0, 0.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: dt must be a positive time step in s, got 0.0
     """
-    return int(math.floor(duration / dt + 1e-9)) + 1
+    duration = check_scalar(duration, "duration", positive=True,
+                            expected="a positive time in s")
+    dt = check_scalar(dt, "dt", positive=True, expected="a positive time step in s")
+    ratio = duration / dt
+    if not math.isfinite(ratio):
+        raise ValueError(f"duration / dt = {duration:g} s / {dt:g} s is not a finite number of "
+                         f"steps")
+    return int(math.floor(ratio + 1e-9)) + 1
 
 
 #: Most samples a scenario may ask for (as :data:`p3rlib.p3r.scenario.MAX_STEPS`).

@@ -157,11 +157,19 @@ class OpenChain:
         ((2, 4, 3, 3), True)
         """
         n = len(self.joints)
+        bad = ValueError(f"Q must be an array of numbers, shape (configurations, {n}), got "
+                         f"{type(Q).__name__}")
         try:
-            q = np.asarray(Q, dtype=float)
+            raw = np.asarray(Q)
         except (TypeError, ValueError):
-            raise ValueError(f"Q must be an array of numbers, shape (configurations, {n}), "
-                             f"got {type(Q).__name__}") from None
+            raise bad from None
+        if raw.dtype.kind in "bc":  # booleans and complex numbers are no displacements
+            raise ValueError(f"Q must hold real displacements (rad or m), got an array of "
+                             f"{raw.dtype}")
+        try:
+            q = np.asarray(raw, dtype=float)
+        except (TypeError, ValueError):
+            raise bad from None
         if q.ndim != 2 or q.shape[1] != n:
             raise ValueError(f"Q must have shape (configurations, {n}) for chain "
                              f"{self.joints}, got {q.shape}")
@@ -173,7 +181,13 @@ class OpenChain:
             raise ValueError(f"a displacement of Q times its screw overflows (chain "
                              f"{self.joints})")
         k, d = q.shape[0], self.home_pose.shape[0]
-        E = _exp_twists(t.reshape(k * n, -1)).reshape(k, n, d, d)
+        if k == 0:
+            return np.empty((0, n + 1, d, d))
+        with np.errstate(over="ignore", invalid="ignore"):
+            E = _exp_twists(t.reshape(k * n, -1)).reshape(k, n, d, d)
+        if not np.all(np.isfinite(E)):  # an angle so large that its square overflows
+            raise ValueError(f"a displacement of Q is too large to take its exponential "
+                             f"(chain {self.joints}): largest |q| = {np.abs(q).max():g}")
         out = np.empty((k, n + 1, d, d))
         out[:, 0] = np.eye(d)
         for i in range(n):

@@ -716,6 +716,9 @@ def simulate_batch(scenarios: Sequence, method="smooth", *, chunk: int = BATCH_S
         if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) \
                 or value < 1:
             raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+    if summary is not None and not callable(summary):
+        raise ValueError(f"summary must be a function of a finished run, got "
+                         f"{type(summary).__name__}")
     if isinstance(scenarios, (str, bytes, dict)) or not isinstance(scenarios, Sequence):
         raise ValueError("scenarios must be a sequence of scenarios (one per run)")
     methods = (list(method) if isinstance(method, (list, tuple)) else [method] * len(scenarios))

@@ -432,6 +432,23 @@ class SweepPlan:
                            workers, self.scenario.clearance_limit)
 
 
+def _values(values, name: str) -> np.ndarray:
+    """``values`` as a float array, or a ValueError naming ``name`` (no generators, sets,
+    strings, booleans or complex numbers)."""
+    bad = ValueError(f"{name} must be a sequence of positive numbers, got "
+                     f"{type(values).__name__}")
+    if isinstance(values, (str, bytes, dict, set, frozenset)) or not hasattr(values, "__len__"):
+        raise bad
+    try:
+        raw = np.asarray(values)
+        out = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise bad from None
+    if raw.size and raw.dtype.kind not in "iuf":
+        raise bad
+    return out
+
+
 def plan_sweep(scenario=None, t_in=None, speed=None, chunk: int | None = None,
                deal: bool = False) -> SweepPlan:
     """The grid of :func:`sweep` cut into chunks of at most ``chunk`` runs.
@@ -462,10 +479,14 @@ def plan_sweep(scenario=None, t_in=None, speed=None, chunk: int | None = None,
     [[(0, 0), (1, 0), (2, 0)], [(0, 1), (1, 1), (2, 1)]]
     """
     base = load_scenario(scenario)
-    t_in = np.linspace(0.05, 0.6, 50) if t_in is None else np.asarray(t_in, dtype=float)
-    speed = np.linspace(0.5, 2.0, 50) if speed is None else np.asarray(speed, dtype=float)
+    if not isinstance(deal, (bool, np.bool_)):
+        raise ValueError(f"deal must be True or False, got {deal!r}")
+    t_in = np.linspace(0.05, 0.6, 50) if t_in is None else _values(t_in, "t_in")
+    speed = np.linspace(0.5, 2.0, 50) if speed is None else _values(speed, "speed")
     if t_in.ndim != 1 or speed.ndim != 1 or not t_in.size or not speed.size:
         raise ValueError("t_in and speed must be non-empty 1-D sequences")
+    if not (np.all(np.isfinite(t_in)) and np.all(np.isfinite(speed))):
+        raise ValueError("t_in and speed values must be finite")
     if np.any(t_in <= 0) or np.any(speed <= 0):
         raise ValueError("t_in and speed values must be positive")
     runs = t_in.size * speed.size

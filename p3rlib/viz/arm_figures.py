@@ -42,8 +42,9 @@ from ..arms import switching as sw
 from ..arms.batch import simulate_arm_batch
 from ..arms.catalog import PANDA_DH, PANDA_FLANGE, dh_frames
 from ..arms.examples import panda_example, panda_layout
-from ..arms.loop import ArmResult, simulate_arm
+from ..arms.loop import ARM_MIN_DT, ArmResult, simulate_arm
 from ..arms.tasks import ClearanceTask
+from ..kinematics.screws import check_scalar
 from .animation import animation_frames, clearance_panel, pair_animation
 from .plots import (
     CONDITION_COLORS,
@@ -195,12 +196,38 @@ def arm_polylines(arm, Q, home_points=None) -> np.ndarray:
     >>> lines.shape, bool(np.allclose(lines[1], arm_polyline(arm, half)))
     ((2, 9, 3), True)
     """
-    pts = arm_home_points(arm) if home_points is None else list(home_points)
+    pts = arm_home_points(arm) if home_points is None else _check_home_points(arm, home_points)
     Ts = arm.chain.stacked_transforms(Q)
     out = np.zeros((Ts.shape[0], len(pts) + 1, 3))
     for j, (link, home) in enumerate(pts, start=1):
         T = Ts[:, int(link)]
         out[:, j] = T[:, :3, :3] @ np.asarray(home, dtype=float) + T[:, :3, 3]
+    return out
+
+
+def _check_home_points(arm, home_points) -> list:
+    """``home_points`` as a list of ``(link, home position)``, or a ValueError naming the entry."""
+    if isinstance(home_points, (str, bytes, dict)) or not hasattr(home_points, "__iter__"):
+        raise ValueError(f"home_points must be a sequence of (link, home position) pairs, got "
+                         f"{type(home_points).__name__}")
+    out = []
+    for i, entry in enumerate(home_points):
+        bad = ValueError(f"home_points[{i}] must be (link in 0..{arm.n}, 3 finite numbers), "
+                         f"got {entry!r}")
+        try:
+            link, home = entry
+        except (TypeError, ValueError):
+            raise bad from None
+        if isinstance(link, (bool, np.bool_)) or not isinstance(link, (int, np.integer)) \
+                or not 0 <= link <= arm.n:
+            raise bad
+        try:
+            p = np.asarray(home, dtype=float)
+        except (TypeError, ValueError):
+            raise bad from None
+        if p.shape != (3,) or not np.all(np.isfinite(p)):
+            raise bad
+        out.append((int(link), p))
     return out
 
 
@@ -698,15 +725,13 @@ def panda_obstacle_runs(offset: float = 0.0, axis: str = "y", dt: float = 0.001)
 
 
 def _obstacle_args(offset, axis, dt) -> tuple[float, str, float]:
-    if axis not in _AXES:
+    if not isinstance(axis, str) or axis not in _AXES:
         raise ValueError(f"axis must be one of {list(_AXES)}, got {axis!r}")
-    try:
-        off, step = float(offset), float(dt)
-    except (TypeError, ValueError):
-        raise ValueError(f"offset and dt must be numbers, got {offset!r} and {dt!r}") from None
-    if not np.isfinite(off):
-        raise ValueError(f"offset must be a finite length in m, got {offset!r}")
-    return round(off, 9), axis, step
+    off = check_scalar(offset, "offset", expected="a finite length in m")
+    step = check_scalar(dt, "dt", positive=True, expected="a positive time step in s")
+    if step < ARM_MIN_DT:
+        raise ValueError(f"dt must be at least {ARM_MIN_DT} s, got {dt!r}")
+    return round(off, 9) + 0.0, axis, step   # + 0.0: -0.0 is the same position as 0.0
 
 
 @dataclass(frozen=True)
@@ -809,8 +834,9 @@ def _obstacle_view(args) -> _ObstacleView:
 
 class Prefetched(NamedTuple):
     """What :func:`prefetch_panda_obstacle` did with each position: ``ran`` (both methods,
-    batched), ``kept`` (drawn or run before: nothing to do), ``refused`` (the start is
-    already inside the limit: nothing can run).
+    batched), ``kept`` (drawn or run before: nothing to do), ``refused`` (no scenario can
+    be made there, the start already inside the limit, say: nothing can run, and the
+    figure names the reason).
 
     Examples
     --------
@@ -855,7 +881,8 @@ def prefetch_panda_obstacle(offsets, axes=("x", "y", "z"), dt: float = 0.001,
     Raises
     ------
     ValueError
-        A bad offset, axis or ``dt`` (as :func:`panda_obstacle_figure`).
+        A bad offset, axis, ``dt`` or ``progress`` (as :func:`panda_obstacle_figure`), or
+        more positions than are kept (512), checked before anything runs.
 
     Examples
     --------
@@ -868,10 +895,16 @@ def prefetch_panda_obstacle(offsets, axes=("x", "y", "z"), dt: float = 0.001,
     """
     if isinstance(axes, str) or not hasattr(axes, "__iter__"):
         raise ValueError(f"axes must be a sequence of 'x', 'y', 'z', got {axes!r}")
-    if isinstance(offsets, (str, bytes)) or not hasattr(offsets, "__iter__"):
+    if isinstance(offsets, (str, bytes)) or not hasattr(offsets, "__iter__") \
+            or np.ndim(offsets) == 0:
         raise ValueError(f"offsets must be a sequence of offsets in m, got {offsets!r}")
+    if not isinstance(progress, (bool, np.bool_)):
+        raise ValueError(f"progress must be True or False, got {progress!r}")
     wanted = list(dict.fromkeys(_obstacle_args(o, a, dt) for a in list(axes)
                                 for o in list(offsets)))
+    if len(wanted) > _VIEW_CACHE_SIZE:
+        raise ValueError(f"{len(wanted)} positions asked for: at most {_VIEW_CACHE_SIZE} are "
+                         f"kept, so prefetch at most that many at once")
     todo, scenarios = [], []
     kept = refused = 0
     for args in wanted:
@@ -947,7 +980,9 @@ def _fill_obstacle(axes, offset: float = 0.0, axis: str = "y", dt: float = 0.001
 
 
 def _obstacle_drawing() -> Drawing:
-    return _Refilled((11, 4.6), _obstacle_axes, _fill_obstacle)
+    return _Refilled((11, 4.6), _obstacle_axes, _fill_obstacle,
+                     check=lambda offset=0.0, axis="y", dt=0.001: _obstacle_args(offset, axis,
+                                                                                 dt))
 
 
 @_drawn_by(_obstacle_drawing)

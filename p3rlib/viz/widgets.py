@@ -128,8 +128,12 @@ class _Refilled(Drawing):
     draws into new axes.
     """
 
-    def __init__(self, figsize, make_axes: Callable[[Figure], tuple], fill: Callable[..., None]):
+    def __init__(self, figsize, make_axes: Callable[[Figure], tuple], fill: Callable[..., None],
+                 check: Callable[..., object] | None = None):
         super().__init__(Figure(figsize=figsize))
+        # check(**values) raises on bad values before anything is removed, so a bad
+        # call leaves the last picture whole
+        self._check = check
         self.axes = tuple(make_axes(self.fig))
         for ax in self.axes:
             # titles at the top of their axes (nothing is above them): skips the search
@@ -138,6 +142,8 @@ class _Refilled(Drawing):
         self._fill = fill
 
     def update(self, **values) -> Figure:
+        if self._check is not None:
+            self._check(**values)
         for ax in self.axes:
             for artist in [*ax.lines, *ax.patches, *ax.collections, *ax.texts, *ax.images]:
                 artist.remove()
@@ -592,15 +598,31 @@ def control_values(control) -> list:
     >>> control_values(w.Dropdown(options=["x", "y"]))
     ['x', 'y']
     """
+    kind = type(control).__name__
+    if any(word in kind for word in ("Log", "Range", "Multiple")):
+        # a log slider's min and max are exponents, a range slider's and a multiple
+        # selection's values are pairs and tuples: not the grid or the options below
+        raise ValueError(f"control_values lists the values of a slider or a single "
+                         f"selection, not of a {kind}")
     options = getattr(control, "options", None)
     if options is not None:
         return list(getattr(control, "_options_values", options))
-    lo, hi, step = (getattr(control, k, None) for k in ("min", "max", "step"))
-    if not all(isinstance(v, (int, float)) for v in (lo, hi, step)) or not step > 0:
-        raise ValueError(f"control must be a selection or a slider with min, max and a positive "
-                         f"step, got {type(control).__name__}")
+    grid = [getattr(control, k, None) for k in ("min", "max", "step")]
+    if not all(isinstance(v, (int, float, np.integer, np.floating))
+               and not isinstance(v, (bool, np.bool_)) and np.isfinite(v) for v in grid) \
+            or not grid[2] > 0 or grid[1] < grid[0]:
+        raise ValueError(f"control must be a selection, or a slider with finite min <= max and "
+                         f"a positive step, got {kind} with min, max, step = {grid}")
+    lo, hi, step = (float(v) if isinstance(v, (float, np.floating)) else int(v) for v in grid)
     n = int(np.floor((hi - lo) / step + 1e-9)) + 1
-    return [round(lo + i * step, 9) for i in range(n)]
+    if n > MAX_CONTROL_VALUES:
+        raise ValueError(f"the control takes {n:,} values, more than the "
+                         f"{MAX_CONTROL_VALUES:,} control_values lists")
+    return [round(lo + i * step, 9) + 0 for i in range(n)]   # + 0: no -0.0
+
+
+#: Most values :func:`control_values` lists (a slider of a million steps is a typo).
+MAX_CONTROL_VALUES = 100_000
 
 
 def _from_front_end(change) -> bool:
