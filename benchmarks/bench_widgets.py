@@ -108,10 +108,12 @@ def cases(n: int) -> dict:
     out["panda_obstacle_figure (offset)"] = (
         arm_figures.panda_obstacle_figure, "offset", _float_slider(0.0, -0.15, 0.1), off_k,
         off_f, {"axis": "y", "dt": 0.001}, None)
-    # notebook 05b: the time step of the teaching loop (two runs of run_steps per move;
-    # a slider here so that every move is a time step not run before)
+    # notebook 05b: the time step of the teaching loop. Kept: the steps run beforehand
+    # (prefetch_closure_drift, as the notebook does), so a move draws; fresh: a step never
+    # run, two runs of run_steps and a new figure (a slider here, for steps off the grid)
     dt_k = [round(2.0 + 0.01 * i, 9) for i in range(n)]
     dt_f = [round(2.0 + 0.01 * (i + shift), 9) for i in range(n)]
+    nbfigures.prefetch_closure_drift(dt_k, [1])
     out["closure_drift_figure_live (dt_ms)"] = (
         nbfigures.closure_drift_figure_live, "dt_ms", _float_slider(1.0, 0.25, 4.0), dt_k,
         dt_f, {"newton_steps": 1}, None)

@@ -43,3 +43,30 @@ def test_convergence_figure_leaves_out_the_reference_point():
     with pytest.raises(KeyError):
         convergence_figure([0.001], {"a": [1.0]}, reference={"b": 1.0})
     assert np.isfinite(y).all()
+
+
+def test_prefetched_drift_runs_make_a_move_only_draw():
+    import ipywidgets as w
+
+    from p3rlib.p3r import Scenario
+    from p3rlib.viz import nbfigures
+    from p3rlib.viz.widgets import LiveFigure
+
+    sc = Scenario(duration=0.03)
+    made, kept = nbfigures.prefetch_closure_drift([1.0, 2.0, 3.0], [1, 2], sc)
+    assert made + kept == 9
+    assert nbfigures.prefetch_closure_drift([2.0], [2], sc) == (0, 2)
+    dt, newton = w.FloatSlider(value=1.0, min=1.0, max=3.0), w.IntSlider(value=1, min=1, max=2)
+    live = LiveFigure(nbfigures.closure_drift_figure_live, {"dt_ms": dt, "newton_steps": newton},
+                      fixed={"scenario": sc})
+    misses = nbfigures._stepped_run.cache_info().misses
+    dt.value, newton.value = 3.0, 2
+    assert live.renders == 3 and nbfigures._stepped_run.cache_info().misses == misses
+    assert "2 Newton steps" in live.last_figure.axes[0].get_title()
+    for kw, words in ((dict(newton_steps=[0]), "integers >= 1"),
+                      (dict(newton_steps=[True]), "integers >= 1"),
+                      (dict(progress="yes"), "progress must be True or False"),
+                      (dict(dt_ms=[0.5 + 0.01 * i for i in range(20)]), "at most 32 are kept")):
+        with pytest.raises(ValueError, match=words):
+            nbfigures.prefetch_closure_drift(**{"dt_ms": [1.0], "newton_steps": [1],
+                                                "scenario": sc, **kw})

@@ -203,7 +203,11 @@ def _draw_closure_drift(ax, runs: dict, tolerance: float, predicted, title: str)
         ax.set_title(title, fontsize=9)
 
 
-@lru_cache(maxsize=32)
+#: Runs of the teaching loop the drift widget keeps (:func:`prefetch_closure_drift`).
+_DRIFT_RUNS_KEPT = 32
+
+
+@lru_cache(maxsize=_DRIFT_RUNS_KEPT)
 def _stepped_run(scenario, newton_steps):
     from ..p3r.stepping import run_steps
 
@@ -217,14 +221,87 @@ def _drift_axes(fig: Figure) -> tuple:
     return (ax,)
 
 
-def _fill_drift(axes, dt_ms: float = 1.0, newton_steps: int = 1, scenario=None) -> None:
-    """Run and draw :func:`closure_drift_figure_live` into kept axes."""
+def _drift_scenario(dt_ms, scenario):
+    """The scenario of :func:`closure_drift_figure_live` at ``dt_ms`` (ms)."""
+    from ..kinematics.screws import check_scalar
     from ..p3r.scenario import Scenario
 
+    dt = check_scalar(dt_ms, "dt_ms", positive=True, expected="a positive time step in ms")
+    return (scenario or Scenario()).replace(dt=dt / 1e3)
+
+
+def prefetch_closure_drift(dt_ms, newton_steps, scenario=None,
+                           progress: bool = False) -> tuple[int, int]:
+    """Run every pair of time step and Newton count a widget can reach, for
+    :func:`closure_drift_figure_live` to draw without running.
+
+    The run without closure at each ``dt_ms`` and the run with each count of
+    ``newton_steps`` are made (teaching loop, :func:`~p3rlib.p3r.stepping.run_steps`)
+    and kept; a move of the widget then only draws. At 0.25 ms a run is 4,001 steps of
+    the teaching loop, about a third of a second here: without this, that move would
+    take about 0.6 s.
+
+    Parameters
+    ----------
+    dt_ms : sequence of float
+        Time steps (ms), e.g. :func:`~p3rlib.viz.widgets.control_values` of a slider.
+    newton_steps : sequence of int
+        Newton counts (each at least 1).
+    scenario : Scenario, optional
+    progress : bool
+        Show a tqdm bar over the runs.
+
+    Returns
+    -------
+    (int, int)
+        Runs made, runs that were kept from before. At most 32 are kept (the
+        oldest go first), so at most 32 pairs are asked for.
+
+    Examples
+    --------
+    >>> from p3rlib.p3r import Scenario
+    >>> sc = Scenario(duration=0.04)
+    >>> prefetch_closure_drift([2.0, 4.0], [1, 2], sc)     # 2 x (no closure, 1, 2)
+    (6, 0)
+    >>> prefetch_closure_drift([2.0], [1], sc)
+    (0, 2)
+    """
+    if not isinstance(progress, (bool, np.bool_)):
+        raise ValueError(f"progress must be True or False, got {progress!r}")
+    counts = []
+    for n in list(newton_steps):
+        if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)) or n < 1:
+            raise ValueError(f"newton_steps must be integers >= 1, got {n!r}")
+        counts.append(int(n))
+    pairs = list(dict.fromkeys((_drift_scenario(d, scenario), n) for d in list(dt_ms)
+                               for n in [0, *counts]))
+    if len(pairs) > _DRIFT_RUNS_KEPT:
+        raise ValueError(f"{len(pairs)} runs asked for: at most {_DRIFT_RUNS_KEPT} are kept")
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(pairs), desc="time steps x Newton counts", unit="run", leave=False)
+    made = 0
+    try:
+        for sc, n in pairs:
+            misses = _stepped_run.cache_info().misses
+            _stepped_run(sc, n)
+            made += _stepped_run.cache_info().misses - misses
+            if bar is not None:
+                bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+    return made, len(pairs) - made
+
+
+def _fill_drift(axes, dt_ms: float = 1.0, newton_steps: int = 1, scenario=None) -> None:
+    """Run and draw :func:`closure_drift_figure_live` into kept axes."""
     n = int(newton_steps)
     if n < 1:
         raise ValueError(f"newton_steps must be at least 1, got {newton_steps!r}")
-    sc = (scenario or Scenario()).replace(dt=float(dt_ms) / 1e3)
+    sc = _drift_scenario(dt_ms, scenario)
     drift, closed = _stepped_run(sc, 0), _stepped_run(sc, n)
     word, verb = ("step", "keeps") if n == 1 else ("steps", "keep")
     title = (f"dt = {dt_ms:g} ms: without closure the error ends at {drift.closure[-1]:.2e}; "
@@ -269,4 +346,4 @@ def closure_drift_figure_live(dt_ms: float = 1.0, newton_steps: int = 1,
 closure_drift_figure_live.drawing = _drift_drawing
 
 
-__all__ += ["closure_drift_figure", "closure_drift_figure_live"]
+__all__ += ["closure_drift_figure", "closure_drift_figure_live", "prefetch_closure_drift"]
