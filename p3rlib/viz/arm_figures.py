@@ -41,10 +41,10 @@ from matplotlib.ticker import MaxNLocator
 from ..arms import switching as sw
 from ..arms.batch import simulate_arm_batch
 from ..arms.catalog import PANDA_DH, PANDA_FLANGE, dh_frames
-from ..arms.examples import panda_example, panda_layout
 from ..arms.loop import ARM_MIN_DT, ArmResult, simulate_arm
 from ..arms.tasks import ClearanceTask
 from ..kinematics.screws import check_scalar
+from ..studies.arm_sweep import panda_obstacle
 from .animation import animation_frames, clearance_panel, pair_animation
 from .plots import (
     CONDITION_COLORS,
@@ -200,8 +200,8 @@ def arm_polylines(arm, Q, home_points=None) -> np.ndarray:
     Ts = arm.chain.stacked_transforms(Q)
     out = np.zeros((Ts.shape[0], len(pts) + 1, 3))
     for j, (link, home) in enumerate(pts, start=1):
-        T = Ts[:, int(link)]
-        out[:, j] = T[:, :3, :3] @ np.asarray(home, dtype=float) + T[:, :3, 3]
+        T = Ts[:, link]
+        out[:, j] = T[:, :3, :3] @ home + T[:, :3, 3]
     return out
 
 
@@ -522,10 +522,8 @@ def arm_figure_3d(result: ArmResult, samples=None, elev: float = 18.0,
     tool, point = _paths(result, task)
     _draw_scene(ax, result.scenario.clearance_limit, task, tool, point)
     color = METHOD_STYLE.get(result.method, {"color": "k"})["color"]
-    lines = []
-    for j, k in enumerate(samples):
-        line = arm_polyline(arm, result.arm_q[k], home)
-        lines.append(line)
+    lines = arm_polylines(arm, result.arm_q[samples], home)
+    for j, (k, line) in enumerate(zip(samples, lines, strict=True)):
         alpha = 0.35 + 0.65 * (j + 1) / len(samples)
         ax.plot(line[:, 0], line[:, 1], line[:, 2], "-o", color=color, alpha=alpha, lw=2.4,
                 ms=3, gid=f"arm {int(k)}",
@@ -685,11 +683,15 @@ def arm_animation(abrupt: ArmResult, smooth: ArmResult, frames=None, fps: float 
 _AXES = {"x": 0, "y": 1, "z": 2}
 
 
+def _obstacle_scenario(offset: float, axis: str, dt: float):
+    """The Panda example with its sphere moved by ``offset`` along ``axis``
+    (:func:`~p3rlib.studies.arm_sweep.panda_obstacle`'s scenario)."""
+    return panda_obstacle(dt)(np.eye(3)[_AXES[axis]] * offset)
+
+
 @lru_cache(maxsize=32)
 def _obstacle_runs(offset: float, axis: str, dt: float):
-    centre = panda_layout().centre.copy()
-    centre[_AXES[axis]] += offset
-    sc = panda_example(dt=dt, centre=centre)
+    sc = _obstacle_scenario(offset, axis, dt)
     return tuple(simulate_arm(sc, m) for m in ("abrupt", "smooth"))
 
 
@@ -724,7 +726,7 @@ def panda_obstacle_runs(offset: float = 0.0, axis: str = "y", dt: float = 0.001)
     return _obstacle_runs(*_obstacle_args(offset, axis, dt))
 
 
-def _obstacle_args(offset, axis, dt) -> tuple[float, str, float]:
+def _obstacle_args(offset=0.0, axis="y", dt=0.001) -> tuple[float, str, float]:
     if not isinstance(axis, str) or axis not in _AXES:
         raise ValueError(f"axis must be one of {list(_AXES)}, got {axis!r}")
     off = check_scalar(offset, "offset", expected="a finite length in m")
@@ -749,16 +751,12 @@ class _Trace:
 
     @classmethod
     def of(cls, r: ArmResult) -> _Trace:
-        codes = np.searchsorted(_CONDITION_ORDER, r.condition)
-        return cls(r.method, r.t, _CONDITION_CODES[codes].astype(np.uint8), r.task_value)
+        codes = (r.condition[:, None] == np.asarray(sw.CONDITIONS)).argmax(axis=1)
+        return cls(r.method, r.t, codes.astype(np.uint8), r.task_value)
 
     @property
     def condition(self) -> np.ndarray:
         return np.asarray(sw.CONDITIONS)[self.codes]
-
-
-_CONDITION_ORDER = np.sort(np.asarray(sw.CONDITIONS))
-_CONDITION_CODES = np.array([sw.CONDITIONS.index(c) for c in _CONDITION_ORDER])
 
 
 @dataclass(frozen=True)
@@ -911,12 +909,9 @@ def prefetch_panda_obstacle(offsets, axes=("x", "y", "z"), dt: float = 0.001,
         if args in _VIEWS:
             kept += 1
             continue
-        offset, axis, step = args
-        centre = panda_layout().centre.copy()
-        centre[_AXES[axis]] += offset
         try:
-            sc = panda_example(dt=step, centre=centre)
-        except ValueError as e:                   # the start is already inside the limit
+            sc = _obstacle_scenario(*args)
+        except ValueError as e:                   # e.g. the start already inside the limit
             _keep_view(args, _failed_view(e))
             refused += 1
             continue
@@ -980,9 +975,7 @@ def _fill_obstacle(axes, offset: float = 0.0, axis: str = "y", dt: float = 0.001
 
 
 def _obstacle_drawing() -> Drawing:
-    return _Refilled((11, 4.6), _obstacle_axes, _fill_obstacle,
-                     check=lambda offset=0.0, axis="y", dt=0.001: _obstacle_args(offset, axis,
-                                                                                 dt))
+    return _Refilled((11, 4.6), _obstacle_axes, _fill_obstacle, check=_obstacle_args)
 
 
 @_drawn_by(_obstacle_drawing)

@@ -230,6 +230,13 @@ def _drift_scenario(dt_ms, scenario):
     return (scenario or Scenario()).replace(dt=dt / 1e3)
 
 
+def _newton_count(n) -> int:
+    """``n`` as the Newton steps of the drift widget's closed run (an integer >= 1)."""
+    if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise ValueError(f"newton_steps must be at least 1 and whole (integers >= 1), got {n!r}")
+    return int(n)
+
+
 def prefetch_closure_drift(dt_ms, newton_steps, scenario=None,
                            progress: bool = False) -> tuple[int, int]:
     """Run every pair of time step and Newton count a widget can reach, for
@@ -268,11 +275,7 @@ def prefetch_closure_drift(dt_ms, newton_steps, scenario=None,
     """
     if not isinstance(progress, (bool, np.bool_)):
         raise ValueError(f"progress must be True or False, got {progress!r}")
-    counts = []
-    for n in list(newton_steps):
-        if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)) or n < 1:
-            raise ValueError(f"newton_steps must be integers >= 1, got {n!r}")
-        counts.append(int(n))
+    counts = [_newton_count(n) for n in list(newton_steps)]
     pairs = list(dict.fromkeys((_drift_scenario(d, scenario), n) for d in list(dt_ms)
                                for n in [0, *counts]))
     if len(pairs) > _DRIFT_RUNS_KEPT:
@@ -298,9 +301,7 @@ def prefetch_closure_drift(dt_ms, newton_steps, scenario=None,
 
 def _fill_drift(axes, dt_ms: float = 1.0, newton_steps: int = 1, scenario=None) -> None:
     """Run and draw :func:`closure_drift_figure_live` into kept axes."""
-    n = int(newton_steps)
-    if n < 1:
-        raise ValueError(f"newton_steps must be at least 1, got {newton_steps!r}")
+    n = _newton_count(newton_steps)
     sc = _drift_scenario(dt_ms, scenario)
     drift, closed = _stepped_run(sc, 0), _stepped_run(sc, n)
     word, verb = ("step", "keeps") if n == 1 else ("steps", "keep")
