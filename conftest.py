@@ -23,17 +23,13 @@ the first cell that shows an error, naming it. Without Chromium (the browser tes
 skips) or when the browser test is not selected (``-m "not browser"``, a run of
 ``notebooks/`` alone), nbval runs every notebook.
 
-A notebook kernel that nbval starts is started again (twice at most) when it dies
-before its first reply. jupyter_client picks free ports and closes them, and the
-kernel binds them a moment later with no second try (ipykernel makes one attempt
-at a given port); with four workers starting kernels and JupyterLab servers side by
-side, another process sometimes takes a port in between, and the kernel exits.
-That failure ("Kernel died before replying to kernel_info") says nothing about the
-notebook; any other failure to start, and everything a notebook does, is reported
-as it is.
+The kernels nbval starts talk over Unix sockets of their own, and one that does not
+answer is started again: ``tests/nbval_kernels.py`` says why (a port race between
+the workers' kernels and servers), and it is loaded here as a plugin.
 """
 
 import os
+import sys
 from pathlib import Path
 
 import pytest
@@ -45,35 +41,10 @@ os.environ.setdefault("P3RLIB_TEST_MODE", "1")
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-
-_KERNEL_STARTS = 3
-
-
-def _again_after_a_port_race(start):
-    """``start`` (nbval's ``start_new_kernel``), called again when the kernel died before
-    its first reply, up to :data:`_KERNEL_STARTS` times in all."""
-    def start_new_kernel(*args, **kwargs):
-        for attempt in range(1, _KERNEL_STARTS + 1):
-            try:
-                return start(*args, **kwargs)
-            except RuntimeError as e:
-                if "died before replying" not in str(e) or attempt == _KERNEL_STARTS:
-                    raise
-
-    start_new_kernel.retried = start
-    return start_new_kernel
-
-
-def _start_kernels_again_after_a_port_race() -> None:
-    try:
-        from nbval import kernel
-    except ImportError:  # pragma: no cover - nbval is in environment.txt
-        return
-    if not hasattr(kernel.start_new_kernel, "retried"):
-        kernel.start_new_kernel = _again_after_a_port_race(kernel.start_new_kernel)
-
-
-_start_kernels_again_after_a_port_race()
+# tests/ is where pytest's import mode finds the test modules' helpers (course_cases,
+# nbval_kernels); the plugin is imported under that same name here
+sys.path.insert(0, str(_ROOT / "tests"))
+pytest_plugins = ["nbval_kernels"]
 
 
 def _browser_can_run() -> bool:

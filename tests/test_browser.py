@@ -41,6 +41,7 @@ import time
 import urllib.request
 from pathlib import Path
 
+import nbval_kernels
 import pytest
 
 pytestmark = pytest.mark.browser
@@ -101,10 +102,14 @@ def lab(tmp_path_factory):
         'c.LabApp.check_for_updates_class = '
         '"jupyterlab.handlers.announcements.NeverCheckForUpdate"',
         f'c.LabApp.user_settings_dir = "{base / "settings"}"',
+        # the kernels on Unix sockets, as the tests' nbval kernels (tests/nbval_kernels.py)
+        *nbval_kernels.ipc_config(by_connection_file=True),
     ]))
     port = _free_port()
+    # the kernels' sockets are named after their connection files, in the runtime
+    # folder: a short one, as a socket's path holds at most 107 bytes
     env = dict(os.environ, JUPYTER_CONFIG_DIR=str(base / "jcfg"),
-               JUPYTER_RUNTIME_DIR=str(base / "runtime"))
+               JUPYTER_RUNTIME_DIR=nbval_kernels.socket_prefix() or str(base / "runtime"))
     env.pop("MPLBACKEND", None)
     log = (base / "lab.log").open("w")
     proc = subprocess.Popen(

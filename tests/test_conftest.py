@@ -16,38 +16,6 @@ def _root_conftest(config):
     raise AssertionError("the root conftest.py is not loaded")
 
 
-def test_nbval_kernels_start_again_only_after_a_port_race(pytestconfig):
-    from nbval import kernel
-
-    conf = _root_conftest(pytestconfig)
-    assert hasattr(kernel.start_new_kernel, "retried")        # nbval's start is wrapped
-    calls = []
-
-    def dies_then_starts(times):
-        def start(**kw):
-            calls.append(kw)
-            if len(calls) <= times:
-                raise RuntimeError("Kernel died before replying to kernel_info")
-            return "km", "kc"
-        return start
-
-    assert conf._again_after_a_port_race(dies_then_starts(2))(kernel_name="k") == ("km", "kc")
-    assert len(calls) == 3 and calls[0] == {"kernel_name": "k"}
-    calls.clear()
-    with pytest.raises(RuntimeError, match="died before replying"):
-        conf._again_after_a_port_race(dies_then_starts(5))()
-    assert len(calls) == conf._KERNEL_STARTS
-
-    def slow(**kw):
-        calls.append(kw)
-        raise RuntimeError("Kernel didn't respond in 60 seconds")
-
-    calls.clear()
-    with pytest.raises(RuntimeError, match="didn't respond"):
-        conf._again_after_a_port_race(slow)()
-    assert len(calls) == 1                                    # any other failure: at once
-
-
 def _items(notebooks_with_browser, nbval_notebooks):
     from types import SimpleNamespace
 

@@ -25,6 +25,7 @@ from pathlib import Path
 
 import course_cases
 import nbformat
+import nbval_kernels
 import pytest
 from course_cases import answer_cells as _answer_cells
 from course_cases import source
@@ -94,9 +95,11 @@ def copy_course(dest: Path, cell_timeout: int | None = None) -> Path:
     for assignment in ASSIGNMENTS:
         shutil.copytree(COURSE / "source" / assignment, dest / "source" / assignment,
                         ignore=shutil.ignore_patterns(".ipynb_checkpoints", "__pycache__"))
-    if cell_timeout is not None:
-        with open(dest / "nbgrader_config.py", "a", encoding="utf-8") as f:
-            f.write(f"\nc.ExecutePreprocessor.timeout = {cell_timeout}\n")
+    with open(dest / "nbgrader_config.py", "a", encoding="utf-8") as f:
+        # the kernels on Unix sockets, as the tests' nbval kernels (tests/nbval_kernels.py)
+        f.write("".join(f"\n{line}" for line in nbval_kernels.ipc_config()) + "\n")
+        if cell_timeout is not None:
+            f.write(f"c.ExecutePreprocessor.timeout = {cell_timeout}\n")
     return dest
 
 

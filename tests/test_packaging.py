@@ -182,9 +182,9 @@ def _env() -> dict[str, str]:
     return env
 
 
-def _run(cmd, cwd, timeout=300) -> subprocess.CompletedProcess:
-    proc = subprocess.run([str(c) for c in cmd], cwd=cwd, env=_env(), capture_output=True,
-                          text=True, timeout=timeout)
+def _run(cmd, cwd, timeout=300, env=None) -> subprocess.CompletedProcess:
+    proc = subprocess.run([str(c) for c in cmd], cwd=cwd, env=env or _env(),
+                          capture_output=True, text=True, timeout=timeout)
     assert proc.returncode == 0, (f"{' '.join(map(str, cmd))} exited {proc.returncode}\n"
                                   f"--- stdout\n{proc.stdout[-4000:]}\n"
                                   f"--- stderr\n{proc.stderr[-4000:]}")
@@ -368,10 +368,16 @@ def test_every_notebook_runs_from_another_folder_on_the_installed_copy(installed
     teaching = [*sorted(p.name for p in copy.glob("[0-9][0-9]*_*.ipynb")),
                 *sorted(f"exercises/{p.name}" for p in (copy / "exercises").glob("*.ipynb"))]
     assert len(teaching) >= 15 + 9
+    # the kernels on Unix sockets, as in the clone's own runs: the plugin alone on the
+    # path (tests/nbval_kernels.py; nothing of the clone's p3rlib)
+    plugin = tmp_path / "plugin"
+    plugin.mkdir()
+    shutil.copy2(ROOT / "tests" / "nbval_kernels.py", plugin)
     t0 = time.perf_counter()
     proc = _run([py, "-m", "pytest", *teaching, "-q", "-o", "addopts=", "-p", "no:cacheprovider",
-                 "--nbval-lax", "--nbval-current-env", "--nbval-cell-timeout=300",
-                 "--rootdir", copy], cwd=copy, timeout=1200)
+                 "-p", "nbval_kernels", "--nbval-lax", "--nbval-current-env",
+                 "--nbval-cell-timeout=300", "--rootdir", copy], cwd=copy, timeout=1200,
+                env=dict(_env(), PYTHONPATH=str(plugin)))
     seconds = time.perf_counter() - t0
     assert " passed" in proc.stdout and "failed" not in proc.stdout, proc.stdout[-2000:]
     # the kernels imported the installed copy, not the clone
