@@ -105,35 +105,63 @@ def lab(tmp_path_factory):
         # the kernels on Unix sockets, as the tests' nbval kernels (tests/nbval_kernels.py)
         *nbval_kernels.ipc_config(by_connection_file=True),
     ]))
-    port = _free_port()
     # the kernels' sockets are named after their connection files, in the runtime
     # folder: a short one, as a socket's path holds at most 107 bytes
     env = dict(os.environ, JUPYTER_CONFIG_DIR=str(base / "jcfg"),
                JUPYTER_RUNTIME_DIR=nbval_kernels.socket_prefix() or str(base / "runtime"))
     env.pop("MPLBACKEND", None)
     log = (base / "lab.log").open("w")
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "jupyter", "lab", "--config", str(config),
-         f"--ServerApp.port={port}", f"--ServerApp.root_dir={root}"],
-        stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
-    url = f"http://127.0.0.1:{port}"
+    proc = None
     try:
-        deadline = time.monotonic() + 60
-        while True:
-            try:
-                with urllib.request.urlopen(f"{url}/api/status", timeout=2) as r:
-                    if r.status == 200:
-                        break
-            except OSError:
-                pass
-            if proc.poll() is not None or time.monotonic() > deadline:
-                raise RuntimeError(f"JupyterLab did not start; log:\n"
-                                   f"{(base / 'lab.log').read_text()[-3000:]}")
-            time.sleep(0.3)
+        proc, url = _start_lab(config, root, env, log, base / "lab.log")
         yield {"url": url, "shots": base / "screenshots"}
     finally:
-        _stop(proc)
+        if proc is not None:
+            _stop(proc)
         log.close()
+
+
+#: how many times the JupyterLab server is started when its port was taken
+_LAB_STARTS = 3
+#: the server's command after the interpreter (the port test puts a stand-in here)
+_LAB = ("-m", "jupyter", "lab")
+
+
+def _start_lab(config, root, env, log, log_path):
+    """A JupyterLab server (its process and URL) on a free port, writing to ``log``.
+
+    The port is chosen here and bound by the server a moment later: another process
+    may take it in between, and the server (``port_retries = 0``) exits. It is then
+    started again on another port, :data:`_LAB_STARTS` times in all; any other failure
+    to start is reported with the end of the log.
+    """
+    for attempt in range(1, _LAB_STARTS + 1):
+        port = _free_port()
+        proc = subprocess.Popen(
+            [sys.executable, *_LAB, "--config", str(config),
+             f"--ServerApp.port={port}", f"--ServerApp.root_dir={root}"],
+            stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
+        url = f"http://127.0.0.1:{port}"
+        if _ready(proc, url, deadline=time.monotonic() + 60):
+            return proc, url
+        _stop(proc)
+        text = Path(log_path).read_text()
+        if f"port {port} is already in use" not in text or attempt == _LAB_STARTS:
+            raise RuntimeError(f"JupyterLab did not start; log:\n{text[-3000:]}")
+
+
+def _ready(proc, url, deadline) -> bool:
+    """The server at ``url`` answers (True), or ``proc`` exited or ``deadline`` passed."""
+    while True:
+        try:
+            with urllib.request.urlopen(f"{url}/api/status", timeout=2) as r:
+                if r.status == 200:
+                    return True
+        except OSError:
+            pass
+        if proc.poll() is not None or time.monotonic() > deadline:
+            return False
+        time.sleep(0.3)
 
 
 def _stop(proc):
