@@ -16,10 +16,12 @@ So, on POSIX systems, the kernels the tests start talk over Unix sockets (ZeroMQ
 names are this process's to choose, and nothing else binds them. nbval's kernels
 are started by :func:`start_new_kernel`; the nbgrader course of ``test_course.py``
 and the JupyterLab server of ``test_browser.py`` are configured with
-:func:`ipc_config`. Where Unix sockets do not exist (Windows), kernels use TCP as
-usual. In both cases a kernel that does not answer is started again, up to
+:func:`ipc_config`. Where Unix sockets do not exist (Windows), or where the
+temporary folder's path is too long for a socket's name, kernels use TCP as usual.
+Either way, an nbval kernel that does not answer is started again, up to
 :data:`KERNEL_STARTS` times in all, with a warning that says so; anything else
-(and everything a notebook does) is reported as it is.
+(and everything a notebook does) is reported as it is. (nbgrader and JupyterLab
+start their kernels themselves, without this retry.)
 """
 
 from __future__ import annotations
@@ -37,42 +39,67 @@ KERNEL_STARTS = 3
 _folder: list[str] = []
 
 
+def _max_socket_path() -> int:
+    """The longest name of a Unix socket, in bytes (pyzmq's: 107 on Linux, 103 on macOS)."""
+    import zmq
+
+    return zmq.IPC_PATH_MAX_LEN
+
+
+#: the longest part of a kernel's socket names after its prefix: "-99" for a prefix of
+#: its own; for names derived from a connection file in a runtime folder (JupyterLab),
+#: "/kernel-<36-character id>-ipc-99"
+OWN_SUFFIX, FILE_SUFFIX = len("-99"), len("/kernel-") + 36 + len("-ipc-99")
+
+
 def socket_folder() -> str | None:
     """This process's folder for kernel sockets (made on first use, removed at exit),
     or ``None`` where there are no Unix sockets.
 
-    It is a short path in the temporary folder: a Unix socket's path may hold at most
-    107 bytes (103 on macOS), and a pytest ``tmp_path`` is already 50 to 60.
+    It is a short path: a Unix socket's name holds at most 107 bytes (103 on macOS),
+    and a pytest ``tmp_path`` is already 50 to 60. So it is in the temporary folder
+    when that is short (``/tmp`` on Linux) and in ``/tmp`` otherwise (macOS's
+    ``/var/folders/...`` is about 50).
     """
     if os.name != "posix":
         return None
     if not _folder:
-        _folder.append(tempfile.mkdtemp(prefix="p3r-kernels-"))
+        base = tempfile.gettempdir()
+        if len(base) > 20 and os.path.isdir("/tmp") and os.access("/tmp", os.W_OK):
+            base = "/tmp"
+        _folder.append(tempfile.mkdtemp(prefix="p3r-kernels-", dir=base))
         atexit.register(shutil.rmtree, _folder[0], True)
     return _folder[0]
 
 
-def socket_prefix() -> str | None:
-    """A new path prefix for one kernel's (or one nbgrader run's) sockets, or ``None``."""
+def socket_prefix(suffix: int = OWN_SUFFIX) -> str | None:
+    """A new path prefix for one kernel's (or one nbgrader run's) sockets, or ``None``
+    where there are no Unix sockets or names ``suffix`` bytes longer would not fit."""
     folder = socket_folder()
-    return None if folder is None else os.path.join(folder, uuid.uuid4().hex[:12])
+    if folder is None:
+        return None
+    prefix = os.path.join(folder, uuid.uuid4().hex[:12])
+    return prefix if len(os.fsencode(prefix)) + suffix <= _max_socket_path() else None
 
 
-def ipc_config(*, by_connection_file: bool = False) -> list[str]:
+def ipc_config(runtime_dir: str | None = None) -> list[str]:
     """Lines of a Jupyter configuration file that start kernels on Unix sockets (none
-    where there are no Unix sockets).
+    where kernels keep TCP).
 
-    The sockets' names start with a new :func:`socket_prefix`, for an application
-    that starts its kernels one at a time (nbgrader); or, ``by_connection_file``, with
-    each kernel's connection file name, for one that chooses the connection files
-    itself and may start kernels side by side (JupyterLab, which writes them in
-    ``JUPYTER_RUNTIME_DIR``: give it a short one, such as ``socket_prefix()``).
+    Without ``runtime_dir``, the sockets' names start with a new :func:`socket_prefix`,
+    for an application that starts its kernels one at a time (nbgrader). With it, they
+    start with each kernel's connection file name, for an application that writes
+    those in ``runtime_dir`` (its ``JUPYTER_RUNTIME_DIR``) and may start kernels side
+    by side (JupyterLab); ``runtime_dir`` should be short, such as
+    ``socket_prefix(FILE_SUFFIX)``, and is checked.
     """
+    if runtime_dir is not None:
+        fits = len(os.fsencode(runtime_dir)) + FILE_SUFFIX <= _max_socket_path()
+        return ['c.KernelManager.transport = "ipc"'] if os.name == "posix" and fits else []
     prefix = socket_prefix()
     if prefix is None:
         return []
-    return ['c.KernelManager.transport = "ipc"',
-            *([] if by_connection_file else [f"c.KernelManager.ip = {prefix!r}"])]
+    return ['c.KernelManager.transport = "ipc"', f"c.KernelManager.ip = {prefix!r}"]
 
 
 def start_new_kernel(startup_timeout=60, kernel_name="python", **kwargs):
@@ -98,8 +125,8 @@ def start_new_kernel(startup_timeout=60, kernel_name="python", **kwargs):
             km.shutdown_kernel(now=True)
             if attempt == KERNEL_STARTS:
                 raise
-            warnings.warn(f"kernel start {attempt} of {KERNEL_STARTS} failed ({e}); "
-                          "starting it again", RuntimeWarning, stacklevel=2)
+            warnings.warn(f"kernel start {attempt} of {KERNEL_STARTS} did not answer "
+                          f"({e}); starting it again", RuntimeWarning, stacklevel=2)
 
 
 def install() -> None:

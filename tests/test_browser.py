@@ -39,6 +39,7 @@ import subprocess
 import sys
 import time
 import urllib.request
+import uuid
 from pathlib import Path
 
 import nbval_kernels
@@ -92,6 +93,9 @@ def lab(tmp_path_factory):
     settings.mkdir(parents=True)
     (settings / "notification.jupyterlab-settings").write_text(
         json.dumps({"fetchNews": "false", "checkForUpdates": False}))
+    # the kernels on Unix sockets, as the tests' nbval kernels (tests/nbval_kernels.py):
+    # their names come from their connection files, in the runtime folder, a short one
+    runtime = nbval_kernels.socket_prefix(nbval_kernels.FILE_SUFFIX) or str(base / "runtime")
     config = base / "jupyter_config.py"
     config.write_text("\n".join([
         'c.ServerApp.ip = "127.0.0.1"', "c.ServerApp.port_retries = 0",
@@ -102,13 +106,9 @@ def lab(tmp_path_factory):
         'c.LabApp.check_for_updates_class = '
         '"jupyterlab.handlers.announcements.NeverCheckForUpdate"',
         f'c.LabApp.user_settings_dir = "{base / "settings"}"',
-        # the kernels on Unix sockets, as the tests' nbval kernels (tests/nbval_kernels.py)
-        *nbval_kernels.ipc_config(by_connection_file=True),
+        *nbval_kernels.ipc_config(runtime),
     ]))
-    # the kernels' sockets are named after their connection files, in the runtime
-    # folder: a short one, as a socket's path holds at most 107 bytes
-    env = dict(os.environ, JUPYTER_CONFIG_DIR=str(base / "jcfg"),
-               JUPYTER_RUNTIME_DIR=nbval_kernels.socket_prefix() or str(base / "runtime"))
+    env = dict(os.environ, JUPYTER_CONFIG_DIR=str(base / "jcfg"), JUPYTER_RUNTIME_DIR=runtime)
     env.pop("MPLBACKEND", None)
     log = (base / "lab.log").open("w")
     proc = None
@@ -133,15 +133,17 @@ def _start_lab(config, root, env, log, log_path):
     The port is chosen here and bound by the server a moment later: another process
     may take it in between, and the server (``port_retries = 0``) exits. It is then
     started again on another port, :data:`_LAB_STARTS` times in all; any other failure
-    to start is reported with the end of the log.
+    to start is reported with the end of the log. Each start serves under a base URL
+    of its own, so that a server which took the port (the other browser half's, say)
+    is never taken for this one.
     """
     for attempt in range(1, _LAB_STARTS + 1):
-        port = _free_port()
+        port, base_url = _free_port(), f"/p3r-{uuid.uuid4().hex[:12]}/"
         proc = subprocess.Popen(
-            [sys.executable, *_LAB, "--config", str(config),
-             f"--ServerApp.port={port}", f"--ServerApp.root_dir={root}"],
+            [sys.executable, *_LAB, "--config", str(config), f"--ServerApp.port={port}",
+             f"--ServerApp.base_url={base_url}", f"--ServerApp.root_dir={root}"],
             stdout=log, stderr=subprocess.STDOUT, env=env, start_new_session=True)
-        url = f"http://127.0.0.1:{port}"
+        url = f"http://127.0.0.1:{port}{base_url.rstrip('/')}"
         if _ready(proc, url, deadline=time.monotonic() + 60):
             return proc, url
         _stop(proc)
@@ -151,11 +153,11 @@ def _start_lab(config, root, env, log, log_path):
 
 
 def _ready(proc, url, deadline) -> bool:
-    """The server at ``url`` answers (True), or ``proc`` exited or ``deadline`` passed."""
+    """The server ``proc`` answers at ``url`` (True), or it exited or ``deadline`` passed."""
     while True:
         try:
             with urllib.request.urlopen(f"{url}/api/status", timeout=2) as r:
-                if r.status == 200:
+                if r.status == 200 and proc.poll() is None:
                     return True
         except OSError:
             pass

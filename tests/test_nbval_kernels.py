@@ -20,10 +20,12 @@ def test_nbval_starts_its_kernels_here():
 
 
 class _FakeManager:
-    """A KernelManager whose kernels fail to answer ``fails`` times, then answer."""
+    """A KernelManager whose kernels fail to answer ``fails`` times (with ``error``),
+    then answer."""
 
     made: list[_FakeManager] = []
     fails = 0
+    error = RuntimeError("Kernel didn't respond in 60 seconds")
 
     def __init__(self, **kwargs):
         self.kwargs, self.events = kwargs, []
@@ -42,7 +44,7 @@ class _FakeManager:
             def wait_for_ready(self, timeout):
                 manager.events.append(("wait", timeout))
                 if len(_FakeManager.made) <= _FakeManager.fails:
-                    raise RuntimeError("Kernel didn't respond in 60 seconds")
+                    raise _FakeManager.error
 
             def stop_channels(self):
                 manager.events.append("stop channels")
@@ -56,14 +58,16 @@ class _FakeManager:
 def fake_manager(monkeypatch):
     import jupyter_client.manager
 
-    _FakeManager.made = []
+    monkeypatch.setattr(_FakeManager, "made", [])
+    monkeypatch.setattr(_FakeManager, "fails", 0)
+    monkeypatch.setattr(_FakeManager, "error", _FakeManager.error)
     monkeypatch.setattr(jupyter_client.manager, "KernelManager", _FakeManager)
     return _FakeManager
 
 
 def test_a_kernel_that_does_not_answer_is_started_again_with_a_warning(fake_manager):
     fake_manager.fails = 2
-    with pytest.warns(RuntimeWarning, match=r"kernel start [12] of 3 failed") as seen:
+    with pytest.warns(RuntimeWarning, match=r"kernel start [12] of 3 did not answer") as seen:
         km, _ = nbval_kernels.start_new_kernel(startup_timeout=7, kernel_name="k", cwd="/x")
     assert len(seen) == 2 and km is fake_manager.made[-1] and len(fake_manager.made) == 3
     for failed in fake_manager.made[:2]:       # each failed start cleaned up
@@ -82,14 +86,40 @@ def test_the_last_failure_is_reported_as_it_is(fake_manager):
     with pytest.warns(RuntimeWarning), pytest.raises(RuntimeError, match="didn't respond"):
         nbval_kernels.start_new_kernel(kernel_name="k")
     assert len(fake_manager.made) == nbval_kernels.KERNEL_STARTS
+    for failed in fake_manager.made:           # the last one shut down as well
+        assert failed.events[-2:] == ["stop channels", ("shutdown", True)]
 
 
 def test_other_errors_are_not_retried(fake_manager, monkeypatch):
-    monkeypatch.setattr(fake_manager, "start_kernel",
-                        lambda self, **kw: (_ for _ in ()).throw(OSError("no such kernel")))
-    with pytest.raises(OSError, match="no such kernel"):
+    monkeypatch.setattr(fake_manager, "fails", 1)
+    monkeypatch.setattr(fake_manager, "error", OSError("Address already in use"))
+    with pytest.raises(OSError, match="already in use"):
         nbval_kernels.start_new_kernel(kernel_name="k")
     assert len(fake_manager.made) == 1
+
+
+@pytest.mark.skipif(not POSIX, reason="Unix sockets")
+def test_kernels_keep_tcp_where_socket_names_would_not_fit(fake_manager, monkeypatch):
+    monkeypatch.setattr(nbval_kernels, "_max_socket_path", lambda: 20)
+    assert nbval_kernels.socket_prefix() is None and nbval_kernels.ipc_config() == []
+    assert nbval_kernels.ipc_config("/tmp/r") == []
+    nbval_kernels.start_new_kernel(kernel_name="k")
+    assert "transport" not in fake_manager.made[0].kwargs
+
+
+@pytest.mark.skipif(not POSIX, reason="Unix sockets")
+def test_the_socket_folder_is_short_when_the_temporary_folder_is_long(monkeypatch, tmp_path):
+    deep = tmp_path / ("x" * 60)
+    deep.mkdir()
+    monkeypatch.setattr(nbval_kernels, "_folder", [])
+    monkeypatch.setattr(nbval_kernels.tempfile, "gettempdir", lambda: str(deep))
+    folder = nbval_kernels.socket_folder()
+    try:
+        assert Path(folder).parent == Path("/tmp") and Path(folder).is_dir()
+        prefix = nbval_kernels.socket_prefix(nbval_kernels.FILE_SUFFIX)
+        assert len(prefix.encode()) + nbval_kernels.FILE_SUFFIX <= 103     # fits on macOS too
+    finally:
+        Path(folder).rmdir()
 
 
 @pytest.mark.skipif(not POSIX, reason="Unix sockets")
@@ -119,8 +149,8 @@ def test_the_configuration_lines_start_kernels_on_sockets():
         exec("\n".join(lines), {"c": c})
         return c
 
-    own, by_file = (config(nbval_kernels.ipc_config()),
-                    config(nbval_kernels.ipc_config(by_connection_file=True)))
+    runtime = nbval_kernels.socket_prefix(nbval_kernels.FILE_SUFFIX)
+    own, by_file = config(nbval_kernels.ipc_config()), config(nbval_kernels.ipc_config(runtime))
     if not POSIX:
         assert own == by_file == Config()
         return
@@ -128,3 +158,4 @@ def test_the_configuration_lines_start_kernels_on_sockets():
     assert Path(own.KernelManager.ip).parent == Path(nbval_kernels.socket_folder())
     assert "ip" not in by_file.KernelManager
     assert nbval_kernels.ipc_config()[1] != nbval_kernels.ipc_config()[1]   # a new prefix
+    assert nbval_kernels.ipc_config(runtime + "x" * 40) == []               # too long: TCP

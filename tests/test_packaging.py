@@ -32,6 +32,7 @@ import functools
 import importlib.metadata as md
 import json
 import os
+import re
 import shutil
 import site
 import subprocess
@@ -379,7 +380,11 @@ def test_every_notebook_runs_from_another_folder_on_the_installed_copy(installed
                  "--nbval-cell-timeout=300", "--rootdir", copy], cwd=copy, timeout=1200,
                 env=dict(_env(), PYTHONPATH=str(plugin)))
     seconds = time.perf_counter() - t0
-    assert " passed" in proc.stdout and "failed" not in proc.stdout, proc.stdout[-2000:]
+    # judged by pytest's counts (its exit status is checked by _run): a warning's text,
+    # such as a kernel started again, may say anything
+    counts = dict((word, int(n)) for n, word in re.findall(
+        r"(\d+) (passed|failed|errors?)\b", proc.stdout.strip().splitlines()[-1]))
+    assert counts.get("passed", 0) > 0 and set(counts) == {"passed"}, proc.stdout[-2000:]
     # the kernels imported the installed copy, not the clone
     where = _run([py, "-c", "import p3rlib; print(p3rlib.__file__)"], cwd=copy).stdout.strip()
     assert Path(where).resolve().is_relative_to(purelib.resolve()), where
