@@ -5,9 +5,11 @@ to the README's test command, so these tests check a book that is built:
 
     python -m sphinx -E -W --keep-going -b html -d docs/_build/doctrees docs docs/_build/html
 
-``.ci/run`` builds it before ``python -m pytest``. Without a build, or with a build
-older than one of the notebooks, the tests skip locally (the reason says how to
-build it) and fail under CI.
+Those tests carry the ``book`` marker, which the README's test command leaves out
+(``pyproject.toml``); ``.ci/run`` builds the book and then runs them,
+``python -m pytest -m book -n 0 tests/test_book.py``. Without a build, or with a build
+older than one of the notebooks, they skip locally (the reason says how to build it)
+and fail under CI.
 
 Checked here: every notebook of ``notebooks/`` and of ``notebooks/exercises/`` (the
 student release) has a page holding each figure it drew, including the figure of
@@ -27,6 +29,10 @@ import shutil
 from pathlib import Path
 
 import pytest
+
+#: the tests of a built book (every test here but the last, a unit test of the
+#: book's widget drawing, which the README's test command runs)
+built = pytest.mark.book
 
 ROOT = Path(__file__).resolve().parent.parent
 BUILD = ROOT / "docs" / "_build"
@@ -113,6 +119,7 @@ def _expected_images(executed: dict) -> tuple[int, int]:
     return plain, in_widgets
 
 
+@built
 @pytest.mark.parametrize("nb", NOTEBOOKS, ids=str)
 def test_every_notebook_has_a_page_with_its_figures(book, nb):
     page = _page(nb)
@@ -138,6 +145,7 @@ def test_every_notebook_has_a_page_with_its_figures(book, nb):
         assert img["src"].startswith("data:image/png;base64,") and len(img["src"]) > 1000
 
 
+@built
 def test_figures_3_to_6_page_holds_the_four_figures(book):
     from PIL import Image
 
@@ -158,6 +166,7 @@ def test_figures_3_to_6_page_holds_the_four_figures(book):
     assert len(section.find_all("img")) == 4, "the section holds other images too"
 
 
+@built
 def test_solutions_are_left_out(book):
     assert not (book / "notebooks" / "course").exists()
     index = (book / "searchindex.js").read_text(encoding="utf-8")
@@ -171,6 +180,7 @@ def test_solutions_are_left_out(book):
     assert next(iter(sources), None) is not None  # the course exists, and is not in the book
 
 
+@built
 def test_readme_is_the_front_page_and_00_index_the_first_chapter(book):
     soup = _soup(book / "index.html")
     title = (ROOT / "README.md").read_text(encoding="utf-8").splitlines()[0].lstrip("# ")
@@ -183,6 +193,7 @@ def test_readme_is_the_front_page_and_00_index_the_first_chapter(book):
     assert chapters == main + [h for h in expected if "/exercises/" in h]
 
 
+@built
 def test_no_page_loads_anything_from_the_network(book):
     remote = []
     for html in book.rglob("*.html"):
@@ -230,6 +241,7 @@ def _chromium() -> str:
     return found
 
 
+@built
 @pytest.mark.browser
 def test_search_and_navigation_work_offline(book, tmp_path):
     from playwright.sync_api import sync_playwright
@@ -312,3 +324,15 @@ def test_a_widget_its_layout_hides_is_left_out_of_the_page():
 
     assert widget_html("bar", bar("hidden")) == ""
     assert "51%" in widget_html("bar", bar(None)) and "<progress" in widget_html("bar", bar(None))
+
+
+def test_every_check_of_the_built_book_is_marked():
+    """A test that takes the ``book`` fixture carries the ``book`` marker (it would
+    otherwise run, and skip, in the README's test command instead of after the build)."""
+    import inspect
+
+    checks = [f for name, f in globals().items()
+              if name.startswith("test_") and "book" in inspect.signature(f).parameters]
+    assert len(checks) == 6
+    for f in checks:
+        assert "book" in {m.name for m in getattr(f, "pytestmark", [])}, f.__name__
