@@ -66,6 +66,8 @@ __all__ = ["ArmScenario", "ArmStepper", "ArmResult", "RunEvents", "simulate_arm"
 
 #: The switching methods :func:`simulate_arm` knows by name.
 ARM_METHODS: tuple[str, ...] = ("abrupt", "smooth")
+
+
 def sample_count(duration: float, dt: float) -> int:
     """Samples of a run: ``t = k dt`` for every ``k`` with ``k dt <= duration``, t = 0
     included, so ``floor(duration / dt) + 1`` (a ratio within 1e-9 of an integer counts
