@@ -411,6 +411,30 @@ def test_core_turns_every_bad_return_into_feedback(student, first):
     assert fb.messages[-2:] == ("0 of 2 cases passed.", "Reminder: x / 2, twice.")
 
 
+def _helper_that_fails(x):
+    raise ValueError(f"no half of {x:g}")
+
+
+def _recurses(x):
+    return _recurses(x)
+
+
+def test_core_names_the_innermost_line_of_the_students_code():
+    def calls_a_helper(x):
+        return _helper_that_fails(x)
+
+    raise_line = _helper_that_fails.__code__.co_firstlineno + 1
+    first = HALVE.run(calls_a_helper, verbose=False).messages[0]
+    assert first == (f"halve(2): your function raised ValueError: no half of 2 "
+                     f"(line {raise_line}: raise ValueError(f\"no half of {{x:g}}\"))")
+    deep = HALVE.run(_recurses, verbose=False).messages[0]
+    assert deep.startswith("halve(2): your function raised RecursionError")
+    assert deep.endswith(f"(line {_recurses.__code__.co_firstlineno + 1}: return _recurses(x))")
+    # no frame of the student's: the call itself failed (a function of no arguments)
+    arity = HALVE.run(lambda: None, verbose=False).messages[0]
+    assert arity.startswith("halve(2): your function raised TypeError") and "(line" not in arity
+
+
 def test_core_a_stub_stops_the_check_at_once():
     calls = []
 

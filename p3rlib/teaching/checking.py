@@ -388,9 +388,13 @@ def _describe_exception(e: BaseException) -> str:
     """"raised Name: message (line n: code)", bounded, for an exception of the student's code."""
     where = ""
     try:
-        frames = traceback.extract_tb(e.__traceback__)[1:]
-        if frames:
-            f = frames[-1]
+        # the innermost frame, if it is not the checker's own call (the first); only it
+        # is looked up, so that endless recursion (1,000 frames) costs no more than one
+        tb, last, depth = e.__traceback__, None, 0
+        while tb is not None:
+            tb, last, depth = tb.tb_next, tb, depth + 1
+        if depth > 1:
+            f = traceback.extract_tb(last, limit=1)[0]
             code = f": {_cut(f.line.strip(), 160)}" if f.line else ""
             where = f" (line {f.lineno}{code})"
     except Exception:  # noqa: BLE001 - a doctored traceback must not matter
