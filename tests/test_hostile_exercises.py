@@ -35,8 +35,13 @@ SHAPES = {"check_planar_screw": (3,), "check_spatial_screw": (6,),
 #: Feedback text is bounded by this many characters, whatever the student does.
 MAX_TEXT = 5000
 
-#: The time limit used for the endless-loop cases, s, and the allowed overrun.
-LIMIT, MARGIN = 0.5, 1.5
+#: The time limit used for the endless-loop cases, s, and the allowed overrun. Short,
+#: because most of these cases busy-loop until it: 30 of them would take two cores'
+#: time from the rest of the suite.
+LIMIT, MARGIN = 0.2, 1.5
+#: The limit of the case whose two fast calls must finish inside it, s (a longer one,
+#: so that a loaded machine does not stop them)
+SLOW_CASE_LIMIT = 0.5
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -319,7 +324,7 @@ def test_the_time_limit_stops_at_the_first_slow_case():
         if len(calls) >= 3:
             time.sleep(60)
 
-    fb = ex.check_primaries_4r(slow_from_the_third, verbose=False, timeout=LIMIT)
+    fb = ex.check_primaries_4r(slow_from_the_third, verbose=False, timeout=SLOW_CASE_LIMIT)
     assert len(calls) == 3 and not fb.passed
     assert fb.messages[-2] == "0 of 3 cases passed."
 
