@@ -190,7 +190,9 @@ def browser(lab):
     with sync_playwright() as p:
         b = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=ARGS)
         try:
-            yield b
+            # one context for every page, so each JupyterLab after the first loads its
+            # scripts from Chromium's caches
+            yield b.new_context(viewport={"width": 1400, "height": 1000})
         finally:
             b.close()
 
@@ -217,8 +219,9 @@ _RUN_STATE = """() => {
     for (let i = 0; i < all.length; i++) {
       const outs = all[i].model.type === 'code' ? all[i].model.outputs : null;
       for (let j = 0; outs && j < outs.length; j++) {
-        const o = outs.get(j).toJSON();
-        if (o.output_type === 'error') {
+        const out = outs.get(j);
+        if (out.type === 'error') {
+          const o = out.toJSON();
           return `cell ${i} raised ${o.ename}: ${o.evalue}`;
         }
       }
@@ -417,7 +420,7 @@ def check_notebook(lab, browser, notebook, record_property):
     """Open ``notebook`` in the server of ``lab``, run it, move its widgets, check the page."""
     shots = lab["shots"]
     shots.mkdir(exist_ok=True)
-    page = browser.new_page(viewport={"width": 1400, "height": 1000})
+    page = browser.new_page()
     stem = notebook.removesuffix(".ipynb")
     taken = []
 
@@ -430,7 +433,7 @@ def check_notebook(lab, browser, notebook, record_property):
         # a workspace of its own, reset, so no tab restored from an earlier test is current
         page.goto(f"{lab['url']}/lab/workspaces/{stem}/tree/{notebook}?reset",
                   wait_until="domcontentloaded")
-        page.wait_for_function(_KERNEL_IDLE, timeout=60_000)
+        page.wait_for_function(_KERNEL_IDLE, timeout=60_000, polling=100)
         page.evaluate("() => { window.jupyterapp.commands.execute('notebook:run-all-cells'); }")
         state = page.wait_for_function(_RUN_STATE, timeout=120_000, polling=250).json_value()
         assert state == "done", f"{notebook}: {state}"
