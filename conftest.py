@@ -50,10 +50,10 @@ pytest_plugins = ["nbval_kernels"]
 def _browser_can_run() -> bool:
     """Chromium and Playwright are here (what ``tests/test_browser.py`` needs)."""
     import importlib.util
-    import shutil
 
-    return bool(shutil.which("chromium") or shutil.which("chromium-browser")) and \
-        importlib.util.find_spec("playwright") is not None
+    import headless
+
+    return bool(headless.find()) and importlib.util.find_spec("playwright") is not None
 
 
 class _RunEachNotebookOnce:

@@ -25,9 +25,9 @@ from __future__ import annotations
 import json
 import os
 import re
-import shutil
 from pathlib import Path
 
+import headless
 import pytest
 
 #: the tests of a built book (every test here but the last, a unit test of the
@@ -220,36 +220,16 @@ def test_no_page_loads_anything_from_the_network(book):
 
 # -- in a browser -----------------------------------------------------------------------
 
-ARGS = ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-        "--disable-background-networking", "--disable-component-update", "--disable-sync",
-        "--no-first-run"]
-
-
-def _chromium() -> str:
-    found = shutil.which("chromium") or shutil.which("chromium-browser")
-    missing = [] if found else ["Chromium (chromium or chromium-browser on the PATH)"]
-    try:
-        import playwright.sync_api  # noqa: F401
-    except ImportError:
-        missing.append("the playwright package")
-    if missing:
-        msg = f"the book's browser test needs {' and '.join(missing)}"
-        print(msg)
-        if os.environ.get("CI"):
-            pytest.fail(msg + " (CI must install them: see .ci/run)")
-        pytest.skip(msg)
-    return found
-
-
 @built
 @pytest.mark.browser
 def test_search_and_navigation_work_offline(book, tmp_path):
     from playwright.sync_api import sync_playwright
 
-    chromium = _chromium()
+    chromium = headless.require("the book's browser test")
     outside = []
     with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=chromium, headless=True, args=ARGS)
+        browser = p.chromium.launch(executable_path=chromium, headless=True,
+                                    args=headless.ARGS)
         try:
             page = browser.new_page(viewport={"width": 1300, "height": 900})
             page.on("request", lambda r: outside.append(r.url)

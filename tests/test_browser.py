@@ -23,9 +23,9 @@ the page: the first move (which also swaps in the image widget) and a second one
 and in notebook 01 what a mouse drag does (how many values the slider sent, how
 many pictures were shown, and how long the last one came after the release).
 
-Chromium comes from Debian (``/usr/bin/chromium``; ``.ci/run`` installs it);
-Playwright's own browser download is never used. Without Chromium the tests skip
-locally and fail under CI.
+Chromium comes from Debian, its headless shell first (``tests/headless.py``;
+``.ci/run`` installs it); Playwright's own browser download is never used. Without
+Chromium the tests skip locally and fail under CI.
 """
 
 from __future__ import annotations
@@ -42,37 +42,17 @@ import urllib.request
 import uuid
 from pathlib import Path
 
+import headless
 import nbval_kernels
 import pytest
 
 pytestmark = pytest.mark.browser
 
 ROOT = Path(__file__).resolve().parent.parent
-#: Debian's Chromium, found on PATH under either of its names ("" when absent).
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser") or ""
 NOTEBOOKS = ["01_screw_theory.ipynb", "02_kirchhoff_davies.ipynb", "05_p3r_models.ipynb",
              "05b_time_loop.ipynb", "06_abrupt_switching.ipynb", "07_smooth_transitions.ipynb",
              "08_reproduce_figures_3_to_6.ipynb", "10_beyond_the_p3r.ipynb"]
-ARGS = ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-        "--disable-background-networking", "--disable-component-update", "--disable-sync",
-        "--no-first-run"]
 LATENCY_FILE = "browser_latency.json"
-
-
-def _require_browser():
-    missing = []
-    if not CHROMIUM:
-        missing.append("Chromium (no `chromium` or `chromium-browser` on PATH; "
-                       "Debian: apt-get install chromium)")
-    try:
-        import playwright.sync_api  # noqa: F401
-    except ImportError:
-        missing.append("the playwright package")
-    if missing:
-        msg = f"browser tests need {' and '.join(missing)}"
-        if os.environ.get("CI"):
-            pytest.fail(msg + " (CI must install them: see .ci/run)")
-        pytest.skip(msg)
 
 
 def _free_port() -> int:
@@ -84,7 +64,7 @@ def _free_port() -> int:
 @pytest.fixture(scope="module")
 def lab(tmp_path_factory):
     """A JupyterLab server on loopback over a copy of notebooks/; stopped with its children."""
-    _require_browser()
+    headless.require("the browser test")
     base = tmp_path_factory.mktemp("lab")
     root = base / "root"
     shutil.copytree(ROOT / "notebooks", root, ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
@@ -188,7 +168,8 @@ def browser(lab):
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=ARGS)
+        b = p.chromium.launch(executable_path=headless.find(), headless=True,
+                              args=headless.ARGS)
         try:
             # one context for every page, so each JupyterLab after the first loads its
             # scripts from Chromium's caches
