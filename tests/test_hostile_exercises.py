@@ -124,6 +124,20 @@ class NotAnException(BaseException):
     pass
 
 
+class _LoopingTraceback:
+    """A stand-in traceback whose next entry is itself (a real chain cannot loop)."""
+
+    @property
+    def tb_next(self):
+        return self
+
+
+class DoctoredTraceback(Exception):
+    @property
+    def __traceback__(self):
+        return _LoopingTraceback()
+
+
 def _right_shape(name, value):
     shape = SHAPES[name]
     return np.full(shape, value) if shape else value
@@ -156,6 +170,10 @@ def _huge_message(*a):
 
 def _str_raises(*a):
     raise StrRaises
+
+
+def _doctored_traceback(*a):
+    raise DoctoredTraceback("a traceback that loops")
 
 
 def _recursion(*a):
@@ -215,6 +233,7 @@ HOSTILE = {
     "10 MB exception message": lambda name: _huge_message,
     "exception __str__ raises": lambda name: _str_raises,
     "endless recursion": lambda name: _recursion,
+    "__traceback__ loops": lambda name: _doctored_traceback,
 }
 
 
@@ -255,6 +274,13 @@ def _numpy_error_state_kept():
 def test_hostile_student_code_fails_without_raising(name, hostile):
     fb = CHECKS[name](HOSTILE[hostile](name), verbose=False)
     _assert_failed_briefly(fb)
+
+
+def test_a_doctored_traceback_gets_no_line_and_no_hang():
+    fb = ex.check_output_quartic(_doctored_traceback, verbose=False, timeout=2.0)
+    first = fb.messages[0]
+    assert "your function raised DoctoredTraceback: a traceback that loops" in first
+    assert "(line" not in first and "time limit" not in str(fb)
 
 
 @pytest.mark.parametrize("name", sorted(CHECKS))

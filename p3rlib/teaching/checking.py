@@ -53,6 +53,7 @@ import reprlib
 import signal
 import threading
 import traceback
+import types
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Any
@@ -389,9 +390,11 @@ def _describe_exception(e: BaseException) -> str:
     where = ""
     try:
         # the innermost frame, if it is not the checker's own call (the first); only it
-        # is looked up, so that endless recursion (1,000 frames) costs no more than one
+        # is looked up, so that endless recursion (1,000 frames) costs no more than one.
+        # Only real traceback objects are followed (their chain cannot loop), so an
+        # exception class that doctors __traceback__ gets no line, never a hang.
         tb, last, depth = e.__traceback__, None, 0
-        while tb is not None:
+        while isinstance(tb, types.TracebackType):
             tb, last, depth = tb.tb_next, tb, depth + 1
         if depth > 1:
             f = traceback.extract_tb(last, limit=1)[0]
