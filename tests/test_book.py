@@ -30,8 +30,9 @@ from pathlib import Path
 import headless
 import pytest
 
-#: the tests of a built book (every test here but the last, a unit test of the
-#: book's widget drawing, which the README's test command runs)
+#: the tests of a built book (every test here but the last two, a unit test of the
+#: book's widget drawing and the check of these markers, which the README's test
+#: command runs)
 built = pytest.mark.book
 
 ROOT = Path(__file__).resolve().parent.parent

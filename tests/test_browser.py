@@ -171,8 +171,8 @@ def browser(lab):
         b = p.chromium.launch(executable_path=headless.find(), headless=True,
                               args=headless.ARGS)
         try:
-            # one context for every page, so each JupyterLab after the first loads its
-            # scripts from Chromium's caches
+            # one context (one set of caches and storage) for every page of this half;
+            # each notebook still opens in a workspace of its own, reset
             yield b.new_context(viewport={"width": 1400, "height": 1000})
         finally:
             b.close()
