@@ -6,7 +6,9 @@
   transitions (Sec. 4.3, 5);
 * :mod:`~p3rlib.p3r.scenario`: the experiment's parameters (Sec. 7);
 * :mod:`~p3rlib.p3r.policy` and :mod:`~p3rlib.p3r.simulation`: the switching
-  policies and the time loop that runs them; :mod:`~p3rlib.p3r.stepping`: that
+  policies and the time loop that runs them (:mod:`~p3rlib.p3r.stepper`: a run's
+  result, start pose and step methods, below both the loop and the float kernel,
+  so neither imports the other); :mod:`~p3rlib.p3r.stepping`: that
   loop one step at a time; :mod:`~p3rlib.p3r.kernel`: the same loop in floats with
   closed-form solves (what ``simulate`` runs); :mod:`~p3rlib.p3r.batch`: many runs
   in lock-step;

@@ -29,7 +29,7 @@ import numpy as np
 
 from ..files import write_text
 from .robot import JOINTS
-from .simulation import Result
+from .stepper import Result
 
 __all__ = ["csv_header", "csv_units", "write_csv", "read_csv", "TIME_DIGITS"]
 

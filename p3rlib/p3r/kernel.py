@@ -96,7 +96,7 @@ from ..arms.loop import matched_quartic
 from ..kinematics.davies import COND_LIMIT, SingularNetworkError
 from . import switching as sw
 from .policy import MONITORING, AbruptPolicy, Condition, SmoothPolicy, SwitchingPolicy
-from .simulation import Result, Stepper, _result, initial_configuration, robot_of
+from .stepper import Result, Stepper, _result, initial_configuration, robot_of
 
 __all__ = ["Kernel", "geometry", "frame_of", "factor1", "solve1", "factor2", "solve2", "SIGNS"]
 

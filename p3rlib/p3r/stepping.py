@@ -35,7 +35,7 @@ from ..kinematics.screws import wrap_angle
 from .policy import Condition, SwitchingPolicy, policy_for
 from .robot import JOINTS, closed_form_configuration
 from .scenario import Scenario, load_scenario
-from .simulation import JointColumns, Stepper, initial_configuration, robot_of
+from .stepper import JointColumns, Stepper, initial_configuration, robot_of
 
 __all__ = ["predict_step", "LoopStep", "TimeLoop", "SteppedRun", "run_steps",
            "closed_form_deviation"]
