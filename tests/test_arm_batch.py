@@ -60,7 +60,13 @@ def _same_run(b, s) -> str:
 @pytest.fixture(scope="module")
 def panda_scenarios():
     """The layout's sphere, the sphere moved by a seeded random offset, and a run whose
-    imposed j3 rate carries the arm out of the path's reach."""
+    imposed j3 rate carries the arm out of the path's reach.
+
+    That run leaves the reach by a wide margin, before its first switch (closure error
+    2.1 after the last Newton step at t = 0.092 s): at -3 rad/s it left the reach only
+    on some CPUs' BLAS kernels, and only because the predictor extrapolated the rates
+    through the abrupt switch (it runs since the predictor restarts there).
+    """
     rng = np.random.default_rng(RNG_SEED)
     c = panda_layout().centre
     out = {}
@@ -68,7 +74,7 @@ def panda_scenarios():
         base = panda_example(dt=0.002, trigger=trigger, output_end=end).replace(duration=0.7)
         moved = panda_example(dt=0.002, trigger=trigger, output_end=end,
                               centre=c + rng.uniform(-0.03, 0.03, 3)).replace(duration=0.7)
-        out[trigger, end] = [base, moved, base.replace(joint_rates=-3.0)]
+        out[trigger, end] = [base, moved, base.replace(joint_rates=-10.0)]
     return out
 
 
@@ -190,9 +196,11 @@ def test_runs_the_batch_cannot_decide_go_to_the_serial_loop(monkeypatch):
 
 def test_runs_off_their_branch_are_the_serial_ones():
     """j3 driven at -2 rad/s with the sphere 6 to 8 cm aside: paths leave the reach, and
-    some closures jump to another branch of the distance chain (the clearance changes
-    by more than 0.1 m in one step). Every such run is the serial loop's own: the same
-    error, or the same branch."""
+    some closures jump to another branch (a joint moving by about 3 rad in a 2 ms step
+    whose rates give a few hundredths). The step check refuses those
+    (:func:`~p3rlib.kinematics.integration.check_steps`; before it, such runs went on
+    with the clearance changed by more than 0.1 m in one step). Every such run is the
+    serial loop's own: the same error, or the same run."""
     c = panda_layout().centre
     scs = [panda_example(dt=0.002, centre=c + [-0.025, y, z]).replace(joint_rates=-2.0,
                                                                        duration=0.4)
@@ -200,6 +208,4 @@ def test_runs_off_their_branch_are_the_serial_ones():
     runs = simulate_arm_batch(scs, "abrupt")
     serial = [_serial(sc, "abrupt") for sc in scs]
     outcome = [_same_run(b, s) for b, s in zip(runs, serial, strict=True)]
-    jumps = [float(np.abs(np.diff(s.task_value)).max()) for s in serial
-             if not isinstance(s, Exception)]
-    assert "failed" in outcome and max(jumps) > 0.1
+    assert "failed" in outcome

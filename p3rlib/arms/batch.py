@@ -54,6 +54,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from ..kinematics.davies import COND_LIMIT
+from ..kinematics.integration import STEP_CLOSURE, adams_ready, adams_weights, check_steps
 from ..kinematics.screws import _log_pose, describe_value, wrap_angle
 from . import switching as sw
 from .loop import (
@@ -66,7 +67,7 @@ from .loop import (
     policy_of,
     simulate_arm,
 )
-from .policy import Condition, SmoothPolicy
+from .policy import Condition, SmoothPolicy, history_breaks
 
 __all__ = ["simulate_arm_batch", "ARM_BATCH_SIZE"]
 
@@ -77,8 +78,8 @@ ARM_BATCH_SIZE = 256
 _CODES = {c: i for i, c in enumerate(sw.CONDITIONS)}
 _MON, _IN, _AVOID, _OUT = (_CODES[c] for c in sw.CONDITIONS)
 # ArmStepper.close's tolerances: stop, steps, accept after the last step, chord steps
-_TOL, _MAX_ITER, _ACCEPT, _CHORD = 1e-11, 30, 1e-9, 8
-_ADAMS = np.array([-9.0, 37.0, -59.0, 55.0]) / 24.0
+# (kinematics.integration: one set for every engine)
+_TOL, _MAX_ITER, _ACCEPT, _CHORD = STEP_CLOSURE
 # a condition number this close to the limit goes to the serial test (its inverse
 # comes from another factorization)
 _NEAR = COND_LIMIT * (1.0 - 1e-6)
@@ -365,8 +366,16 @@ class _ConditionRows:
     ``t_end`` and ``quintic``, one row per run.
     """
 
-    def set_condition(self, i: int, cond: Condition) -> None:
-        """Copy run ``i``'s condition into the stacked arrays."""
+    def set_condition(self, i: int, cond: Condition, k: int | None = None) -> None:
+        """Copy run ``i``'s condition, entered at sample ``k``, into the stacked arrays.
+
+        Where the rates jump (:func:`~p3rlib.arms.policy.history_breaks`), ``since[i]``
+        moves to ``k``: the Adams-Bashforth history starts again there
+        (:func:`~p3rlib.kinematics.integration.adams_ready`); ``k=None`` keeps it (the
+        matched quartic's candidates, which replace a condition of the same model).
+        """
+        if k is not None and history_breaks(self.conds[i], cond):
+            self.since[i] = k
         self.conds[i] = cond
         self.code[i] = _CODES[cond.name]
         if cond.name == sw.AVOID_COLLISION:
@@ -398,8 +407,10 @@ class _ArmBatch(_ConditionRows):
         self.policies = [policy_of(sc, method) for sc in scs]
         self.kin = _Stack(kins)
         self.nj = nj = len(mech.joint_names)
+        self._revolute = [i for i, kind in enumerate(mech.kinds) if kind != "P"]
         self.n = n = sc0.n_steps
         self.dt = dt = sc0.dt
+        self._adams = np.array(adams_weights(dt))  # (dt w) / 24, as ArmStepper's
         self.t = np.arange(n) * dt  # as ArmStepper.t
         self.adams = sc0.predictor == "adams"
         self.main = mech.index(mech.main.joints)
@@ -458,6 +469,7 @@ class _ArmBatch(_ConditionRows):
         self.K = np.zeros(M, dtype=int)
         self.conds = [p.start() for p in self.policies]
         self.code = np.full(M, _MON)
+        self.since = np.zeros(M, dtype=int)  # where each run's rates last jumped
         self.hold = np.zeros(M)
         self.t0 = np.zeros(M)
         self.dur = np.ones(M)
@@ -697,7 +709,7 @@ class _ArmBatch(_ConditionRows):
         if adams.any():
             rows = K[adams, None] + np.arange(-3, 1)
             hist = self.QD[idx[adams, None], rows]
-            q1[adams] = q[adams] + np.einsum("j,ajn->an", dt * _ADAMS, hist)
+            q1[adams] = q[adams] + np.einsum("j,ajn->an", self._adams, hist)
         q1[:, self.main] = self.PT[self.pid[idx], K + 1]
         for w in (1, 2):
             pos = np.flatnonzero(model == w)
@@ -825,7 +837,7 @@ class _ArmBatch(_ConditionRows):
                 continue
             if new is not cond:
                 self.transitions[i].append((float(self.t[k]), new.name, new.transition))
-                self.set_condition(i, new)
+                self.set_condition(i, new, k)
                 changed.append(j)
         if ends:
             self.probe_ends(ends)
@@ -849,7 +861,7 @@ class _ArmBatch(_ConditionRows):
 
     def advance(self, idx, K, q, qd, inv, model) -> None:
         """ArmStepper.advance for the runs ``idx``: predictor, primaries on target, closure."""
-        adams = (K >= 3) if self.adams else np.zeros(len(idx), dtype=bool)
+        adams = adams_ready(K, self.since[idx]) if self.adams else np.zeros(len(idx), dtype=bool)
         q1 = self.predict(idx, K, q, qd, model, adams)
         guess = q1.copy()
         err, ok, fk = self.close(idx, q1, model, inv)
@@ -888,8 +900,10 @@ class _ArmBatch(_ConditionRows):
         return np.maximum(dp, ang)
 
     def result(self, j: int) -> ArmResult:
+        """Run ``j`` as the serial loop gives it (its step check included)."""
         sc, dt = self.scs[j], self.dt
         q, qd = self.Q[j].copy(), self.QD[j].copy()
+        check_steps(self.t, q, qd, self._revolute, sc.mechanism.joint_names)
         qdd = accelerations(qd, dt, sc.differentiation)
         names = np.array(sw.CONDITIONS)
         return ArmResult(sc, self.policies[j].method, sc.mechanism.joint_names, self.t.copy(),
@@ -1042,5 +1056,8 @@ def _run_chunk(scs, kins, method, progress) -> list:
             if progress is not None:
                 progress(1)
         else:
-            out.append(b.result(j))
+            try:
+                out.append(b.result(j))
+            except ValueError as e:  # the step check
+                out.append(e)
     return out

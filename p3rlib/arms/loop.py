@@ -38,6 +38,7 @@ import numpy as np
 
 from ..kinematics.closure import ClosureError, close_circuits
 from ..kinematics.davies import PrimaryChoiceError, SingularNetworkError
+from ..kinematics.integration import STEP_CLOSURE, adams_ready, adams_weights, check_steps
 from ..kinematics.screws import (
     _log_pose,
     _pose_inverse,
@@ -57,6 +58,7 @@ from .policy import (
     SmoothPolicy,
     SwitchingPolicy,
     TaskCoordinate,
+    history_breaks,
 )
 from .tasks import JointLimitMargin, TaskMechanism, _xyz_angles
 
@@ -101,9 +103,8 @@ ARM_MAX_STEPS: int = 10**6
 #: Smallest time step in s (as :data:`p3rlib.p3r.scenario.MIN_DT`).
 ARM_MIN_DT: float = 1e-9
 _CODES = {c: i for i, c in enumerate(sw.CONDITIONS)}
-# the error virtual chain of a step: P3R.close's defaults
-_TOL, _MAX_ITER, _ACCEPT, _CHORD = 1e-11, 30, 1e-9, 8
-_ADAMS = np.array([-9.0, 37.0, -59.0, 55.0])
+# the error virtual chain of a step (kinematics.integration: one set for every engine)
+_TOL, _MAX_ITER, _ACCEPT, _CHORD = STEP_CLOSURE
 
 
 # -- the desired tool path ------------------------------------------------------------
@@ -789,7 +790,12 @@ class ArmStepper:
         self.qd = np.empty((n, nj))
         self.monitor = np.empty(n)
         self._ci = c.index
-        self._adams = dt * _ADAMS / 24.0  # (dt w) / 24: the rounding of the P3R kernel
+        self._adams = np.array(adams_weights(dt))
+        #: the sample where the rates last jumped (time_loop moves it at every abrupt
+        #: switch): the Adams-Bashforth history starts there
+        self.since = 0
+        self._revolute = np.array([i for i, kind in enumerate(mech.kinds) if kind != "P"],
+                                  dtype=int)
 
     def solve(self, q, k: int, cond: Condition, N=None):
         """Rates at sample ``k`` of the model ``cond`` uses, and the LU of its ``N_s``.
@@ -902,9 +908,11 @@ class ArmStepper:
         return q, float(err)
 
     def history(self, k: int):
-        """Rates at samples k-3 to k for the Adams-Bashforth predictor (None before k = 3,
-        and always with ``predictor="euler"``)."""
-        if self.predictor == "euler" or k < 3:
+        """Rates at samples k-3 to k for the Adams-Bashforth predictor: None while fewer
+        than four lie after the rates' last jump (:attr:`since`,
+        :func:`~p3rlib.kinematics.integration.adams_ready`), and always with
+        ``predictor="euler"``."""
+        if self.predictor == "euler" or not adams_ready(k, self.since):
             return None
         return self.qd[k - 3:k + 1]
 
@@ -930,7 +938,9 @@ class ArmStepper:
     def matched_quartic(self, q, k: int, start, guess, iterations: int = 25,
                         tol: float = 1e-10, rates=None) -> sw.Transition:
         """Quartic whose end rate and acceleration equal model 1's at its own end
-        (:func:`matched_quartic`)."""
+        (:func:`matched_quartic`); ``rates`` only while they lie after the rates' last
+        jump (:func:`~p3rlib.kinematics.integration.adams_ready`)."""
+        rates = rates if adams_ready(k, self.since) else None
         return matched_quartic(self, q, k, start, guess, iterations, tol, rates)
 
     def _transition_end(self, q, k: int, cond: Condition, rates, end):
@@ -1257,6 +1267,7 @@ def time_loop(run: ArmStepper, policy: SwitchingPolicy, q0):
     q = np.array(q0, dtype=float)
     err = float(np.abs(kin.closure_error(q)).max())
     cond = policy.start()
+    run.since = 0
     for k in range(n):
         N = kin.network_matrix(q)
         qd, lu = run.solve(q, k, cond, N)                       # 1. rates of the model in force
@@ -1264,6 +1275,8 @@ def time_loop(run: ArmStepper, policy: SwitchingPolicy, q0):
         new = policy.next(cond, k, q, run.monitor[k], run)      # 2. the condition at t_k
         if new is not cond:
             transitions.append((float(run.t[k]), new.name, new.transition))
+            if history_breaks(cond, new):  # the rates jump: they are no history
+                run.since = k
             cond = new
             qd, lu = run.solve(q, k, cond, N)
         codes[k] = _CODES[cond.name]
@@ -1341,8 +1354,9 @@ def accelerations(qd: np.ndarray, dt: float, differentiation: str = "central") -
 
 
 def _result(run: ArmStepper, method: str, codes, closure, transitions) -> ArmResult:
-    """Accelerations, tool error and condition names of a finished run."""
+    """The step check, accelerations, tool error and condition names of a finished run."""
     sc, dt, qd = run.scenario, run.dt, run.qd
+    check_steps(run.t, run.q, qd, run._revolute, run.mech.joint_names)
     qdd = accelerations(qd, dt, sc.differentiation)
     names = np.array(sw.CONDITIONS)
     return ArmResult(sc, method, run.mech.joint_names, run.t, run.q, qd, qdd, names[codes],

@@ -35,7 +35,7 @@ from ..kinematics.screws import check_scalar, describe_value
 from . import switching as sw
 
 __all__ = ["TaskCoordinate", "Condition", "SwitchingPolicy", "AbruptPolicy", "SmoothPolicy",
-           "TRIGGERS", "OUTPUT_ENDS"]
+           "TRIGGERS", "OUTPUT_ENDS", "history_breaks"]
 
 #: When the smooth method starts the input transition: at the limit (Sec. 5), or
 #: early enough that the quintic does not dip below it.
@@ -170,6 +170,29 @@ class Condition:
 
 
 MONITORING = Condition(sw.MONITORING)
+
+
+def history_breaks(old: Condition, new: Condition) -> bool:
+    """Whether the joint rates jump where the condition changes from ``old`` to ``new``.
+
+    They jump at a change of model that no transition polynomial bridges: the abrupt
+    method's switches (Sec. 4.3). There the rates before the switch are no history
+    of the model after it, and the predictor of Eq. (8) starts again
+    (:func:`~p3rlib.kinematics.integration.adams_ready`, with ``since`` moved to the
+    sample of the switch). The smooth method's changes of model start or end a
+    transition whose rate and acceleration continue model 1's (Sec. 5), so its rates
+    stay a history across them. Every engine asks this one function.
+
+    Examples
+    --------
+    >>> history_breaks(MONITORING, Condition(sw.AVOID_COLLISION, hold=0.8))
+    True
+    >>> p = sw.quintic(0.3, 0.3, (0.9, -0.2, 0.0), (0.8, 0.0, 0.0))
+    >>> history_breaks(MONITORING, Condition(sw.INPUT_TRANSITION, p))
+    False
+    """
+    return (old.model != new.model and old.transition is None
+            and new.transition is None)
 
 
 class SwitchingPolicy:

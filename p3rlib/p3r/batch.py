@@ -44,12 +44,14 @@ from types import SimpleNamespace
 import numpy as np
 
 from ..arms.batch import _ConditionRows
+from ..kinematics.integration import STEP_CLOSURE, adams_ready, adams_weights, check_steps
 from . import kernel
 from . import switching as sw
 from .policy import AbruptPolicy, Condition, SmoothPolicy, SwitchingPolicy, policy_for
 from .robot import JOINTS
 from .scenario import load_scenario
 from .simulation import METHODS, _result, initial_configuration, robot_of, simulate
+from .stepper import REVOLUTE
 
 __all__ = ["simulate_batch", "BATCH_SIZE", "MIN_BATCH"]
 
@@ -67,9 +69,8 @@ _I = {n: i for i, n in enumerate(JOINTS)}
 _A, _PR, _RZ, _PX, _PY = (_I[n] for n in ("A", "pr", "rz", "px", "py"))
 _CODES = {c: i for i, c in enumerate(sw.CONDITIONS)}
 _MON, _IN, _AVOID, _OUT = (_CODES[c] for c in sw.CONDITIONS)
-# the Adams-Bashforth weights of Stepper.advance (times dt / 24), oldest rate first
-_ADAMS_WEIGHTS = np.array([-9.0, 37.0, -59.0, 55.0])
-_TOL, _MAX_ITER, _ACCEPT, _CHORD = 1e-11, 30, 1e-9, 8  # P3R.close's defaults
+# the step's closure settings (kinematics.integration: one set for every engine)
+_TOL, _MAX_ITER, _ACCEPT, _CHORD = STEP_CLOSURE
 
 
 class _Batch(_ConditionRows):
@@ -157,6 +158,7 @@ class _Batch(_ConditionRows):
         # the matched quartic's fixed point, per run: (iterate generator, start, k0)
         self.probes: dict[int, tuple] = {}
         self.euler = np.zeros(m, dtype=bool)  # Stepper.follow without a rate history
+        self.since = np.zeros(m, dtype=int)  # where each run's rates last jumped
         self.anticipate = np.array([isinstance(p, SmoothPolicy) and p.trigger == "anticipate"
                                     for p in policies])
         self.t_in = np.array([getattr(p, "t_in", 1.0) for p in policies])
@@ -343,7 +345,9 @@ class _Batch(_ConditionRows):
         """
         policy, cond, q = self.policies[i], self.conds[i], self.Q[i][k]
         if not self.known:
-            return policy.next(cond, k, q, monitor_rate, self.stepper(i))
+            st = self.stepper(i)
+            st.since = int(self.since[i])  # (its matched quartic reads the model's start)
+            return policy.next(cond, k, q, monitor_rate, st)
         view = self.views[i]
         if not (isinstance(policy, SmoothPolicy) and policy.output_end == "matched"):
             return policy.next(cond, k, q, monitor_rate, view)
@@ -356,7 +360,8 @@ class _Batch(_ConditionRows):
         t_k = float(view.t[k])
         it = sw.matched_end_iterates(guess, t_k, view.dt)
         self.probes[i] = (it, start, k)
-        self.euler[i] = k < 3  # Stepper.follow has no rate history before k = 3
+        # Stepper.follow has no rate history before four samples after the last jump
+        self.euler[i] = not adams_ready(k, self.since[i])
         return Condition(sw.OUTPUT_TRANSITION, sw.quartic(t_k, policy.t_out, start, next(it)))
 
     def probe_end(self, i: int, k: int, rates: tuple[float, float] | None = None) -> bool:
@@ -470,7 +475,7 @@ class _Batch(_ConditionRows):
                 continue
             if new is not cond:
                 self.transitions[i].append((float(self.t[i][k]), new.name, new.transition))
-                self.set_condition(i, new)
+                self.set_condition(i, new, k)
                 changed.append(j)
         if changed:
             ch = np.array(changed)
@@ -532,7 +537,7 @@ class _Batch(_ConditionRows):
         """
         dt = self.dt[idx]
         qdr = qd.T  # (k, 10), as q
-        adams = (K >= 3) & ~self.euler[idx]
+        adams = adams_ready(K, self.since[idx]) & ~self.euler[idx]
         if adams.all():  # every run past its third sample (the common case)
             q1 = q + self._adams_step(rows, dt, qdr)
         else:
@@ -557,7 +562,8 @@ class _Batch(_ConditionRows):
             st = self.reference(i)
             try:
                 qd_j, lu = st.solve(q[j].copy(), k, self.conds[i])
-                hist = None if (self.euler[i] or k < 3) else self.QD[i][k - 3:k + 1].copy()
+                hist = (None if self.euler[i] or not adams_ready(k, self.since[i])
+                        else self.QD[i][k - 3:k + 1].copy())
                 q1[:, j], err[j] = st.advance(q[j].copy(), qd_j, k, lu, self.conds[i],
                                               history=hist)
             except ValueError as e:
@@ -579,7 +585,7 @@ class _Batch(_ConditionRows):
         the run's rates. The rounding of :meth:`p3rlib.p3r.kernel.Kernel.step`:
         ``(dt w) / 24`` for each weight, then the sum from the oldest rate.
         """
-        w = (dt[:, None] * _ADAMS_WEIGHTS) / 24.0
+        w = adams_weights(dt)
         step = w[:, :1] * self._QD.take(rows - 3, axis=0)
         step += w[:, 1:2] * self._QD.take(rows - 2, axis=0)
         step += w[:, 2:3] * self._QD.take(rows - 1, axis=0)
@@ -802,6 +808,11 @@ def _run_chunk(scs, methods, progress, summary) -> list:
             out[i] = b.errors[j]
             continue
         if summary is not None:  # the run's own arrays, as the Result would hold them
+            try:  # (the step check of _result)
+                check_steps(b.t[j], b.Q[j], b.QD[j], REVOLUTE, JOINTS)
+            except ValueError as e:
+                out[i] = e
+                continue
             out[i] = summary(SimpleNamespace(
                 scenario=b.scs[j], method=b.policies[j].method, t=b.t[j], q=b.Q[j],
                 qd=b.QD[j], condition=names[b.codes[j]], monitor_rate=b.MON[j],
@@ -809,8 +820,11 @@ def _run_chunk(scs, methods, progress, summary) -> list:
             continue
         run = SimpleNamespace(sc=b.scs[j], robot=b.robots[j], t=b.t[j], pose=b.pose[j],
                               q=b.Q[j], qd=b.QD[j], monitor=b.MON[j])
-        out[i] = _result(run, b.policies[j].method, b.codes[j], b.closure[j],
-                         tuple(b.transitions[j]))
+        try:
+            out[i] = _result(run, b.policies[j].method, b.codes[j], b.closure[j],
+                             tuple(b.transitions[j]))
+        except ValueError as e:  # the step check
+            out[i] = e
     return out
 
 

@@ -93,7 +93,9 @@ from math import cos, pi, sin
 import numpy as np
 
 from ..arms.loop import matched_quartic
+from ..arms.policy import history_breaks
 from ..kinematics.davies import COND_LIMIT, SingularNetworkError
+from ..kinematics.integration import STEP_CLOSURE, adams_ready, adams_weights
 from . import switching as sw
 from .policy import MONITORING, AbruptPolicy, Condition, SmoothPolicy, SwitchingPolicy
 from .stepper import Result, Stepper, _result, initial_configuration, robot_of
@@ -112,8 +114,8 @@ SECONDARIES = {1: (1, 2, 3, 4, 5, 6), 2: (0, 1, 2, 3, 4, 6)}
 #: library's own test (:meth:`~p3rlib.kinematics.davies.DaviesModel.solve_in_place`)
 #: decides. The margin covers the round-off of both computations.
 SURE = COND_LIMIT * (1.0 - 1e-6)
-# the error virtual chain of Stepper.advance: P3R.close's defaults
-_TOL, _MAX_ITER, _ACCEPT, _CHORD = 1e-11, 30, 1e-9, 8
+# the error virtual chain of Stepper.advance (kinematics.integration: one set for every engine)
+_TOL, _MAX_ITER, _ACCEPT, _CHORD = STEP_CLOSURE
 _TWO_PI = 2 * math.pi
 #: Samples kept as floats before they are copied into the run's arrays (Kernel.run).
 _SYNC = 1024
@@ -401,7 +403,8 @@ class Kernel:
         self._dims = (*robot.links, *robot.obstacle_center, robot.obstacle_radius)
         self._geometry = geometry(robot)  # what factor1 and factor2 need
         self._v_A, self._carriage_step = sc.v_A, sc.v_A * dt  # model 1's imposed motion
-        self._adams = tuple((dt * w) / 24.0 for w in (-9.0, 37.0, -59.0, 55.0))
+        self._adams = adams_weights(dt)
+        self.since = 0  # the sample where the rates last jumped (as ArmStepper.since)
         self._profile = (None, 0, [], [])  # see _clearance
 
     @cached_property
@@ -411,7 +414,9 @@ class Kernel:
 
     def matched_quartic(self, q, k: int, start, guess, iterations: int = 25,
                         tol: float = 1e-10, rates=None) -> sw.Transition:
-        """:func:`~p3rlib.arms.loop.matched_quartic` with this kernel's float pieces."""
+        """:func:`~p3rlib.arms.loop.matched_quartic` with this kernel's float pieces (and
+        ``rates`` only while they lie after the rates' last jump, as the Stepper's)."""
+        rates = rates if adams_ready(k, self.since) else None
         return matched_quartic(self, q, k, start, guess, iterations, tol, rates)
 
     def _synced(self, name: str) -> np.ndarray:
@@ -734,6 +739,7 @@ class Kernel:
         past = []  # the rates at the last three samples, for the predictor
         codes, closure, transitions = [], [], []
         cond = policy.start()
+        self.since = since = 0  # the sample where the rates last jumped
         # the library's own policies read q as a list; any other gets a numpy row
         plain = type(policy) in (AbruptPolicy, SmoothPolicy)
         for k in range(n):
@@ -743,13 +749,16 @@ class Kernel:
             new = policy.next(cond, k, q if plain else self.q[k], mon, self)  # 2. t_k
             if new is not cond:
                 transitions.append((self._times[k], new.name, new.transition))
+                if history_breaks(cond, new):  # the rates jump: they are no history
+                    self.since = since = k
                 cond = new
                 qd, fac, _ = self.rates(q, frame, k, cond)
             rates.extend(qd)
             codes.append(_CODES[cond.name])
             closure.append(err)
             if k < n - 1:                                               # 3. Eq. (8)
-                q, err, frame = self.step(q, qd, k, fac, cond, past if k >= 3 else None)
+                q, err, frame = self.step(q, qd, k, fac, cond,
+                                          past if adams_ready(k, since) else None)
                 past = past[-2:] + [qd]
             if not (k + 1) % _SYNC:  # keep the lists short on long runs
                 self._sync()

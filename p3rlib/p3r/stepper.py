@@ -20,6 +20,7 @@ import numpy as np
 
 from ..arms.examples import p3r_scenario
 from ..arms.loop import ArmStepper, RunEvents, accelerations
+from ..kinematics.integration import check_steps
 from ..kinematics.screws import wrap_angle
 from . import switching as sw
 from .robot import JOINTS, P3R, GenericP3R
@@ -228,9 +229,18 @@ class Stepper(ArmStepper):
         self.pose = sc.trajectory.pose(self.t)
 
 
+#: The P3R's revolute joints (real and virtual), for the step check.
+REVOLUTE = tuple(_I[n] for n in ("B", "C", "D", "rz1", "rz2", "rz"))
+
+
 def _result(run: Stepper, method: str, codes, closure, transitions) -> Result:
-    """Accelerations, tool error and condition names of a finished run."""
+    """The step check, accelerations, tool error and condition names of a finished run.
+
+    Every engine's P3R runs end here, so the step check
+    (:func:`~p3rlib.kinematics.integration.check_steps`) is the same for all of them.
+    """
     sc, dt, qd = run.sc, run.sc.dt, run.qd
+    check_steps(run.t, run.q, qd, REVOLUTE, JOINTS)
     qdd = accelerations(qd, dt, sc.differentiation)
     dev = run.robot.tool_poses(run.q) - run.pose.T
     dev[:, 2] = wrap_angle(dev[:, 2])

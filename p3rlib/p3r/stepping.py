@@ -31,11 +31,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..arms.loop import RunEvents
+from ..kinematics.integration import check_steps
 from ..kinematics.screws import wrap_angle
 from .policy import Condition, SwitchingPolicy, policy_for
 from .robot import JOINTS, closed_form_configuration
 from .scenario import Scenario, load_scenario
-from .stepper import JointColumns, Stepper, initial_configuration, robot_of
+from .stepper import REVOLUTE, JointColumns, Stepper, initial_configuration, robot_of
 
 __all__ = ["predict_step", "LoopStep", "TimeLoop", "SteppedRun", "run_steps",
            "closed_form_deviation"]
@@ -312,12 +313,19 @@ class TimeLoop:
             self.step()
 
     def finish(self) -> SteppedRun:
-        """Step to the end and return the whole run."""
+        """Step to the end and return the whole run.
+
+        With the library's closure (``newton_steps=None``), the run passes the step check
+        of every engine (:func:`~p3rlib.kinematics.integration.check_steps`).
+        """
         while not self.done:
             self.step()
         run = self.run
+        q = run.q.copy()
+        if self.newton_steps is None:
+            check_steps(run.t, q, run.qd, REVOLUTE, JOINTS)
         return SteppedRun(run.sc, self.policy.method, self.newton_steps, run.t.copy(),
-                          run.q.copy(), run.qd.copy(), self._names.astype(str),
+                          q, run.qd.copy(), self._names.astype(str),
                           run.monitor.copy(), self._predicted.copy(), self._closure.copy())
 
 
