@@ -518,7 +518,9 @@ class Kernel:
             c, det = 1 - c, (1 - c) * (1 - c) + s * s
             vx2, vy2 = w2 * ((s * vx2 + c * vy2) / det), -w2 * ((c * vx2 - s * vy2) / det)
         e = (w, vx, vy, w2, vx2, vy2)
-        return max(map(abs, e)), e, (qA, cx, cy, dx, dy, u0, u1, ex, ey, px, py)
+        # the largest |component|, as max(map(abs, e)) in one call
+        return (max(w, -w, vx, -vx, vy, -vy, w2, -w2, vx2, -vx2, vy2, -vy2), e,
+                (qA, cx, cy, dx, dy, u0, u1, ex, ey, px, py))
 
     def rates(self, q, frame, k: int, cond: Condition):
         """Eq. (7) at sample ``k`` for the model of ``cond``, and model 1's clearance rate.
@@ -739,6 +741,7 @@ class Kernel:
         past = []  # the rates at the last three samples, for the predictor
         codes, closure, transitions = [], [], []
         cond = policy.start()
+        code = _CODES[cond.name]
         self.since = since = 0  # the sample where the rates last jumped
         # the library's own policies read q as a list; any other gets a numpy row
         plain = type(policy) in (AbruptPolicy, SmoothPolicy)
@@ -751,15 +754,17 @@ class Kernel:
                 transitions.append((self._times[k], new.name, new.transition))
                 if history_breaks(cond, new):  # the rates jump: they are no history
                     self.since = since = k
-                cond = new
+                cond, code = new, _CODES[new.name]
                 qd, fac, _ = self.rates(q, frame, k, cond)
             rates.extend(qd)
-            codes.append(_CODES[cond.name])
+            codes.append(code)
             closure.append(err)
             if k < n - 1:                                               # 3. Eq. (8)
                 q, err, frame = self.step(q, qd, k, fac, cond,
                                           past if adams_ready(k, since) else None)
-                past = past[-2:] + [qd]
+                past.append(qd)
+                if len(past) > 3:
+                    del past[0]
             if not (k + 1) % _SYNC:  # keep the lists short on long runs
                 self._sync()
         self._sync()
