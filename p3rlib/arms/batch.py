@@ -67,7 +67,7 @@ from .loop import (
     policy_of,
     simulate_arm,
 )
-from .policy import Condition, SmoothPolicy, history_breaks
+from .policy import Condition, SmoothPolicy, dip_margin_next, history_breaks, may_change
 
 __all__ = ["simulate_arm_batch", "ARM_BATCH_SIZE"]
 
@@ -75,7 +75,7 @@ __all__ = ["simulate_arm_batch", "ARM_BATCH_SIZE"]
 #: samples of a 19-joint mechanism).
 ARM_BATCH_SIZE = 256
 
-_CODES = {c: i for i, c in enumerate(sw.CONDITIONS)}
+_CODES = sw.CODES
 _MON, _IN, _AVOID, _OUT = (_CODES[c] for c in sw.CONDITIONS)
 # ArmStepper.close's tolerances: stop, steps, accept after the last step, chord steps
 # (kinematics.integration: one set for every engine)
@@ -390,6 +390,25 @@ class _ConditionRows:
         else:
             self.t_end[i] = math.inf
 
+    # What model 2 imposes on the runs ``idx`` at their times ``t``: the rules of
+    # Condition.clearance_target and clearance_rate, over arrays.
+    def _poly(self, idx, tau, order):
+        """Value (0) or rate (1) of each run's transition polynomial at ``tau``."""
+        return sw.transition_rows(self.coef[idx], tau, order)
+
+    def clearance_rate(self, idx, t):
+        """Condition.clearance_rate: 0 while holding, the transition's rate (clamped)."""
+        out = self._poly(idx, np.clip(t - self.t0[idx], 0.0, self.dur[idx]), 1)
+        return np.where(self.code[idx] == _AVOID, 0.0, out)
+
+    def clearance_target(self, idx, t):
+        """Condition.clearance_target: the hold, the clamped quintic, the quartic clamped
+        to its interval and continued past its end."""
+        tau = t - self.t0[idx]
+        clamp = self.quintic[idx] | (t <= self.t_end[idx])
+        tau = np.where(clamp, np.clip(tau, 0.0, self.dur[idx]), tau)
+        return np.where(self.code[idx] == _AVOID, self.hold[idx], self._poly(idx, tau, 0))
+
 
 class _ArmBatch(_ConditionRows):
     """The stacked state of ``m`` runs and the per-step work on any subset of them.
@@ -504,22 +523,6 @@ class _ArmBatch(_ConditionRows):
         fk[:, h] = self.cache[:, idx[h]]
         return fk
 
-    def _poly(self, idx, tau, order):
-        """Value (0) or rate (1) of each run's transition polynomial at ``tau``."""
-        return sw.transition_rows(self.coef[idx], tau, order)
-
-    def clearance_rate(self, idx, t):
-        """Condition.clearance_rate: 0 while holding, the transition's rate (clamped)."""
-        out = self._poly(idx, np.clip(t - self.t0[idx], 0.0, self.dur[idx]), 1)
-        return np.where(self.code[idx] == _AVOID, 0.0, out)
-
-    def clearance_target(self, idx, t):
-        """Condition.clearance_target: the hold, the clamped quintic, the continued quartic."""
-        tau = t - self.t0[idx]
-        clamp = self.quintic[idx] | (t <= self.t_end[idx])
-        tau = np.where(clamp, np.clip(tau, 0.0, self.dur[idx]), tau)
-        return np.where(self.code[idx] == _AVOID, self.hold[idx], self._poly(idx, tau, 0))
-
     def measure(self, w: int, Ns, inv) -> np.ndarray:
         """The model's unit-free condition number of each ``N_s`` (DaviesModel's test)."""
         model = self.models[w]
@@ -586,20 +589,16 @@ class _ArmBatch(_ConditionRows):
         """The runs whose condition may change at their ``t_k`` (a superset; the policy
         decides): :meth:`SmoothPolicy.decide` and :meth:`AbruptPolicy.next` change
         nothing anywhere else."""
-        code = self.code[idx]
         x = self.csign[idx] * (q[:, self.ci] - self.coff[idx])
-        near = x <= self.limit[idx]
-        ant = self.anticipate[idx]
+        ant, dips = self.anticipate[idx], None
         if ant.any():  # SmoothPolicy._dips_next, no acceleration at k = 0
             dt = self.dt
             prev = self.csign[idx] * self.QD[idx, np.maximum(K - 1, 0), self.ci]
             acc = np.where(K > 0, (mon - prev) / dt, 0.0)
-            gap = x - self.limit[idx]
-            dip = sw.undershoot_margins(gap + dt * (mon + 0.5 * dt * acc), mon + dt * acc, acc,
-                              self.t_in[idx])
-            near |= ant & (dip < 1e-12)
-        return (((code == _MON) & (mon < 0) & near) | ((code == _AVOID) & (mon > 0))
-                | (((code == _IN) | (code == _OUT)) & (self.t[K] >= self.t_end[idx] - 1e-9)))
+            margin = dip_margin_next(x - self.limit[idx], mon, acc, dt, self.t_in[idx])
+            dips = ant & (margin < 1e-12)  # (a superset: round-off of the margin)
+        return may_change(self.code[idx], mon, x, self.limit[idx], self.t[K], self.t_end[idx],
+                          dips)
 
     def next_condition(self, i: int, k: int, monitor_rate: float) -> Condition:
         """The policy's condition for run ``i`` at sample ``k``.
@@ -655,8 +654,7 @@ class _ArmBatch(_ConditionRows):
                     self.to_serial(i)
                     continue
                 pr = self.probes[i]
-                a_end = (r1[j] - r0[j]) / self.dt
-                gx = np.array([r0[j] - a_end * (self.t[ke] - poly.t_end), a_end])
+                gx = sw.matched_end_value(r0[j], r1[j], self.dt, self.t[ke], poly.t_end)
                 try:
                     x, final = pr["it"].send(gx), False
                 except StopIteration as stop:

@@ -102,7 +102,7 @@ def sample_count(duration: float, dt: float) -> int:
 ARM_MAX_STEPS: int = 10**6
 #: Smallest time step in s (as :data:`p3rlib.p3r.scenario.MIN_DT`).
 ARM_MIN_DT: float = 1e-9
-_CODES = {c: i for i, c in enumerate(sw.CONDITIONS)}
+_CODES = sw.CODES
 # the error virtual chain of a step (kinematics.integration: one set for every engine)
 _TOL, _MAX_ITER, _ACCEPT, _CHORD = STEP_CLOSURE
 
@@ -926,7 +926,7 @@ class ArmStepper:
         if self.predictor == "euler":
             rates = None
         hist = None if rates is None else np.vstack([np.zeros(self.nj), rates])
-        while t[k] < end - 1e-9 and k < len(t) - 1:
+        while t[k] < end - sw.END_TOL and k < len(t) - 1:
             qd, lu = self.solve(q, k, cond)
             if hist is not None:
                 hist[:-1] = hist[1:]
@@ -966,7 +966,7 @@ class ArmStepper:
                 self.close(qe, 2)
                 return qe, ke
             kf = k  # the sample follow() ends on
-            while t[kf] < cond.transition.t_end - 1e-9 and kf < last:
+            while t[kf] < cond.transition.t_end - sw.END_TOL and kf < last:
                 kf += 1
             qe, ki = np.array(q, dtype=float), k
             idx, cols = self.imposed[2], self._cols[2]
@@ -1056,10 +1056,7 @@ def matched_quartic(run, q, k: int, start, guess, iterations: int = 25, tol: flo
         if end[1] >= len(t) - 1:  # the run ends inside the transition
             return poly
         r0, r1 = run._exit_rates(*end)
-        a_end = (r1 - r0) / run.dt
-        # the end sample may lie up to one step past t_end (t_out off the grid): take
-        # the rate back to t_end
-        gx = np.array([r0 - a_end * (t[end[1]] - poly.t_end), a_end])
+        gx = sw.matched_end_value(r0, r1, run.dt, t[end[1]], poly.t_end)
         try:
             x = it.send(gx)
         except StopIteration as stop:

@@ -31,11 +31,13 @@ from __future__ import annotations
 import operator
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..kinematics.screws import check_scalar, describe_value
 from . import switching as sw
 
 __all__ = ["TaskCoordinate", "Condition", "SwitchingPolicy", "AbruptPolicy", "SmoothPolicy",
-           "TRIGGERS", "OUTPUT_ENDS", "history_breaks"]
+           "TRIGGERS", "OUTPUT_ENDS", "history_breaks", "dip_margin_next", "may_change"]
 
 #: When the smooth method starts the input transition: at the limit (Sec. 5), or
 #: early enough that the quintic does not dip below it.
@@ -195,6 +197,67 @@ def history_breaks(old: Condition, new: Condition) -> bool:
             and new.transition is None)
 
 
+def dip_margin_next(gap, rate, acceleration, dt: float, t_in):
+    """How far the input quintic started one step from now stays above the limit (m).
+
+    The coordinate one step ahead is predicted by its Taylor terms (``gap``, ``rate``
+    and ``acceleration`` now), and :func:`~p3rlib.arms.switching.undershoot_margin`
+    measures the quintic from there: negative means it would dip below the limit. The
+    anticipating trigger fires on a negative margin (:meth:`SmoothPolicy.decide`).
+    Floats, or arrays of one entry per run (the batches' form).
+
+    Examples
+    --------
+    >>> dip_margin_next(0.05, -0.9, 4.2, 0.001, 0.333) < 0
+    True
+    >>> dip_margin_next(np.array([0.05, 0.5]), -0.9, 4.2, 0.001, 0.333).round(3).tolist()
+    [-0.469, 0.499]
+    """
+    gap1 = gap + dt * (rate + 0.5 * dt * acceleration)
+    rate1 = rate + dt * acceleration
+    if isinstance(gap1, np.ndarray):
+        return sw.undershoot_margins(gap1, rate1, acceleration, t_in)
+    return sw.undershoot_margin(gap1, rate1, acceleration, t_in)
+
+
+def may_change(code, monitor, x, limit, t, t_end, dips=None):
+    """The runs whose condition may change at their ``t_k``: a superset of the policies' changes.
+
+    :meth:`AbruptPolicy.next` and :meth:`SmoothPolicy.decide` change nothing anywhere
+    else, so a batch of runs asks the policy only for these (arrays, one entry per run):
+
+    * monitoring, model 1 bringing the coordinate down (``monitor < 0``) and the
+      coordinate ``x`` at or below ``limit``, or the run in ``dips`` (the anticipating
+      trigger's margin at or near zero);
+    * avoid collision with model 1 moving away (``monitor > 0``);
+    * a transition at its end (``t >= t_end - END_TOL``).
+
+    Parameters
+    ----------
+    code : numpy.ndarray of int
+        Each run's condition (:data:`~p3rlib.arms.switching.CODES`).
+    monitor, x, limit, t, t_end : numpy.ndarray
+        Model 1's rate of the coordinate, the coordinate, its limit, the sample time and
+        the end of the run's transition (``inf`` without one).
+    dips : numpy.ndarray of bool, optional
+
+    Examples
+    --------
+    >>> codes = np.array([sw.CODES[sw.MONITORING], sw.CODES[sw.AVOID_COLLISION]])
+    >>> may_change(codes, np.array([-0.1, -0.1]), np.array([0.79, 0.8]), 0.8, 0.3,
+    ...            np.array([np.inf, np.inf])).tolist()
+    [True, False]
+    """
+    c = sw.CODES
+    near = x <= limit
+    if dips is not None:
+        near = near | dips
+    return (((code == c[sw.MONITORING]) & (monitor < 0) & near)
+            | ((code == c[sw.AVOID_COLLISION]) & (monitor > 0))
+            | (((code == c[sw.INPUT_TRANSITION]) | (code == c[sw.OUTPUT_TRANSITION]))
+               & (t >= t_end - sw.END_TOL)))
+
+
 class SwitchingPolicy:
     """Decides the condition of each step from the state at ``t_k``.
 
@@ -340,7 +403,7 @@ class SmoothPolicy(SwitchingPolicy):
           (``monitor_rate > 0``);
         * output transition -> monitoring: the quartic has ended.
 
-        A transition has ended at ``t_k >= t_end - 1e-9``: the sample times are
+        A transition has ended at ``t_k >= t_end - END_TOL`` (1e-9 s): the sample times are
         multiples of ``dt`` computed in floating point.
 
         Examples
@@ -363,7 +426,7 @@ class SmoothPolicy(SwitchingPolicy):
         elif name == sw.AVOID_COLLISION:
             if monitor_rate > 0:
                 return sw.OUTPUT_TRANSITION
-        elif t >= cond.transition.t_end - 1e-9:
+        elif t >= cond.transition.t_end - sw.END_TOL:
             return sw.AVOID_COLLISION if name == sw.INPUT_TRANSITION else sw.MONITORING
         return name
 
@@ -439,10 +502,6 @@ class SmoothPolicy(SwitchingPolicy):
 
     def _dips_next(self, clearance, rate, acc, dt):
         """Would the input quintic started one step from now dip below the limit?
-
-        The coordinate one step ahead is predicted by its Taylor terms; the test is
-        the closed form :func:`p3rlib.arms.switching.undershoot_margin`.
-        """
-        gap = clearance - self.clearance_limit
-        return sw.undershoot_margin(gap + dt * (rate + 0.5 * dt * acc), rate + dt * acc, acc,
-                                    self.t_in) < 0.0
+        (:func:`dip_margin_next`)"""
+        return dip_margin_next(clearance - self.clearance_limit, rate, acc, dt,
+                               self.t_in) < 0.0

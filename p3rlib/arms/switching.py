@@ -32,6 +32,8 @@ __all__ = [
     "AVOID_COLLISION",
     "OUTPUT_TRANSITION",
     "CONDITIONS",
+    "CODES",
+    "END_TOL",
     "quintic_coefficients_symbolic",
     "quartic_coefficients_symbolic",
     "quintic_coefficients",
@@ -46,6 +48,7 @@ __all__ = [
     "undershoot_margins",
     "boundary_values",
     "matched_end_iterates",
+    "matched_end_value",
 ]
 
 MONITORING = "monitoring"
@@ -54,6 +57,11 @@ AVOID_COLLISION = "avoid_collision"
 OUTPUT_TRANSITION = "output_transition"
 #: The four conditions of Sec. 5, in the order a cycle visits them.
 CONDITIONS: tuple[str, ...] = (MONITORING, INPUT_TRANSITION, AVOID_COLLISION, OUTPUT_TRANSITION)
+#: Each condition's code: its index in :data:`CONDITIONS` (what a run stores per sample).
+CODES: dict[str, int] = {c: i for i, c in enumerate(CONDITIONS)}
+#: A transition has ended at the first sample ``t_k >= t_end - END_TOL``: sample times
+#: are multiples of ``dt`` computed in floating point (s).
+END_TOL: float = 1e-9
 
 
 @cache
@@ -489,3 +497,27 @@ def matched_end_iterates(guess, t0: float, dt: float, tol: float = 1e-10,
         xs.append(nxt)
     raise ValueError(f"the matched output transition did not converge at t = "
                      f"{t0:.4f} s; use output_end='exit'")
+
+
+def matched_end_value(r0, r1, dt, t_sample, t_end):
+    """``g(x)`` of the matched quartic's fixed point, from model 1's rates at its end.
+
+    ``r0`` and ``r1`` are model 1's rate of the coordinate at the transition's end
+    sample ``t_sample`` and one model-1 step of ``dt`` later: their difference over
+    ``dt`` is the end acceleration, and the rate is taken back from ``t_sample`` to
+    ``t_end`` with it (the end sample lies up to one step past ``t_end`` when ``t_out``
+    is not a multiple of ``dt``). Every engine's driver of
+    :func:`matched_end_iterates` sends this.
+
+    Returns
+    -------
+    numpy.ndarray, shape (2,)
+        ``(v1, a1)``.
+
+    Examples
+    --------
+    >>> np.round(matched_end_value(0.2, 0.21, 0.01, 1.005, 1.0), 12).tolist()
+    [0.195, 1.0]
+    """
+    a_end = (r1 - r0) / dt
+    return np.array([r0 - a_end * (t_sample - t_end), a_end])

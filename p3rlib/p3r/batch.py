@@ -44,6 +44,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from ..arms.batch import _ConditionRows
+from ..arms.policy import dip_margin_next, may_change
 from ..kinematics.integration import STEP_CLOSURE, adams_ready, adams_weights, check_steps
 from . import kernel
 from . import switching as sw
@@ -67,7 +68,7 @@ MIN_BATCH = 256
 
 _I = {n: i for i, n in enumerate(JOINTS)}
 _A, _PR, _RZ, _PX, _PY = (_I[n] for n in ("A", "pr", "rz", "px", "py"))
-_CODES = {c: i for i, c in enumerate(sw.CONDITIONS)}
+_CODES = sw.CODES
 _MON, _IN, _AVOID, _OUT = (_CODES[c] for c in sw.CONDITIONS)
 # the step's closure settings (kinematics.integration: one set for every engine)
 _TOL, _MAX_ITER, _ACCEPT, _CHORD = STEP_CLOSURE
@@ -275,7 +276,7 @@ class _Batch(_ConditionRows):
                     mon[sel] = xp
                 else:
                     u0, u1 = f[5], f[6]
-                    v = self._clearance_rate(ids, K[sel] * self.dt[ids])
+                    v = self.clearance_rate(ids, K[sel] * self.dt[ids])
                     xA, xB, xC, xD, x1, x2 = kernel.solve2(fac, phid, xd + py * phid,
                                                            yd - px * phid, 0.0, u0 * v, u1 * v)
                     qd[:, sel] = (xA, xB, xC, xD, x1, v, x2, phid, xd, yd)
@@ -290,21 +291,6 @@ class _Batch(_ConditionRows):
                 factors[w] = full
         return qd, mon, factors, near
 
-    def _poly(self, idx, tau, order):
-        """Value (0) or rate (1) of each run's transition polynomial at ``tau``."""
-        return sw.transition_rows(self.coef[idx], tau, order)
-
-    def _clearance_rate(self, idx, t):
-        """Condition.clearance_rate: 0 while holding, the transition's rate (clamped)."""
-        out = self._poly(idx, np.clip(t - self.t0[idx], 0.0, self.dur[idx]), 1)
-        return np.where(self.code[idx] == _AVOID, 0.0, out)
-
-    def _clearance_target(self, idx, t):
-        """Condition.clearance_target: the hold, the clamped quintic, the continued quartic."""
-        tau = t - self.t0[idx]
-        tau = np.where(self.quintic[idx], np.clip(tau, 0.0, self.dur[idx]), np.maximum(tau, 0.0))
-        return np.where(self.code[idx] == _AVOID, self.hold[idx], self._poly(idx, tau, 0))
-
     def may_switch(self, idx, K, q, mon):
         """The runs whose condition may change at their ``t_k`` (a superset; the policy decides).
 
@@ -317,18 +303,14 @@ class _Batch(_ConditionRows):
         """
         if not self.known:
             return np.ones(len(idx), dtype=bool)
-        code, dt = self.code[idx], self.dt[idx]
-        gap = q[_PR] - self.limit[idx]
-        near = gap <= 0.0
-        ant = self.anticipate[idx]
+        dt, limit = self.dt[idx], self.limit[idx]
+        ant, dips = self.anticipate[idx], None
         if ant.any():  # SmoothPolicy._dips_next, with no acceleration at k = 0
             before = self._QD[self.row0[idx] + np.maximum(K - 1, 0), _PR]
             acc = np.where(K > 0, (mon - before) / dt, 0.0)
-            dip = sw.undershoot_margins(gap + dt * (mon + 0.5 * dt * acc), mon + dt * acc, acc,
-                              self.t_in[idx])
-            near |= ant & (dip < 1e-12)
-        return (((code == _MON) & (mon < 0) & near) | ((code == _AVOID) & (mon > 0))
-                | (((code == _IN) | (code == _OUT)) & (K * dt >= self.t_end[idx] - 1e-9)))
+            margin = dip_margin_next(q[_PR] - limit, mon, acc, dt, self.t_in[idx])
+            dips = ant & (margin < 1e-12)  # (a superset: round-off of the margin)
+        return may_change(self.code[idx], mon, q[_PR], limit, K * dt, self.t_end[idx], dips)
 
     def fail(self, i, error: Exception) -> None:
         self.errors[i] = error
@@ -382,8 +364,7 @@ class _Batch(_ConditionRows):
         st = self.stepper(i)
         try:
             r0, r1 = rates if rates is not None else st._exit_rates(self.Q[i][k].tolist(), k)
-            a_end = (r1 - r0) / st.dt
-            gx = np.array([r0 - a_end * (st.t[k] - poly.t_end), a_end])
+            gx = sw.matched_end_value(r0, r1, st.dt, st.t[k], poly.t_end)
             x, final = it.send(gx), False
         except StopIteration as stop:
             x, final = stop.value, True
@@ -550,7 +531,7 @@ class _Batch(_ConditionRows):
         one = model == 1
         q1[_A] = np.where(one, q[:, _A] + self.v_A[idx] * dt, q1[_A])
         if not one.all():
-            q1[_PR] = np.where(one, q1[_PR], self._clearance_target(idx, (K + 1) * dt))
+            q1[_PR] = np.where(one, q1[_PR], self.clearance_target(idx, (K + 1) * dt))
         with np.errstate(invalid="ignore", over="ignore"):
             err, e = self.closure_error(idx, q1)  # most predictions are closed already
         ok = np.ones(len(idx), dtype=bool)

@@ -106,7 +106,7 @@ __all__ = ["Kernel", "geometry", "frame_of", "factor1", "solve1", "factor2", "so
 #: ``A B C D rz1 pr rz2 rz px py``) that the closed forms below are written for.
 SIGNS = ((1, 1, 1, 1, 0, 0, 0, -1, -1, -1), (1, 1, 0, 0, -1, -1, -1, 0, 0, 0))
 
-_CODES = {c: i for i, c in enumerate(sw.CONDITIONS)}
+_CODES = sw.CODES
 #: Secondaries of each model (indices into ``q``), in the order :func:`solve1` and
 #: :func:`solve2` return them.
 SECONDARIES = {1: (1, 2, 3, 4, 5, 6), 2: (0, 1, 2, 3, 4, 6)}
@@ -783,7 +783,7 @@ class Kernel:
         t, end = self._times, cond.transition.t_end
         past = None if rates is None else [[float(x) for x in r] for r in rates]
         _, _, frame = self.closure(q)
-        while t[k] < end - 1e-9 and k < len(t) - 1:
+        while t[k] < end - sw.END_TOL and k < len(t) - 1:
             qd, fac, _ = self.rates(q, frame, k, cond)
             q, _, frame = self.step(q, qd, k, fac, cond, past)
             if past is not None:
@@ -801,7 +801,7 @@ class Kernel:
                 self._close(qe, 2, None, chord=0)  # as P3R.close(q, 2): Newton steps
                 return qe, ke
             kf = k
-            while t[kf] < cond.transition.t_end - 1e-9 and kf < last:
+            while t[kf] < cond.transition.t_end - sw.END_TOL and kf < last:
                 kf += 1
             qe, ki = [float(x) for x in q], k
             _, _, frame = self.closure(qe)

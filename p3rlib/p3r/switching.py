@@ -23,7 +23,9 @@ from __future__ import annotations
 
 from ..arms.switching import (
     AVOID_COLLISION,
+    CODES,
     CONDITIONS,
+    END_TOL,
     INPUT_TRANSITION,
     MONITORING,
     OUTPUT_TRANSITION,
@@ -31,6 +33,7 @@ from ..arms.switching import (
     boundary_values,
     input_transition,
     matched_end_iterates,
+    matched_end_value,
     output_transition,
     quartic,
     quartic_coefficients,
@@ -49,6 +52,8 @@ __all__ = [
     "AVOID_COLLISION",
     "OUTPUT_TRANSITION",
     "CONDITIONS",
+    "CODES",
+    "END_TOL",
     "quintic_coefficients_symbolic",
     "quartic_coefficients_symbolic",
     "quintic_coefficients",
@@ -63,4 +68,5 @@ __all__ = [
     "undershoot_margins",
     "boundary_values",
     "matched_end_iterates",
+    "matched_end_value",
 ]
