@@ -75,8 +75,7 @@ __all__ = ["simulate_arm_batch", "ARM_BATCH_SIZE"]
 #: samples of a 19-joint mechanism).
 ARM_BATCH_SIZE = 256
 
-_CODES = sw.CODES
-_MON, _IN, _AVOID, _OUT = (_CODES[c] for c in sw.CONDITIONS)
+_MON, _AVOID = sw.CODES[sw.MONITORING], sw.CODES[sw.AVOID_COLLISION]
 # ArmStepper.close's tolerances: stop, steps, accept after the last step, chord steps
 # (kinematics.integration: one set for every engine)
 _TOL, _MAX_ITER, _ACCEPT, _CHORD = STEP_CLOSURE
@@ -377,7 +376,7 @@ class _ConditionRows:
         if k is not None and history_breaks(self.conds[i], cond):
             self.since[i] = k
         self.conds[i] = cond
-        self.code[i] = _CODES[cond.name]
+        self.code[i] = sw.CODES[cond.name]
         if cond.name == sw.AVOID_COLLISION:
             self.hold[i] = cond.hold
         p = cond.transition

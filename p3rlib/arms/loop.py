@@ -62,7 +62,8 @@ from .policy import (
 )
 from .tasks import JointLimitMargin, TaskMechanism, _xyz_angles
 
-__all__ = ["ArmScenario", "ArmStepper", "ArmResult", "RunEvents", "simulate_arm", "time_loop",
+__all__ = ["ArmScenario", "ArmStepper", "ArmResult", "RunEvents", "Recorded", "simulate_arm",
+           "time_loop", "steps",
            "matched_quartic", "accelerations", "policy_of",
            "path_samples", "ARM_METHODS", "ARM_MAX_STEPS", "ARM_MIN_DT", "sample_count"]
 
@@ -725,9 +726,108 @@ class _Kinematics:
         return T
 
 
+# -- the run's arrays as the loop fills them ------------------------------------------
+
+class Recorded:
+    """A run's arrays ``q``, ``qd`` and ``monitor``, filled from lists as the loop goes.
+
+    The time loop (:func:`steps`) hands each sample's state, rates and monitored rate
+    to the list methods :meth:`recorders` gives (one call each, the cheapest way to
+    keep a value), and the arrays are brought up to date from the lists whenever
+    they are read: by a policy that looks at the rates so far, by the result at the
+    end, and every :attr:`SYNC` samples. A backend records rows (``ROWS = True``:
+    each state an array, as :class:`ArmStepper`) or flat floats (``ROWS = False``: a
+    list of floats goes into numpy at half the cost of row by row, as the P3R's float
+    kernel, :class:`p3rlib.p3r.kernel.Kernel`).
+
+    Examples
+    --------
+    >>> class Two(Recorded):
+    ...     def __init__(self):
+    ...         self._records(2, 3)
+    >>> run = Two()
+    >>> put_q, put_monitor, put_qd = run.recorders()
+    >>> put_q(np.array([1.0, 2.0, 3.0]))
+    >>> run.q[0].tolist()            # brought up to date when read
+    [1.0, 2.0, 3.0]
+    """
+
+    #: Each recorded state and rate vector is one row (an array), not its floats.
+    ROWS = True
+    #: Samples kept in the lists before they are copied into the arrays.
+    SYNC = 1024
+
+    def _records(self, n: int, nj: int) -> None:
+        self._flat = {"q": [], "qd": [], "monitor": []}
+        self._done = {"q": 0, "qd": 0, "monitor": 0}  # items already in each array
+        self._arrays = {}
+        self.q, self.qd, self.monitor = np.empty((n, nj)), np.empty((n, nj)), np.empty(n)
+
+    def recorders(self):
+        """``(state, monitored rate, rates)``: the three list methods a sample's values go to."""
+        f = self._flat
+        if self.ROWS:
+            return f["q"].append, f["monitor"].append, f["qd"].append
+        return f["q"].extend, f["monitor"].append, f["qd"].extend
+
+    def _synced(self, name: str) -> np.ndarray:
+        arr, flat = self._arrays[name], self._flat[name]
+        if flat:
+            done = self._done[name]
+            (arr if self.ROWS else arr.reshape(-1))[done:done + len(flat)] = flat
+            self._done[name] = done + len(flat)
+            flat.clear()
+        return arr
+
+    def _adopt(self, name: str, arr) -> None:
+        if not arr.flags.c_contiguous:  # _synced writes through a flat view
+            raise ValueError(f"{name} must be a C-contiguous array")
+        self._arrays[name] = arr
+        self._flat[name].clear()
+        self._done[name] = 0
+
+    def _restart(self) -> None:
+        """Empty the lists: the next loop fills the arrays from their first sample."""
+        for name in self._flat:
+            self._adopt(name, self._arrays[name])
+
+    def _sync(self) -> None:
+        for name in self._flat:
+            self._synced(name)
+
+    @property
+    def q(self) -> np.ndarray:
+        """States at the samples so far, shape (n, joints): up to date whenever read."""
+        return self._synced("q")
+
+    @q.setter
+    def q(self, array):
+        self._adopt("q", array)
+
+    @property
+    def qd(self) -> np.ndarray:
+        """Rates in force at the samples so far, shape (n, joints): up to date whenever
+        read."""
+        return self._synced("qd")
+
+    @qd.setter
+    def qd(self, array):
+        self._adopt("qd", array)
+
+    @property
+    def monitor(self) -> np.ndarray:
+        """Model 1's rate of the task's coordinate at the samples so far, shape (n,): up
+        to date whenever read."""
+        return self._synced("monitor")
+
+    @monitor.setter
+    def monitor(self, array):
+        self._adopt("monitor", array)
+
+
 # -- the stepper ----------------------------------------------------------------------
 
-class ArmStepper:
+class ArmStepper(Recorded):
     """The per-step work of one :class:`ArmScenario`: Davies rates, a step of Eq. (8), closure.
 
     It holds the run's arrays as they fill (what the policies read): ``t``, ``dt``,
@@ -786,9 +886,8 @@ class ArmStepper:
                                   dtype=int)}
         self._swap_col = imposed.index(swapped)
         self.nj = nj = len(mech.joint_names)
-        self.q = np.empty((n, nj))
-        self.qd = np.empty((n, nj))
-        self.monitor = np.empty(n)
+        self._records(n, nj)
+        self._times = self.t.tolist()
         self._ci = c.index
         self._adams = np.array(adams_weights(dt))
         #: the sample where the rates last jumped (time_loop moves it at every abrupt
@@ -907,14 +1006,28 @@ class ArmStepper:
                                 what="the circuits could not be closed")
         return q, float(err)
 
-    def history(self, k: int):
-        """Rates at samples k-3 to k for the Adams-Bashforth predictor: None while fewer
-        than four lie after the rates' last jump (:attr:`since`,
-        :func:`~p3rlib.kinematics.integration.adams_ready`), and always with
-        ``predictor="euler"``."""
-        if self.predictor == "euler" or not adams_ready(k, self.since):
-            return None
-        return self.qd[k - 3:k + 1]
+    # -- what the time loop asks of a backend (steps) --------------------------------
+    def begin(self, q0=None):
+        """The start of the loop: the state (default the scenario's closed start), its
+        closure error, and its frame (what :meth:`rates` may reuse; none here)."""
+        q = np.array(self.scenario.start_state if q0 is None else q0, dtype=float)
+        self._restart()
+        return q, float(np.abs(self.kin.closure_error(q)).max()), None
+
+    def rates(self, q, frame, k: int, cond: Condition):
+        """Eq. (7) at sample ``k`` for the model of ``cond``: the rates, the LU of ``N_s``
+        (for the closure's chord steps) and model 1's rate of the task's coordinate."""
+        N = self.kin.network_matrix(q)
+        qd, lu = self.solve(q, k, cond, N)
+        return qd, lu, self.monitor_rate(N, lu, qd, k, cond)
+
+    def step(self, q, qd, k: int, lu, cond: Condition, past=None):
+        """:meth:`advance` from sample ``k``: ``past``, the rates at k-3 to k-1 when they lie
+        after the rates' last jump, gives the Adams-Bashforth predictor (Euler's without
+        it, and always with ``predictor="euler"``). Returns ``(q, error, frame)``."""
+        hist = None if past is None or self.predictor == "euler" else np.array([*past, qd])
+        q, err = self.advance(q, qd, k, lu, cond, history=hist)
+        return q, err, None
 
     def follow(self, q, k: int, cond: Condition, rates=None):
         """Run model 2 along the transition of ``cond`` from sample ``k`` to its end.
@@ -1230,12 +1343,15 @@ def simulate_arm(scenario: ArmScenario, method="smooth") -> ArmResult:
     return _result(run, policy.method, codes, closure, transitions)
 
 
-def time_loop(run: ArmStepper, policy: SwitchingPolicy, q0):
+def time_loop(run, policy: SwitchingPolicy, q0=None):
     """The time loop of Sec. 4-5: from the closed start ``q0``, every sample of ``run``.
 
+    ``run`` is a backend: an :class:`ArmStepper` (``N(q)`` formed from the joint screws
+    and solved with LAPACK, for any arm; the P3R's :class:`~p3rlib.p3r.simulation.Stepper`
+    with its closed-form ``N(q)``) or the P3R's float kernel
+    (:class:`~p3rlib.p3r.kernel.Kernel`): the loop is :func:`steps`, the same for all.
     It fills ``run.q``, ``run.qd`` and ``run.monitor`` and returns what else a result
-    needs. :func:`simulate_arm` runs it for any arm; :func:`p3rlib.p3r.simulation.simulate`
-    (``engine="stepper"``) for the P3R with its closed-form ``N(q)`` and closure error.
+    needs.
 
     Returns
     -------
@@ -1257,30 +1373,94 @@ def time_loop(run: ArmStepper, policy: SwitchingPolicy, q0):
     >>> transitions[0][:2], bool(closure.max() <= 1e-11), run.q.shape
     ((0.276, 'avoid_collision'), True, (301, 10))
     """
-    n, kin = len(run.t), run.kin
-    codes = np.zeros(n, dtype=int)
-    closure = np.empty(n)
-    transitions = []
-    q = np.array(q0, dtype=float)
-    err = float(np.abs(kin.closure_error(q)).max())
+    loop = steps(run, policy, q0)
+    try:
+        next(loop)  # (no trace: the loop runs to its end in this one call)
+    except StopIteration as stop:
+        return stop.value
+    raise AssertionError("steps without trace yields nothing")  # pragma: no cover
+
+
+def steps(run, policy: SwitchingPolicy, q0=None, trace: bool = False):
+    """The time loop of Sec. 4-5, the one every engine runs: a generator.
+
+    Each sample ``k`` does what Sec. 4 describes, one call of the backend ``run`` each:
+
+    1. ``run.rates``: the Davies rates of the model in force (Eq. 7) and model 1's rate
+       of the watched coordinate (the exit test);
+    2. the policy decides the condition from the state at ``t_k``; when it changes,
+       the rates are solved again (and where the rates jump,
+       :func:`~p3rlib.arms.policy.history_breaks`, the predictor's history starts
+       again at ``k``);
+    3. ``run.step``: one step of Eq. (8) from the Adams-Bashforth prediction (Euler's
+       while fewer than four rates lie after the last jump,
+       :func:`~p3rlib.kinematics.integration.adams_ready`), closed by the error virtual
+       chain.
+
+    The backend also gives ``begin`` (the closed start), ``recorders`` (where each
+    sample's values go, :class:`Recorded`), ``t``, ``dt`` and what the policy reads
+    (see :mod:`p3rlib.arms.policy`). With ``trace``, the generator yields after every
+    sample ``(k, condition, switched, q, qd, monitor, q_next, error_next)`` (``q_next``
+    None at the last sample), the view of the teaching loop
+    (:class:`p3rlib.p3r.stepping.TimeLoop`); without it, it yields nothing. Either way
+    it returns (``StopIteration.value``) what :func:`time_loop` returns.
+
+    Examples
+    --------
+    The first two samples of the P3R's abrupt run, one record each:
+
+    >>> from p3rlib.arms.examples import p3r_scenario
+    >>> from p3rlib.p3r import Scenario
+    >>> sc = p3r_scenario(Scenario(duration=0.01))
+    >>> loop = steps(ArmStepper(sc), policy_of(sc, "abrupt"), trace=True)
+    >>> [(k, cond.name, bool(err < 1e-11)) for k, cond, *_, err in (next(loop), next(loop))]
+    [(0, 'monitoring', True), (1, 'monitoring', True)]
+    """
+    n = len(run.t)
+    q, err, frame = run.begin(q0)
+    put_q, put_mon, put_qd = run.recorders()
+    rates, step, times = run.rates, run.step, run._times
+    sync = run.SYNC
+    codes, closure, transitions = [], [], []
+    past = []  # the rates at the last three samples, for the predictor
     cond = policy.start()
-    run.since = 0
+    code = _CODES[cond.name]
+    run.since = since = 0  # the sample where the rates last jumped
+    # the library's policies read a list as well as an array; any other gets an array
+    plain = isinstance(q, np.ndarray) or type(policy).next in _READS_LISTS
     for k in range(n):
-        N = kin.network_matrix(q)
-        qd, lu = run.solve(q, k, cond, N)                       # 1. rates of the model in force
-        run.monitor[k] = run.monitor_rate(N, lu, qd, k, cond)
-        new = policy.next(cond, k, q, run.monitor[k], run)      # 2. the condition at t_k
-        if new is not cond:
-            transitions.append((float(run.t[k]), new.name, new.transition))
+        qd, fac, mon = rates(q, frame, k, cond)                  # 1. Eq. (7)
+        put_q(q)
+        put_mon(mon)
+        new = policy.next(cond, k, q if plain else run.q[k], mon, run)  # 2. the condition
+        switched = new is not cond
+        if switched:
+            transitions.append((times[k], new.name, new.transition))
             if history_breaks(cond, new):  # the rates jump: they are no history
-                run.since = k
-            cond = new
-            qd, lu = run.solve(q, k, cond, N)
-        codes[k] = _CODES[cond.name]
-        run.q[k], run.qd[k], closure[k] = q, qd, err
-        if k < n - 1:                                           # 3. one step of Eq. (8)
-            q, err = run.advance(q, qd, k, lu, cond, history=run.history(k))
-    return codes, closure, tuple(transitions)
+                run.since = since = k
+            cond, code = new, _CODES[new.name]
+            qd, fac, _ = rates(q, frame, k, cond)
+        put_qd(qd)
+        codes.append(code)
+        closure.append(err)
+        if k < n - 1:                                            # 3. Eq. (8)
+            q_k = q
+            q, err, frame = step(q, qd, k, fac, cond, past if adams_ready(k, since) else None)
+            past.append(qd)
+            if len(past) > 3:
+                del past[0]
+            if trace:
+                yield k, cond, switched, q_k, qd, mon, q, err
+        elif trace:
+            yield k, cond, switched, q, qd, mon, None, math.nan
+        if not (k + 1) % sync:  # keep the lists short on long runs
+            run._sync()
+    run._sync()
+    return np.array(codes), np.array(closure), tuple(transitions)
+
+
+#: The policies' ``next`` methods that read the state as a list too (the float kernel's).
+_READS_LISTS = (AbruptPolicy.next, SmoothPolicy.next)
 
 
 def _tool_error(run: ArmStepper) -> np.ndarray:

@@ -68,8 +68,7 @@ MIN_BATCH = 256
 
 _I = {n: i for i, n in enumerate(JOINTS)}
 _A, _PR, _RZ, _PX, _PY = (_I[n] for n in ("A", "pr", "rz", "px", "py"))
-_CODES = sw.CODES
-_MON, _IN, _AVOID, _OUT = (_CODES[c] for c in sw.CONDITIONS)
+_MON, _OUT = sw.CODES[sw.MONITORING], sw.CODES[sw.OUTPUT_TRANSITION]
 # the step's closure settings (kinematics.integration: one set for every engine)
 _TOL, _MAX_ITER, _ACCEPT, _CHORD = STEP_CLOSURE
 

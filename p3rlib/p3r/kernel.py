@@ -77,8 +77,10 @@ and the matched output quartic (:meth:`Stepper.matched_quartic
 <p3rlib.p3r.simulation.Stepper.matched_quartic>`) gets its end states from these
 same pieces.
 
-The loop, the predictor (Adams-Bashforth), the chord steps and tolerances are
-those of the Stepper loop, so the two give the same run to round-off: about
+The loop is the library's one (:func:`~p3rlib.arms.loop.steps`), with this kernel as
+its backend; the predictor's rule, the chord steps and tolerances are those of every
+engine (:mod:`p3rlib.kinematics.integration`), so the kernel and the Stepper give the
+same run to round-off: about
 1e-14 in the paper's runs (``tests/test_kernel.py``). Where a predicted error
 sits right at the tolerance, a round-off difference can add or drop a Newton step,
 and the runs then differ by what the error chain leaves (about 1e-11).
@@ -92,12 +94,11 @@ from math import cos, pi, sin
 
 import numpy as np
 
-from ..arms.loop import matched_quartic
-from ..arms.policy import history_breaks
+from ..arms.loop import Recorded, matched_quartic, time_loop
 from ..kinematics.davies import COND_LIMIT, SingularNetworkError
 from ..kinematics.integration import STEP_CLOSURE, adams_ready, adams_weights
 from . import switching as sw
-from .policy import MONITORING, AbruptPolicy, Condition, SmoothPolicy, SwitchingPolicy
+from .policy import MONITORING, Condition, SwitchingPolicy
 from .stepper import Result, Stepper, _result, initial_configuration, robot_of
 
 __all__ = ["Kernel", "geometry", "frame_of", "factor1", "solve1", "factor2", "solve2", "SIGNS"]
@@ -106,7 +107,6 @@ __all__ = ["Kernel", "geometry", "frame_of", "factor1", "solve1", "factor2", "so
 #: ``A B C D rz1 pr rz2 rz px py``) that the closed forms below are written for.
 SIGNS = ((1, 1, 1, 1, 0, 0, 0, -1, -1, -1), (1, 1, 0, 0, -1, -1, -1, 0, 0, 0))
 
-_CODES = sw.CODES
 #: Secondaries of each model (indices into ``q``), in the order :func:`solve1` and
 #: :func:`solve2` return them.
 SECONDARIES = {1: (1, 2, 3, 4, 5, 6), 2: (0, 1, 2, 3, 4, 6)}
@@ -117,8 +117,6 @@ SURE = COND_LIMIT * (1.0 - 1e-6)
 # the error virtual chain of Stepper.advance (kinematics.integration: one set for every engine)
 _TOL, _MAX_ITER, _ACCEPT, _CHORD = STEP_CLOSURE
 _TWO_PI = 2 * math.pi
-#: Samples kept as floats before they are copied into the run's arrays (Kernel.run).
-_SYNC = 1024
 #: Transitions at least this many samples long are evaluated in one go (_clearance).
 _BULK = 64
 _SQRT2 = math.sqrt(2.0)
@@ -355,12 +353,13 @@ def solve2(fac, e0: float, e1: float, e2: float, e3: float, e4: float, e5: float
     return xA, xB, xC, e0 - xB - xC, x1, xB - x1 - e3
 
 
-class Kernel:
-    """:func:`~p3rlib.p3r.simulation.simulate`'s loop with floats and closed-form solves.
+class Kernel(Recorded):
+    """The backend of :func:`~p3rlib.p3r.simulation.simulate`'s loop: floats, closed-form solves.
 
-    The steps of a :class:`~p3rlib.p3r.simulation.Stepper` (the generic arm loop on
-    the P3R) written out for the P3R: :meth:`run` is the loop of ``simulate``, and
-    :meth:`follow`, :meth:`_transition_end` and :meth:`_exit_rates` are the pieces
+    The steps of a :class:`~p3rlib.p3r.simulation.Stepper` written out for the P3R:
+    :meth:`begin`, :meth:`rates` and :meth:`step` are what the library's one time
+    loop (:func:`~p3rlib.arms.loop.steps`) asks of a backend, :meth:`run` runs that
+    loop on it, and :meth:`follow`, :meth:`_transition_end` and :meth:`_exit_rates` are the pieces
     the matched output quartic (:func:`~p3rlib.arms.loop.matched_quartic`, shared
     with the Stepper) needs. The policy gets it as its ``run``, with ``t``, ``dt``,
     ``q``, ``qd`` and ``monitor`` filled up to the current sample. Anything unusual
@@ -381,14 +380,10 @@ class Kernel:
     #: Samples per leap of :meth:`_transition_end` (as the Stepper's).
     LEAP = Stepper.LEAP
 
+    #: q, qd and monitor fill from flat lists of floats (Recorded)
+    ROWS = False
+
     def __init__(self, sc):
-        # q, qd and monitor (the run's arrays) fill from flat lists of floats, which
-        # are copied in when the arrays are read (by a policy, or by the result at the
-        # end) and every _SYNC samples: a list of floats goes into numpy at half the
-        # cost of row by row.
-        self._flat = {"q": [], "qd": [], "monitor": []}
-        self._done = {"q": 0, "qd": 0, "monitor": 0}  # floats already in each array
-        self._arrays = {}
         self.sc = sc
         self.robot = robot = robot_of(sc)
         self.dt = dt = sc.dt
@@ -397,9 +392,7 @@ class Kernel:
         # the sample times, the desired poses and their rates: per-sample (phi, x, y)
         # as plain floats, cheap to index; shared by the runs of one path (read only)
         self.t, self.pose, self.P, self.V, self._times = _timeline(sc.trajectory, dt, n)
-        self.q = np.empty((n, 10))
-        self.qd = np.empty((n, 10))
-        self.monitor = np.empty(n)
+        self._records(n, 10)
         self._dims = (*robot.links, *robot.obstacle_center, robot.obstacle_radius)
         self._geometry = geometry(robot)  # what factor1 and factor2 need
         self._v_A, self._carriage_step = sc.v_A, sc.v_A * dt  # model 1's imposed motion
@@ -418,54 +411,6 @@ class Kernel:
         ``rates`` only while they lie after the rates' last jump, as the Stepper's)."""
         rates = rates if adams_ready(k, self.since) else None
         return matched_quartic(self, q, k, start, guess, iterations, tol, rates)
-
-    def _synced(self, name: str) -> np.ndarray:
-        arr, flat = self._arrays[name], self._flat[name]
-        if flat:
-            done = self._done[name]
-            arr.reshape(-1)[done:done + len(flat)] = flat
-            self._done[name] = done + len(flat)
-            flat.clear()
-        return arr
-
-    def _adopt(self, name: str, arr) -> None:
-        if not arr.flags.c_contiguous:  # _synced writes through a flat view
-            raise ValueError(f"{name} must be a C-contiguous array")
-        self._arrays[name] = arr
-        self._flat[name].clear()
-        self._done[name] = 0
-
-    def _sync(self) -> None:
-        for name in self._flat:
-            self._synced(name)
-
-    @property
-    def q(self) -> np.ndarray:
-        """States at the samples so far, shape (n, 10): up to date whenever read."""
-        return self._synced("q")
-
-    @q.setter
-    def q(self, array):
-        self._adopt("q", array)
-
-    @property
-    def qd(self) -> np.ndarray:
-        """Rates in force at the samples so far, shape (n, 10): up to date whenever read."""
-        return self._synced("qd")
-
-    @qd.setter
-    def qd(self, array):
-        self._adopt("qd", array)
-
-    @property
-    def monitor(self) -> np.ndarray:
-        """Model 1's clearance rate at the samples so far, shape (n,): up to date whenever
-        read."""
-        return self._synced("monitor")
-
-    @monitor.setter
-    def monitor(self, array):
-        self._adopt("monitor", array)
 
     # -- the pieces of a step --------------------------------------------------------
     def closure(self, q):
@@ -727,49 +672,21 @@ class Kernel:
                 q[i] -= d / scale
         return self.closure(q)[0] <= 1e-11
 
+    def begin(self, q0=None):
+        """The start of the loop (:func:`~p3rlib.arms.loop.steps`): the state as a list
+        (default :meth:`start`), its closure error and its frame."""
+        q = self.start() if q0 is None else [float(x) for x in q0]
+        self._restart()
+        err, _, frame = self.closure(q)
+        return q, err, frame
+
     def run(self, policy: SwitchingPolicy, q0=None) -> Result:
-        """The loop of :func:`~p3rlib.p3r.simulation.simulate` for ``policy``.
+        """The loop of :func:`~p3rlib.p3r.simulation.simulate` for ``policy``: the one time
+        loop (:func:`~p3rlib.arms.loop.time_loop`) with this kernel as its backend.
 
         ``q0``: the start configuration (default :meth:`start`).
         """
-        n = self.sc.n_steps
-        q = self.start() if q0 is None else [float(x) for x in q0]
-        err, _, frame = self.closure(q)
-        for name in self._flat:
-            self._adopt(name, self._arrays[name])
-        states, rates, monitor = self._flat["q"], self._flat["qd"], self._flat["monitor"]
-        past = []  # the rates at the last three samples, for the predictor
-        codes, closure, transitions = [], [], []
-        cond = policy.start()
-        code = _CODES[cond.name]
-        self.since = since = 0  # the sample where the rates last jumped
-        # the library's own policies read q as a list; any other gets a numpy row
-        plain = type(policy) in (AbruptPolicy, SmoothPolicy)
-        for k in range(n):
-            qd, fac, mon = self.rates(q, frame, k, cond)               # 1. Eq. (7)
-            states.extend(q)
-            monitor.append(mon)
-            new = policy.next(cond, k, q if plain else self.q[k], mon, self)  # 2. t_k
-            if new is not cond:
-                transitions.append((self._times[k], new.name, new.transition))
-                if history_breaks(cond, new):  # the rates jump: they are no history
-                    self.since = since = k
-                cond, code = new, _CODES[new.name]
-                qd, fac, _ = self.rates(q, frame, k, cond)
-            rates.extend(qd)
-            codes.append(code)
-            closure.append(err)
-            if k < n - 1:                                               # 3. Eq. (8)
-                q, err, frame = self.step(q, qd, k, fac, cond,
-                                          past if adams_ready(k, since) else None)
-                past.append(qd)
-                if len(past) > 3:
-                    del past[0]
-            if not (k + 1) % _SYNC:  # keep the lists short on long runs
-                self._sync()
-        self._sync()
-        return _result(self, policy.method, np.array(codes), np.array(closure),
-                       tuple(transitions))
+        return _result(self, policy.method, *time_loop(self, policy, q0))
 
     def follow(self, q, k: int, cond: Condition, rates=None):
         """:meth:`Stepper.follow <p3rlib.p3r.simulation.Stepper.follow>` in floats.

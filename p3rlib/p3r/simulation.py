@@ -15,11 +15,12 @@ on it. Each step of length ``dt`` does what Sec. 4 describes, one method of
    at ``t_k+1``, and the remaining closure error of both circuits removed by the
    error virtual chain (:func:`p3rlib.kinematics.closure.close_circuits`).
 
-:func:`simulate` runs that loop by default with the same steps written in plain
-floats (:class:`p3rlib.p3r.kernel.Kernel`: closed-form solves of the block
-structure of ``N_s``, several times faster); ``engine="stepper"`` runs it with the
-methods of :class:`Stepper` as listed above. The two give the same run to
-round-off (``tests/test_kernel.py``).
+:func:`simulate` runs that one loop by default over a faster backend, the same steps
+written in plain floats (:class:`p3rlib.p3r.kernel.Kernel`: closed-form solves of
+the block structure of ``N_s``, several times faster); ``engine="stepper"`` runs it
+with the methods of :class:`Stepper` as listed above. The loop is the same code for
+both (:func:`~p3rlib.arms.loop.steps`), and the two give the same run to round-off
+(``tests/test_kernel.py``, ``tests/test_engines.py``).
 
 Reported accelerations are finite differences of the Davies velocities
 (``Scenario.differentiation``).

@@ -228,6 +228,10 @@ class Stepper(ArmStepper):
         self.robot = robot
         self.pose = sc.trajectory.pose(self.t)
 
+    def begin(self, q0=None):
+        """The loop's start: ``q0``, by default :func:`initial_configuration`."""
+        return super().begin(initial_configuration(self.sc) if q0 is None else q0)
+
 
 #: The P3R's revolute joints (real and virtual), for the step check.
 REVOLUTE = tuple(_I[n] for n in ("B", "C", "D", "rz1", "rz2", "rz"))

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..arms.loop import RunEvents
+from ..arms.loop import RunEvents, steps
 from ..kinematics.integration import check_steps
 from ..kinematics.screws import wrap_angle
 from .policy import Condition, SwitchingPolicy, policy_for
@@ -185,14 +185,42 @@ class SteppedRun(JointColumns, RunEvents):
 
 
 
+class _TeachingStepper(Stepper):
+    """A :class:`Stepper` whose step keeps its Euler prediction and closes it as asked.
+
+    The backend of :class:`TimeLoop` in the library's one time loop
+    (:func:`~p3rlib.arms.loop.steps`): the predictor is always Euler's, and
+    ``newton_steps`` chooses the closure (see :class:`TimeLoop`). :attr:`predicted`
+    holds the last step's prediction and its closure error.
+    """
+
+    def __init__(self, sc: Scenario, newton_steps: int | None):
+        super().__init__(sc)
+        self.predictor = "euler"
+        self.newton_steps = newton_steps
+        self.predicted = (None, math.nan)
+
+    def step(self, q, qd, k: int, lu, cond: Condition, past=None):
+        predicted = predict_step(self, q, qd, k, cond)
+        before = float(np.abs(self.robot.closure_error(predicted)).max())
+        if self.newton_steps is None:
+            q_next, after = self.advance(q, qd, k, lu, cond)
+        else:
+            q_next, after = self.robot.close(predicted.copy(), cond.model, tol=0.0,
+                                             max_iter=self.newton_steps, accept=math.inf)
+        self.predicted = (predicted, before)
+        return q_next, after, None
+
+
 class TimeLoop:
     """The loop of :func:`~p3rlib.p3r.simulation.simulate`, one :meth:`step` per call.
 
-    Each step does what ``simulate`` does at sample ``k``: the network matrix at
-    ``q_k``, the rates of the model in force (:meth:`Stepper.solve`), model 1's
-    clearance rate (:meth:`Stepper.monitor_rate`), the policy's condition
-    (``policy.next``; when it changes, the rates are solved again), then one
-    step of Eq. (8) and the closure chosen by ``newton_steps``.
+    A view of the library's one time loop (:func:`~p3rlib.arms.loop.steps`), one
+    sample at a time: each step does what ``simulate`` does at sample ``k`` (the
+    network matrix at ``q_k``, the rates of the model in force, :meth:`Stepper.solve`,
+    model 1's clearance rate, :meth:`Stepper.monitor_rate`, the policy's condition,
+    ``policy.next``, and when it changes the rates solved again), then one step of
+    Eq. (8) from Euler's prediction and the closure chosen by ``newton_steps``.
 
     Parameters
     ----------
@@ -238,7 +266,7 @@ class TimeLoop:
         self.policy: SwitchingPolicy = (method if isinstance(method, SwitchingPolicy)
                                         else policy_for(sc, method))
         self.newton_steps = None if newton_steps is None else int(newton_steps)
-        self.run = Stepper(sc)
+        self.run = _TeachingStepper(sc, self.newton_steps)
         self.robot = self.run.robot
         self.q = initial_configuration(sc)
         self.cond = self.policy.start()
@@ -248,6 +276,8 @@ class TimeLoop:
         self._predicted = np.full(n, np.nan)
         self._closure = np.full(n, np.nan)
         self._predicted[0] = self._closure[0] = self._error(self.q)
+        # the library's one time loop, one sample per next()
+        self._loop = steps(self.run, self.policy, self.q, trace=True)
 
     @property
     def done(self) -> bool:
@@ -267,33 +297,16 @@ class TimeLoop:
         """
         if self.done:
             raise ValueError(f"the run has ended: all {len(self.run.t)} samples are stepped")
-        run, robot, k, q = self.run, self.robot, self.k, self.q
-        N = robot.network_matrix(q)
-        qd, lu = run.solve(q, k, self.cond, N)                      # 1. Eq. (7)
-        run.monitor[k] = run.monitor_rate(N, lu, qd, k, self.cond)
-        new = self.policy.next(self.cond, k, q, run.monitor[k], run)  # 2. condition at t_k
-        switched = new is not self.cond
-        if switched:
-            self.cond = new
-            qd, lu = run.solve(q, k, new, N)
-        cond = self.cond
-        run.q[k], run.qd[k] = q, qd
+        k, cond, switched, q, qd, monitor, q_next, after = next(self._loop)
         self._names[k] = cond.name
-        predicted = q_next = None
-        before = after = math.nan
-        if k < len(run.t) - 1:                                       # 3. Eq. (8), closure
-            predicted = predict_step(run, q, qd, k, cond)
-            before = self._error(predicted)
-            if self.newton_steps is None:
-                q_next, after = run.advance(q, qd, k, lu, cond)
-            else:
-                q_next, after = robot.close(predicted.copy(), cond.model, tol=0.0,
-                                            max_iter=self.newton_steps, accept=math.inf)
+        predicted, before = None, math.nan
+        if q_next is not None:
+            predicted, before = self.run.predicted
             self._predicted[k + 1], self._closure[k + 1] = before, after
             self.q = q_next
-        self.k = k + 1
-        return LoopStep(k, float(run.t[k]), cond.name, switched, cond.model, q.copy(),
-                        qd.copy(), float(run.monitor[k]), predicted, before, after,
+        self.cond, self.k = cond, k + 1
+        return LoopStep(k, float(self.run.t[k]), cond.name, switched, cond.model, q.copy(),
+                        qd.copy(), float(monitor), predicted, before, after,
                         None if q_next is None else q_next.copy())
 
     def run_until(self, t: float) -> None:
