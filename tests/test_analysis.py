@@ -183,8 +183,9 @@ def test_dt_study(dts):
     for key in ("smooth_peak_prismatic", "smooth_peak_revolute"):
         sa = [r[key] for r in dts]
         assert abs(sa[-1] - sa[-2]) / abs(sa[-1]) < 0.02
-    steps = np.array([r["smooth_max_step"] for r in dts])
-    assert_allclose(steps[1:] / steps[:-1], 0.5, rtol=0.1)  # no jump: halves with dt
+    for j in an.STEP_UNITS:  # per joint, each in its own unit
+        steps = np.array([r[f"smooth_max_step_{j}"] for r in dts])
+        assert_allclose(steps[1:] / steps[:-1], 0.5, rtol=0.1, err_msg=j)  # no jump: halves
     for r in dts:
         assert r["abrupt_peak_prismatic"] >= r["abrupt_peak_pr"]
 
@@ -199,7 +200,10 @@ def test_dt_study_rows_are_the_runs_peaks():
     revolute = [J[j] for j in ("B", "C", "D", "rz1", "rz2", "rz")]
     assert r["smooth_peak_prismatic"] == np.abs(m.qdd[:, prismatic]).max()
     assert r["smooth_peak_revolute"] == np.abs(m.qdd[:, revolute]).max()
-    assert r["smooth_max_step"] == np.abs(np.diff(m.qd, axis=0)).max()
+    for j, unit in an.STEP_UNITS.items():
+        assert r[f"smooth_max_step_{j}"] == np.abs(np.diff(m.qd[:, J[j]])).max()
+        assert unit == ("m/s" if J[j] in prismatic else "rad/s"), j
+    assert "smooth_max_step" not in r          # no maximum over m/s and rad/s together
 
 
 def test_reconstruction_choices_and_markdown(runs, fit, dts):

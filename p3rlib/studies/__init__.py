@@ -14,6 +14,8 @@
   refinement;
 * :mod:`~p3rlib.studies.rate_reading`: the two readings of the rate of Eq. (12),
   refitted;
+* :mod:`~p3rlib.studies.falsification`: the hypotheses about the abrupt peak,
+  each against the paper's 422.95 m/s^2 at 0.279 s;
 * :mod:`~p3rlib.studies.tables`: the one Markdown table writer.
 """
 
@@ -63,3 +65,9 @@ from . import arm_sweep  # noqa: E402
 from .arm_sweep import *  # noqa: E402,F401,F403
 
 __all__ += arm_sweep.__all__
+
+# which reading of the run gives the paper's abrupt peak (:mod:`~p3rlib.studies.falsification`)
+from . import falsification  # noqa: E402
+from .falsification import *  # noqa: E402,F401,F403
+
+__all__ += falsification.__all__

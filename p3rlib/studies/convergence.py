@@ -15,9 +15,13 @@ from ..p3r.scenario import load_scenario
 from ..p3r.simulation import Result, robot_of, simulate
 from .events import peak
 
-__all__ = ["dt_study", "output_kink", "output_kink_study"]
+__all__ = ["STEP_UNITS", "dt_study", "output_kink", "output_kink_study"]
 
 _JOINT_INDEX = {n: i for i, n in enumerate(JOINTS)}
+
+#: The joints whose largest one-step velocity change :func:`dt_study` reports, with the
+#: unit of each (a change in m/s and one in rad/s are never compared or maximised together).
+STEP_UNITS = {"A": "m/s", "B": "rad/s", "C": "rad/s", "D": "rad/s", "pr": "m/s"}
 
 
 def dt_study(scenario, dts=(0.002, 0.001, 0.0005, 0.00025), progress: bool = False
@@ -27,14 +31,17 @@ def dt_study(scenario, dts=(0.002, 0.001, 0.0005, 0.00025), progress: bool = Fal
     Returns one row per ``dt`` with the abrupt peak |qdd_pr|, the largest |qdd| of
     the prismatic joints (``*_peak_prismatic``, m/s^2) and of the revolute joints
     (``*_peak_revolute``, rad/s^2) for both methods, kept apart because their units
-    differ, and the smooth run's largest one-step velocity change.
-    The abrupt peaks grow like 1/dt (a jump over a shrinking step); the smooth ones
-    converge to the true accelerations.
+    differ, and the smooth run's largest one-step velocity change of each joint of
+    :data:`STEP_UNITS` (``smooth_max_step_<J>``, m/s for ``A`` and ``pr``, rad/s for
+    ``B``, ``C``, ``D``). The abrupt peaks grow like 1/dt (a jump over a shrinking
+    step); the smooth ones converge to the true accelerations.
 
     Examples
     --------
     >>> rows = dt_study(None, dts=(0.002, 0.001))
     >>> rows[1]["abrupt_peak_pr"] > 1.8 * rows[0]["abrupt_peak_pr"]   # grows like 1/dt
+    True
+    >>> 1.8 < rows[0]["smooth_max_step_A"] / rows[1]["smooth_max_step_A"] < 2.2  # no jump
     True
     """
     sc = load_scenario(scenario)
@@ -62,7 +69,8 @@ def dt_study(scenario, dts=(0.002, 0.001, 0.0005, 0.00025), progress: bool = Fal
             "smooth_peak_pr": peak(m, "pr")[0],
             "smooth_peak_prismatic": float(np.abs(m.qdd[:, cols["P"]]).max()),
             "smooth_peak_revolute": float(np.abs(m.qdd[:, cols["R"]]).max()),
-            "smooth_max_step": float(np.abs(np.diff(m.qd, axis=0)).max()),
+            **{f"smooth_max_step_{j}": float(np.abs(np.diff(m.column(j, "qd"))).max())
+               for j in STEP_UNITS},
         })
     return rows
 

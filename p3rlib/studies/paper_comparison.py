@@ -14,8 +14,9 @@ from ..p3r import switching as sw
 from ..p3r.robot import JOINTS
 from ..p3r.scenario import Scenario
 from ..p3r.simulation import Result, initial_configuration, simulate
-from .convergence import output_kink
+from .convergence import STEP_UNITS, output_kink
 from .events import event_times, peak
+from .falsification import PEAK_RTOL, peak_hypotheses, position_difference_peak
 from .fit import FitResult
 from .rate_reading import closest_clearance, compatible_rates, hold_window, stored_comparison
 from .reference import reported
@@ -68,30 +69,31 @@ def scorecard(abrupt: Result, smooth: Result, fitted: bool = True) -> list[dict]
     peak_c, t_peak = peak(abrupt, "pr")
     peak_b = float(np.abs(np.diff(abrupt.column("pr", "qd"))).max() / abrupt.scenario.dt)
     jump = float(np.abs(np.diff(abrupt.column("pr", "qd"))).max())
-    pr_q = abrupt.column("pr")
-    peak_pos = float(np.abs(np.gradient(np.gradient(pr_q, abrupt.scenario.dt),
-                                        abrupt.scenario.dt)).max())
+    peak_pos = position_difference_peak(abrupt, "pr")[0]
     h = 5e-4  # m: how the peak moves with the start position of the carriage
     sens = (peak(simulate(abrupt.scenario.replace(q_A0=abrupt.scenario.q_A0 + h), "abrupt"),
                   "pr")[0]
             - peak(simulate(abrupt.scenario.replace(q_A0=abrupt.scenario.q_A0 - h), "abrupt"),
                     "pr")[0]) / (2 * h) * 1e-3
+    verdict, on_time = _falsification_clauses(abrupt.scenario)
     rows.append(_row(
         "abrupt peak pr acceleration", rep["abrupt_peak_pr_acceleration"]["value_m_s2"], peak_c,
         "m/s^2",
-        f"the peak is a velocity jump of {jump:.3f} m/s divided by the differencing step: "
-        f"central differences (ours) give jump/(2 dt) = {peak_c:.1f}, a one-step backward "
-        f"difference would give {peak_b:.1f}, and differencing the positions twice "
-        f"(np.gradient) {peak_pos:.1f}. With Davies velocities the jump is the approach "
-        f"rate of the clearance at detection, so the peak moves only {sens:+.2f} m/s^2 per "
-        f"mm of q_A0; with position differences it depends on where the crossing falls "
-        f"inside its step"))
+        f"{peak_c / rep['abrupt_peak_pr_acceleration']['value_m_s2'] - 1:+.1%} against the "
+        f"paper, an unexplained gap: a consistency check, not evidence. The peak is a velocity "
+        f"jump of {jump:.3f} m/s divided by the differencing step: central differences "
+        f"(ours) give jump/(2 dt) = {peak_c:.1f}, a one-step backward difference would "
+        f"give {peak_b:.1f}, and differencing the positions twice (np.gradient) "
+        f"{peak_pos:.1f}; the scheme and dt = {abrupt.scenario.dt * 1e3:g} ms were chosen "
+        f"knowing the paper's peak, so its agreement is not independent. With Davies "
+        f"velocities the jump is the approach rate of the clearance at detection, so the "
+        f"peak moves only {sens:+.2f} m/s^2 per mm of q_A0 (the fit does not explain the "
+        f"gap); {verdict}"))
     rows.append(_row(
         "time of that peak", rep["abrupt_peak_pr_acceleration"]["time_s"], t_peak, "s",
         "our peak sits on the detection step (central differences split it over the "
-        "samples either side); both runs are identical until detection, so a peak 3 ms "
-        "after the smooth run's detection would need a later abrupt trigger, which the "
-        "method as described does not have"))
+        "samples either side); both runs are identical until detection, and the method "
+        f"as described has no later abrupt trigger; {on_time}"))
     held = smooth.column("pr")[smooth.condition == sw.AVOID_COLLISION]
     held_a = abrupt.column("pr")[abrupt.condition == sw.AVOID_COLLISION]
     rows.append(_row(
@@ -104,6 +106,29 @@ def scorecard(abrupt: Result, smooth: Result, fitted: bool = True) -> list[dict]
         "the abrupt switch holds the clearance of the first sample past the limit, "
         "a little inside it"))
     return rows
+
+
+def _falsification_clauses(scenario: Scenario) -> tuple[str, str]:
+    """What the falsification table says about the peak's size and its time, as clauses."""
+    try:
+        rows = peak_hypotheses(scenario, dts=())
+    except ValueError as e:
+        return (f"the falsification table could not be built ({e})",) * 2
+    size = [r for r in rows if r["peak_matches"]]
+    timed = [r for r in rows if r["time_matches"]]
+    verdict = (f"of the {len(rows)} hypotheses of the falsification table "
+               f"(studies.falsification: trigger delays, differencing schemes, clearance "
+               f"from the centre) " + (
+                   "none gives the paper's peak within "
+                   f"{PEAK_RTOL:.0%}" if not size else
+                   "those within " f"{PEAK_RTOL:.0%} of the paper's peak are: "
+                   + ", ".join(r["hypothesis"] for r in size)))
+    on_time = ("no hypothesis of the falsification table puts the peak at the paper's time"
+               if not timed else
+               "; ".join(f"{r['hypothesis']} puts it at {r['peak_time']:.3f} s but makes it "
+                         f"{r['peak']:.1f} m/s^2: that fixes the time, not the size"
+                         for r in timed))
+    return verdict, on_time
 
 
 def _row(quantity, rep_value, ours, unit, why):
@@ -136,8 +161,9 @@ def reconstruction_choices(scenario: Scenario, fit: FitResult | None = None) -> 
                  "choice": f"{sc.trajectory.rate:.6f} rad/s (pi/2 on every term)",
                  "reason": _rate_reason(sc)})
     rows.append({"parameter": "time step dt", "choice": f"{sc.dt} s",
-                 "reason": "the paper's times have three decimals and its acceleration "
-                           "peak has the size of a velocity jump over about 1 ms"})
+                 "reason": "the paper's times have three decimals, and its acceleration "
+                           "peak has the size of a velocity jump over about 1 ms: the peak "
+                           "was used to choose dt, so it cannot also confirm it"})
     if fit is not None:
         rows.append({"parameter": "q_A0 and v_A",
                      "choice": f"q_A0 = {fit.scenario.q_A0:.6f} m, v_A = "
@@ -153,8 +179,10 @@ def reconstruction_choices(scenario: Scenario, fit: FitResult | None = None) -> 
                            f"{q0[5]:.3f} m, outside the limit"})
     rows.append({"parameter": "accelerations", "choice": sc.differentiation + " differences",
                  "reason": "of the Davies velocities; the paper does not say how it "
-                           "differentiated, and central differences come closest to its "
-                           "peak (see the scorecard)"})
+                           "differentiated. Central differences were chosen because they "
+                           "come closest to its peak (a backward difference doubles it), so "
+                           "the peak's agreement is a consistency check, not evidence (see "
+                           "the scorecard and studies.falsification)"})
     try:
         kink = output_kink(sc)
         kink_txt = (f"the carriage velocity steps by {kink['exit']['jump']['A']:.3f} m/s in one "
@@ -279,5 +307,7 @@ def scorecard_markdown(score: list[dict], choices: list[dict], continuity: list[
                             ("smooth_peak_pr", "smooth peak pr", fmt),
                             ("smooth_peak_prismatic", "smooth peak, prismatic (m/s^2)", fmt),
                             ("smooth_peak_revolute", "smooth peak, revolute (rad/s^2)", fmt),
-                            ("smooth_max_step", "smooth max one-step change", fmt)])]
+                            *[(f"smooth_max_step_{j}",
+                               f"smooth max one-step change of qd_{j} ({STEP_UNITS[j]})", fmt)
+                              for j in STEP_UNITS]])]
     return "\n".join(out) + "\n"
