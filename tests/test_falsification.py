@@ -11,6 +11,7 @@ from p3rlib.studies import (
     delayed_trigger_scenario,
     fit_reconstruction,
     peak_hypotheses,
+    peak_sensitivity,
     position_difference_peak,
     reported,
     scorecard,
@@ -98,5 +99,15 @@ def test_bad_input():
         delayed_trigger_scenario(None, 1.5)
     with pytest.raises(ValueError, match="never reaches the clearance limit"):
         delayed_trigger_scenario(Scenario(obstacle_center=(2.1, 4.5)), 1)
+    with pytest.raises(ValueError, match="h must be > 0"):
+        peak_sensitivity(None, h=0)
     with pytest.raises(ValueError, match="rtol must be > 0"):
         peak_hypotheses(None, rtol=0)
+
+
+def test_the_fit_cannot_explain_the_gap(fitted):
+    # closing the 7 % gap by the start position alone would take metres of q_A0
+    sens = peak_sensitivity(fitted)
+    gap = simulate(fitted, "abrupt").column("pr", "qdd")
+    gap = np.abs(gap).max() - PAPER["value_m_s2"]
+    assert sens < 0 and abs(gap / sens) > 100           # mm of q_A0 needed

@@ -37,7 +37,8 @@ from ..p3r.simulation import Result, simulate
 from .events import peak
 from .reference import reported
 
-__all__ = ["position_difference_peak", "delayed_trigger_scenario", "peak_hypotheses"]
+__all__ = ["position_difference_peak", "peak_sensitivity", "delayed_trigger_scenario",
+           "peak_hypotheses"]
 
 #: Relative tolerance within which a predicted peak "matches" the paper's 422.95 m/s^2.
 PEAK_RTOL = 0.01
@@ -69,6 +70,36 @@ def position_difference_peak(result: Result, joint: str = "pr") -> tuple[float, 
     a = np.abs(np.gradient(np.gradient(result.column(joint), dt), dt))
     i = int(np.argmax(a))
     return float(a[i]), float(result.t[i])
+
+
+def peak_sensitivity(scenario=None, h: float = 5e-4) -> float:
+    """How the abrupt peak ``|qdd_pr|`` moves with the carriage's start, m/s^2 per mm.
+
+    A central difference over ``q_A0 +- h``: the fit pins ``q_A0`` to the paper's
+    event times, and this says how much a small error in it could move the peak.
+
+    Parameters
+    ----------
+    scenario : Scenario, dict, path or None
+    h : float
+        Half-step of ``q_A0``, m.
+
+    Returns
+    -------
+    float
+        m/s^2 per mm of ``q_A0``.
+
+    Examples
+    --------
+    >>> abs(peak_sensitivity()) < 1.0     # well under 1 m/s^2 per mm
+    True
+    """
+    if not h > 0:
+        raise ValueError(f"h must be > 0 m, got {h}")
+    sc = load_scenario(scenario)
+    up, down = (peak(simulate(sc.replace(q_A0=sc.q_A0 + s * h), "abrupt"), "pr")[0]
+                for s in (1, -1))
+    return float((up - down) / (2 * h) * 1e-3)
 
 
 def delayed_trigger_scenario(scenario=None, delay: int = 1):

@@ -16,7 +16,12 @@ from ..p3r.scenario import Scenario
 from ..p3r.simulation import Result, initial_configuration, simulate
 from .convergence import STEP_UNITS, output_kink
 from .events import event_times, peak
-from .falsification import PEAK_RTOL, peak_hypotheses, position_difference_peak
+from .falsification import (
+    PEAK_RTOL,
+    peak_hypotheses,
+    peak_sensitivity,
+    position_difference_peak,
+)
 from .fit import FitResult
 from .rate_reading import closest_clearance, compatible_rates, hold_window, stored_comparison
 from .reference import reported
@@ -70,11 +75,7 @@ def scorecard(abrupt: Result, smooth: Result, fitted: bool = True) -> list[dict]
     peak_b = float(np.abs(np.diff(abrupt.column("pr", "qd"))).max() / abrupt.scenario.dt)
     jump = float(np.abs(np.diff(abrupt.column("pr", "qd"))).max())
     peak_pos = position_difference_peak(abrupt, "pr")[0]
-    h = 5e-4  # m: how the peak moves with the start position of the carriage
-    sens = (peak(simulate(abrupt.scenario.replace(q_A0=abrupt.scenario.q_A0 + h), "abrupt"),
-                  "pr")[0]
-            - peak(simulate(abrupt.scenario.replace(q_A0=abrupt.scenario.q_A0 - h), "abrupt"),
-                    "pr")[0]) / (2 * h) * 1e-3
+    sens = peak_sensitivity(abrupt.scenario)  # how the peak moves with q_A0, per mm
     verdict, on_time = _falsification_clauses(abrupt.scenario)
     rows.append(_row(
         "abrupt peak pr acceleration", rep["abrupt_peak_pr_acceleration"]["value_m_s2"], peak_c,
