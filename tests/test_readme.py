@@ -71,3 +71,44 @@ def test_readme_fit_residual_claim(runs):
     fit, _, _ = runs
     assert "residuals below 1e-9 s" in (ROOT / "README.md").read_text(encoding="utf-8")
     assert max(abs(v) for v in fit.residuals.values()) < 1e-9
+
+
+def test_readme_peak_verdict_matches_the_falsification_table(runs):
+    # the README's words on the abrupt peak are the table's verdicts, recomputed
+    from p3rlib.studies.falsification import peak_hypotheses
+    fit, _, _ = runs
+    text = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+    rows = {r["hypothesis"]: r for r in peak_hypotheses(fit.scenario)}
+    assert not any(r["peak_matches"] for r in rows.values())
+    late = rows["trigger delayed 4 steps"]
+    assert [k for k, r in rows.items() if r["time_matches"]] == ["trigger delayed 4 steps"]
+    assert f"peak at {late['peak_time']:.3f} s but leaves it at {late['peak']:.1f} m/s²" in text
+    assert f"It is {rows['baseline']['peak_vs_paper']:.0%} above".replace("%", " %") in text
+    assert "a consistency check, not evidence" in text
+
+
+# passages of the paper that the README's table of slips quotes, as the Markdown copy prints them
+_QUOTED = [
+    r"$\dot{q}_{p}$ and $\dot{q}_{p}$ are the corresponding primary and secondary magnitude",
+    r"Length of the links $1,2=2 \mathrm{~m}$",
+    r"Length of the link $3=1 \mathrm{~m}$",
+    r"0 indicate the link of the base and $1,2,3$ and 4 are robot links",
+    "held a circular trajectory",
+    r"where it was applied the $5^{t h}$ order polynomial interpolation",
+    r"In this case we use a $4^{t h}$ order polynomial",
+    r"4+0.5 \cos",
+    r"0.9+0.6 \sin",
+]
+
+
+def test_the_slips_quoted_are_in_the_paper_copy():
+    paper = ROOT.parent / "shared" / "paper" / "smooth-transitions-paper.md"
+    if not paper.is_file():
+        pytest.skip("the Markdown copy of the paper is not next to this clone")
+    text = paper.read_text(encoding="utf-8")
+    missing = [q for q in _QUOTED if q not in text]
+    assert not missing, missing
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    for row in ("| Eq. (6), the sentence after it |", "| Sec. 7, the specifications |",
+                "| Sec. 7, first sentence | a \"circular trajectory\"", "| Sec. 7, on Fig. 6 |"):
+        assert row in readme, row
