@@ -7,8 +7,10 @@ import pytest
 
 from p3rlib.p3r.robot import P3R
 from p3rlib.p3r.scenario import Scenario
-from p3rlib.p3r.simulation import initial_configuration
+from p3rlib.p3r.simulation import initial_configuration, simulate
 from p3rlib.studies.baselines import (
+    ANTICIPATE_KEY,
+    RANKED,
     BaselineResult,
     compare_methods,
     comparison_markdown,
@@ -16,6 +18,7 @@ from p3rlib.studies.baselines import (
     elbow_jacobian,
     maciejewski_klein_run,
     motion_metrics,
+    rankings,
     smooth_activation,
 )
 from p3rlib.studies.redundancy import pseudoinverse_run
@@ -214,3 +217,47 @@ def test_with_zero_escape_speed_mk_freezes_the_clearance():
     # gain 0 leaves -J_o J^+ x_dot: the null space only cancels the approach
     m = motion_metrics(maciejewski_klein_run(activation=0.81, full=0.8, gain=0.0, damping=0.0))
     assert m["method"] == "maciejewski_klein" and 0.8 < m["min_clearance"] < 0.81
+
+
+@pytest.fixture(scope="module")
+def both_triggers(runs):
+    # the three runs of the fixture, and the smooth run with the anticipating trigger
+    fair = comparison_runs(anticipate=True)
+    assert list(fair) == ["abrupt", "smooth", ANTICIPATE_KEY, "maciejewski_klein"]
+    for key in ("abrupt", "smooth", "maciejewski_klein"):
+        assert np.array_equal(fair[key].qd, runs[key].qd)
+    assert fair[ANTICIPATE_KEY].scenario.trigger == "anticipate"
+    return fair, compare_methods(runs=fair)
+
+
+def test_the_anticipating_run_is_simulate_with_that_trigger(both_triggers):
+    fair, rows = both_triggers
+    again = simulate(Scenario(trigger="anticipate"), "smooth")
+    assert np.array_equal(fair[ANTICIPATE_KEY].qd, again.qd)
+    by = {r["method"]: r for r in rows}
+    assert by[ANTICIPATE_KEY] == {**motion_metrics(again), "method": ANTICIPATE_KEY}
+
+
+def test_rankings_flip_with_the_trigger(both_triggers):
+    # the ranking 09b states: with the anticipating trigger, smooth switching has the lowest
+    # peak velocities and accelerations, MK keeps the lowest jerks and the most clearance
+    _, rows = both_triggers
+    rank = {r["key"]: r for r in rankings(rows)}
+    assert [r["key"] for r in rankings(rows)] == [k for k, *_ in RANKED]
+    for key in ("qd_A", "qd_max_BCD", "qdd_A", "qdd_max_BCD"):
+        assert rank[key]["best"] == ANTICIPATE_KEY
+    for key in ("qdd_A", "qdd_max_BCD"):       # MK between the two smooth runs
+        assert rank[key]["order"][:3] == [ANTICIPATE_KEY, "maciejewski_klein", "smooth"]
+    for key in ("jerk_A", "jerk_max_BCD"):
+        assert rank[key]["order"][:3] == ["maciejewski_klein", "smooth", ANTICIPATE_KEY]
+    assert rank["min_clearance"]["order"][0] == "maciejewski_klein"
+    assert rank["min_clearance"]["order"][-1] == "smooth"
+    for r in rank.values():
+        assert r["order"][-1 if r["key"] != "min_clearance" else 2] == "abrupt"
+        values = [r[m] for m in r["order"]]
+        assert values == sorted(values, reverse=r["better"] == "larger")
+
+
+def test_rankings_refuse_duplicate_methods():
+    with pytest.raises(ValueError, match="distinct methods"):
+        rankings([{"method": "smooth", "qd_A": 1.0}] * 2)

@@ -50,6 +50,8 @@ from .tables import markdown_table
 
 __all__ = [
     "MK_KEY",
+    "ANTICIPATE_KEY",
+    "RANKED",
     "motion_series",
     "smooth_activation",
     "elbow_jacobian",
@@ -59,10 +61,13 @@ __all__ = [
     "comparison_runs",
     "compare_methods",
     "comparison_markdown",
+    "rankings",
 ]
 
 #: Key of the Maciejewski-Klein run in :func:`comparison_runs`.
 MK_KEY = "maciejewski_klein"
+#: Key of the smooth run with the anticipating trigger in :func:`comparison_runs`.
+ANTICIPATE_KEY = "smooth_anticipate"
 
 
 def smooth_activation(clearance, activation: float, full: float):
@@ -345,12 +350,17 @@ def motion_metrics(run) -> dict:
     return out
 
 
-def comparison_runs(scenario=None, **mk_kwargs) -> dict:
-    """The three runs of the comparison: ``abrupt``, ``smooth`` and ``maciejewski_klein``.
+def comparison_runs(scenario=None, *, anticipate: bool = False, **mk_kwargs) -> dict:
+    """The runs of the comparison: ``abrupt``, ``smooth`` and ``maciejewski_klein``.
 
     Parameters
     ----------
     scenario : Scenario, dict, path or None
+    anticipate : bool
+        Also run smooth switching with ``trigger="anticipate"`` (key
+        :data:`ANTICIPATE_KEY`), next to ``smooth`` with the scenario's own trigger
+        (the paper's ``"limit"`` by default). Both are readings of Sec. 5, so a fair
+        comparison shows both.
     **mk_kwargs
         Passed to :func:`maciejewski_klein_run`.
 
@@ -362,14 +372,19 @@ def comparison_runs(scenario=None, **mk_kwargs) -> dict:
     --------
     >>> list(comparison_runs())
     ['abrupt', 'smooth', 'maciejewski_klein']
+    >>> list(comparison_runs(anticipate=True))[2]
+    'smooth_anticipate'
     """
     sc = load_scenario(scenario)
-    return {"abrupt": simulate(sc, "abrupt"), "smooth": simulate(sc, "smooth"),
-            MK_KEY: maciejewski_klein_run(sc, **mk_kwargs)}
+    runs = {"abrupt": simulate(sc, "abrupt"), "smooth": simulate(sc, "smooth")}
+    if anticipate:
+        runs[ANTICIPATE_KEY] = simulate(sc.replace(trigger="anticipate"), "smooth")
+    runs[MK_KEY] = maciejewski_klein_run(sc, **mk_kwargs)
+    return runs
 
 
 def compare_methods(scenario=None, runs: dict | None = None, **mk_kwargs) -> list[dict]:
-    """Table rows (one per method) of :func:`motion_metrics` for the three runs.
+    """Table rows (one per run) of :func:`motion_metrics`, named by the runs' keys.
 
     Parameters
     ----------
@@ -393,7 +408,7 @@ def compare_methods(scenario=None, runs: dict | None = None, **mk_kwargs) -> lis
     True
     """
     runs = comparison_runs(scenario, **mk_kwargs) if runs is None else runs
-    return [motion_metrics(r) for r in runs.values()]
+    return [{**motion_metrics(r), "method": name} for name, r in runs.items()]
 
 
 _TABLE = [
@@ -426,3 +441,55 @@ def comparison_markdown(rows: list[dict]) -> str:
                                         *[(i, r["method"].replace("_", "-"), ".4g")
                                           for i, r in enumerate(rows)]])
 
+
+
+#: What :func:`rankings` orders the methods by: key of :func:`motion_metrics`, label,
+#: unit, and whether larger is better. Peaks of the carriage (m/s...) and of the revolute
+#: joints (rad/s...) are ranked apart; tracking errors are left out, since those of the
+#: Davies runs are round-off.
+RANKED = (
+    ("min_clearance", "minimum clearance", "m", True),
+    ("qd_A", "peak carriage velocity", "m/s", False),
+    ("qd_max_BCD", "peak revolute velocity (max of B C D)", "rad/s", False),
+    ("qdd_A", "peak carriage acceleration", "m/s²", False),
+    ("qdd_max_BCD", "peak revolute acceleration (max of B C D)", "rad/s²", False),
+    ("jerk_A", "peak carriage jerk", "m/s³", False),
+    ("jerk_max_BCD", "peak revolute jerk (max of B C D)", "rad/s³", False),
+)
+
+
+def rankings(rows: list[dict], metrics=RANKED) -> list[dict]:
+    """Per metric, the methods from best to worst, with every method's value.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Output of :func:`compare_methods`.
+    metrics : sequence of (key, label, unit, larger_is_better)
+        Default :data:`RANKED`.
+
+    Returns
+    -------
+    list of dict
+        One per metric: ``metric`` (label), ``key``, ``unit``, ``better``
+        (``"larger"`` or ``"smaller"``), ``order`` (method names, best first),
+        ``best``, and the value of each method under its name.
+
+    Examples
+    --------
+    >>> rows = [{"method": "a", "qd_A": 2.0}, {"method": "b", "qd_A": 1.0}]
+    >>> r = rankings(rows, [("qd_A", "peak carriage velocity", "m/s", False)])[0]
+    >>> r["order"], r["best"], r["a"]
+    (['b', 'a'], 'b', 2.0)
+    """
+    names = [r["method"] for r in rows]
+    if len(set(names)) != len(names):
+        raise ValueError(f"the rows must name distinct methods, got {names}")
+    out = []
+    for key, label, unit, larger in metrics:
+        order = sorted(rows, key=lambda r: -r[key] if larger else r[key])
+        out.append({"metric": label, "key": key, "unit": unit,
+                    "better": "larger" if larger else "smaller",
+                    "order": [r["method"] for r in order], "best": order[0]["method"],
+                    **{r["method"]: r[key] for r in rows}})
+    return out

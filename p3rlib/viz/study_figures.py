@@ -15,19 +15,22 @@ from matplotlib.patches import Patch
 from ..p3r import switching as sw
 from ..p3r.scenario import load_scenario
 from ..p3r.simulation import Result
-from ..studies.baselines import MK_KEY, motion_series
+from ..studies.baselines import ANTICIPATE_KEY, MK_KEY, motion_series
 from ..studies.conditioning import model_conditions
 from ..studies.rate_reading import RATE_READINGS, closest_clearance, hold_window
 from ..studies.redundancy import ROBOT_JOINTS, UnitStudy
 from ..studies.reference import reported
 from .plots import CONDITION_COLORS, METHOD_STYLE, shade_conditions
 
-__all__ = ["MK_STYLE", "UNIT_STYLE", "comparison_figure", "conditioning_figure",
+__all__ = ["ANTICIPATE_STYLE", "MK_STYLE", "UNIT_STYLE", "comparison_figure", "conditioning_figure",
            "rate_reading_figure", "self_motion_figure", "tradeoff_figure", "unit_figure"]
 
 #: Line style of the Maciejewski-Klein run, next to :data:`p3rlib.viz.plots.METHOD_STYLE`.
 MK_STYLE = {"color": "#2e7d32", "ls": "-.", "lw": 1.5, "label": "Maciejewski-Klein"}
-_STYLES = {**METHOD_STYLE, MK_KEY: MK_STYLE}
+#: The smooth run with the anticipating trigger, when the comparison has one.
+ANTICIPATE_STYLE = {"color": "#17becf", "ls": "-", "lw": 1.3,
+                    "label": 'smooth switching, trigger "anticipate"'}
+_STYLES = {**METHOD_STYLE, MK_KEY: MK_STYLE, ANTICIPATE_KEY: ANTICIPATE_STYLE}
 #: Line styles of the unit study: one colour per method, one dash per unit.
 UNIT_STYLE = {
     ("pseudoinverse", 0): {"color": "#8e44ad", "ls": "-", "lw": 1.6},
