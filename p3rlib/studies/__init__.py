@@ -16,6 +16,7 @@
   refitted;
 * :mod:`~p3rlib.studies.falsification`: the hypotheses about the abrupt peak,
   each against the paper's 422.95 m/s^2 at 0.279 s;
+* :mod:`~p3rlib.studies.tracking`: an arm run's tool errors, in m and in rad apart;
 * :mod:`~p3rlib.studies.tables`: the one Markdown table writer.
 """
 
@@ -71,3 +72,9 @@ from . import falsification  # noqa: E402
 from .falsification import *  # noqa: E402,F401,F403
 
 __all__ += falsification.__all__
+
+# an arm run's tool errors in m and in rad, apart (:mod:`~p3rlib.studies.tracking`)
+from . import tracking  # noqa: E402
+from .tracking import *  # noqa: E402,F401,F403
+
+__all__ += tracking.__all__
