@@ -19,12 +19,13 @@ import math
 
 import numpy as np
 
-from ..kinematics.davies import condition_number
-from ..kinematics.screws import check_scalar
+from ..kinematics.davies import condition_number, unit_free_scaling
+from ..kinematics.screws import adjoint, check_scalar, check_vector
 from ..p3r.robot import P3R, closed_form_configuration
 from ..p3r.simulation import Result, robot_of
 
-__all__ = ["singularity_factors", "model_conditions", "unit_dependence", "self_motion_scan"]
+__all__ = ["singularity_factors", "model_conditions", "unit_dependence", "origin_dependence",
+           "self_motion_scan"]
 
 
 def _cross(a, b) -> float:
@@ -131,6 +132,68 @@ def unit_dependence(robot: P3R, q, model: int, scale: float = 1000.0) -> dict[st
             "plain_scaled": float(np.linalg.cond(N_scaled[:, s_idx])),
             "unit_free_m": condition_number(N[:, s_idx], 3),
             "unit_free_scaled": condition_number(N_scaled[:, s_idx], 3)}
+
+
+def origin_dependence(robot: P3R, q, model: int = 1, origin=(0.0, -20.0),
+                      primary_rates=None) -> dict:
+    """What moving the world origin does to the screws, to ``kappa(N_s)`` and to the rates.
+
+    A revolute screw ``[1, y, -x]`` carries the position of its axis *relative to the
+    origin* in its moment part, so moving the origin to the point ``origin`` (given
+    in the old coordinates) replaces every column ``S`` of each circuit's block by
+    ``Ad(T) S`` with ``T`` the translation by ``-origin`` (Sec. 3.1, the adjoint of
+    :func:`p3rlib.kinematics.screws.adjoint`). The same joint rates close the
+    circuits in both frames, so the motion is the same; the unit-free condition
+    number is not, because its characteristic length (the largest moment of a
+    rotating column) grows with the distance from the origin.
+
+    Parameters
+    ----------
+    robot : P3R
+    q : array_like, shape (10,)
+        A closed configuration.
+    model : {1, 2}
+    origin : (float, float)
+        The new origin in the old coordinates, m (default: 20 m along -y).
+    primary_rates : array_like, optional
+        Rates of the model's primaries; if given, the secondary rates are solved in
+        both frames and their largest difference reported.
+
+    Returns
+    -------
+    dict
+        ``kappa`` and ``kappa_moved`` (unit-free condition numbers of ``N_s``),
+        ``length`` and ``length_moved`` (the characteristic lengths, m),
+        ``N`` and ``N_moved`` (the network matrices), and with ``primary_rates``
+        also ``rates``, ``rates_moved`` and ``rate_change`` (largest difference).
+
+    Examples
+    --------
+    >>> from p3rlib.p3r import Scenario, initial_configuration
+    >>> o = origin_dependence(P3R(), initial_configuration(Scenario()), 1)
+    >>> round(o["kappa"], 1), round(o["kappa_moved"])
+    (37.7, 249)
+    """
+    d = check_vector(origin, "origin", 2)
+    if model not in (1, 2):
+        raise ValueError(f"model must be 1 or 2, got {model!r}")
+    T = np.eye(3)
+    T[:2, 2] = -d
+    N = robot.network_matrix(q)
+    N_moved = np.kron(np.eye(N.shape[0] // 3), adjoint(T)) @ N
+    m = robot.model(model)
+    s, p = m.secondary_index, m.primary_index
+    out = {"N": N, "N_moved": N_moved}
+    for key, M in (("", N), ("_moved", N_moved)):
+        out["kappa" + key] = condition_number(M[:, s], 3)
+        rows, _ = unit_free_scaling(M[:, s], 3)
+        out["length" + key] = float(1.0 / rows[1])
+    if primary_rates is not None:
+        qp = check_vector(primary_rates, "primary_rates", len(p))
+        for key, M in (("", N), ("_moved", N_moved)):
+            out["rates" + key] = -np.linalg.solve(M[:, s], M[:, p] @ qp)
+        out["rate_change"] = float(np.abs(out["rates"] - out["rates_moved"]).max())
+    return out
 
 
 def self_motion_scan(robot: P3R, pose, q_A, elbow: str = "up") -> dict[str, np.ndarray]:

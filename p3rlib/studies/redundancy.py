@@ -43,6 +43,7 @@ __all__ = [
     "scale_lengths",
     "tool_jacobian",
     "pseudoinverse_rates",
+    "extended_jacobian_rates",
     "RedundancyRun",
     "pseudoinverse_run",
     "davies_run",
@@ -179,6 +180,49 @@ def pseudoinverse_rates(J, x_dot, weights=None) -> np.ndarray:
         raise ValueError(f"weights must be {J.shape[1]} positive numbers, got {w.tolist()}")
     JW = J / w  # J W^-1
     return JW.T @ np.linalg.solve(JW @ J.T, x_dot)
+
+
+def extended_jacobian_rates(J, x_dot, v_A: float, joint: int = 0) -> np.ndarray:
+    """Joint rates of the extended Jacobian: the task rows of ``J`` and one row ``q_dot_j = v_A``.
+
+    Appending the row ``e_j^T`` (impose the rate of joint ``j``, the carriage by
+    default) to a 3 x 4 Jacobian makes it square, so the answer is a plain inverse
+    and transforms with the units like the rates themselves: as consistent as the
+    Davies split of model 1, which imposes the same rate.
+
+    Parameters
+    ----------
+    J : array_like, shape (m, m + 1)
+    x_dot : array_like, shape (m,)
+    v_A : float
+        The imposed rate of joint ``joint``.
+    joint : int
+        Column whose rate is imposed.
+
+    Returns
+    -------
+    numpy.ndarray, shape (m + 1,)
+
+    Examples
+    --------
+    >>> J = np.array([[1.0, 1.0]])
+    >>> extended_jacobian_rates(J, [2.0], v_A=0.5)      # joint 0 at 0.5, joint 1 does the rest
+    array([0.5, 1.5])
+    """
+    J = np.asarray(J, dtype=float)
+    x_dot = np.asarray(x_dot, dtype=float).reshape(-1)
+    if J.ndim != 2 or J.shape[1] != J.shape[0] + 1 or x_dot.size != J.shape[0]:
+        raise ValueError(f"J must be (m, m + 1) and x_dot (m,), got {J.shape} and "
+                         f"{x_dot.shape}")
+    if not (isinstance(joint, (int, np.integer)) and 0 <= joint < J.shape[1]):
+        raise ValueError(f"joint must be a column of J (0 to {J.shape[1] - 1}), got {joint!r}")
+    row = np.zeros(J.shape[1])
+    row[joint] = 1.0
+    try:
+        return np.linalg.solve(np.vstack([J, row]), np.r_[x_dot, float(v_A)])
+    except np.linalg.LinAlgError:
+        raise ValueError("the extended Jacobian is singular: the other joints cannot do "
+                         "the task with that joint's rate imposed") from None
 
 
 @dataclass(frozen=True)
