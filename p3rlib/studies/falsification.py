@@ -17,7 +17,7 @@ The hypotheses are
   engine: the clearance limit is lowered to the midpoint of the model-1 clearances
   at the steps ``k - 1`` and ``k`` after detection, so the run is model 1 until
   then and switches ``k`` steps later; it then holds a clearance about
-  ``k`` x 0.9 mm inside 0.8 m, a second prediction);
+  ``k`` x 0.9 mm further inside 0.8 m, a second prediction);
 * the differencing scheme: one-step backward differences of the velocities, and
   central differences of the positions taken twice (``numpy.gradient``);
 * the time step;
