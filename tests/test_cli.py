@@ -83,6 +83,12 @@ def test_reproduce_scorecard_matches_the_paper(reproduced):
     assert all(abs(v) < 1e-6 for v in card["fit"]["residuals"].values())
     md = (out / "scorecard.md").read_text(encoding="utf-8")
     assert md.startswith("# Scorecard") and "| abrupt peak pr acceleration |" in md
+    # the falsification table of the abrupt peak, in both files, with the same verdicts
+    hyps = {r["hypothesis"]: r for r in card["falsification"]}
+    assert not any(r["matches"] for r in hyps.values())
+    assert hyps["baseline"]["peak"] == rows["abrupt peak pr acceleration"]["reproduced"]
+    assert "## The abrupt peak, one hypothesis at a time" in md
+    assert "| trigger delayed 4 steps |" in md
 
 
 def test_reproduce_prints_plain_text_by_default(reproduced):

@@ -18,6 +18,7 @@ from ..p3r.io import write_csv
 from ..p3r.scenario import load_scenario
 from ..p3r.simulation import ENGINES, default_engine, simulate
 from ..studies.convergence import dt_study
+from ..studies.falsification import peak_hypotheses
 from ..studies.fit import fit_reconstruction
 from ..studies.paper_comparison import (
     continuity_table,
@@ -155,6 +156,10 @@ def _reproduce(out, paths, scenario, fit, progress, dpi=DEFAULT_DPI):
     choices = reconstruction_choices(sc, fr)
     cont = continuity_table(abrupt, smooth)
     dts = dt_study(sc, progress=progress)
+    try:
+        hyps = peak_hypotheses(sc)
+    except ValueError:  # no abrupt switch in this run: nothing to test
+        hyps = None
     files = []
 
     def put(name, text):
@@ -167,13 +172,13 @@ def _reproduce(out, paths, scenario, fit, progress, dpi=DEFAULT_DPI):
             write_csv(res, f)
         files.append(name)
     card = {"scorecard": score, "reconstruction": choices, "continuity": cont,
-            "dt_study": dts,
+            "dt_study": dts, "falsification": hyps,
             "fit": None if fr is None else {"targets": fr.targets, "achieved": fr.achieved,
                                             "residuals": fr.residuals,
                                             "grid_events": fr.grid_events,
                                             "evaluations": fr.evaluations}}
     put("scorecard.json", json.dumps(_clean(card), indent=2) + "\n")
-    put("scorecard.md", scorecard_markdown(score, choices, cont, dts, fr))
+    put("scorecard.md", scorecard_markdown(score, choices, cont, dts, fr, hyps))
     figures = [(name, _FIGURE_FUNCTIONS[name.rsplit(".", 1)[0]], name.rsplit(".", 1)[1])
                for name in paths if name not in _DATA_FILES]
     with _figure_bar(len(figures), progress) as bar:

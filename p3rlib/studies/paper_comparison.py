@@ -265,8 +265,12 @@ def continuity_table(abrupt: Result, smooth: Result) -> list[dict]:
 
 
 def scorecard_markdown(score: list[dict], choices: list[dict], continuity: list[dict],
-                       dts: list[dict], fit: FitResult | None = None) -> str:
+                       dts: list[dict], fit: FitResult | None = None,
+                       hypotheses: list[dict] | None = None) -> str:
     """The scorecard as a Markdown document.
+
+    ``hypotheses`` (rows of :func:`p3rlib.studies.falsification.peak_hypotheses`), if
+    given, adds the falsification table of the abrupt peak.
 
     Examples
     --------
@@ -288,6 +292,20 @@ def scorecard_markdown(score: list[dict], choices: list[dict], continuity: list[
     if fit is not None:
         out += ["", f"Fit: {fit.evaluations} simulations; residuals (s): "
                 + ", ".join(f"{k} {v:+.3e}" for k, v in fit.residuals.items()), ""]
+    if hypotheses:
+        rep = reported()["abrupt_peak_pr_acceleration"]
+        out += ["", "## The abrupt peak, one hypothesis at a time", "",
+                f"Each row changes one unknown of the run (studies.falsification) and "
+                f"predicts the peak |qdd_pr| and its time; the paper reports "
+                f"{rep['value_m_s2']:.10g} m/s^2 at {rep['time_s']:g} s. A size matches "
+                f"within {PEAK_RTOL:.0%}, a time within half a millisecond.", "",
+                markdown_table(hypotheses, [
+                    ("hypothesis", "hypothesis", ""), ("detection", "switch (s)", ".4f"),
+                    ("peak", "peak (m/s^2)", ".1f"), ("peak_time", "at (s)", ".4f"),
+                    ("peak_vs_paper", "against the paper", "+.1%"),
+                    ("held", "held q_pr (m)", ".4f"), ("closest", "closest q_pr (m)", ".3f"),
+                    ("peak_matches", "size matches", ""), ("time_matches", "time matches", ""),
+                    ("matches", "both", "")])]
     out += ["", "## Continuity at the switching instants", "",
             "Largest one-step change of a joint velocity |qd[k] - qd[k-1]| at the sample "
             "where the condition changes (m/s or rad/s).", "",
