@@ -112,14 +112,14 @@ def scorecard(abrupt: Result, smooth: Result, fitted: bool = True) -> list[dict]
 def _falsification_clauses(scenario: Scenario) -> tuple[str, str]:
     """What the falsification table says about the peak's size and its time, as clauses."""
     try:
-        rows = peak_hypotheses(scenario, dts=())
+        rows = peak_hypotheses(scenario)
     except ValueError as e:
         return (f"the falsification table could not be built ({e})",) * 2
     size = [r for r in rows if r["peak_matches"]]
     timed = [r for r in rows if r["time_matches"]]
     verdict = (f"of the {len(rows)} hypotheses of the falsification table "
-               f"(studies.falsification: trigger delays, differencing schemes, clearance "
-               f"from the centre) " + (
+               f"(studies.falsification: trigger delays, differencing schemes, time steps, "
+               f"clearance from the centre) " + (
                    "none gives the paper's peak within "
                    f"{PEAK_RTOL:.0%}" if not size else
                    "those within " f"{PEAK_RTOL:.0%} of the paper's peak are: "
