@@ -8,7 +8,7 @@ name ``p3rlib_base`` (the package imports itself only relatively). Base and
 current runs alternate, so both see the same machine load; the report gives the
 medians and their ratio, and checks that both give the same run.
 
-``--generic`` also times this tree's loop with ``kinematics="generic"`` (every
+``--generic`` also times this tree's loop with ``engine="generic"`` (every
 screw and ``N`` rebuilt from the chains), the slow reference of the kinematics.
 
 Run:  OPENBLAS_NUM_THREADS=1 python benchmarks/bench_simulate.py [--base a80aab9]
@@ -70,7 +70,7 @@ def main(argv=None) -> int:
     ap.add_argument("--rounds", type=int, default=15,
                     help="alternating rounds (one base and one current run per method each)")
     ap.add_argument("--generic", action="store_true",
-                    help="also time kinematics='generic' (3 runs per method)")
+                    help="also time engine='generic' (3 runs per method)")
     ap.add_argument("--json", help="also write the numbers to this file")
     args = ap.parse_args(argv)
     print(machine.line())
@@ -102,7 +102,7 @@ def main(argv=None) -> int:
                        "same_events": same[m][0], "max_abs_dq": same[m][1]}
             if args.generic:
                 rows[m]["generic_ms"] = statistics.median(
-                    timed(lambda m=m: simulate(sc, m, kinematics="generic")) for _ in range(3))
+                    timed(lambda m=m: simulate(sc, m, engine="generic")) for _ in range(3))
     finally:
         shutil.rmtree(folder, ignore_errors=True)
     head = f"{'method':8} {'current (ms)':>13} {args.base + ' (ms)':>16} {'speed-up':>9}"

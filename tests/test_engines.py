@@ -1,7 +1,7 @@
 """Every engine path gives the same run: at a coarse dt, at 20 ms and at 0.25 ms.
 
 The paths: the P3R's float kernel (``simulate``), the generic arm loop on the P3R
-(``engine="stepper"``), the generic chain kinematics (``kinematics="generic"``), the
+(``engine="stepper"``), the generic chain kinematics (``engine="generic"``), the
 P3R lock-step batch, the generic arm loop with its own product-of-exponentials
 kinematics (``simulate_arm`` of ``p3r_scenario``), the arm lock-step batch, and the
 teaching loop of notebook 05b (``run_steps``). They share the step's rules
@@ -45,7 +45,7 @@ def _paths(sc, method, generic=True):
         "teaching loop": lambda: run_steps(sc, method),
     }
     if generic:
-        paths["generic kinematics"] = lambda: simulate(sc, method, kinematics="generic")
+        paths["generic kinematics"] = lambda: simulate(sc, method, engine="generic")
     return {name: run(fn) for name, fn in paths.items()}
 
 

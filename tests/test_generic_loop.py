@@ -172,7 +172,7 @@ def test_the_scorecard_is_the_same_on_the_generic_chain_code_and_loop():
     # chain code (nothing P3R-specific left but the geometry): every row to 1e-9
     sc = Scenario()
     kernel = scorecard(p3rlib.simulate(sc, "abrupt"), p3rlib.simulate(sc, "smooth"))
-    generic = scorecard(*(p3rlib.simulate(sc, m, kinematics="generic", engine="stepper")
+    generic = scorecard(*(p3rlib.simulate(sc, m, engine="generic")
                           for m in ("abrupt", "smooth")))
     assert [r["quantity"] for r in generic] == [r["quantity"] for r in kernel]
     for a, b in zip(kernel, generic, strict=True):
@@ -360,7 +360,8 @@ def _numbers(x, path=()):
 def test_default_engine_refuses_a_bad_engine_at_the_call():
     from p3rlib.p3r.simulation import default_engine
 
-    with pytest.raises(ValueError, match="engine must be 'kernel' or 'stepper', got 'bogus'"):
+    with pytest.raises(ValueError,
+                       match="engine must be 'kernel', 'stepper' or 'generic', got 'bogus'"):
         default_engine("bogus")
 
 

@@ -31,7 +31,7 @@ from p3rlib.p3r.kernel import (
 from p3rlib.p3r.policy import MONITORING, Condition, SwitchingPolicy, policy_for
 from p3rlib.p3r.robot import JOINTS, P3R
 from p3rlib.p3r.scenario import Scenario
-from p3rlib.p3r.simulation import Stepper, initial_configuration, robot_of, simulate
+from p3rlib.p3r.simulation import Stepper, default_engine, initial_configuration, robot_of, simulate
 
 J = {n: i for i, n in enumerate(JOINTS)}
 SC = Scenario()
@@ -397,12 +397,10 @@ def test_the_kernel_pieces_of_the_matched_quartic_are_the_steppers(pairs):
 
 # ------------------------------------------------------------------ the engine switch
 def test_engine_validation():
-    with pytest.raises(ValueError, match="engine must be 'kernel' or 'stepper'"):
+    with pytest.raises(ValueError, match="engine must be 'kernel', 'stepper' or 'generic'"):
         simulate(SC.replace(duration=0.01), "abrupt", engine="fast")
-    with pytest.raises(ValueError, match="kinematics='generic' runs on engine='stepper'"):
-        simulate(SC.replace(duration=0.01), "abrupt", kinematics="generic", engine="kernel")
-    with pytest.raises(ValueError, match="kinematics must be 'fast' or 'generic'"):
-        simulate(SC.replace(duration=0.01), "abrupt", engine="kernel", kinematics="slow")
+    with pytest.raises(ValueError, match="engine must be 'kernel', 'stepper' or 'generic'"):
+        default_engine("slow")
 
 
 # ------------------------------------------------------------------ hand-overs

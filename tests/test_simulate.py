@@ -310,7 +310,7 @@ def test_abrupt_peak_pr_acceleration_grows_like_inverse_dt(runs):
 # ------------------------------------------------------------------ kinematics backends
 def test_generic_kinematics_gives_the_same_run():
     sc = Scenario(duration=0.3)
-    fast, gen = simulate(sc, "smooth"), simulate(sc, "smooth", kinematics="generic")
+    fast, gen = simulate(sc, "smooth"), simulate(sc, "smooth", engine="generic")
     assert list(gen.condition) == list(fast.condition)
     assert "input_transition" in set(fast.condition)
     assert_allclose(gen.q, fast.q, atol=1e-10)
@@ -338,9 +338,10 @@ def test_method_validation(method):
         simulate(None, method)
 
 
-def test_kinematics_validation():
-    with pytest.raises(ValueError, match="kinematics must be 'fast' or 'generic'"):
-        simulate(Scenario(duration=0.01), "smooth", kinematics="slow")
+def test_the_engine_is_the_one_knob():
+    # the former second knob (kinematics="generic") is a backend of its own now
+    with pytest.raises(TypeError, match="kinematics"):
+        simulate(Scenario(duration=0.01), "smooth", kinematics="generic")
 
 
 def test_bad_scenario_is_reported_by_simulate():

@@ -68,8 +68,9 @@ def _parser() -> argparse.ArgumentParser:
                    help=f"dots per inch of the PNG figures, {MIN_DPI} to {MAX_DPI} "
                         f"(default: {DEFAULT_DPI})")
     r.add_argument("--engine", choices=ENGINES, default="kernel",
-                   help="what runs every simulation: kernel (the float kernel, default) or "
-                        "stepper (the generic arm loop: the same numbers, slower)")
+                   help="the backend of every simulation: kernel (the float kernel, "
+                        "default), stepper (the generic arm backend: the same numbers, "
+                        "slower) or generic (every screw rebuilt from the chains: slowest)")
     r.add_argument("--json", action="store_true",
                    help="print the summary as JSON (only JSON on stdout)")
     r.add_argument("--quiet", action="store_true", help="no progress bars")
@@ -81,9 +82,9 @@ def _parser() -> argparse.ArgumentParser:
                                       "--robot p3r only)")
     s.add_argument("--method", choices=("abrupt", "smooth"), required=True)
     s.add_argument("--engine", choices=ENGINES, default=None,
-                   help="--robot p3r: kernel (the float kernel, default) or stepper (the "
-                        "generic arm loop; the same run); --robot panda always runs on the "
-                        "generic arm loop")
+                   help="--robot p3r: kernel (the float kernel, default), stepper (the "
+                        "generic arm backend; the same run) or generic (the chains' own "
+                        "kinematics); --robot panda always runs on the generic arm backend")
     s.add_argument("--out", required=True, help="CSV file to write")
     w = sub.add_parser("sweep", help="smooth runs over a grid of t_in and speed factors "
                                      "(heat-map data, .npz)")

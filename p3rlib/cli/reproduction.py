@@ -100,7 +100,7 @@ def reproduce(out, scenario=None, fit: bool = True, progress: bool = True,
     dpi : float
         Dots per inch of the PNG figures (and of anything rasterized in a PDF or
         SVG), 10 to 600 (:mod:`p3rlib.cli.options`).
-    engine : {"kernel", "stepper"}
+    engine : {"kernel", "stepper", "generic"}
         What runs every simulation (:func:`~p3rlib.p3r.simulation.default_engine`):
         the float kernel, or the generic arm loop (the same numbers, slower).
 
@@ -129,7 +129,7 @@ def reproduce(out, scenario=None, fit: bool = True, progress: bool = True,
     formats = figure_formats(formats)
     dpi = check_dpi(dpi)
     if engine not in ENGINES:
-        raise ValueError(f"engine must be 'kernel' or 'stepper', got {engine!r}")
+        raise ValueError(f"engine must be 'kernel', 'stepper' or 'generic', got {engine!r}")
     out = Path(out)
     if os.path.lexists(out) and not out.is_dir():
         raise OutputError(f"--out {out} exists and is not a folder")

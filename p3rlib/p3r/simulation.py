@@ -41,14 +41,13 @@ __all__ = ["JointColumns", "Result", "Stepper", "simulate", "initial_configurati
            "robot_of", "default_engine", "METHODS", "ENGINES"]
 
 METHODS = ("abrupt", "smooth")
-#: What may run :func:`simulate`'s loop (see its ``engine``).
-ENGINES = ("kernel", "stepper")
+#: The backends :func:`simulate`'s one loop may run over (its one knob, ``engine``).
+ENGINES = ("kernel", "stepper", "generic")
 # the engine of a simulate() call that names none (default_engine sets it for a block)
 _ENGINE = contextvars.ContextVar("p3rlib_default_engine", default="kernel")
 
 
-def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast",
-             engine: str | None = None) -> Result:
+def simulate(scenario=None, method: str = "smooth", engine: str | None = None) -> Result:
     """Simulate the P3R experiment with ``"abrupt"`` or ``"smooth"`` switching.
 
     Parameters
@@ -58,17 +57,15 @@ def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast",
         reconstructed paper scenario.
     method : {"abrupt", "smooth"} or SwitchingPolicy
         The switching policy (:mod:`p3rlib.p3r.policy`).
-    kinematics : {"fast", "generic"}
-        ``"generic"`` rebuilds every screw and ``N`` from the chains at each step:
-        the same numbers, many times slower (the benchmark's baseline).
-    engine : {"stepper", "kernel"}, optional
-        What runs the loop. ``"stepper"`` runs the generic arm loop
-        (:func:`~p3rlib.arms.loop.time_loop`) on a :class:`Stepper`, one method per
-        piece: the reference, and the only engine for ``kinematics="generic"``.
-        ``"kernel"`` (the default for ``"fast"``, unless :func:`default_engine` says
-        otherwise) runs the same steps with plain floats and closed-form solves of
-        ``N_s`` (:class:`p3rlib.p3r.kernel.Kernel`), several times faster; the two
-        give the same run to round-off.
+    engine : {"kernel", "stepper", "generic"}, optional
+        The backend of the library's one time loop (:func:`~p3rlib.arms.loop.time_loop`),
+        the only knob: how ``N(q)`` is formed and solved. ``"kernel"`` (the default,
+        unless :func:`default_engine` says otherwise): plain floats and closed-form
+        solves of ``N_s`` (:class:`p3rlib.p3r.kernel.Kernel`), several times faster.
+        ``"stepper"``: the generic arm backend on a :class:`Stepper`, one method per
+        piece, with the P3R's closed-form ``N(q)``: the reference. ``"generic"``: the
+        same with every screw and ``N`` rebuilt from the chains at each step (the
+        benchmark's slow baseline). All three give the same run to round-off.
 
     Returns
     -------
@@ -92,9 +89,10 @@ def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast",
     """
     sc = load_scenario(scenario)
     policy = method if isinstance(method, SwitchingPolicy) else policy_for(sc, method)
-    if _engine(engine, kinematics) == "kernel":  # the loop below, in plain floats
+    engine = _engine(engine)
+    if engine == "kernel":
         return Kernel(sc).run(policy)
-    run = Stepper(sc, kinematics)  # the generic arm loop, on the P3R
+    run = Stepper(sc, "fast" if engine == "stepper" else "generic")
     codes, closure, transitions = time_loop(run, policy, initial_configuration(sc))
     return _result(run, policy.method, codes, closure, transitions)
 
@@ -102,11 +100,11 @@ def simulate(scenario=None, method: str = "smooth", kinematics: str = "fast",
 def default_engine(engine: str):
     """Inside the block, every :func:`simulate` call that names no ``engine`` uses ``engine``.
 
-    A context manager (``with default_engine("stepper"): ...``); a bad ``engine`` is
-    refused at the call.
+    A context manager (``with default_engine("stepper"): ...``), the default of
+    :func:`simulate`'s one knob; a bad ``engine`` is refused at the call.
 
     ``default_engine("stepper")`` runs everything built on ``simulate`` (the fit, the
-    scorecard, the studies, ``reproduce``) on the generic arm loop instead of the
+    scorecard, the studies, ``reproduce``) on the generic arm backend instead of the
     float kernel: the same numbers (``tests/test_generic_loop.py``), about four times
     slower. Per thread and per task (a :mod:`contextvars` variable); worker
     processes do not inherit it.
@@ -118,9 +116,7 @@ def default_engine(engine: str):
     >>> type(r).__name__, r.events()[1]
     ('Result', (0.276, 'input_transition'))
     """
-    if engine not in ENGINES:
-        raise ValueError(f"engine must be 'kernel' or 'stepper', got {engine!r}")
-    return _engine_block(engine)
+    return _engine_block(_engine(engine))
 
 
 @contextmanager
@@ -132,15 +128,10 @@ def _engine_block(engine: str):
         _ENGINE.reset(token)
 
 
-def _engine(engine, kinematics) -> str:
-    """The engine :func:`simulate` uses: ``"kernel"`` or ``"stepper"``."""
-    if kinematics not in ("fast", "generic"):
-        raise ValueError(f"kinematics must be 'fast' or 'generic', got {kinematics!r}")
+def _engine(engine) -> str:
+    """The backend :func:`simulate` uses: ``engine``, or the block's default."""
     if engine is None:
-        return _ENGINE.get() if kinematics == "fast" else "stepper"
-    if engine not in ("kernel", "stepper"):
-        raise ValueError(f"engine must be 'kernel' or 'stepper', got {engine!r}")
-    if engine == "kernel" and kinematics == "generic":
-        raise ValueError("engine='kernel' has the fast kinematics built in; "
-                         "kinematics='generic' runs on engine='stepper'")
+        return _ENGINE.get()
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be 'kernel', 'stepper' or 'generic', got {engine!r}")
     return engine
