@@ -54,16 +54,39 @@ def test_the_paper_api_stays_at_the_top():
 NAMESPACES = {"p3rlib.kinematics.symbolic"}
 
 
-@pytest.mark.parametrize("sub", SUBPACKAGES)
-def test_subpackages_re_export_their_modules(sub):
+#: Subpackages whose ``__init__`` is a façade: the names a user calls, a subset of
+#: their modules' public names (the rest stays in the modules).
+FACADES = {"p3r"}
+
+
+def _own_names(sub: str) -> set:
     pkg = importlib.import_module(f"p3rlib.{sub}")
-    exported = {n for n in pkg.__all__ if not inspect.ismodule(getattr(pkg, n))}
     own = set()
     for info in pkgutil.iter_modules(pkg.__path__):
         name = f"p3rlib.{sub}.{info.name}"
         if name not in NAMESPACES:
             own |= set(importlib.import_module(name).__all__)
-    assert exported == own
+    return own
+
+
+@pytest.mark.parametrize("sub", sorted(set(SUBPACKAGES) - FACADES))
+def test_subpackages_re_export_their_modules(sub):
+    pkg = importlib.import_module(f"p3rlib.{sub}")
+    exported = {n for n in pkg.__all__ if not inspect.ismodule(getattr(pkg, n))}
+    assert exported == _own_names(sub)
+
+
+@pytest.mark.parametrize("sub", sorted(FACADES))
+def test_facades_export_what_a_user_calls(sub):
+    pkg = importlib.import_module(f"p3rlib.{sub}")
+    exported = set(pkg.__all__)
+    assert exported <= _own_names(sub)           # every name is one of its modules'
+    assert all(hasattr(pkg, n) for n in exported)
+    # the float kernel's closed forms and the batch's tuning stay in their modules
+    assert not exported & {"Kernel", "factor1", "solve1", "factor2", "solve2", "frame_of",
+                           "SIGNS", "geometry", "JointColumns", "BATCH_SIZE",
+                           "MIN_BATCH", "matched_end_iterates", "transition_rows"}
+    assert len(exported) <= 50
 
 
 def _lint_imports(cwd: Path) -> subprocess.CompletedProcess:
