@@ -344,7 +344,7 @@ class Counting(Stepper):
 class Following(Counting):
     """Stepper.matched_quartic as it was: every evaluation follows the whole transition."""
 
-    def _transition_end(self, q, k, cond, rates, end):
+    def transition_end(self, q, k, cond, rates, end):
         return self.follow(q, k, cond, rates)
 
 
@@ -377,20 +377,20 @@ def test_the_kernel_pieces_of_the_matched_quartic_are_the_steppers(pairs):
     qk, ke = kernel.follow(r.q[k], k, cond, r.qd[k - 3:k])
     qs, ks = stepper.follow(r.q[k], k, cond, r.qd[k - 3:k])
     assert ke == ks == k + 33 and np.abs(qk - qs).max() < 1e-13
-    assert_allclose(kernel._exit_rates(qk.tolist(), ke), stepper._exit_rates(qs, ks),
+    assert_allclose(kernel.exit_rates(qk.tolist(), ke), stepper.exit_rates(qs, ks),
                     rtol=0, atol=1e-12)
     moved = Condition(sw.OUTPUT_TRANSITION, sw.quartic(
         cond.transition.t0, SC.t_out, tuple(cond.transition.at(cond.transition.t0)),
         (0.9, 2.0)))
-    qk2, _ = kernel._transition_end(r.q[k], k, moved, r.qd[k - 3:k], (qk.tolist(), ke))
-    qs2, _ = stepper._transition_end(r.q[k], k, moved, r.qd[k - 3:k], (qs, ks))
+    qk2, _ = kernel.transition_end(r.q[k], k, moved, r.qd[k - 3:k], (qk.tolist(), ke))
+    qs2, _ = stepper.transition_end(r.q[k], k, moved, r.qd[k - 3:k], (qs, ks))
     followed, _ = stepper.follow(r.q[k], k, moved, r.qd[k - 3:k])
     assert np.abs(np.array(qk2) - qs2).max() < 1e-13
     assert np.abs(qs2 - followed).max() < 1e-10       # the end does not depend on the path
     assert abs(qs2[J["pr"]] - qs[J["pr"]]) > 1e-4       # and it did move
     # without an end state to start from, both cross the transition in leaps
-    qk3, k3 = kernel._transition_end(r.q[k], k, moved, r.qd[k - 3:k], None)
-    qs3, ks3 = stepper._transition_end(r.q[k], k, moved, r.qd[k - 3:k], None)
+    qk3, k3 = kernel.transition_end(r.q[k], k, moved, r.qd[k - 3:k], None)
+    qs3, ks3 = stepper.transition_end(r.q[k], k, moved, r.qd[k - 3:k], None)
     assert k3 == ks3 == ke
     assert np.abs(np.array(qk3) - qs3).max() < 1e-13 and np.abs(qs3 - followed).max() < 1e-10
 
@@ -444,6 +444,6 @@ def test_a_leap_that_does_not_close_falls_back_to_following(monkeypatch, pairs):
         return close(self, q, which, **kw)
 
     monkeypatch.setattr(Stepper, "close", once)
-    got, k_end = Stepper(SC)._transition_end(r.q[k], k, cond, r.qd[k - 3:k], None)
+    got, k_end = Stepper(SC).transition_end(r.q[k], k, cond, r.qd[k - 3:k], None)
     assert fails["left"] == 0 and k_end == ke
     assert np.abs(got - want).max() < 1e-13  # followed step by step, as follow() does

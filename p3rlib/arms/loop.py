@@ -33,6 +33,7 @@ import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from functools import cached_property
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -55,6 +56,7 @@ from .policy import (
     TRIGGERS,
     AbruptPolicy,
     Condition,
+    PolicyRun,
     SmoothPolicy,
     SwitchingPolicy,
     TaskCoordinate,
@@ -62,7 +64,8 @@ from .policy import (
 )
 from .tasks import JointLimitMargin, TaskMechanism, _xyz_angles
 
-__all__ = ["ArmScenario", "ArmStepper", "ArmResult", "RunEvents", "Recorded", "simulate_arm",
+__all__ = ["ArmScenario", "ArmStepper", "ArmResult", "RunEvents", "Backend", "Recorded",
+           "simulate_arm",
            "time_loop", "steps",
            "matched_quartic", "accelerations", "policy_of",
            "path_samples", "ARM_METHODS", "ARM_MAX_STEPS", "ARM_MIN_DT", "sample_count"]
@@ -726,6 +729,64 @@ class _Kinematics:
         return T
 
 
+# -- what the time loop asks of a backend ---------------------------------------------
+
+@runtime_checkable
+class Backend(PolicyRun, Protocol):
+    """What the one time loop (:func:`steps`) asks of a backend: how ``N(q)`` is formed
+    and solved, and where a run's values go.
+
+    A backend is also what its policy reads (:class:`~p3rlib.arms.policy.PolicyRun`).
+    The library has three: :class:`ArmStepper` (``N(q)`` from the joint screws, solved
+    with LAPACK, any arm), the P3R's :class:`~p3rlib.p3r.simulation.Stepper` (the same
+    with the P3R's closed-form ``N(q)``, or the chains' own) and the P3R's float kernel
+    (:class:`~p3rlib.p3r.kernel.Kernel`). The matched output quartic
+    (:func:`matched_quartic`) also asks for ``t_out``, :meth:`transition_end` and
+    :meth:`exit_rates`.
+
+    Attributes
+    ----------
+    times : list of float
+        The sample times as floats.
+    since : int
+        The sample where the rates last jumped (the loop sets it).
+    SYNC : int
+        Samples between copies of the recorded lists into the arrays.
+
+    Examples
+    --------
+    >>> from p3rlib.p3r.kernel import Kernel
+    >>> from p3rlib.p3r import Scenario
+    >>> isinstance(Kernel(Scenario(duration=0.01)), Backend)
+    True
+    """
+
+    times: list
+    since: int
+    SYNC: int
+
+    def begin(self, q0=None):
+        """``(q, error, frame)``: the closed start, its closure error, what rates may reuse."""
+
+    def rates(self, q, frame, k: int, cond: Condition):
+        """``(qd, factor, monitor)`` at sample ``k`` for the model of ``cond`` (Eq. 7)."""
+
+    def step(self, q, qd, k: int, factor, cond: Condition, past=None):
+        """``(q, error, frame)`` at ``k + 1``: a step of Eq. (8) and the error virtual chain."""
+
+    def recorders(self):
+        """The three list methods a sample's state, monitored rate and rates go to."""
+
+    def sync(self) -> None:
+        """Bring the arrays up to date with the recorded lists."""
+
+    def transition_end(self, q, k: int, cond: Condition, rates, end):
+        """``(state, sample)`` where the model-2 transition of ``cond`` from ``k`` ends."""
+
+    def exit_rates(self, q, k: int) -> tuple[float, float]:
+        """Model 1's rate of the coordinate at sample ``k`` and one model-1 step later."""
+
+
 # -- the run's arrays as the loop fills them ------------------------------------------
 
 class Recorded:
@@ -791,7 +852,8 @@ class Recorded:
         for name in self._flat:
             self._adopt(name, self._arrays[name])
 
-    def _sync(self) -> None:
+    def sync(self) -> None:
+        """Copy what the lists hold into the arrays (the loop does it every SYNC samples)."""
         for name in self._flat:
             self._synced(name)
 
@@ -850,7 +912,7 @@ class ArmStepper(Recorded):
     (True, -0.0001)
     """
 
-    #: Samples per leap of :meth:`_transition_end`: long enough to skip most steps,
+    #: Samples per leap of :meth:`transition_end`: long enough to skip most steps,
     #: short enough that each Newton start stays next to the run's branch.
     LEAP = 8
 
@@ -887,7 +949,7 @@ class ArmStepper(Recorded):
         self._swap_col = imposed.index(swapped)
         self.nj = nj = len(mech.joint_names)
         self._records(n, nj)
-        self._times = self.t.tolist()
+        self.times = self.t.tolist()
         self._ci = c.index
         self._adams = np.array(adams_weights(dt))
         #: the sample where the rates last jumped (time_loop moves it at every abrupt
@@ -1056,7 +1118,7 @@ class ArmStepper(Recorded):
         rates = rates if adams_ready(k, self.since) else None
         return matched_quartic(self, q, k, start, guess, iterations, tol, rates)
 
-    def _transition_end(self, q, k: int, cond: Condition, rates, end):
+    def transition_end(self, q, k: int, cond: Condition, rates, end):
         """State and sample where the model-2 transition of ``cond`` from sample ``k`` ends.
 
         The end state is the closed configuration of model 2 at the end sample, whose
@@ -1097,7 +1159,7 @@ class ArmStepper(Recorded):
         except ValueError:
             return self.follow(q, k, cond, rates)
 
-    def _exit_rates(self, q, k: int) -> tuple[float, float]:
+    def exit_rates(self, q, k: int) -> tuple[float, float]:
         """Model 1's rate of the coordinate at sample ``k`` and one model-1 step later."""
         r0, lu = self.solve(q, k, MONITORING)
         q1, _ = self.advance(q, r0, k, lu, MONITORING)
@@ -1116,9 +1178,9 @@ def matched_quartic(run, q, k: int, start, guess, iterations: int = 25, tol: flo
 
     No evaluation follows the transition step by step: ``g`` needs only the state at
     its end, which the first evaluation reaches in leaps and each later one by
-    closing the previous end state again (``run._transition_end``). ``run`` is an
+    closing the previous end state again (``run.transition_end``). ``run`` is an
     :class:`ArmStepper`, or anything with its ``t``, ``dt``, ``t_out``,
-    ``_transition_end`` and ``_exit_rates`` (the P3R's float kernel,
+    ``transition_end`` and ``exit_rates`` (the P3R's float kernel,
     :class:`p3rlib.p3r.kernel.Kernel`).
 
     Parameters
@@ -1165,10 +1227,10 @@ def matched_quartic(run, q, k: int, start, guess, iterations: int = 25, tol: flo
     x = next(it)
     while True:
         poly = sw.quartic(t[k], run.t_out, start, tuple(x))
-        end = run._transition_end(q, k, Condition(sw.OUTPUT_TRANSITION, poly), rates, end)
+        end = run.transition_end(q, k, Condition(sw.OUTPUT_TRANSITION, poly), rates, end)
         if end[1] >= len(t) - 1:  # the run ends inside the transition
             return poly
-        r0, r1 = run._exit_rates(*end)
+        r0, r1 = run.exit_rates(*end)
         gx = sw.matched_end_value(r0, r1, run.dt, t[end[1]], poly.t_end)
         try:
             x = it.send(gx)
@@ -1419,7 +1481,7 @@ def steps(run, policy: SwitchingPolicy, q0=None, trace: bool = False):
     n = len(run.t)
     q, err, frame = run.begin(q0)
     put_q, put_mon, put_qd = run.recorders()
-    rates, step, times = run.rates, run.step, run._times
+    rates, step, times = run.rates, run.step, run.times
     sync = run.SYNC
     codes, closure, transitions = [], [], []
     past = []  # the rates at the last three samples, for the predictor
@@ -1454,8 +1516,8 @@ def steps(run, policy: SwitchingPolicy, q0=None, trace: bool = False):
         elif trace:
             yield k, cond, switched, q, qd, mon, None, math.nan
         if not (k + 1) % sync:  # keep the lists short on long runs
-            run._sync()
-    run._sync()
+            run.sync()
+    run.sync()
     return np.array(codes), np.array(closure), tuple(transitions)
 
 

@@ -20,23 +20,26 @@ with the limit as offset and ``sign = -1`` for an upper limit. The P3R's policie
 
 A time loop (:func:`p3rlib.arms.loop.simulate_arm`,
 :func:`p3rlib.p3r.simulation.simulate`) asks the policy once a step; everything that
-decides lives here. What a policy reads of the run (its argument ``run``): ``t``
-(sample times), ``dt``, ``qd`` (the rates so far, one row per sample), ``monitor``
-(model 1's rate of the coordinate at each sample) and, for the matched output
-quartic, ``matched_quartic(q, k, start, guess, rates=...)``.
+decides lives here. What a policy reads of the run (its argument ``run``) is the
+protocol :class:`PolicyRun`: ``t`` (sample times), ``dt``, ``qd`` (the rates so far,
+one row per sample), ``monitor`` (model 1's rate of the coordinate at each sample)
+and, for the matched output quartic, ``matched_quartic(q, k, start, guess,
+rates=...)``.
 """
 
 from __future__ import annotations
 
 import operator
 from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
 from ..kinematics.screws import check_scalar, describe_value
 from . import switching as sw
 
-__all__ = ["TaskCoordinate", "Condition", "SwitchingPolicy", "AbruptPolicy", "SmoothPolicy",
+__all__ = ["PolicyRun", "TaskCoordinate", "Condition", "SwitchingPolicy", "AbruptPolicy",
+           "SmoothPolicy",
            "TRIGGERS", "OUTPUT_ENDS", "history_breaks", "dip_margin_next", "may_change"]
 
 #: When the smooth method starts the input transition: at the limit (Sec. 5), or
@@ -45,6 +48,44 @@ TRIGGERS: tuple[str, ...] = ("limit", "anticipate")
 #: Where the output quartic takes model 1's rate and acceleration: at its own end
 #: (Sec. 5 read literally, solved by iteration) or at the exit instant.
 OUTPUT_ENDS: tuple[str, ...] = ("matched", "exit")
+
+
+@runtime_checkable
+class PolicyRun(Protocol):
+    """What a policy reads of the run it decides for (the ``run`` of :meth:`SwitchingPolicy.next`).
+
+    Every backend of the time loop is one (:class:`p3rlib.arms.loop.Backend`); a
+    namespace with the same attributes serves for the policies that need no matched
+    quartic (the batches' views, the doctests below).
+
+    Attributes
+    ----------
+    t : sequence of float
+        The sample times in s.
+    dt : float
+        The time step in s.
+    qd : numpy.ndarray, shape (n, joints)
+        The rates in force at the samples so far (rows up to ``k - 1`` are read).
+    monitor : numpy.ndarray, shape (n,)
+        Model 1's rate of the watched coordinate at the samples so far (up to ``k``).
+
+    Examples
+    --------
+    >>> from p3rlib.arms.examples import p3r_scenario
+    >>> from p3rlib.arms.loop import ArmStepper
+    >>> from p3rlib.p3r import Scenario
+    >>> isinstance(ArmStepper(p3r_scenario(Scenario(duration=0.01))), PolicyRun)
+    True
+    """
+
+    t: object
+    dt: float
+    qd: object
+    monitor: object
+
+    def matched_quartic(self, q, k: int, start, guess, iterations: int = 25,
+                        tol: float = 1e-10, rates=None) -> sw.Transition:
+        """The output quartic whose end rate and acceleration equal model 1's there."""
 
 
 @dataclass(frozen=True)

@@ -362,7 +362,7 @@ class _Batch(_ConditionRows):
             return False
         st = self.stepper(i)
         try:
-            r0, r1 = rates if rates is not None else st._exit_rates(self.Q[i][k].tolist(), k)
+            r0, r1 = rates if rates is not None else st.exit_rates(self.Q[i][k].tolist(), k)
             gx = sw.matched_end_value(r0, r1, st.dt, st.t[k], poly.t_end)
             x, final = it.send(gx), False
         except StopIteration as stop:
@@ -382,7 +382,7 @@ class _Batch(_ConditionRows):
         return True
 
     def exit_rates(self, idx, K, prow, q, fr) -> dict:
-        """The kernel's ``_exit_rates`` of many runs at once (:class:`~p3rlib.p3r.kernel.Kernel`).
+        """The kernel's ``exit_rates`` of many runs at once (:class:`~p3rlib.p3r.kernel.Kernel`).
 
         Model 1's clearance rate at ``K`` and one model-1 step later (Euler's, as the
         kernel's, then the closure): the end states of the matched quartic's probes

@@ -359,7 +359,7 @@ class Kernel(Recorded):
     The steps of a :class:`~p3rlib.p3r.simulation.Stepper` written out for the P3R:
     :meth:`begin`, :meth:`rates` and :meth:`step` are what the library's one time
     loop (:func:`~p3rlib.arms.loop.steps`) asks of a backend, :meth:`run` runs that
-    loop on it, and :meth:`follow`, :meth:`_transition_end` and :meth:`_exit_rates` are the pieces
+    loop on it, and :meth:`follow`, :meth:`transition_end` and :meth:`exit_rates` are the pieces
     the matched output quartic (:func:`~p3rlib.arms.loop.matched_quartic`, shared
     with the Stepper) needs. The policy gets it as its ``run``, with ``t``, ``dt``,
     ``q``, ``qd`` and ``monitor`` filled up to the current sample. Anything unusual
@@ -377,7 +377,7 @@ class Kernel(Recorded):
     ((0.276, 'input_transition'), True)
     """
 
-    #: Samples per leap of :meth:`_transition_end` (as the Stepper's).
+    #: Samples per leap of :meth:`transition_end` (as the Stepper's).
     LEAP = Stepper.LEAP
 
     #: q, qd and monitor fill from flat lists of floats (Recorded)
@@ -391,7 +391,7 @@ class Kernel(Recorded):
         n = sc.n_steps
         # the sample times, the desired poses and their rates: per-sample (phi, x, y)
         # as plain floats, cheap to index; shared by the runs of one path (read only)
-        self.t, self.pose, self.P, self.V, self._times = _timeline(sc.trajectory, dt, n)
+        self.t, self.pose, self.P, self.V, self.times = _timeline(sc.trajectory, dt, n)
         self._records(n, 10)
         self._dims = (*robot.links, *robot.obstacle_center, robot.obstacle_radius)
         self._geometry = geometry(robot)  # what factor1 and factor2 need
@@ -523,7 +523,7 @@ class Kernel(Recorded):
             tr = cond.transition
             if (tr is None or cond.name == sw.AVOID_COLLISION
                     or tr.duration < _BULK * self.dt):
-                return cond.clearance_target(self._times[k]), cond.clearance_rate(self._times[k])
+                return cond.clearance_target(self.times[k]), cond.clearance_rate(self.times[k])
             k0 = max(0, round(tr.t0 / self.dt))
             t = self.t[k0:k0 + round(tr.duration / self.dt) + 3]
             q, rate, _ = tr.polynomial.evaluate(t, clamp=True)
@@ -534,7 +534,7 @@ class Kernel(Recorded):
         i = k - k0
         if 0 <= i < len(targets):
             return targets[i], rates[i]
-        return cond.clearance_target(self._times[k]), cond.clearance_rate(self._times[k])
+        return cond.clearance_target(self.times[k]), cond.clearance_rate(self.times[k])
 
     def _decide(self, q, k, cond, fac):
         """Near the limit the library's own test decides: it raises with its message,
@@ -542,7 +542,7 @@ class Kernel(Recorded):
         self.reference.solve(np.array(q), k, cond)
         if fac is None:  # pragma: no cover - a block exactly singular, but not N_s
             raise SingularNetworkError(math.inf, (), f"model {cond.model} at t = "
-                                       f"{self._times[k]:.4f} s")
+                                       f"{self.times[k]:.4f} s")
         return fac
 
     def step(self, q, qd, k: int, fac, cond: Condition, past=None):
@@ -697,7 +697,7 @@ class Kernel(Recorded):
         return np.array(q), k
 
     def _follow(self, q, k, cond, rates):
-        t, end = self._times, cond.transition.t_end
+        t, end = self.times, cond.transition.t_end
         past = None if rates is None else [[float(x) for x in r] for r in rates]
         _, _, frame = self.closure(q)
         while t[k] < end - sw.END_TOL and k < len(t) - 1:
@@ -709,8 +709,10 @@ class Kernel(Recorded):
         return q, k
 
     # -- the matched output quartic's pieces (Stepper.matched_quartic), in floats ------
-    def _transition_end(self, q, k, cond, rates, end):
-        t, last = self._times, len(self._times) - 1
+    def transition_end(self, q, k, cond, rates, end):
+        """:meth:`ArmStepper.transition_end <p3rlib.arms.loop.ArmStepper.transition_end>`
+        in floats (the matched quartic's end states)."""
+        t, last = self.times, len(self.times) - 1
         try:
             if end is not None:
                 qe, ke = list(end[0]), end[1]
@@ -735,7 +737,9 @@ class Kernel(Recorded):
         except (_HandOver, ValueError, ZeroDivisionError, OverflowError):
             return self._follow([float(x) for x in q], k, cond, rates)
 
-    def _exit_rates(self, q, k):
+    def exit_rates(self, q, k):
+        """:meth:`ArmStepper.exit_rates <p3rlib.arms.loop.ArmStepper.exit_rates>` in
+        floats: model 1's clearance rate at sample ``k`` and one model-1 step later."""
         _, _, frame = self.closure(q)
         r0, fac, _ = self.rates(q, frame, k, MONITORING)
         q1, _, frame = self.step(q, r0, k, fac, MONITORING)
