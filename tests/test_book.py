@@ -30,9 +30,8 @@ from pathlib import Path
 import headless
 import pytest
 
-#: the tests of a built book (every test here but the last two, a unit test of the
-#: book's widget drawing and the check of these markers, which the README's test
-#: command runs)
+#: the tests of a built book (those that take the ``book`` fixture; the others, unit
+#: tests of the book's extension and of these checks, run in the README's test command)
 built = pytest.mark.book
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -51,6 +50,8 @@ MIME_PRIORITY = ["application/vnd.jupyter.widget-view+json", "application/javasc
 FIGURE_CALLS = ["figure3_positions(", "figure4_velocities(", "figure5_accelerations(",
                 "figure6_pr("]
 REMOTE = re.compile(r"^(https?:)?//", re.I)
+#: the delimiter row of a Markdown pipe table (``| --- | :---: |``), as text
+PIPE_ROW = re.compile(r"\|\s*:?-{3,}:?\s*\|")
 
 
 def _skip_or_fail(msg):
@@ -219,6 +220,89 @@ def test_no_page_loads_anything_from_the_network(book):
     assert "_static/mathjax/tex-svg.js" in page
 
 
+def _raw_tables(soup) -> list[str]:
+    """Paragraphs of a page that hold a Markdown pipe table as text (not rendered)."""
+    return [p.get_text()[:80] for p in soup.find_all("p") if PIPE_ROW.search(p.get_text())]
+
+
+@built
+def test_no_page_shows_a_raw_pipe_table(book):
+    """Every Markdown table, in the text and displayed by a cell, is an HTML table."""
+    raw = {str(html.relative_to(book)): found for html in sorted(book.rglob("*.html"))
+           if (found := _raw_tables(_soup(html)))}
+    assert not raw, f"pages showing a pipe table as text: {raw}"
+    # the tables that cells display are there, as tables: the scorecard of 08
+    page = _soup(_page(Path("08_reproduce_figures_3_to_6.ipynb")))
+    outputs = page.select("div.cell_output table")
+    assert outputs, "notebook 08 displays no table"
+
+
+@built
+def test_set_up_cells_are_not_shown(book):
+    """The install cell runs in the book but no page shows it; exercises fold their imports."""
+    for nb in NOTEBOOKS:
+        inputs = _soup(_page(nb)).select("div.cell_input")
+        shown = [i for i in inputs if 'find_spec("p3rlib")' in i.get_text()]
+        assert not shown, f"the page of {nb} shows the install cell"
+    page = _soup(_page(Path("exercises/ex01_compute_a_screw.ipynb")))
+    first = page.select("div.cell")[0]
+    assert "tag_hide-input" in first.get("class", []), "the exercise's imports are not folded"
+
+
+def test_the_raw_table_check_can_fail():
+    """The check above finds a pipe table printed as a paragraph, and passes a real one."""
+    from bs4 import BeautifulSoup
+
+    raw = BeautifulSoup("<p>| quantity | paper | | --- | --- | | t | 0.276 s |</p>",
+                        "html.parser")
+    rendered = BeautifulSoup("<table><tr><th>quantity</th></tr></table><p>a | b</p>",
+                             "html.parser")
+    assert _raw_tables(raw) and not _raw_tables(rendered)
+
+
+def _offline_book():
+    import sys
+
+    sys.path.insert(0, str(ROOT / "docs" / "_ext"))
+    try:
+        import offline_book
+    finally:
+        sys.path.remove(str(ROOT / "docs" / "_ext"))
+    return offline_book
+
+
+def test_the_reader_removes_the_install_cell_and_folds_an_exercise_s_imports():
+    import nbformat
+
+    ob = _offline_book()
+    nb = ob.read_notebook((ROOT / "notebooks" / "exercises" / "ex01_compute_a_screw.ipynb")
+                          .read_text(encoding="utf-8"))
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    assert ob.REMOVED_TAG in code[0].metadata.tags and "install" in code[0].metadata.tags
+    assert ob.HIDDEN_TAG in code[1].metadata.tags          # the imports, before Task 1a
+    assert ob.HIDDEN_TAG not in code[2].metadata.tags      # the task's answer cell
+    text = nbformat.writes(nbformat.v4.new_notebook(cells=[
+        nbformat.v4.new_code_cell("x = 1"), nbformat.v4.new_markdown_cell("# no task")]))
+    assert ob.read_notebook(text).cells[0].metadata.tags == []  # not an exercise: shown
+
+
+def test_book_executions_raise_when_a_cell_s_outputs_never_arrive(monkeypatch):
+    """nbclient logs a lost-output wait and goes on; the book's executions raise instead."""
+    import nbclient
+    import nbformat
+    from jupyter_cache.executors import utils
+
+    seen = {}
+    monkeypatch.setattr(nbclient, "execute", lambda nb, **kw: seen.update(kw))
+    monkeypatch.setattr(utils, "executenb", utils.executenb)  # restored after the test
+    ob = _offline_book()
+    ob.strict_execution()
+    utils.single_nb_execution(nbformat.v4.new_notebook(), cwd=None, timeout=180,
+                              allow_errors=False)
+    assert seen["raise_on_iopub_timeout"] is True
+    assert seen["iopub_timeout"] == ob.IOPUB_TIMEOUT and seen["timeout"] == 180
+
+
 # -- in a browser -----------------------------------------------------------------------
 
 @built
@@ -284,13 +368,7 @@ def test_search_and_navigation_work_offline(book, tmp_path):
 def test_a_widget_its_layout_hides_is_left_out_of_the_page():
     """A finished progress bar (tqdm's ``leave=False`` hides it) shows nothing, in the book
     as in JupyterLab; one still showing is drawn with its controls' text."""
-    import sys
-
-    sys.path.insert(0, str(ROOT / "docs" / "_ext"))
-    try:
-        from offline_book import widget_html
-    finally:
-        sys.path.remove(str(ROOT / "docs" / "_ext"))
+    widget_html = _offline_book().widget_html
 
     def bar(visibility):
         return {
@@ -314,6 +392,6 @@ def test_every_check_of_the_built_book_is_marked():
 
     checks = [f for name, f in globals().items()
               if name.startswith("test_") and "book" in inspect.signature(f).parameters]
-    assert len(checks) == 6
+    assert len(checks) == 8
     for f in checks:
         assert "book" in {m.name for m in getattr(f, "pytestmark", [])}, f.__name__

@@ -3,7 +3,16 @@
 * :func:`read_notebook`, the reader of ``.ipynb`` files (``nb_custom_formats`` in
   ``conf.py``): the check cells of the collection (tag ``check``, or a source
   collapsed in JupyterLab) get myst-nb's ``hide-input`` tag, so the book folds
-  their code the way JupyterLab does and still shows what they print.
+  their code the way JupyterLab does and still shows what they print. The set-up
+  cell (tag ``install``; it does nothing in a clone) gets ``remove-cell``: it runs,
+  and the page does not show it (the launch page says what it does elsewhere). On an
+  exercise page the code before the first task (its imports) folds, so the page
+  reads goal, reminder, task.
+* :func:`strict_execution` makes a stalled cell fail the build: nbclient only logs
+  "Timeout waiting for IOPub output" (the outputs are lost, the build goes on), so
+  the book's executions raise on it instead, after :data:`IOPUB_TIMEOUT` seconds;
+  :func:`notebook_budget` warns (an error under ``-W``) when one notebook ran longer
+  than the per-cell timeout ``nb_execution_timeout``.
 * :func:`static_widgets` replaces each ipywidgets view by plain HTML: the figure
   its output area held when the notebook finished, and one line naming each
   control and its value. myst-nb would otherwise load the widget manager (and RequireJS)
@@ -35,21 +44,78 @@ _VIEW = re.compile(r'^<script type="' + re.escape(WIDGET_VIEW) + r'">(.*)</scrip
 #: extensions it autoloads and the contextual menu.
 MATHJAX_PARTS = ("tex-svg.js", "input/tex/extensions", "ui")
 HIDDEN_TAG = "hide-input"
+REMOVED_TAG = "remove-cell"
+#: seconds nbclient waits for a cell's outputs after its reply (its default, 4 s, then
+#: goes on without them)
+IOPUB_TIMEOUT = 30
 
 
 # -- the reader: check cells folded --------------------------------------------------
 
 def read_notebook(text: str) -> nbformat.NotebookNode:
-    """Read a notebook; tag its check cells ``hide-input``."""
+    """Read a notebook; fold its check cells, remove its set-up cell.
+
+    Check cells (tag ``check`` or collapsed) get ``hide-input``, the ``install`` cell
+    ``remove-cell``; in an exercise (a notebook with a ``## Task`` heading) the code
+    cells before the first task get ``hide-input`` too.
+    """
     nb = nbformat.reads(text, as_version=4)
-    for cell in nb.cells:
+    first_task = next((i for i, c in enumerate(nb.cells) if c.cell_type == "markdown"
+                       and c.source.lstrip().startswith("## Task")), 0)
+    for i, cell in enumerate(nb.cells):
         if cell.cell_type != "code":
             continue
         tags = cell.metadata.setdefault("tags", [])
+        if "install" in tags:
+            tags.append(REMOVED_TAG)
+            continue
         hidden = cell.metadata.get("jupyter", {}).get("source_hidden", False)
-        if ("check" in tags or hidden) and HIDDEN_TAG not in tags:
+        if ("check" in tags or hidden or i < first_task) and HIDDEN_TAG not in tags:
             tags.append(HIDDEN_TAG)
     return nb
+
+
+# -- execution: a stalled cell fails the build ---------------------------------------
+
+def strict_execution() -> None:
+    """Make myst-nb's executions raise when a cell's outputs never arrive.
+
+    myst-nb runs each notebook through ``jupyter_cache``'s ``single_nb_execution``,
+    which calls nbclient's ``execute`` with no way to pass its options. nbclient waits
+    ``iopub_timeout`` (4 s) for a cell's outputs after its reply, then logs a warning
+    outside Sphinx and goes on with the outputs missing. Here it waits
+    :data:`IOPUB_TIMEOUT` s and raises ``CellTimeoutError``, which myst-nb turns into
+    a failed build (``nb_execution_raise_on_error``).
+    """
+    import nbclient
+    from jupyter_cache.executors import utils
+
+    if getattr(utils.executenb, "strict", False):
+        return
+
+    def executenb(nb, **kwargs):
+        kwargs.setdefault("raise_on_iopub_timeout", True)
+        kwargs.setdefault("iopub_timeout", IOPUB_TIMEOUT)
+        return nbclient.execute(nb, **kwargs)
+
+    executenb.strict = True
+    utils.executenb = executenb
+
+
+def notebook_budget(app, doctree) -> None:
+    """Warn when a notebook ran longer than one cell may (``nb_execution_timeout``)."""
+    from myst_nb.sphinx_ import NbMetadataCollector
+    from sphinx.util import logging
+
+    try:
+        data = NbMetadataCollector.get_exec_data(app.env, app.env.docname) or {}
+    except KeyError:
+        return
+    budget, runtime = app.config.nb_execution_timeout, data.get("runtime") or 0.0
+    if budget and runtime > budget:
+        logging.getLogger(__name__).warning(
+            "%s: the notebook ran %.0f s, longer than one cell may (%s s): a stall?",
+            app.env.docname, runtime, budget)
 
 
 # -- the widgets: their first render, as plain HTML ----------------------------------
@@ -207,6 +273,8 @@ def copy_mathjax(app, exception) -> None:
 
 def setup(app):
     mathjax_source()  # fail at the start of the build, not at its end
+    strict_execution()
+    app.connect("doctree-read", notebook_budget)
     app.connect("doctree-read", static_widgets)
     app.connect("build-finished", copy_mathjax)
     app.add_css_file("static_widgets.css")
