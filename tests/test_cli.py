@@ -370,3 +370,38 @@ def test_a_singular_model_is_a_one_line_error_and_leaves_nothing(tmp_path, capsy
     assert err.startswith("error: singular model:") and err.count("\n") == 1
     assert "3.2e+12" in err and "['A', 'B']" in err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_version_prints_the_package_version(capsys):
+    import p3rlib
+
+    with pytest.raises(SystemExit) as e:
+        main(["--version"])
+    assert e.value.code == 0
+    assert capsys.readouterr().out.strip() == f"p3rlib {p3rlib.__version__}"
+
+
+def test_serial_commands_run_with_one_blas_thread(tmp_path, monkeypatch):
+    """simulate (and reproduce) run with every BLAS, scipy's own too, on one thread.
+
+    The test suite runs with OPENBLAS_NUM_THREADS=1 (conftest.py), so the run starts
+    from two threads here: without the command's limit it would see 2.
+    """
+    import scipy.linalg  # noqa: F401 - scipy's OpenBLAS loaded, so the 2 reaches it
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    import p3rlib.p3r.simulation as simulation
+
+    seen = []
+    real = simulation.simulate
+
+    def spy(*args, **kwargs):
+        seen.append({i["filepath"]: i["num_threads"] for i in threadpool_info()
+                     if i["user_api"] == "blas"})
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(simulation, "simulate", spy)
+    with threadpool_limits(limits=2, user_api="blas"):
+        assert main(["simulate", "--method", "smooth", "--out", str(tmp_path / "s.csv")]) == 0
+    assert len(seen) == 1 and len(seen[0]) >= 2, seen   # numpy's and scipy's OpenBLAS
+    assert set(seen[0].values()) == {1}, seen

@@ -94,6 +94,17 @@ def test_export_without_nbconvert_says_what_to_install(tmp_path, capsys, monkeyp
     _assert_clean_failure(code, capsys.readouterr().err, "export needs nbconvert", tmp_path, [])
 
 
+def test_the_nbconvert_hint_fits_the_install(tmp_path, monkeypatch):
+    """A clone is told to install environment.txt; a wheel, which has none, its extra."""
+    import p3rlib.cli.export as export
+
+    assert "-r environment.txt" in export.missing_nbconvert()   # this clone
+    fake = tmp_path / "site-packages" / "p3rlib" / "cli" / "export.py"
+    monkeypatch.setattr(export, "__file__", str(fake))          # as installed from a wheel
+    hint = export.missing_nbconvert()
+    assert 'python -m pip install "p3rlib[notebooks]"' in hint and "environment" not in hint
+
+
 @pytest.mark.parametrize("args,match", [
     (["--only", "99_nothing"], "no notebook named '99_nothing'"),
     (["--only", ","], "--only names no notebook"),

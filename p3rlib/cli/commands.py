@@ -18,8 +18,10 @@ import json
 import signal
 import sys
 import threading
+from contextlib import contextmanager
 from pathlib import Path
 
+from .. import __version__
 from ..files import OutputFiles
 from ..kinematics.davies import SingularNetworkError
 from ..p3r.simulation import ENGINES
@@ -37,6 +39,10 @@ MAX_N = 200
 MAX_TIMEOUT = 1e6
 #: The robots of ``simulate --robot``.
 ROBOTS = ("p3r", "panda")
+#: The commands that run on this process alone, with BLAS on one thread
+#: (``sweep``'s workers run the batched engines, which limit it themselves; ``export``'s
+#: kernels are processes of their own).
+SERIAL = ("reproduce", "simulate")
 
 
 class _UsageError(ValueError):
@@ -54,6 +60,7 @@ def _parser() -> argparse.ArgumentParser:
         description="Reproduce the P3R smooth-switching experiment (Figures 3 to 6 and a "
                     "scorecard), simulate one scenario, sweep a grid of them, or export the "
                     "executed notebooks as HTML.")
+    p.add_argument("--version", action="version", version=f"p3rlib {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     r = sub.add_parser("reproduce", help="fit the reconstruction, simulate both methods, "
                                          "write figures, CSVs and the scorecard")
@@ -144,6 +151,24 @@ def _load(modules, progress: bool) -> None:
             bar.set_postfix_str(name)
             importlib.import_module(name)
             bar.update()
+
+
+@contextmanager
+def _one_blas_thread():
+    """BLAS limited to one thread for a serial run (``simulate``, ``reproduce``).
+
+    Every matrix of a run is 6 x 6 or smaller: BLAS threads only wait on each other,
+    and on a busy 2-core machine one Panda run took 17 to 25 s with them against 2.2 s
+    with one thread, with the same CSV. The batched engines limit themselves the same
+    way (``threadpool_limits`` in ``p3rlib.p3r.batch`` and ``p3rlib.arms.batch``).
+    scipy brings its own OpenBLAS, loaded on first use; it is loaded here so that the
+    limit covers it too (a limit only reaches the libraries already loaded).
+    """
+    import scipy.linalg  # noqa: F401
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        yield
 
 
 def _simulate_panda(args) -> int:
@@ -313,8 +338,12 @@ def main(argv=None) -> int:
             sig = getattr(signal, name)
             handlers[sig] = signal.signal(sig, _on_signal)
     try:
-        return {"reproduce": _reproduce, "simulate": _simulate, "sweep": _sweep,
-                "export": _export}[args.command](args)
+        command = {"reproduce": _reproduce, "simulate": _simulate, "sweep": _sweep,
+                   "export": _export}[args.command]
+        if args.command in SERIAL:
+            with _one_blas_thread():
+                return command(args)
+        return command(args)
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return INTERRUPTED

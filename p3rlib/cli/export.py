@@ -40,8 +40,23 @@ FOLDERS = ("", "exercises")
 #: A relative link to a notebook in Markdown or HTML: ``](name.ipynb`` or ``href="x.ipynb``.
 _LINK = re.compile(r"(\]\(|href=[\"'])(?![a-z][a-z0-9+.-]*:|/)([^)\"'#\s]+)\.ipynb(?=[)#\"'])")
 _ANSI = re.compile(r"\x1b\[[0-9;]*[A-Za-z]")
-_MISSING = ("export needs nbconvert, which comes with JupyterLab: python -m pip install "
-            "-r environment.txt (or python -m pip install nbconvert)")
+def missing_nbconvert() -> str:
+    """What to install for ``export``, for the install at hand.
+
+    A clone (``environment.txt`` next to the package) installs its pinned environment;
+    an installed wheel has no such file, and its ``notebooks`` extra brings nbconvert.
+
+    Examples
+    --------
+    >>> missing_nbconvert().startswith("export needs nbconvert")
+    True
+    """
+    clone = Path(__file__).resolve().parents[2]
+    if (clone / "environment.txt").is_file() and (clone / "pyproject.toml").is_file():
+        how = "python -m pip install -r environment.txt"
+    else:
+        how = 'python -m pip install "p3rlib[notebooks]"'
+    return f"export needs nbconvert, which comes with the notebooks' tools: {how}"
 
 
 def default_notebooks() -> Path | None:
@@ -221,7 +236,7 @@ def export_html(out, root=None, only=None, progress: bool = True,
     notebooks = find_notebooks(root, only)
     root = _root(root)
     if importlib.util.find_spec("nbconvert") is None:
-        raise ValueError(_MISSING)
+        raise ValueError(missing_nbconvert())
     from tqdm.auto import tqdm
 
     out = Path(out)
