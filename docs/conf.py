@@ -35,7 +35,7 @@ _project = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))[
 
 project = "P3R smooth switching"
 release = version = _project["version"]
-author = ", ".join(a["name"] for a in _project.get("authors", [])) or "the p3rlib authors"
+author = ", ".join(a["name"] for a in _project.get("authors", [])) or "the p3rlib contributors"
 copyright = author  # noqa: A001 - a Sphinx setting
 
 extensions = ["myst_nb", "offline_book"]

@@ -3,8 +3,9 @@
 ``LICENSE`` is the MIT licence that ``pyproject.toml`` declares, for the authors it
 names; ``CITATION.cff`` is valid Citation File Format 1.2.0 (the required keys, the
 collection as the software and the paper it reproduces as a reference);
-``CHANGELOG.md`` follows Keep a Changelog; ``.binder/`` (repo2docker) pins exactly
-what ``environment.txt`` pins, so Binder builds the environment the tests run in.
+``CHANGELOG.md`` follows Keep a Changelog; ``.binder/`` (repo2docker) installs the
+package with its notebooks extra at ``environment.txt``'s pins, the reader's part of
+the environment the tests run in.
 """
 
 import re
@@ -30,13 +31,15 @@ def _requirements(path: Path) -> list[str]:
 
 def test_license_is_the_mit_licence_pyproject_declares():
     text = (ROOT / "LICENSE").read_text(encoding="utf-8")
-    assert PROJECT["license"] == {"text": "MIT"}
+    assert PROJECT["license"] == "MIT"                  # an SPDX expression (PEP 639)
+    assert PROJECT["license-files"] == ["LICENSE"]
     assert text.splitlines()[0] == "MIT License"
     assert "Permission is hereby granted, free of charge" in text
     assert 'THE SOFTWARE IS PROVIDED "AS IS", WITHOUT WARRANTY OF ANY KIND' in text
     holder = re.search(r"^Copyright \(c\) \d{4} (.+)$", text, flags=re.M)
     assert holder, "LICENSE has no copyright line"
     assert [a["name"] for a in PROJECT["authors"]] == [holder.group(1)]
+    assert holder.group(1) == "the p3rlib contributors"  # a real holder, not a placeholder
 
 
 def test_citation_cff_parses_with_the_required_keys():
@@ -68,21 +71,35 @@ def test_changelog_keeps_a_changelog():
                                "Security"}
 
 
-def test_binder_pins_what_environment_txt_pins():
+def test_binder_pins_the_package_and_its_notebooks_extra_as_environment_txt_does():
+    """Binder gets the reader's environment: the core and notebooks requirements, each
+    at environment.txt's pin, and the package with its notebooks extra; no test,
+    lint, book or course tooling."""
+    from packaging.requirements import Requirement
+    from packaging.utils import canonicalize_name
+
     binder = _requirements(ROOT / ".binder" / "requirements.txt")
-    pinned = _requirements(ROOT / "environment.txt")
-    assert binder == pinned, (
-        ".binder/requirements.txt differs from environment.txt; regenerate it (its header "
-        "comments kept) with\n  { grep '^#' .binder/requirements.txt; grep -v '^\\s*#' "
-        "environment.txt | grep -v '^\\s*$'; } > r.txt && mv r.txt .binder/requirements.txt")
-    assert "-e ." in binder  # repo2docker runs pip from the repository's root
-    assert all("==" in line for line in binder if not line.startswith("-"))
+    pinned = {canonicalize_name(line.split("==")[0]): line
+              for line in _requirements(ROOT / "environment.txt")}
+    needed = {canonicalize_name(Requirement(r).name) for r in
+              [*PROJECT["dependencies"], *PROJECT["optional-dependencies"]["notebooks"]]}
+    assert binder[-1] == "-e .[notebooks]"  # repo2docker runs pip from the repository's root
+    pins = binder[:-1]
+    assert all("==" in line for line in pins)
+    assert {canonicalize_name(line.split("==")[0]) for line in pins} == needed
+    assert all(pinned[canonicalize_name(line.split("==")[0])] == line for line in pins), (
+        "a pin of .binder/requirements.txt differs from environment.txt's")
+    for tool in ("pytest", "playwright", "sphinx", "nbgrader", "ruff"):
+        assert tool not in {canonicalize_name(line.split("==")[0]) for line in pins}
 
 
 def test_binder_runs_python_3_11():
     runtime = (ROOT / ".binder" / "runtime.txt").read_text(encoding="utf-8")
     assert runtime == "python-3.11\n"
-    assert PROJECT["requires-python"] == ">=3.11"
+    from packaging.specifiers import SpecifierSet
+
+    # the lowest Python that the pins allow (requires-python: 3.11 to 3.13)
+    assert SpecifierSet(PROJECT["requires-python"]) == SpecifierSet(">=3.11,<3.14")
     # a binder/ next to .binder/ is an error for repo2docker, and with .binder/ it ignores
     # the root's files: none that a reader could take for the configuration Binder uses
     assert not (ROOT / "binder").exists()
