@@ -219,7 +219,7 @@ def test_importing_the_package_needs_no_extra():
 def _copy_project(dest: Path) -> Path:
     """The files a build needs, without caches or earlier build products."""
     dest.mkdir(parents=True)
-    for name in ("pyproject.toml", "README.md"):
+    for name in ("pyproject.toml", "README.md", "LICENSE"):
         shutil.copy2(ROOT / name, dest / name)
     shutil.copytree(ROOT / "p3rlib", dest / "p3rlib", ignore=shutil.ignore_patterns(
         "__pycache__", "*.pyc", ".ipynb_checkpoints", "*.egg-info"))
@@ -246,6 +246,22 @@ def built(tmp_path_factory):
     return src, sdist, wheel, time.perf_counter() - t0
 
 
+@pytest.mark.slow
+def test_the_wheel_builds_without_a_warning(built, tmp_path):
+    """pip's isolated build of the wheel from the source warns of nothing (a deprecated
+    licence table, package data outside the packages: setuptools warned of both)."""
+    src = built[0]
+    env = {k: v for k, v in _env().items() if k != "PYTHONDONTWRITEBYTECODE"}  # distutils
+    proc = _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-cache-dir", "-v",
+                 "-w", tmp_path, "."], cwd=src, env=env)      # -v: the backend's output
+    log = proc.stdout + proc.stderr
+    assert "Successfully built p3rlib" in log
+    warnings = [line.strip() for line in log.splitlines()
+                if re.search(r"warning|deprecat", line, re.I)
+                and "Running pip as the 'root' user" not in line]
+    assert not warnings, "\n".join(warnings[:10])
+
+
 def _package_files(src: Path) -> set[str]:
     return {p.relative_to(src).as_posix() for p in (src / "p3rlib").rglob("*") if p.is_file()}
 
@@ -262,7 +278,11 @@ def test_wheel_ships_every_module_and_the_reference_data(built):
     assert not missing, f"files of p3rlib/ missing from the wheel: {missing}"
     strays = sorted(n for n in names if not n.startswith(("p3rlib/", "p3rlib-")))
     assert not strays, f"the wheel installs more than the package: {strays}"
-    assert f"Requires-Python: {PROJECT['requires-python']}" in meta
+    (python,) = [line.split(":", 1)[1] for line in meta.splitlines()
+                 if line.startswith("Requires-Python:")]
+    assert SpecifierSet(python) == SpecifierSet(PROJECT["requires-python"])
+    assert "License-Expression: MIT" in meta and "License-File: LICENSE" in meta
+    assert "p3rlib-0.1.0.dist-info/licenses/LICENSE".replace("0.1.0", PROJECT["version"]) in names
     requires = {canonicalize_name(Requirement(line.split(":", 1)[1]).name)
                 for line in meta.splitlines() if line.startswith("Requires-Dist:")
                 and "extra ==" not in line}
@@ -358,6 +378,26 @@ def test_installed_copy_reproduces_outside_the_clone(installed, built, tmp_path)
     print(f"build {build_s:.1f} s, venv + install {setup_s:.1f} s, reproduce {run_s:.1f} s")
 
 
+def _nbval_on(py: Path, copy: Path, notebooks: list[str], tmp_path: Path):
+    """Run ``notebooks`` of the folder ``copy`` under nbval with the environment of ``py``;
+    fail unless every one passes. The kernels on Unix sockets, as in the clone's own
+    runs: the plugin alone on the path (tests/nbval_kernels.py; nothing of the clone's
+    p3rlib)."""
+    plugin = tmp_path / "plugin"
+    plugin.mkdir(exist_ok=True)
+    shutil.copy2(ROOT / "tests" / "nbval_kernels.py", plugin)
+    proc = _run([py, "-m", "pytest", *notebooks, "-q", "-o", "addopts=", "-p", "no:cacheprovider",
+                 "-p", "nbval_kernels", "--nbval-lax", "--nbval-current-env",
+                 "--nbval-cell-timeout=300", "--rootdir", copy], cwd=copy, timeout=1200,
+                env=dict(_env(), PYTHONPATH=str(plugin)))
+    # judged by pytest's counts (its exit status is checked by _run): a warning's text,
+    # such as a kernel started again, may say anything
+    counts = dict((word, int(n)) for n, word in re.findall(
+        r"(\d+) (passed|failed|errors?)\b", proc.stdout.strip().splitlines()[-1]))
+    assert counts.get("passed", 0) > 0 and set(counts) == {"passed"}, proc.stdout[-2000:]
+    return proc
+
+
 @pytest.mark.installed_copy  # its own .ci/run step, with the course (pyproject's markers)
 def test_every_notebook_runs_from_another_folder_on_the_installed_copy(installed, tmp_path):
     """The notebooks and the exercises, copied out of the clone, run under nbval on the wheel."""
@@ -369,23 +409,46 @@ def test_every_notebook_runs_from_another_folder_on_the_installed_copy(installed
     teaching = [*sorted(p.name for p in copy.glob("[0-9][0-9]*_*.ipynb")),
                 *sorted(f"exercises/{p.name}" for p in (copy / "exercises").glob("*.ipynb"))]
     assert len(teaching) >= 15 + 9
-    # the kernels on Unix sockets, as in the clone's own runs: the plugin alone on the
-    # path (tests/nbval_kernels.py; nothing of the clone's p3rlib)
-    plugin = tmp_path / "plugin"
-    plugin.mkdir()
-    shutil.copy2(ROOT / "tests" / "nbval_kernels.py", plugin)
     t0 = time.perf_counter()
-    proc = _run([py, "-m", "pytest", *teaching, "-q", "-o", "addopts=", "-p", "no:cacheprovider",
-                 "-p", "nbval_kernels", "--nbval-lax", "--nbval-current-env",
-                 "--nbval-cell-timeout=300", "--rootdir", copy], cwd=copy, timeout=1200,
-                env=dict(_env(), PYTHONPATH=str(plugin)))
+    _nbval_on(py, copy, teaching, tmp_path)
     seconds = time.perf_counter() - t0
-    # judged by pytest's counts (its exit status is checked by _run): a warning's text,
-    # such as a kernel started again, may say anything
-    counts = dict((word, int(n)) for n, word in re.findall(
-        r"(\d+) (passed|failed|errors?)\b", proc.stdout.strip().splitlines()[-1]))
-    assert counts.get("passed", 0) > 0 and set(counts) == {"passed"}, proc.stdout[-2000:]
     # the kernels imported the installed copy, not the clone
     where = _run([py, "-c", "import p3rlib; print(p3rlib.__file__)"], cwd=copy).stdout.strip()
     assert Path(where).resolve().is_relative_to(purelib.resolve()), where
     print(f"{len(teaching)} notebooks from {copy} on the installed wheel: {seconds:.0f} s")
+
+
+@pytest.mark.installed_copy
+def test_the_hand_out_copy_runs_00_index(installed, tmp_path):
+    """What students get (notebooks/course/README.md): the notebooks without course/, which
+    holds the solutions; its map, 00_index, runs under nbval on the installed wheel."""
+    py, _, _ = installed
+    copy = tmp_path / "hand_out"
+    shutil.copytree(ROOT / "notebooks", copy, ignore=shutil.ignore_patterns(
+        "course", ".ipynb_checkpoints", "__pycache__"))
+    assert not (copy / "course").exists() and (copy / "exercises").is_dir()
+    _nbval_on(py, copy, ["00_index.ipynb"], tmp_path)
+
+
+@pytest.mark.installed_copy  # minutes: a fresh environment from the package index
+def test_the_binder_environment_runs_00_index(tmp_path):
+    """What Binder builds: a fresh environment (no site-packages of this one) from
+    ``.binder/requirements.txt``, run from a copy of the repository as repo2docker does;
+    then 00_index, executed by nbclient (which the notebooks extra brings)."""
+    repo = _copy_project(tmp_path / "repo")
+    shutil.copytree(ROOT / ".binder", repo / ".binder")
+    shutil.copytree(ROOT / "notebooks", repo / "notebooks", ignore=shutil.ignore_patterns(
+        ".ipynb_checkpoints", "__pycache__"))
+    venv = tmp_path / "venv"
+    _run([sys.executable, "-m", "venv", "--clear", venv], cwd=tmp_path)
+    py = _venv_python(venv)
+    _run([py, "-m", "pip", "install", "-q", "-r", ".binder/requirements.txt"], cwd=repo,
+         timeout=1500)
+    env = {**_env(), "PATH": f"{py.parent}{os.pathsep}{os.environ.get('PATH', '')}"}
+    env.pop("CI", None)  # as a reader's session
+    _run([py, "-m", "jupyter", "execute", "--timeout=300", "00_index.ipynb"],
+         cwd=repo / "notebooks", env=env, timeout=600)
+    listed = _run([py, "-m", "pip", "list", "--format=json"], cwd=repo).stdout
+    names = {canonicalize_name(d["name"]) for d in json.loads(listed)}
+    assert {"p3rlib", "jupyterlab", "ipywidgets"} <= names
+    assert not names & {"pytest", "playwright", "sphinx", "nbgrader"}, "not the slim set"

@@ -129,10 +129,14 @@ def _install_cell(path: Path) -> str:
     return "".join(first["source"])
 
 
-def test_every_notebook_starts_with_the_install_cell_and_it_behaves(monkeypatch):
-    """Outside a clone the first cell installs p3rlib from P3RLIB_SOURCE; else it does nothing."""
+def test_every_notebook_starts_with_the_install_cell_and_it_behaves(monkeypatch, tmp_path):
+    """The first cell: nothing where p3rlib is importable, the clone on the path in a clone
+    that is not installed, else a pip install from P3RLIB_SOURCE (a git URL or a wheel)
+    or from a wheel next to the notebook, and a one-line error naming P3RLIB_SOURCE when
+    there is none."""
     import importlib.util
     import subprocess
+    import sys
 
     import pytest
 
@@ -145,19 +149,28 @@ def test_every_notebook_starts_with_the_install_cell_and_it_behaves(monkeypatch)
     cell = sources.pop()
     calls = []
     monkeypatch.setattr(subprocess, "run", lambda *a, **k: calls.append(a[0]))
-    monkeypatch.delenv("CI", raising=False)
+    monkeypatch.setattr(sys, "path", list(sys.path))      # restored after the test
+    monkeypatch.delenv("P3RLIB_SOURCE", raising=False)
+    monkeypatch.chdir(ROOT / "notebooks")
     exec(cell, {})                                   # p3rlib is importable here: nothing
-    assert calls == []
+    assert calls == [] and sys.path[0] != str(ROOT)
     real = importlib.util.find_spec
     monkeypatch.setattr(importlib.util, "find_spec",
                         lambda name, *a: None if name == "p3rlib" else real(name, *a))
-    monkeypatch.setenv("CI", "1")
-    exec(cell, {})                                   # under CI: nothing either
-    assert calls == []
-    monkeypatch.delenv("CI")
-    monkeypatch.delenv("P3RLIB_SOURCE", raising=False)
+    exec(cell, {})                                   # a clone, not installed: its path only
+    assert calls == [] and sys.path[0] == str(ROOT)
+    monkeypatch.chdir(tmp_path)                      # outside a clone (Colab, say)
     with pytest.raises(RuntimeError, match="P3RLIB_SOURCE"):
-        exec(cell, {})                               # outside a clone, nowhere to install from
+        exec(cell, {})                               # ... with nowhere to install from
+    assert calls == []
     monkeypatch.setenv("P3RLIB_SOURCE", "git+https://example.org/p3rlib.git")
     exec(cell, {})
-    assert calls and calls[0][-1] == "git+https://example.org/p3rlib.git[notebooks]"
+    assert calls[-1][-1] == "p3rlib[notebooks] @ git+https://example.org/p3rlib.git"
+    monkeypatch.delenv("P3RLIB_SOURCE")
+    wheel = tmp_path / "p3rlib-0.1.0-py3-none-any.whl"
+    wheel.write_bytes(b"")                           # a wheel uploaded next to the notebook
+    exec(cell, {})
+    assert calls[-1][-1] == f"p3rlib[notebooks] @ {wheel.as_uri()}"
+    monkeypatch.setitem(sys.modules, "google.colab", sys)  # on Colab: Jupyter is there
+    exec(cell, {})
+    assert calls[-1][-1] == f"p3rlib @ {wheel.as_uri()}" and len(calls) == 3
