@@ -15,7 +15,9 @@ Checked here: every notebook of ``notebooks/`` and of ``notebooks/exercises/`` (
 student release) has a page holding each figure it drew, including the figure of
 each widget; no cell failed; the course sources (the solutions) have no page; the
 README is the front page and ``00_index`` the first chapter; the Figure 3-6 page
-holds Figures 3, 4, 5 and 6; no page loads anything from the network. The browser
+holds Figures 3, 4, 5 and 6; no page shows a Markdown table as text; no page shows
+the install cell, and an exercise folds its imports; no page loads anything from the
+network. The browser
 test opens the book from ``file://`` in headless Chromium, searches, follows the
 navigation and takes screenshots, with no request leaving the machine.
 """

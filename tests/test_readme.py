@@ -1,4 +1,5 @@
-"""The README's results table is checked against a fresh reproduction."""
+"""The results table, in the README (the scorecard's headline) and in the book's
+reproduction report (``docs/reproduction.md``), is checked against a fresh reproduction."""
 
 import re
 from pathlib import Path
@@ -12,9 +13,14 @@ from p3rlib.studies.fit import fit_reconstruction, reported
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _table():
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
-    section = text.split("## What reproduces", 1)[1].split("\n- ", 1)[0]
+#: the pages that give the table, under a heading "## What reproduces..."
+PAGES = ("README.md", "docs/reproduction.md")
+
+
+def _table(page):
+    text = (ROOT / page).read_text(encoding="utf-8")
+    section = text.split("## What reproduces", 1)[1].split("\n\n", 3)
+    section = next(block for block in section if block.lstrip().startswith("| quantity |"))
     rows = {}
     for line in section.splitlines():
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
@@ -33,9 +39,11 @@ def runs():
     return fit, simulate(fit.scenario, "abrupt"), simulate(fit.scenario, "smooth")
 
 
-def test_readme_event_times_match_a_fresh_run(runs):
+@pytest.mark.parametrize("page", PAGES)
+def test_readme_event_times_match_a_fresh_run(runs, page):
     _, _, smooth = runs
-    rows = _table()
+    rows = _table(page)
+    assert len(rows) == 6, rows
     ev = event_times(smooth)
     rep = reported()["event_times_s"]
     for label, key in (("input transition starts", "input_transition"),
@@ -47,10 +55,11 @@ def test_readme_event_times_match_a_fresh_run(runs):
         assert _numbers(ours)[0] == pytest.approx(ev[key], abs=5e-4)
 
 
-def test_readme_abrupt_peak_matches_a_fresh_run(runs):
+@pytest.mark.parametrize("page", PAGES)
+def test_readme_abrupt_peak_matches_a_fresh_run(runs, page):
     import numpy as np
     _, abrupt, _ = runs
-    paper, ours = _table()["abrupt peak of the pr acceleration"]
+    paper, ours = _table(page)["abrupt peak of the pr acceleration"]
     rep = reported()["abrupt_peak_pr_acceleration"]
     assert _numbers(paper) == [rep["value_m_s2"], rep["time_s"]]
     a = np.abs(abrupt.column("pr", "qdd"))
@@ -59,15 +68,17 @@ def test_readme_abrupt_peak_matches_a_fresh_run(runs):
     assert time == pytest.approx(abrupt.t[a.argmax()], abs=5e-4)
 
 
-def test_readme_held_clearance_matches_a_fresh_run(runs):
+@pytest.mark.parametrize("page", PAGES)
+def test_readme_held_clearance_matches_a_fresh_run(runs, page):
     import numpy as np
     _, _, smooth = runs
-    _, ours = _table()["clearance held during avoid collision"]
+    _, ours = _table(page)["clearance held during avoid collision"]
     held = smooth.column("pr")[smooth.condition == "avoid_collision"]
     assert _numbers(ours)[0] == pytest.approx(float(np.median(held)), abs=5e-4)
 
 
-def test_readme_fit_residual_claim(runs):
+@pytest.mark.parametrize("page", PAGES)
+def test_readme_fit_residual_claim(runs, page):
     fit, _, _ = runs
-    assert "residuals below 1e-9 s" in (ROOT / "README.md").read_text(encoding="utf-8")
+    assert "residuals below 1e-9 s" in (ROOT / page).read_text(encoding="utf-8")
     assert max(abs(v) for v in fit.residuals.values()) < 1e-9

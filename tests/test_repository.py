@@ -174,3 +174,25 @@ def test_every_notebook_starts_with_the_install_cell_and_it_behaves(monkeypatch,
     monkeypatch.setitem(sys.modules, "google.colab", sys)  # on Colab: Jupyter is there
     exec(cell, {})
     assert calls[-1][-1] == f"p3rlib @ {wheel.as_uri()}" and len(calls) == 3
+
+
+def test_readme_is_a_front_door():
+    """Short enough to read to the end, with the venv step, the three installs, the paper's
+    full title and pointers into the book; nothing outside the repository."""
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert len(readme.splitlines()) <= 220, "the README is no longer a front door"
+    assert "python3 -m venv .venv && . .venv/bin/activate" in readme
+    venv, reproduce, test = (readme.index(s) for s in (
+        "python3 -m venv .venv", "&& python -m p3rlib reproduce", "&& python -m pytest"))
+    assert venv < reproduce < test
+    for install in ("python -m pip install .", 'python -m pip install ".[notebooks]"',
+                    "python -m pip install -r environment.txt"):
+        assert install in readme, install
+    title = ("Smooth transitions in trajectory profiles for redundant robots performing "
+             "secondary tasks")
+    assert title in " ".join(readme.split())
+    assert "../" not in readme, "the README points outside the repository"
+    pages = re.findall(r"\]\((docs/[\w-]+\.md)\)", readme)
+    assert len(pages) >= 6 and all((ROOT / p).is_file() for p in pages), pages
+    index = (ROOT / "docs" / "index.md").read_text(encoding="utf-8")
+    assert all(f"\n{Path(p).stem}\n" in index for p in pages), "a page is not in the toctree"
