@@ -199,12 +199,16 @@ for info in pkgutil.walk_packages(p3rlib.__path__, prefix="p3rlib."):
     importlib.import_module(info.name)
 print(json.dumps(sorted({m.partition(".")[0] for m in sys.modules})))
 """
+BARE = 'import json, sys; print(json.dumps(sorted({m.partition(".")[0] for m in sys.modules})))'
 
 
 def test_importing_the_package_needs_no_extra():
     """``import p3rlib.viz`` and friends work without ipywidgets, IPython or Jupyter."""
     proc = _run([sys.executable, "-c", IMPORT_EVERYTHING], cwd=ROOT)  # a fresh interpreter
-    loaded = set(json.loads(proc.stdout))
+    # what a bare interpreter has loaded before any import (site's .pth files: setuptools'
+    # _distutils_hack, a test requirement) is not p3rlib's doing
+    bare = _run([sys.executable, "-c", BARE], cwd=ROOT)
+    loaded = set(json.loads(proc.stdout)) - set(json.loads(bare.stdout))
     extra_only = ({n for reqs in EXTRAS.values() for n in reqs} - set(CORE)
                   - {canonicalize_name(PROJECT["name"])})
     dists = _packages_distributions()
@@ -232,6 +236,10 @@ SDIST = "import sys; from setuptools import build_meta; print(build_meta.build_s
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
     """(source copy, sdist, wheel built by pip from that sdist, seconds taken)."""
+    setuptools = Version(md.version("setuptools"))
+    if setuptools < Version("77"):
+        pytest.fail(f"setuptools {setuptools} cannot read pyproject's SPDX license: "
+                    "python -m pip install -r environment.txt (it pins setuptools)")
     t0 = time.perf_counter()
     base = tmp_path_factory.mktemp("packaging")
     src = _copy_project(base / "src")
