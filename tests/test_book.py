@@ -305,6 +305,28 @@ def test_book_executions_raise_when_a_cell_s_outputs_never_arrive(monkeypatch):
     assert seen["iopub_timeout"] == ob.IOPUB_TIMEOUT and seen["timeout"] == 180
 
 
+def test_a_notebook_longer_than_the_cell_timeout_is_a_warning(caplog):
+    """A notebook that ran longer than one cell may (a kernel that stalled, as notebook
+    01 once sat 184 s against a timeout of 180 s and the build went on) warns, which
+    ``-W`` makes an error; one within the budget does not."""
+    from types import SimpleNamespace
+
+    ob = _offline_book()
+
+    def app(runtime):
+        env = SimpleNamespace(docname="notebooks/01_screw_theory",
+                              nb_metadata={"notebooks/01_screw_theory":
+                                           {"exec_data": {"runtime": runtime}}})
+        return SimpleNamespace(env=env, config=SimpleNamespace(nb_execution_timeout=180))
+
+    with caplog.at_level("WARNING"):
+        ob.notebook_budget(app(10.0), None)
+        assert not caplog.records
+        ob.notebook_budget(app(184.0), None)
+    (record,) = caplog.records
+    assert "ran 184 s, longer than one cell may (180 s)" in record.getMessage()
+
+
 # -- in a browser -----------------------------------------------------------------------
 
 @built
