@@ -460,3 +460,24 @@ def test_the_binder_environment_runs_00_index(tmp_path):
     names = {canonicalize_name(d["name"]) for d in json.loads(listed)}
     assert {"p3rlib", "jupyterlab", "ipywidgets"} <= names
     assert not names & {"pytest", "playwright", "sphinx", "nbgrader"}, "not the slim set"
+
+
+@pytest.mark.installed_copy  # a minute: a fresh environment from the package index
+def test_the_readme_s_reproduce_only_install_reproduces_in_a_fresh_venv(tmp_path):
+    """The README's venv step, its "reproduce only" install and its reproduce command, as
+    written, in a fresh environment (nothing of this one's site-packages)."""
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    venv_step = "python3 -m venv .venv && . .venv/bin/activate"
+    install, reproduce = "python -m pip install .", "python -m p3rlib reproduce"
+    assert venv_step in readme and f"`{install}`" in readme and reproduce in readme
+    repo = _copy_project(tmp_path / "repo")
+    _run([sys.executable, "-m", "venv", repo / ".venv"], cwd=repo)
+    py = _venv_python(repo / ".venv")
+    _run([py, *install.split()[1:]], cwd=repo, timeout=900)
+    out = tmp_path / "elsewhere"
+    out.mkdir()
+    proc = _run([py, *reproduce.split()[1:], "--quiet"], cwd=out, timeout=300)
+    assert "wrote results/" in proc.stdout
+    assert (out / "results" / "scorecard.md").is_file()
+    where = _run([py, "-c", "import p3rlib; print(p3rlib.__file__)"], cwd=out).stdout
+    assert Path(where.strip()).is_relative_to(repo / ".venv")
