@@ -8,6 +8,7 @@ one small notebook of the collection and two tiny ones made here.
 """
 
 import json
+import os
 import struct
 import subprocess
 import sys
@@ -405,3 +406,32 @@ def test_serial_commands_run_with_one_blas_thread(tmp_path, monkeypatch):
         assert main(["simulate", "--method", "smooth", "--out", str(tmp_path / "s.csv")]) == 0
     assert len(seen) == 1 and len(seen[0]) >= 2, seen   # numpy's and scipy's OpenBLAS
     assert set(seen[0].values()) == {1}, seen
+
+
+BLAS_AT_LOAD = """
+import json, os
+from p3rlib.cli.commands import _one_blas_thread
+from threadpoolctl import threadpool_info
+before = {i["filepath"] for i in threadpool_info()}
+with _one_blas_thread():
+    import scipy.linalg  # scipy's own OpenBLAS loads inside the run
+    inside = {i["filepath"]: i["num_threads"] for i in threadpool_info()
+              if i["user_api"] == "blas"}
+print(json.dumps({"before": sorted(before), "inside": inside,
+                  "after": os.environ.get("OPENBLAS_NUM_THREADS")}))
+"""
+
+
+def test_a_blas_loaded_during_a_serial_run_gets_one_thread_too(tmp_path):
+    """scipy's OpenBLAS, loaded by the run itself (a Panda run does), starts with one
+    thread; the environment is put back after the run."""
+    env = {k: v for k, v in os.environ.items() if k not in
+           ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
+    proc = subprocess.run([sys.executable, "-c", BLAS_AT_LOAD], capture_output=True,
+                          text=True, env=env, cwd=tmp_path, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    seen = json.loads(proc.stdout)
+    loaded_inside = set(seen["inside"]) - set(seen["before"])
+    assert loaded_inside, "scipy's OpenBLAS was loaded before the run: nothing to check"
+    assert set(seen["inside"].values()) == {1}, seen
+    assert seen["after"] is None

@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import os
 import signal
 import sys
 import threading
@@ -153,22 +154,36 @@ def _load(modules, progress: bool) -> None:
             bar.update()
 
 
+#: What a BLAS reads when it loads: its number of threads.
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
 @contextmanager
 def _one_blas_thread():
     """BLAS limited to one thread for a serial run (``simulate``, ``reproduce``).
 
     Every matrix of a run is 6 x 6 or smaller: BLAS threads only wait on each other,
-    and on a busy 2-core machine one Panda run took 17 to 25 s with them against 2.2 s
-    with one thread, with the same CSV. The batched engines limit themselves the same
-    way (``threadpool_limits`` in ``p3rlib.p3r.batch`` and ``p3rlib.arms.batch``).
-    scipy brings its own OpenBLAS, loaded on first use; it is loaded here so that the
-    limit covers it too (a limit only reaches the libraries already loaded).
+    and on a busy 2-core machine one Panda run took 5 to 11 s with them against 1.0 to
+    2.3 s with one thread, with the same CSV. The batched engines limit themselves the
+    same way (``threadpool_limits`` in ``p3rlib.p3r.batch`` and ``p3rlib.arms.batch``).
+    ``threadpool_limits`` reaches only the libraries already loaded (numpy's OpenBLAS);
+    scipy brings its own, loaded on first use (a Panda run loads it, a P3R run does
+    not), which reads its thread count from the environment when it loads: the
+    variables are set to 1 for the run, and put back after it.
     """
-    import scipy.linalg  # noqa: F401
     from threadpoolctl import threadpool_limits
 
-    with threadpool_limits(limits=1, user_api="blas"):
-        yield
+    saved = {name: os.environ.get(name) for name in BLAS_THREAD_VARIABLES}
+    os.environ.update(dict.fromkeys(BLAS_THREAD_VARIABLES, "1"))
+    try:
+        with threadpool_limits(limits=1, user_api="blas"):
+            yield
+    finally:
+        for name, value in saved.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
 
 
 def _simulate_panda(args) -> int:
