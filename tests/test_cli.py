@@ -8,6 +8,7 @@ one small notebook of the collection and two tiny ones made here.
 """
 
 import json
+import os
 import struct
 import subprocess
 import sys
@@ -376,3 +377,67 @@ def test_a_singular_model_is_a_one_line_error_and_leaves_nothing(tmp_path, capsy
     assert err.startswith("error: singular model:") and err.count("\n") == 1
     assert "3.2e+12" in err and "['A', 'B']" in err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_version_prints_the_package_version(capsys):
+    import p3rlib
+
+    with pytest.raises(SystemExit) as e:
+        main(["--version"])
+    assert e.value.code == 0
+    assert capsys.readouterr().out.strip() == f"p3rlib {p3rlib.__version__}"
+
+
+def test_serial_commands_run_with_one_blas_thread(tmp_path, monkeypatch):
+    """simulate (and reproduce) run with every BLAS, scipy's own too, on one thread.
+
+    The test suite runs with OPENBLAS_NUM_THREADS=1 (conftest.py), so the run starts
+    from two threads here: without the command's limit it would see 2.
+    """
+    import scipy.linalg  # noqa: F401 - scipy's OpenBLAS loaded, so the 2 reaches it
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    import p3rlib.p3r.simulation as simulation
+
+    seen = []
+    real = simulation.simulate
+
+    def spy(*args, **kwargs):
+        seen.append({i["filepath"]: i["num_threads"] for i in threadpool_info()
+                     if i["user_api"] == "blas"})
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(simulation, "simulate", spy)
+    with threadpool_limits(limits=2, user_api="blas"):
+        assert main(["simulate", "--method", "smooth", "--out", str(tmp_path / "s.csv")]) == 0
+    assert len(seen) == 1 and len(seen[0]) >= 2, seen   # numpy's and scipy's OpenBLAS
+    assert set(seen[0].values()) == {1}, seen
+
+
+BLAS_AT_LOAD = """
+import json, os
+from p3rlib.cli.commands import _one_blas_thread
+from threadpoolctl import threadpool_info
+before = {i["filepath"] for i in threadpool_info()}
+with _one_blas_thread():
+    import scipy.linalg  # scipy's own OpenBLAS loads inside the run
+    inside = {i["filepath"]: i["num_threads"] for i in threadpool_info()
+              if i["user_api"] == "blas"}
+print(json.dumps({"before": sorted(before), "inside": inside,
+                  "after": os.environ.get("OPENBLAS_NUM_THREADS")}))
+"""
+
+
+def test_a_blas_loaded_during_a_serial_run_gets_one_thread_too(tmp_path):
+    """scipy's OpenBLAS, loaded by the run itself (a Panda run does), starts with one
+    thread; the environment is put back after the run."""
+    env = {k: v for k, v in os.environ.items() if k not in
+           ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
+    proc = subprocess.run([sys.executable, "-c", BLAS_AT_LOAD], capture_output=True,
+                          text=True, env=env, cwd=tmp_path, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    seen = json.loads(proc.stdout)
+    loaded_inside = set(seen["inside"]) - set(seen["before"])
+    assert loaded_inside, "scipy's OpenBLAS was loaded before the run: nothing to check"
+    assert set(seen["inside"].values()) == {1}, seen
+    assert seen["after"] is None

@@ -1,4 +1,5 @@
-"""The README's results table is checked against a fresh reproduction."""
+"""The results table, in the README (the scorecard's headline) and in the book's
+reproduction report (``docs/reproduction.md``), is checked against a fresh reproduction."""
 
 import re
 from pathlib import Path
@@ -12,9 +13,14 @@ from p3rlib.studies.fit import fit_reconstruction, reported
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _table():
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
-    section = text.split("## What reproduces", 1)[1].split("\n- ", 1)[0]
+#: the pages that give the table, under a heading "## What reproduces..."
+PAGES = ("README.md", "docs/reproduction.md")
+
+
+def _table(page):
+    text = (ROOT / page).read_text(encoding="utf-8")
+    section = text.split("## What reproduces", 1)[1].split("\n\n", 3)
+    section = next(block for block in section if block.lstrip().startswith("| quantity |"))
     rows = {}
     for line in section.splitlines():
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
@@ -33,9 +39,11 @@ def runs():
     return fit, simulate(fit.scenario, "abrupt"), simulate(fit.scenario, "smooth")
 
 
-def test_readme_event_times_match_a_fresh_run(runs):
+@pytest.mark.parametrize("page", PAGES)
+def test_readme_event_times_match_a_fresh_run(runs, page):
     _, _, smooth = runs
-    rows = _table()
+    rows = _table(page)
+    assert len(rows) == 6, rows
     ev = event_times(smooth)
     rep = reported()["event_times_s"]
     for label, key in (("input transition starts", "input_transition"),
@@ -47,10 +55,11 @@ def test_readme_event_times_match_a_fresh_run(runs):
         assert _numbers(ours)[0] == pytest.approx(ev[key], abs=5e-4)
 
 
-def test_readme_abrupt_peak_matches_a_fresh_run(runs):
+@pytest.mark.parametrize("page", PAGES)
+def test_readme_abrupt_peak_matches_a_fresh_run(runs, page):
     import numpy as np
     _, abrupt, _ = runs
-    paper, ours = _table()["abrupt peak of the pr acceleration"]
+    paper, ours = _table(page)["abrupt peak of the pr acceleration"]
     rep = reported()["abrupt_peak_pr_acceleration"]
     assert _numbers(paper) == [rep["value_m_s2"], rep["time_s"]]
     a = np.abs(abrupt.column("pr", "qdd"))
@@ -59,25 +68,30 @@ def test_readme_abrupt_peak_matches_a_fresh_run(runs):
     assert time == pytest.approx(abrupt.t[a.argmax()], abs=5e-4)
 
 
-def test_readme_held_clearance_matches_a_fresh_run(runs):
+@pytest.mark.parametrize("page", PAGES)
+def test_readme_held_clearance_matches_a_fresh_run(runs, page):
     import numpy as np
     _, _, smooth = runs
-    _, ours = _table()["clearance held during avoid collision"]
+    _, ours = _table(page)["clearance held during avoid collision"]
     held = smooth.column("pr")[smooth.condition == "avoid_collision"]
     assert _numbers(ours)[0] == pytest.approx(float(np.median(held)), abs=5e-4)
 
 
-def test_readme_fit_residual_claim(runs):
+@pytest.mark.parametrize("page", PAGES)
+def test_readme_fit_residual_claim(runs, page):
     fit, _, _ = runs
-    assert "residuals below 1e-9 s" in (ROOT / "README.md").read_text(encoding="utf-8")
+    assert "residuals below 1e-9 s" in (ROOT / page).read_text(encoding="utf-8")
     assert max(abs(v) for v in fit.residuals.values()) < 1e-9
 
 
 def test_readme_peak_verdict_matches_the_falsification_table(runs):
-    # the README's words on the abrupt peak are the table's verdicts, recomputed
+    # the reproduction report's words on the abrupt peak are the table's verdicts,
+    # recomputed; the README's short form says the same
     from p3rlib.studies.falsification import peak_hypotheses
     fit, _, _ = runs
-    text = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+    text = " ".join((ROOT / "docs/reproduction.md").read_text(encoding="utf-8").split())
+    readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+    assert "an unexplained gap" in readme and "a consistency check, not evidence" in readme
     rows = {r["hypothesis"]: r for r in peak_hypotheses(fit.scenario)}
     assert not any(r["peak_matches"] for r in rows.values())
     late = rows["trigger delayed 4 steps"]
@@ -87,7 +101,7 @@ def test_readme_peak_verdict_matches_the_falsification_table(runs):
     assert "a consistency check, not evidence" in text
 
 
-# passages of the paper that the README's table of slips quotes, as the Markdown copy prints them
+# passages of the paper that the reproduction report's table of slips quotes, as the Markdown copy prints them
 _QUOTED = [
     r"$\dot{q}_{p}$ and $\dot{q}_{p}$ are the corresponding primary and secondary magnitude",
     r"Length of the links $1,2=2 \mathrm{~m}$",
@@ -108,7 +122,7 @@ def test_the_slips_quoted_are_in_the_paper_copy():
     text = paper.read_text(encoding="utf-8")
     missing = [q for q in _QUOTED if q not in text]
     assert not missing, missing
-    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    readme = (ROOT / "docs/reproduction.md").read_text(encoding="utf-8")
     for row in ("| Eq. (6), the sentence after it |", "| Sec. 7, the specifications |",
                 "| Sec. 7, first sentence | a \"circular trajectory\"", "| Sec. 7, on Fig. 6 |"):
         assert row in readme, row
