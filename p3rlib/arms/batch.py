@@ -67,7 +67,14 @@ from .loop import (
     policy_of,
     simulate_arm,
 )
-from .policy import Condition, SmoothPolicy, dip_margin_next, history_breaks, may_change
+from .policy import (
+    Condition,
+    SmoothPolicy,
+    dip_margin_next,
+    history_breaks,
+    may_change,
+    next_deferring_matched,
+)
 
 __all__ = ["simulate_arm_batch", "ARM_BATCH_SIZE"]
 
@@ -502,8 +509,6 @@ class _ArmBatch(_ConditionRows):
         self.anticipate = np.array([isinstance(p, SmoothPolicy) and p.trigger == "anticipate"
                                     for p in self.policies])
         self.t_in = np.array([getattr(p, "t_in", 1.0) for p in self.policies])
-        self.matched = [isinstance(p, SmoothPolicy) and p.output_end == "matched"
-                        for p in self.policies]
         # the chains' products at each run's state K (the closure's last evaluation)
         L1, C, d, _ = self.kin.shape
         self.cache = np.empty((L1, M, C, d, d))
@@ -606,20 +611,12 @@ class _ArmBatch(_ConditionRows):
         iteration instead (the first candidate), which :meth:`probe_end` takes on
         when the candidate's transition has run.
         """
-        policy, cond, q, view = self.policies[i], self.conds[i], self.Q[i, k], self.views[i]
-        if not self.matched[i]:
-            return policy.next(cond, k, q, monitor_rate, view)
-        name = policy.decide(cond, k, q, monitor_rate, view)
-        if name == cond.name:
-            return cond
-        if name != sw.OUTPUT_TRANSITION:
-            return policy.enter(name, cond, k, q, monitor_rate, view)
-        start, guess = policy.output_boundary(k, q, view)
-        t_k = float(self.t[k])
-        it = sw.matched_end_iterates(guess, t_k, self.dt, 1e-10, 25)  # ArmStepper's
-        self.probes[i] = {"it": it, "start": start, "k0": k, "end": None}
-        self.probing[i] = True
-        return Condition(sw.OUTPUT_TRANSITION, sw.quartic(t_k, policy.t_out, start, next(it)))
+        cond, probe = next_deferring_matched(self.policies[i], self.conds[i], k, self.Q[i, k],
+                                             monitor_rate, self.views[i])
+        if probe is not None:
+            self.probes[i] = {"it": probe[0], "start": probe[1], "k0": k, "end": None}
+            self.probing[i] = True
+        return cond
 
     def restart(self, i: int, k0: int, cond: Condition) -> None:
         """Run ``i`` goes back to sample ``k0`` with the output transition ``cond``."""

@@ -789,6 +789,20 @@ class Backend(PolicyRun, Protocol):
 
 # -- the run's arrays as the loop fills them ------------------------------------------
 
+class _RecordedArray:
+    """One of a :class:`Recorded` run's arrays: brought up to date whenever read, adopted
+    (the lists emptied) when set."""
+
+    def __init__(self, name: str, doc: str):
+        self.name, self.__doc__ = name, doc + " Up to date whenever read."
+
+    def __get__(self, run, owner=None):
+        return self if run is None else run._synced(self.name)
+
+    def __set__(self, run, array):
+        run._adopt(self.name, array)
+
+
 class Recorded:
     """A run's arrays ``q``, ``qd`` and ``monitor``, filled from lists as the loop goes.
 
@@ -857,34 +871,10 @@ class Recorded:
         for name in self._flat:
             self._synced(name)
 
-    @property
-    def q(self) -> np.ndarray:
-        """States at the samples so far, shape (n, joints): up to date whenever read."""
-        return self._synced("q")
-
-    @q.setter
-    def q(self, array):
-        self._adopt("q", array)
-
-    @property
-    def qd(self) -> np.ndarray:
-        """Rates in force at the samples so far, shape (n, joints): up to date whenever
-        read."""
-        return self._synced("qd")
-
-    @qd.setter
-    def qd(self, array):
-        self._adopt("qd", array)
-
-    @property
-    def monitor(self) -> np.ndarray:
-        """Model 1's rate of the task's coordinate at the samples so far, shape (n,): up
-        to date whenever read."""
-        return self._synced("monitor")
-
-    @monitor.setter
-    def monitor(self, array):
-        self._adopt("monitor", array)
+    q = _RecordedArray("q", "States at the samples so far, shape (n, joints).")
+    qd = _RecordedArray("qd", "Rates in force at the samples so far, shape (n, joints).")
+    monitor = _RecordedArray("monitor", "Model 1's rate of the task's coordinate at the "
+                             "samples so far, shape (n,).")
 
 
 # -- the stepper ----------------------------------------------------------------------

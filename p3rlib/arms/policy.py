@@ -40,7 +40,8 @@ from . import switching as sw
 
 __all__ = ["PolicyRun", "TaskCoordinate", "Condition", "SwitchingPolicy", "AbruptPolicy",
            "SmoothPolicy",
-           "TRIGGERS", "OUTPUT_ENDS", "history_breaks", "dip_margin_next", "may_change"]
+           "TRIGGERS", "OUTPUT_ENDS", "history_breaks", "dip_margin_next", "may_change",
+           "next_deferring_matched"]
 
 #: When the smooth method starts the input transition: at the limit (Sec. 5), or
 #: early enough that the quintic does not dip below it.
@@ -546,3 +547,44 @@ class SmoothPolicy(SwitchingPolicy):
         (:func:`dip_margin_next`)"""
         return dip_margin_next(clearance - self.clearance_limit, rate, acc, dt,
                                self.t_in) < 0.0
+
+
+def next_deferring_matched(policy: SwitchingPolicy, cond: Condition, k: int, q, monitor_rate,
+                           run):
+    """``policy.next``, but with the matched output quartic's fixed point left to the caller.
+
+    A lock-step batch cannot run one run's transition again and again inside a step
+    (:func:`~p3rlib.arms.loop.matched_quartic` does that serially): it starts the
+    fixed point iteration instead and evaluates each candidate as the run goes on.
+    This is the one place where the decision and the entering of a condition are
+    taken apart for that.
+
+    Returns
+    -------
+    condition : Condition
+        What ``policy.next`` gives; for a matched output transition, the quartic of
+        the iteration's first candidate.
+    probe : tuple or None
+        ``(iterates, start)`` for a matched output transition: the
+        :func:`~p3rlib.arms.switching.matched_end_iterates` generator (its first
+        candidate taken) and the quartic's start ``(q, qd, qdd)``; None otherwise.
+
+    Examples
+    --------
+    >>> cond, probe = next_deferring_matched(AbruptPolicy(0.8, coordinate=1), MONITORING, 0,
+    ...                                      [0.0, 0.79], -0.1, None)
+    >>> cond.name, probe
+    ('avoid_collision', None)
+    """
+    if not (isinstance(policy, SmoothPolicy) and policy.output_end == "matched"):
+        return policy.next(cond, k, q, monitor_rate, run), None
+    name = policy.decide(cond, k, q, monitor_rate, run)
+    if name == cond.name:
+        return cond, None
+    if name != sw.OUTPUT_TRANSITION:
+        return policy.enter(name, cond, k, q, monitor_rate, run), None
+    start, guess = policy.output_boundary(k, q, run)
+    t_k = float(run.t[k])
+    it = sw.matched_end_iterates(guess, t_k, run.dt)
+    first = sw.quartic(t_k, policy.t_out, start, next(it))
+    return Condition(sw.OUTPUT_TRANSITION, first), (it, start)

@@ -44,7 +44,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from ..arms.batch import _ConditionRows
-from ..arms.policy import dip_margin_next, may_change
+from ..arms.policy import dip_margin_next, may_change, next_deferring_matched
 from ..kinematics.integration import STEP_CLOSURE, adams_ready, adams_weights, check_steps
 from . import kernel
 from . import switching as sw
@@ -329,21 +329,12 @@ class _Batch(_ConditionRows):
             st = self.stepper(i)
             st.since = int(self.since[i])  # (its matched quartic reads the model's start)
             return policy.next(cond, k, q, monitor_rate, st)
-        view = self.views[i]
-        if not (isinstance(policy, SmoothPolicy) and policy.output_end == "matched"):
-            return policy.next(cond, k, q, monitor_rate, view)
-        name = policy.decide(cond, k, q, monitor_rate, view)
-        if name == cond.name:
-            return cond
-        if name != sw.OUTPUT_TRANSITION:
-            return policy.enter(name, cond, k, q, monitor_rate, view)
-        start, guess = policy.output_boundary(k, q, view)
-        t_k = float(view.t[k])
-        it = sw.matched_end_iterates(guess, t_k, view.dt)
-        self.probes[i] = (it, start, k)
-        # Stepper.follow has no rate history before four samples after the last jump
-        self.euler[i] = not adams_ready(k, self.since[i])
-        return Condition(sw.OUTPUT_TRANSITION, sw.quartic(t_k, policy.t_out, start, next(it)))
+        cond, probe = next_deferring_matched(policy, cond, k, q, monitor_rate, self.views[i])
+        if probe is not None:
+            self.probes[i] = (*probe, k)
+            # Stepper.follow has no rate history before four samples after the last jump
+            self.euler[i] = not adams_ready(k, self.since[i])
+        return cond
 
     def probe_end(self, i: int, k: int, rates: tuple[float, float] | None = None) -> bool:
         """Run ``i``'s candidate quartic has ended at sample ``k``: next candidate or final.
