@@ -101,7 +101,8 @@ def test_readme_peak_verdict_matches_the_falsification_table(runs):
     assert "a consistency check, not evidence" in text
 
 
-# passages of the paper that the reproduction report's table of slips quotes, as the Markdown copy prints them
+# passages of the paper that the reproduction report's table of slips quotes, as the
+# Markdown copy prints them
 _QUOTED = [
     r"$\dot{q}_{p}$ and $\dot{q}_{p}$ are the corresponding primary and secondary magnitude",
     r"Length of the links $1,2=2 \mathrm{~m}$",

@@ -152,13 +152,14 @@ def test_every_notebook_starts_with_the_install_cell_and_it_behaves(monkeypatch,
     monkeypatch.setattr(sys, "path", list(sys.path))      # restored after the test
     monkeypatch.delenv("P3RLIB_SOURCE", raising=False)
     monkeypatch.chdir(ROOT / "notebooks")
+    before = list(sys.path)      # (a pytest worker may have the clone on it already)
     exec(cell, {})                                   # p3rlib is importable here: nothing
-    assert calls == [] and sys.path[0] != str(ROOT)
+    assert calls == [] and sys.path == before
     real = importlib.util.find_spec
     monkeypatch.setattr(importlib.util, "find_spec",
                         lambda name, *a: None if name == "p3rlib" else real(name, *a))
     exec(cell, {})                                   # a clone, not installed: its path only
-    assert calls == [] and sys.path[0] == str(ROOT)
+    assert calls == [] and sys.path == [str(ROOT), *before]
     monkeypatch.chdir(tmp_path)                      # outside a clone (Colab, say)
     with pytest.raises(RuntimeError, match="P3RLIB_SOURCE"):
         exec(cell, {})                               # ... with nowhere to install from
