@@ -112,9 +112,69 @@ def pytest_configure(config):
     config.pluginmanager.register(_LongestFirst(), "longest-first")
 
 
+# -- the fast tier: ``python -m pytest -m fast`` ----------------------------------------
+#: Modules whose tests start processes (command-line runs, kernels, a browser, pip, a
+#: build) or run whole reproductions: outside the fast tier.
+_SLOW_MODULES = {"test_browser.py", "test_browser_2.py", "test_faults.py", "test_packaging.py",
+                 "test_hostile_exercises.py", "test_examples.py", "test_export.py",
+                 "test_cli.py", "test_hostile_cli.py", "test_cli_panda.py", "test_course.py",
+                 "test_book.py", "test_book_deploy.py"}
+#: Modules whose doctests draw animations or run sweeps and reproductions.
+_SLOW_DOCTESTS = {"p3rlib/cli/reproduction.py", "p3rlib/viz/arm_figures.py",
+                  "p3rlib/viz/study_figures.py", "p3rlib/studies/arm_sweep.py",
+                  "p3rlib/viz/widgets.py", "p3rlib/viz/animation.py"}
+#: The single tests of the other modules that took 4 s or more on the development machine
+#: (``--durations=0``, two cores shared with other work): node ids, parameters left out.
+_SLOW_TESTS = (
+    "tests/test_generic_loop.py::test_the_reproduction_on_the_generic_loop_gives_the_same_files",
+    "tests/test_generic_loop.py::test_the_scorecard_is_the_same_on_the_generic_chain_code_and_loop",
+    "tests/test_generic_loop.py::test_the_panda_",
+    "tests/test_engines.py::test_every_engine_gives_the_same_run_at_a_quarter_millisecond",
+    "tests/test_batch.py::test_a_summary_takes_the_place_of_each_result",
+    "tests/test_batch.py::test_a_batch_mixes_methods_and_is_the_same_in_any_chunks",
+    "tests/test_batch.py::test_the_sweeps_summary_gives_the_metrics_of_the_result",
+    "tests/test_batch.py::test_batched_runs_equal_the_serial_ones",
+    "tests/test_batch.py::test_runs_near_the_condition_limit_are_decided_by_the_serial_code",
+    "tests/test_arm_figures.py::test_the_animation_embeds_one_png_per_frame",
+    "tests/test_arm_figures.py::test_prefetched_positions_draw_what_the_serial_runs_draw",
+    "tests/test_arm_figures.py::test_the_sweep_maps_refuse_what_they_cannot_draw",
+    "tests/test_exercises.py::test_t_in_cases_are_well_posed",
+    "tests/test_arm_batch.py::test_runs_off_their_branch_are_the_serial_ones",
+    "tests/test_arm_batch.py::test_panda_batch_is_the_serial_loop",
+    "tests/test_arm_batch.py::test_joint_limit_margins_of_their_own_limits",
+    "tests/test_arm_sweep.py::test_chunks_and_progress_change_nothing",
+    "tests/test_arm_sweep.py::test_the_sweep_is_the_serial_runs",
+    "tests/test_widgets.py::test_a_kept_drawing_draws_what_a_fresh_call_draws",
+    "tests/test_widgets.py::test_live_figure_keeps_one_figure_and_one_canvas",
+    "tests/test_widgets.py::test_live_figure_with_a_dropdown_and_a_fixed_result",
+    "tests/test_widgets.py::test_measure_latency_kept_and_fresh",
+    "tests/test_widgets_theory.py::TestLiveFigure::test_fourbar_widget_follows_the_crank",
+    "tests/test_limits.py::test_shortest_quintic_rest_to_rest_is_the_largest_of_three_closed_forms",
+    "tests/test_rate_reading.py::test_least_squares_from_the_pi_episodes_cannot_reach_the_paper",
+    "tests/test_nbfigures.py::test_prefetched_drift_runs_make_a_move_only_draw",
+    "tests/test_continuity.py::test_the_obstacle_sliders_redraw",
+    "p3rlib/arms/batch.py::p3rlib.arms.batch.simulate_arm_batch",
+    "p3rlib/arms/switching.py::p3rlib.arms.switching.quintic_coefficients_symbolic",
+    "p3rlib/p3r/batch.py::p3rlib.p3r.batch.simulate_batch",
+)
+#: Markers of the tests that are never in the fast tier.
+_NOT_FAST = ("slow", "browser", "course", "installed_copy", "book")
+
+
+def _fast(item, path: Path) -> bool:
+    """Whether ``item`` is in the fast tier: a unit test or doctest that starts no process."""
+    if path.suffix == ".ipynb" or any(item.get_closest_marker(m) for m in _NOT_FAST):
+        return False
+    rel = path.relative_to(_ROOT).as_posix() if _ROOT in path.parents else ""
+    return (path.name not in _SLOW_MODULES and rel not in _SLOW_DOCTESTS
+            and not item.nodeid.startswith(_SLOW_TESTS))
+
+
 @pytest.hookimpl(tryfirst=True)  # before -m deselects by marker
 def pytest_collection_modifyitems(config, items):
     for item in items:
         path = Path(str(item.fspath)).resolve()
         if path.suffix == ".ipynb" and any(c in path.parents for c in _COURSE):
             item.add_marker(pytest.mark.course)
+        if _fast(item, path):
+            item.add_marker(pytest.mark.fast)
