@@ -22,6 +22,13 @@ imports nothing of p3rlib, so every layer may use it (the import contracts in
   each target is kept (hard link, or rename) until every rename has succeeded,
   and put back if one fails, so a failure leaves the old files untouched.
   SIGINT and SIGTERM are held off during the renames.
+* **One writer at a time.** While its files move into place, a writer holds a
+  lock on each target folder (``flock`` on the folder itself, like git's
+  ``index.lock`` but released by the kernel when the process ends, even by
+  ``kill -9``, so it never goes stale and leaves no file). A second writer into
+  the same folder waits for it, at most :data:`LOCK_WAIT` seconds, then stops
+  with a one-line error and writes nothing; so the folder holds one run's
+  complete set, never a mix of two.
 * **Regular files only.** An existing regular file is replaced atomically and
   keeps its permission bits (and owner, when allowed); hard links to the old
   file keep the old content. A symlink is followed and the file it points to
@@ -54,11 +61,16 @@ import stat
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
-__all__ = ["OutputError", "OutputFiles", "write_file", "write_text", "remove_stale"]
+__all__ = ["OutputError", "OutputFiles", "write_file", "write_text", "remove_stale",
+           "LOCK_WAIT", "quote", "shorten", "output_folder"]
+
+#: Seconds a writer waits for another writer's renames into the same folder (they take
+#: milliseconds; a writer still renaming after this is stuck, on a hung disk say).
+LOCK_WAIT = 30.0
 
 _TAG = ".p3rlib-tmp-"
 _WRITE_ERRORS = {errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO, errno.EROFS}
-_STALE = re.compile(r"^\..*\.p3rlib-tmp-(\d+)-[0-9a-f]+$")
+_STALE = re.compile(r"^\..*\.p3rlib-tmp-(\d+)-[0-9a-f]+$", re.DOTALL)
 
 
 class OutputError(ValueError):
@@ -141,39 +153,174 @@ def _restore_signals(old):
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
+def _lock_folders(folders, shown: str) -> list[int]:
+    """Lock each folder (``flock``, in a fixed order), waiting at most :data:`LOCK_WAIT`.
+
+    Returns the open descriptors (closing one releases its lock). A file system
+    without locks is written without one, as before.
+    """
+    import time
+
+    fds: list[int] = []
+    try:
+        for folder in sorted({str(f) for f in folders}):
+            try:
+                fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY)
+            except OSError:
+                continue
+            fds.append(fd)
+            deadline = time.monotonic() + LOCK_WAIT
+            while True:
+                try:
+                    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                    break
+                except BlockingIOError:
+                    if time.monotonic() >= deadline:
+                        raise OutputError(
+                            f"cannot write {shown}: another run is moving its files into "
+                            f"{quote(folder)} (waited {LOCK_WAIT:g} s); try again when it "
+                            f"has finished") from None
+                    time.sleep(0.05)
+                except OSError:  # no locks on this file system
+                    break
+    except BaseException:
+        for fd in fds:
+            with contextlib.suppress(OSError):
+                os.close(fd)
+        raise
+    return fds
+
+
+_NAMED = {"\a": "\\a", "\b": "\\b", "\t": "\\t", "\n": "\\n", "\v": "\\v",
+          "\f": "\\f", "\r": "\\r", "\x1b": "\\e"}
+
+
+def quote(name) -> str:
+    """``name`` for a one-line message: as it is when every character prints, else quoted
+    as coreutils quotes it (``'a'$'\\n''b'``), bytes that are not UTF-8 as ``\\xHH``.
+
+    Examples
+    --------
+    >>> quote("res/a.csv")
+    'res/a.csv'
+    >>> print(quote("res/a\\nb.csv"))
+    'res/a'$'\\n''b.csv'
+    >>> print(quote(b"x\\xff.csv".decode("utf-8", "surrogateescape")))
+    'x'$'\\xff''.csv'
+    """
+    text = os.fsdecode(name) if isinstance(name, bytes) else str(name)
+    if text.isprintable():
+        return text
+    parts: list[str] = []
+    plain, odd = "", ""
+    for ch in text + "\0":  # the sentinel flushes the last run
+        if ch.isprintable() and ch != "\0":
+            if odd:
+                parts.append(f"$'{odd}'")
+                odd = ""
+            plain += ch
+            continue
+        if plain:
+            parts.append("'" + plain.replace("'", "'\\''") + "'")
+            plain = ""
+        if ch == "\0":
+            break
+        code = ord(ch)
+        if ch in _NAMED:
+            odd += _NAMED[ch]
+        elif 0xDC80 <= code <= 0xDCFF:  # a byte that is not UTF-8 (surrogateescape)
+            odd += f"\\x{code - 0xDC00:02x}"
+        elif code < 0x100:
+            odd += f"\\x{code:02x}"
+        else:
+            odd += f"\\u{code:04x}" if code < 0x10000 else f"\\U{code:08x}"
+    if odd:
+        parts.append(f"$'{odd}'")
+    return "".join(parts)
+
+
+def shorten(text, limit: int = 80) -> str:
+    """``text`` on one line and at most ``limit`` characters (``...`` marks a cut), for
+    messages that quote a user's value.
+
+    Examples
+    --------
+    >>> shorten("x" * 1000, 10)
+    'xxxxxxx...'
+    """
+    text = " ".join(str(text).split())
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+#: Names that are this process's own streams, not files (``--out /dev/stdout``).
+_STREAM = re.compile(r"^/(dev/(stdin|stdout|stderr|fd/\d+)|proc/(self|\d+)/fd/\d+)$")
+
+
+def _name_max(folder) -> int:
+    try:
+        return os.pathconf(folder, "PC_NAME_MAX")
+    except (OSError, ValueError):
+        return 255
+
+
+def _check_names(names, folder, shown: str) -> None:
+    """Every name of ``names`` (file or folder names to create below ``folder``) fits the
+    file system's limit, checked in bytes (an 85-character CJK name is 255 bytes)."""
+    limit = _name_max(folder)
+    for name in names:
+        size = len(os.fsencode(name))
+        if size > limit:
+            raise OutputError(f"cannot write {shown}: File name too long ({size} bytes; "
+                              f"at most {limit} in a name here)")
+
+
 class _Target:
     """One file to write: the user's name, its real location, what is there now."""
 
     def __init__(self, given):
-        self.given = str(given)
-        path = Path(given)
+        self.given = os.fsdecode(given) if isinstance(given, bytes) else str(given)
+        self.shown = shown_given = quote(self.given)
+        path = Path(self.given)
         if not self.given:
             raise OutputError("the output path is empty; give a file name")
         if self.given.endswith(os.sep) or not path.name or path.name in (".", ".."):
-            raise OutputError(f"{self.given} names a folder; give a file name")
+            raise OutputError(f"{shown_given} names a folder; give a file name")
+        if _STREAM.match(os.path.normpath(os.path.abspath(self.given))):
+            raise OutputError(f"{shown_given} is a stream of this process, not a file; "
+                              "give a file name (outputs are replaced whole, which a "
+                              "stream cannot take)")
         self.path = path
         self.existing: os.stat_result | None = None
+        _check_names([path.name], _existing_ancestor(path.parent), shown_given)
         try:
             st = os.lstat(path)
         except FileNotFoundError:
             st = None
         except OSError as e:
             if e.errno == errno.ENOTDIR:
-                raise OutputError(f"cannot write {self.given}: a part of the path is a "
+                raise OutputError(f"cannot write {shown_given}: a part of the path is a "
                                   "file, not a folder") from None
-            raise OutputError(f"cannot write {self.given}: {_why(e)}") from None
+            raise OutputError(f"cannot write {shown_given}: {_why(e)}") from None
         if st is not None and stat.S_ISLNK(st.st_mode):
             try:
                 real = path.resolve(strict=True)
             except (OSError, RuntimeError):
-                raise OutputError(f"{self.given} is a dangling or looping symlink; "
-                                  "not writing through it") from None
-            st = os.stat(real)
-            shown = f"{self.given} (a link to {real})"
+                try:  # the kernel may still reach something (a pipe behind /proc/.../fd)
+                    st = os.stat(path)
+                except OSError:
+                    raise OutputError(f"{shown_given} is a dangling or looping symlink; "
+                                      "not writing through it") from None
+                if stat.S_ISREG(st.st_mode) or stat.S_ISDIR(st.st_mode):
+                    raise OutputError(f"{shown_given} is a symlink that cannot be resolved "
+                                      "to a path; not writing through it") from None
+                real = path
+            else:
+                st = os.stat(real)
+            shown = f"{shown_given} (a link to {quote(real)})"
         else:
-            shown = self.given
+            shown = shown_given
             # the folder's real location (it may be a symlink or a mount point)
-            real = _real_folder(path.parent, self.given) / path.name
+            real = _real_folder(path.parent, shown_given) / path.name
         if st is not None:
             if stat.S_ISDIR(st.st_mode):
                 raise OutputError(f"{shown} is a folder; give a file name")
@@ -184,17 +331,22 @@ class _Target:
                                   "not replacing it")
             self.existing = st
         self.real = real
+        home = _existing_ancestor(real.parent)
+        _check_names([*real.relative_to(home).parts], home, shown_given)
 
 
 def _real_folder(folder: Path, given: str) -> Path:
     """``folder`` with symlinks resolved, or, if missing, its path below the real
-    nearest existing ancestor (which must be a folder)."""
+    nearest existing ancestor (which must be a folder); ``given`` is the quoted target."""
     missing = []
     p = folder if str(folder) else Path(".")
     while True:
         try:
             st = os.stat(p)
         except FileNotFoundError:
+            if p.name == "..":
+                raise OutputError(f"cannot write {given}: it goes up (..) out of "
+                                  f"{quote(p.parent)}, which does not exist") from None
             missing.append(p.name)
             if p.parent == p:
                 raise OutputError(f"cannot write {given}: no such folder") from None
@@ -206,15 +358,35 @@ def _real_folder(folder: Path, given: str) -> Path:
                                   "not a folder") from None
             raise OutputError(f"cannot write {given}: {_why(e)}") from None
         if not stat.S_ISDIR(st.st_mode):
-            raise OutputError(f"cannot write {given}: {p} is a file, not a folder")
+            raise OutputError(f"cannot write {given}: {quote(p)} is a file, not a folder")
         real = p.resolve()
         for name in reversed(missing):
             real = real / name
         return real
 
 
+def output_folder(out, option: str = "--out") -> Path:
+    """``out`` as the folder a command writes into, checked before any work: not empty
+    (``Path("")`` would be the working folder), and a folder if it exists.
+
+    Examples
+    --------
+    >>> output_folder("")
+    Traceback (most recent call last):
+        ...
+    p3rlib.files.OutputError: --out is empty; give a folder name (. for this folder)
+    """
+    text = os.fsdecode(out) if isinstance(out, bytes) else str(out)
+    if not text:
+        raise OutputError(f"{option} is empty; give a folder name (. for this folder)")
+    path = Path(text)
+    if os.path.lexists(path) and not path.is_dir():
+        raise OutputError(f"{option} {quote(text)} exists and is not a folder")
+    return path
+
+
 def _existing_ancestor(folder: Path) -> Path:
-    while not folder.exists():
+    while not folder.exists() and folder != folder.parent:
         folder = folder.parent
     return folder
 
@@ -273,12 +445,15 @@ class OutputFiles:
                 if home not in self._dirs:
                     remove_stale(home)
                     self._dirs[home] = self._mkstage(home, t)
-                staged = self._dirs[home] / f"{len(self._staged)}-{t.path.name}"
+                # a short name (never longer than the target's: a 255-byte name stays
+                # valid), with the target's suffix for writers that read it
+                suffix = t.path.suffix if len(os.fsencode(t.path.suffix)) <= 16 else ""
+                staged = self._dirs[home] / f"{len(self._staged)}{suffix}"
                 try:
                     with open(staged, "x"):
                         pass
                 except OSError as e:
-                    raise OutputError(f"cannot write {t.given}: {_why(e)}") from None
+                    raise OutputError(f"cannot write {t.shown}: {_why(e)}") from None
                 self._staged[t.given] = staged
         except BaseException:
             self._cleanup()
@@ -286,13 +461,17 @@ class OutputFiles:
         return self
 
     def _mkstage(self, home: Path, t: _Target) -> Path:
-        label = t.path.name[:80]
+        # the target's name as a label, printable and cut to 40 bytes (never splitting
+        # a character), so the folder's name stays far below NAME_MAX
+        label = "".join(c if c.isprintable() and c != "/" else "_" for c in t.path.name)
+        raw = label.encode("utf-8", "replace")[:40]
+        label = raw.decode("utf-8", "ignore")
         name = f".{label}{_TAG}{os.getpid()}-{secrets.token_hex(4)}"
         d = home / name
         try:
             os.mkdir(d, 0o700)
         except OSError as e:
-            raise OutputError(f"cannot write {t.given}: {_why(e)}") from None
+            raise OutputError(f"cannot write {t.shown}: {_why(e)}") from None
         try:  # held until this process ends: a later run sees the folder is in use
             fd = os.open(d, os.O_RDONLY | os.O_DIRECTORY)
             self._locks.append(fd)
@@ -312,7 +491,9 @@ class OutputFiles:
                 self._commit()
             elif isinstance(value, OSError):
                 # a writer failed (disk full, ...): name the user's file, not the staged one
-                given = {str(p): g for g, p in self._staged.items()}.get(str(value.filename))
+                shown = {t.given: t.shown for t in self._targets}
+                given = {str(p): shown[g] for g, p in self._staged.items()}.get(
+                    str(value.filename))
                 if given is None and value.filename is None and value.errno in _WRITE_ERRORS:
                     given = self._describe()
                 if given is not None:
@@ -323,9 +504,9 @@ class OutputFiles:
 
     def _describe(self) -> str:
         if len(self._targets) == 1:
-            return self._targets[0].given
-        return "the files in " + os.path.commonpath([str(Path(t.given).parent)
-                                                     for t in self._targets])
+            return self._targets[0].shown
+        return "the files in " + quote(os.path.commonpath([str(Path(t.given).parent)
+                                                           for t in self._targets]))
 
     def _cleanup(self):
         old_mask = _block_signals()  # a second Ctrl-C must not stop the clean-up
@@ -341,12 +522,10 @@ class OutputFiles:
             _restore_signals(old_mask)
 
     def _commit(self):
-        old_mask = _block_signals()
         created: list[Path] = []
-        done: list[tuple[_Target, Path | None]] = []
+        locks: list[int] = []
         try:
             for t in self._targets:
-                _Target(t.given)  # still a regular file or missing (it may have changed)
                 missing = []
                 p = t.real.parent
                 while not p.exists():
@@ -355,9 +534,34 @@ class OutputFiles:
                 for folder in reversed(missing):
                     try:
                         os.mkdir(folder)
+                    except FileExistsError:  # another writer made it meanwhile
+                        continue
                     except OSError as e:
-                        raise OutputError(f"cannot write {t.given}: {_why(e)}") from None
+                        raise OutputError(f"cannot write {quote(t.given)}: {_why(e)}") from None
                     created.append(folder)
+            # one writer at a time per folder (waiting here, Ctrl-C still works)
+            locks = _lock_folders([t.real.parent for t in self._targets], self._describe())
+            for t in self._targets:
+                _Target(t.given)  # still a regular file or missing (it may have changed)
+            old_mask = _block_signals()
+            try:
+                self._renames()
+            finally:
+                _restore_signals(old_mask)
+        except BaseException:
+            for folder in reversed(created):
+                with contextlib.suppress(OSError):
+                    os.rmdir(folder)
+            raise
+        finally:
+            for fd in locks:
+                with contextlib.suppress(OSError):
+                    os.close(fd)
+
+    def _renames(self):
+        """Move every staged file onto its target; on a failure put the old files back."""
+        done: list[tuple[_Target, Path | None]] = []
+        try:
             for t in self._targets:
                 staged = self._staged[t.given]
                 backup = None
@@ -372,14 +576,14 @@ class OutputFiles:
                         try:
                             os.link(t.real, backup)
                         except OSError:  # no hard links here: move the old file aside
-                            os.rename(t.real, backup)
+                            _rename(t.real, backup)
                             done.append((t, backup))
-                            os.rename(staged, t.real)
+                            _rename(staged, t.real)
                             continue
-                    os.rename(staged, t.real)
+                    _rename(staged, t.real)
                     done.append((t, backup))
                 except OSError as e:
-                    raise OutputError(f"cannot write {t.given}: {_why(e)}") from None
+                    raise OutputError(f"cannot write {quote(t.given)}: {_why(e)}") from None
         except BaseException:
             for t, backup in reversed(done):  # put the old files back
                 with contextlib.suppress(OSError):
@@ -387,12 +591,12 @@ class OutputFiles:
                         os.rename(backup, t.real)
                     else:
                         os.unlink(t.real)
-            for folder in reversed(created):
-                with contextlib.suppress(OSError):
-                    os.rmdir(folder)
             raise
-        finally:
-            _restore_signals(old_mask)
+
+
+def _rename(src, dst) -> None:
+    """The one rename that moves a file into place (a seam for the concurrency tests)."""
+    os.rename(src, dst)
 
 
 def write_file(path, write: Callable[[Path], None]) -> None:

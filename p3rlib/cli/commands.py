@@ -20,7 +20,7 @@ import sys
 import threading
 from pathlib import Path
 
-from ..files import OutputFiles
+from ..files import OutputFiles, quote
 from ..kinematics.davies import SingularNetworkError
 from ..p3r.simulation import ENGINES
 from .options import DEFAULT_DPI, FIGURE_FORMATS, MAX_DPI, MIN_DPI, check_dpi, figure_formats
@@ -133,6 +133,24 @@ def _seconds(text: str) -> float:
     return value
 
 
+def _say(text: str) -> None:
+    """Print the report of finished work on stdout. The work is done: a stdout that cannot
+    encode a character (a strict ASCII or UTF-8 one) gets it escaped, never an error
+    that would turn the exit code into a failure."""
+    try:
+        print(text)
+    except UnicodeEncodeError:
+        encoding = getattr(sys.stdout, "encoding", None) or "ascii"
+        print(text.encode(encoding, "backslashreplace").decode(encoding, "replace"))
+
+
+def _line(message) -> str:
+    """``message`` as one line: a control character (a newline in a path) is escaped."""
+    text = str(message)
+    return text if text.isprintable() else "".join(
+        c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 def _load(modules, progress: bool) -> None:
     """Import the heavy part of the library (scipy, sympy, matplotlib) with a progress bar."""
     from tqdm.auto import tqdm
@@ -161,7 +179,7 @@ def _simulate_panda(args) -> int:
         result = simulate_arm(panda_example(), args.method)
         with staged[out].open("w", newline="", encoding="utf-8") as f:  # already staged
             write_arm_csv(result, f)
-    print(f"wrote {out} ({len(result.t)} samples of the Panda, {args.method} switching)")
+    _say(f"wrote {quote(out)} ({len(result.t)} samples of the Panda, {args.method} switching)")
     return 0
 
 
@@ -178,7 +196,7 @@ def _simulate(args) -> int:
         result = simulate(sc, args.method, engine=args.engine or "kernel")
         with staged[out].open("w", newline="", encoding="utf-8") as f:  # already staged
             write_csv(result, f)
-    print(f"wrote {out} ({len(result.t)} samples, {args.method} switching)")
+    _say(f"wrote {quote(out)} ({len(result.t)} samples, {args.method} switching)")
     return 0
 
 
@@ -195,7 +213,7 @@ def _sweep(args) -> int:
         raise ValueError(f"--workers must be at least 1, got {args.workers}")
     out = args.out
     if Path(out).suffix != ".npz":
-        raise ValueError(f"--out must end in .npz, got {out}")
+        raise ValueError(f"--out must end in .npz, got {quote(out)}")
     with OutputFiles([out]) as staged:  # checks --out before computing
         r = sweep(args.scenario, t_in=np.linspace(0.05, 0.6, args.n),
                   speed=np.linspace(0.5, 2.0, args.n), workers=args.workers,
@@ -205,7 +223,7 @@ def _sweep(args) -> int:
     asked = usable_cpus() if args.workers is None else args.workers
     cap = (f" (capped from {asked}: {r.runs} runs, {usable_cpus()} CPUs)"
            if r.workers < asked else "")
-    print(f"wrote {out}: {r.runs} runs in {r.seconds:.1f} s on {r.workers} workers{cap} "
+    _say(f"wrote {quote(out)}: {r.runs} runs in {r.seconds:.1f} s on {r.workers} workers{cap} "
           f"({len(r.failures)} left the robot's reach)")
     return 0
 
@@ -218,9 +236,9 @@ def _reproduce(args) -> int:
                         progress=not args.quiet, formats=args.formats, dpi=args.dpi,
                         engine=args.engine)
     if args.json:
-        print(json.dumps(summary, indent=2, allow_nan=False))
+        _say(json.dumps(summary, indent=2, allow_nan=False))
     else:
-        print(summary_text(summary, args.out))
+        _say(summary_text(summary, args.out))
     return 0
 
 
@@ -258,7 +276,7 @@ def summary_text(summary: dict, out) -> str:
                  f"{_value(summary['paper_abrupt_peak_pr_acceleration'], 'm/s^2'):<16} "
                  f"{_value(summary['abrupt_peak_pr_acceleration'], 'm/s^2')}")
     lines.append(f"figures: {', '.join(summary['formats'])} at {summary['dpi']:g} dpi")
-    lines.append(f"wrote {Path(out)}/: " + ", ".join(sorted(summary["files"])))
+    lines.append(f"wrote {quote(Path(out))}/: " + ", ".join(sorted(summary["files"])))
     return "\n".join(lines)
 
 
@@ -270,8 +288,8 @@ def _export(args) -> int:
         only = [n for item in args.only for n in item.split(",") if n.strip()]
     pages = export_html(args.out, root=args.notebooks, only=only, progress=not args.quiet,
                         timeout=args.timeout)
-    print(f"wrote {len(pages)} HTML page{'s' if len(pages) != 1 else ''} into "
-          f"{Path(args.out)}/: " + ", ".join(pages))
+    _say(f"wrote {len(pages)} HTML page{'s' if len(pages) != 1 else ''} into "
+         f"{quote(Path(args.out))}/: " + ", ".join(pages))
     return 0
 
 
@@ -302,7 +320,7 @@ def main(argv=None) -> int:
     try:
         args = parser.parse_args(argv)
     except _UsageError as e:
-        print(f"error: {e}", file=sys.stderr)
+        print(f"error: {_line(e)}", file=sys.stderr)
         return USAGE_ERROR
     if args.command is None:
         parser.print_help()
@@ -322,11 +340,12 @@ def main(argv=None) -> int:
         print(f"terminated ({signal.Signals(e.signum).name})", file=sys.stderr)
         return 128 + e.signum
     except SingularNetworkError as e:
-        print(f"error: singular model: {e}", file=sys.stderr)
+        print(f"error: singular model: {_line(e)}", file=sys.stderr)
     except ValueError as e:
-        print(f"error: {e}", file=sys.stderr)
+        print(f"error: {_line(e)}", file=sys.stderr)
     except OSError as e:
-        print(f"error: {e.strerror or e}: {e.filename or ''}".rstrip(": "), file=sys.stderr)
+        where = quote(e.filename) if e.filename else ""
+        print(_line(f"error: {e.strerror or e}: {where}".rstrip(": ")), file=sys.stderr)
     finally:
         for sig, old in handlers.items():
             signal.signal(sig, old)

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import importlib.util
 import math
-import os
 import re
 import shutil
 import subprocess
@@ -31,7 +30,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from ..files import OutputError, OutputFiles
+from ..files import OutputFiles, output_folder
 
 __all__ = ["FOLDERS", "default_notebooks", "find_notebooks", "export_html"]
 
@@ -224,9 +223,7 @@ def export_html(out, root=None, only=None, progress: bool = True,
         raise ValueError(_MISSING)
     from tqdm.auto import tqdm
 
-    out = Path(out)
-    if os.path.lexists(out) and not out.is_dir():
-        raise OutputError(f"--out {out} exists and is not a folder")
+    out = output_folder(out)
     pages = [str(p.with_suffix(".html")) for p in notebooks]
     with OutputFiles([out / page for page in pages]) as staged, \
             tempfile.TemporaryDirectory(prefix="p3rlib-export-") as tmp:

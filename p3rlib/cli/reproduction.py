@@ -9,11 +9,9 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from collections.abc import Iterable
-from pathlib import Path
 
-from ..files import OutputError, OutputFiles
+from ..files import OutputFiles, output_folder
 from ..p3r.io import write_csv
 from ..p3r.scenario import load_scenario
 from ..p3r.simulation import ENGINES, default_engine, simulate
@@ -129,9 +127,7 @@ def reproduce(out, scenario=None, fit: bool = True, progress: bool = True,
     dpi = check_dpi(dpi)
     if engine not in ENGINES:
         raise ValueError(f"engine must be 'kernel' or 'stepper', got {engine!r}")
-    out = Path(out)
-    if os.path.lexists(out) and not out.is_dir():
-        raise OutputError(f"--out {out} exists and is not a folder")
+    out = output_folder(out)
     names = output_files(formats)
     with OutputFiles([out / name for name in names]) as staged, default_engine(engine):
         summary = _reproduce(out, {name: staged[out / name] for name in names}, scenario, fit,

@@ -1,0 +1,266 @@
+"""Hostile cases, third round: concurrent writers, odd paths, unbounded reads and work,
+sweep rows of another plan, non-finite numbers, broken CSVs, signals during export.
+
+Every CLI case asserts exit code 2 and one line on stderr with nothing written or
+left behind; every library case a ``ValueError`` that names the field.
+"""
+
+import fcntl
+import io
+import os
+import sys
+import threading
+import time
+
+import pytest
+
+from p3rlib import files
+from p3rlib.cli import main
+from p3rlib.files import OutputError, OutputFiles
+
+SIM = ["simulate", "--method", "smooth", "--out"]
+REP = ["reproduce", "--no-fit", "--quiet", "--out"]
+
+
+def listing(root):
+    """Every path below ``root`` (hidden ones too), with the content of each file."""
+    out = []
+    for d, dirs, names in os.walk(root):
+        for n in dirs + names:
+            p = os.path.join(d, n)
+            body = None
+            if os.path.isfile(p) and not os.path.islink(p):
+                with open(p, "rb") as f:
+                    body = f.read()
+            out.append((os.path.relpath(p, root), body))
+    return sorted(out)
+
+
+def one_line(code, err, *words):
+    """Exit code 2 and exactly one line on stderr, holding ``words``, no traceback and never
+    the staging folder."""
+    assert code == 2, err
+    assert "Traceback" not in err
+    lines = err.splitlines()
+    assert len(lines) == 1 and err.endswith("\n"), err
+    assert lines[0].startswith("error: "), lines[0]
+    assert ".p3rlib-tmp-" not in lines[0]
+    for w in words:
+        assert w in lines[0], lines[0]
+    return lines[0]
+
+
+# -- 1. concurrent writers ----------------------------------------------------------------
+
+class _Paused:
+    """Patch :func:`p3rlib.files._rename` so the writer running in thread ``name`` stops
+    after its first rename, until released: the window between two renames, stretched."""
+
+    def __init__(self, monkeypatch, name="first"):
+        self.name, self.paused, self.release = name, threading.Event(), threading.Event()
+        self.renames = []
+        real = files._rename
+
+        def rename(src, dst):
+            real(src, dst)
+            me = threading.current_thread().name
+            self.renames.append((me, os.path.basename(dst)))
+            if me == self.name and not self.paused.is_set():
+                self.paused.set()
+                assert self.release.wait(20), "the test never released the first writer"
+
+        monkeypatch.setattr(files, "_rename", rename)
+
+
+def _writer(folder, text, errors):
+    def run():
+        try:
+            with OutputFiles([folder / "a.csv", folder / "b.csv"]) as staged:
+                for name in ("a.csv", "b.csv"):
+                    staged[folder / name].write_text(text, encoding="utf-8")
+        except BaseException as e:  # noqa: BLE001 - reported to the test
+            errors.append(e)
+    return run
+
+
+def _contents(folder):
+    """The files of ``folder``, not the staging folders (hidden) of the writers running."""
+    return {n: (folder / n).read_text(encoding="utf-8") for n in sorted(os.listdir(folder))
+            if not n.startswith(".")}
+
+
+def test_a_second_writer_waits_for_the_first_and_the_folder_holds_one_complete_set(
+        tmp_path, monkeypatch):
+    out = tmp_path / "res"
+    out.mkdir()
+    (out / "a.csv").write_text("old", encoding="utf-8")
+    (out / "b.csv").write_text("old", encoding="utf-8")
+    pause = _Paused(monkeypatch)
+    errors = []
+    first = threading.Thread(target=_writer(out, "first", errors), name="first")
+    second = threading.Thread(target=_writer(out, "second", errors), name="second")
+    first.start()
+    assert pause.paused.wait(20)
+    assert _contents(out) == {"a.csv": "first", "b.csv": "old"}  # between its two renames
+    second.start()
+    time.sleep(0.5)  # the second writer has staged its files and now waits for the lock
+    assert [w for w, _ in pause.renames] == ["first"]
+    assert _contents(out) == {"a.csv": "first", "b.csv": "old"}
+    pause.release.set()
+    first.join(20)
+    second.join(20)
+    assert not errors, errors
+    assert [w for w, _ in pause.renames] == ["first", "first", "second", "second"]
+    assert _contents(out) == {"a.csv": "second", "b.csv": "second"}  # one complete set
+    assert sorted(os.listdir(out)) == ["a.csv", "b.csv"]  # no staging folder left
+
+
+def test_a_second_writer_gives_up_after_the_bound_with_one_line_and_writes_nothing(
+        tmp_path, monkeypatch):
+    out = tmp_path / "res"
+    out.mkdir()
+    pause = _Paused(monkeypatch)
+    monkeypatch.setattr(files, "LOCK_WAIT", 0.3)
+    errors, late = [], []
+    first = threading.Thread(target=_writer(out, "first", errors), name="first")
+    first.start()
+    assert pause.paused.wait(20)
+    second = threading.Thread(target=_writer(out, "second", late), name="second")
+    second.start()
+    second.join(20)
+    pause.release.set()
+    first.join(20)
+    assert not errors
+    assert len(late) == 1 and isinstance(late[0], OutputError)
+    message = str(late[0])
+    assert "\n" not in message and "another run is moving its files into" in message
+    assert str(out) in message and "0.3 s" in message
+    assert _contents(out) == {"a.csv": "first", "b.csv": "first"}
+    assert sorted(os.listdir(out)) == ["a.csv", "b.csv"]
+
+
+def test_the_cli_reports_a_locked_folder_in_one_line(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(files, "LOCK_WAIT", 0.2)
+    fd = os.open(tmp_path, os.O_RDONLY | os.O_DIRECTORY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)  # another writer holds the folder
+        code = main(SIM + [str(tmp_path / "x.csv")])
+    finally:
+        os.close(fd)
+    one_line(code, capsys.readouterr().err, "another run is moving its files into")
+    assert os.listdir(tmp_path) == []
+
+
+def test_the_lock_leaves_no_file_and_is_free_after_a_run(tmp_path):
+    for text in ("one", "two"):
+        files.write_file(tmp_path / "x.csv", lambda p, t=text: p.write_text(t))
+    assert os.listdir(tmp_path) == ["x.csv"] and (tmp_path / "x.csv").read_text() == "two"
+
+
+# -- 2. paths checked before the work -------------------------------------------------------
+
+@pytest.mark.parametrize("command", ["reproduce", "export"])
+def test_an_empty_out_folder_is_refused_and_the_working_folder_untouched(
+        command, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "scenario.json").write_text("mine", encoding="utf-8")
+    before = listing(tmp_path)
+    args = REP + [""] if command == "reproduce" else ["export", "--only", "00_index",
+                                                       "--out", ""]
+    one_line(main(args), capsys.readouterr().err, "--out is empty")
+    assert listing(tmp_path) == before
+
+
+@pytest.mark.parametrize("args", [REP + ["{t}/new/../res"], SIM + ["{t}/new/../x.csv"],
+                                  SIM + ["{t}/a/b/../../x.csv"]])
+def test_dot_dot_through_a_missing_folder_is_refused_before_the_work(args, tmp_path, capsys,
+                                                                      monkeypatch):
+    import p3rlib.cli.reproduction as rep
+
+    monkeypatch.setattr(rep, "_reproduce", lambda *a, **k: pytest.fail("computed"))
+    code = main([a.format(t=tmp_path) for a in args])
+    one_line(code, capsys.readouterr().err, "goes up (..) out of", "which does not exist")
+    assert os.listdir(tmp_path) == []
+
+
+def test_a_parent_that_is_a_file_deep_down_is_refused(tmp_path, capsys):
+    (tmp_path / "file").write_text("keep", encoding="utf-8")
+    before = listing(tmp_path)
+    code = main(REP + [str(tmp_path / "file" / "a" / "res")])
+    one_line(code, capsys.readouterr().err, "is a file, not a folder")
+    assert listing(tmp_path) == before
+
+
+def _name_max(folder):
+    return os.pathconf(folder, "PC_NAME_MAX")
+
+
+@pytest.mark.parametrize("stem", ["x", "日"])  # one byte and three bytes a character
+def test_a_name_of_the_longest_size_is_written(stem, tmp_path, capsys):
+    limit = _name_max(tmp_path)
+    per = len(stem.encode())
+    name = stem * ((limit - 4) // per) + ".csv"
+    name = "x" * (limit - len(name.encode())) + name  # exactly the limit in bytes
+    assert len(name.encode()) == limit
+    assert main(SIM + [str(tmp_path / name)]) == 0, capsys.readouterr().err
+    assert os.listdir(tmp_path) == [name]
+
+
+@pytest.mark.parametrize("stem", ["x", "日"])
+def test_a_name_one_byte_too_long_is_refused_in_bytes(stem, tmp_path, capsys):
+    limit = _name_max(tmp_path)
+    name = stem * (limit // len(stem.encode()) + 1) + ".csv"
+    line = one_line(main(SIM + [str(tmp_path / name)]), capsys.readouterr().err,
+                    "File name too long", f"at most {limit}")
+    assert f"({len(name.encode())} bytes" in line
+    assert os.listdir(tmp_path) == []
+
+
+def test_a_long_folder_name_to_create_is_refused_before_the_work(tmp_path, capsys):
+    code = main(REP + [str(tmp_path / ("d" * 300))])
+    one_line(code, capsys.readouterr().err, "File name too long")
+    assert os.listdir(tmp_path) == []
+
+
+def test_a_long_name_with_control_characters_gets_a_staging_folder_that_fits(tmp_path):
+    name = "\n" + "日" * 80 + ".csv"  # 245 bytes, a newline and CJK
+    files.write_file(tmp_path / name, lambda p: p.write_text("ok"))
+    assert os.listdir(tmp_path) == [name]
+
+
+@pytest.mark.parametrize("where", ["file", "missing_under_file"])
+def test_a_newline_in_a_path_is_quoted_on_one_line(where, tmp_path, capsys):
+    bad = tmp_path / "fi\nle"
+    bad.write_text("keep", encoding="utf-8")
+    target = bad if where == "file" else bad / "x.csv"
+    args = REP + [str(target)] if where == "file" else SIM + [str(target)]
+    line = one_line(main(args), capsys.readouterr().err)
+    assert "/fi'$'\\n''le" in line
+    assert sorted(os.listdir(tmp_path)) == ["fi\nle"]
+
+
+def test_control_characters_in_a_name_are_quoted_like_coreutils():
+    assert files.quote("a\tb\x1b") == "'a'$'\\t''b'$'\\e'"
+    assert files.quote("it's\n") == "'it'\\''s'$'\\n'"
+    assert files.quote("plain name.csv") == "plain name.csv"
+
+
+@pytest.mark.parametrize("stream", ["/dev/stdout", "/dev/stderr", "/dev/fd/1",
+                                    "/proc/self/fd/2"])
+def test_out_as_a_stream_is_refused_for_what_it_is(stream, capsys):
+    line = one_line(main(SIM + [stream]), capsys.readouterr().err,
+                    "is a stream of this process, not a file")
+    assert "dangling" not in line
+
+
+def test_a_name_that_is_not_utf8_on_a_strict_stdout_is_success(tmp_path, monkeypatch, capsys):
+    name = os.fsdecode(b"run\xff.csv")
+    raw = io.BytesIO()
+    strict = io.TextIOWrapper(raw, encoding="utf-8", errors="strict")
+    monkeypatch.setattr(sys, "stdout", strict)
+    code = main(SIM + [str(tmp_path / name)])
+    strict.flush()
+    assert code == 0, capsys.readouterr().err
+    assert os.listdir(tmp_path) == [name]
+    printed = raw.getvalue().decode("utf-8")
+    assert "run'$'\\xff''.csv" in printed and printed.count("\n") == 1
