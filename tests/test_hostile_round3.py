@@ -7,11 +7,13 @@ left behind; every library case a ``ValueError`` that names the field.
 
 import fcntl
 import io
+import json
 import os
 import sys
 import threading
 import time
 
+import numpy as np
 import pytest
 
 from p3rlib import files
@@ -264,3 +266,93 @@ def test_a_name_that_is_not_utf8_on_a_strict_stdout_is_success(tmp_path, monkeyp
     assert os.listdir(tmp_path) == [name]
     printed = raw.getvalue().decode("utf-8")
     assert "run'$'\\xff''.csv" in printed and printed.count("\n") == 1
+
+
+# -- 3. bounded reads and bounded work --------------------------------------------------------
+
+def _scenario_file(tmp_path, text, name="sc.json"):
+    p = tmp_path / name
+    p.write_text(text, encoding="utf-8")
+    return p
+
+
+@pytest.mark.parametrize("source", ["/dev/zero", "big"])
+def test_a_scenario_file_past_the_size_cap_is_refused_unread(source, tmp_path, capsys):
+    from p3rlib.p3r.scenario import MAX_SCENARIO_BYTES
+
+    if source == "big":
+        source = _scenario_file(tmp_path, "{" + " " * MAX_SCENARIO_BYTES + "}")
+    out = tmp_path / "x.csv"
+    code = main(["simulate", "--scenario", str(source), "--method", "smooth",
+                 "--out", str(out)])
+    one_line(code, capsys.readouterr().err, "is larger than 1,048,576 bytes")
+    assert not out.exists() and not any(n.startswith(".") for n in os.listdir(tmp_path))
+
+
+@pytest.mark.parametrize("text, key", [('{"dt": 0.001, "dt": 0.002}', "'dt'"),
+                                       ('{"trajectory": {"rate": 1, "rate": 2}}', "'rate'")])
+def test_a_key_given_twice_is_refused(text, key, tmp_path, capsys):
+    sc = _scenario_file(tmp_path, text)
+    code = main(["simulate", "--scenario", str(sc), "--method", "smooth", "--out",
+                 str(tmp_path / "x.csv")])
+    one_line(code, capsys.readouterr().err, f"gives the key {key} twice")
+    assert os.listdir(tmp_path) == ["sc.json"]
+
+
+@pytest.mark.parametrize("data, field", [({"elbow": "x" * 10**6}, "elbow"),
+                                         ({"dt": "1" * 10**6}, "dt"),
+                                         ({"k" * 10**6: 1}, "unknown scenario key"),
+                                         ({"trajectory": {"k" * 10**6: 1}},
+                                          "unknown trajectory key")])
+def test_a_megabyte_string_gives_a_short_message(data, field, tmp_path, capsys):
+    from p3rlib.p3r.scenario import load_scenario
+
+    with pytest.raises(ValueError, match=field) as e:
+        load_scenario(data)
+    assert len(str(e.value)) < 400 and "\n" not in str(e.value)
+    sc = _scenario_file(tmp_path, json.dumps(data))
+    code = main(["simulate", "--scenario", str(sc), "--method", "smooth", "--out",
+                 str(tmp_path / "x.csv")])
+    assert len(one_line(code, capsys.readouterr().err, field)) < 400
+    assert os.listdir(tmp_path) == ["sc.json"]
+
+
+def test_the_dt_study_step_is_named_not_the_users_dt(tmp_path, capsys, monkeypatch):
+    import p3rlib.cli.reproduction as rep
+
+    monkeypatch.setattr(rep, "simulate", lambda *a, **k: pytest.fail("a run started"))
+    sc = _scenario_file(tmp_path, '{"duration": 251.0, "dt": 0.01}')
+    line = one_line(main(REP + [str(tmp_path / "res"), "--scenario", str(sc)]),
+                    capsys.readouterr().err, "the dt study runs the scenario at dt = 0.00025 s",
+                    "shorten duration to under 250 s")
+    assert "0.01" not in line and "1e+06" not in line
+    assert os.listdir(tmp_path) == ["sc.json"]
+
+
+def test_reproduce_counts_the_fit_in_its_work_and_names_what_to_change(tmp_path, capsys,
+                                                                       monkeypatch):
+    import p3rlib.cli.reproduction as rep
+
+    monkeypatch.setattr(rep, "fit_reconstruction", lambda *a, **k: pytest.fail("fitted"))
+    sc = _scenario_file(tmp_path, '{"dt": 3e-6}')
+    code = main(["reproduce", "--quiet", "--out", str(tmp_path / "res"), "--scenario", str(sc)])
+    one_line(code, capsys.readouterr().err, "simulation steps", "the fit, up to 181 runs",
+             "at most 50,000,000", "--no-fit")
+    assert os.listdir(tmp_path) == ["sc.json"]
+
+
+def test_a_sweep_past_the_work_bound_is_refused_before_a_run(tmp_path, capsys):
+    sc = _scenario_file(tmp_path, '{"dt": 4e-6}')
+    code = main(["sweep", "--scenario", str(sc), "--n", "20", "--workers", "1", "--quiet",
+                 "--out", str(tmp_path / "x.npz")])
+    one_line(code, capsys.readouterr().err, "400 runs", "simulation steps", "sweep --n",
+             "raise the scenario's dt")
+    assert os.listdir(tmp_path) == ["sc.json"]
+
+
+def test_plan_sweep_checks_the_work_of_the_grid():
+    from p3rlib.p3r.scenario import Scenario
+    from p3rlib.studies.sensitivity import plan_sweep
+
+    with pytest.raises(ValueError, match="simulation steps"):
+        plan_sweep(Scenario(dt=1e-5), t_in=np.linspace(0.1, 0.5, 60), speed=[0.5] * 60)

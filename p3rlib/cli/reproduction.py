@@ -23,6 +23,7 @@ from ..studies.paper_comparison import (
     scorecard,
     scorecard_markdown,
 )
+from ..studies.work import reproduce_work
 from ..viz.plots import figure3_positions, figure4_velocities, figure5_accelerations, figure6_pr
 from .options import DEFAULT_DPI, check_dpi, figure_formats
 
@@ -143,6 +144,7 @@ def _figure_bar(total: int, progress: bool):
 
 def _reproduce(out, paths, scenario, fit, progress, dpi=DEFAULT_DPI):
     sc = load_scenario(scenario)
+    reproduce_work(sc, fit)  # the whole run's steps, before the first of them
     fr = fit_reconstruction(sc, progress=progress) if fit else None
     if fr is not None:
         sc = fr.scenario

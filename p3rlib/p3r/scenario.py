@@ -18,10 +18,15 @@ from pathlib import Path
 import numpy as np
 
 from ..arms.loop import sample_count
+from ..files import quote, shorten
 from ..kinematics.screws import check_scalar, describe_value
 
 __all__ = ["Trajectory", "Scenario", "load_scenario", "PAPER_DEFAULTS", "TRIGGERS",
-           "MAX_STEPS", "MIN_DT", "MAX_TRANSITION"]
+           "MAX_STEPS", "MIN_DT", "MAX_TRANSITION", "MAX_SCENARIO_BYTES"]
+
+#: Largest scenario file read, in bytes: a scenario is a few hundred bytes, so a file
+#: of a mebibyte is not one (``/dev/zero``, a log); it is refused unread.
+MAX_SCENARIO_BYTES: int = 1 << 20
 
 #: Values of :attr:`Scenario.trigger`: the paper's trigger at the limit, or anticipating.
 TRIGGERS: tuple[str, ...] = ("limit", "anticipate")
@@ -190,10 +195,7 @@ than one time step has no sample inside it
         >>> Scenario().replace(dt=0.002).n_steps
         501
         """
-        unknown = set(changes) - set(_TYPES)
-        if unknown:
-            raise ValueError(f"unknown scenario key(s) {sorted(unknown, key=str)}; allowed: "
-                             f"{sorted(_TYPES)}")
+        _no_unknown(changes, _TYPES, "scenario")
         tr = changes.get("trajectory")
         if isinstance(tr, dict):
             changes["trajectory"] = replace(self.trajectory, **_trajectory_fields(tr))
@@ -230,12 +232,24 @@ def _tuple(v, n, name) -> tuple[float, ...]:
     return tuple(_finite(x, name) for x in v)
 
 
+def _no_unknown(data, allowed, what: str) -> None:
+    """A ValueError listing the keys of ``data`` not in ``allowed`` (each cut to 40
+    characters, at most five of them: a 1 MB key gives a short line)."""
+    unknown = sorted(set(data) - set(allowed), key=str)
+    if unknown:
+        shown = [shorten(repr(k), 40) for k in unknown[:5]]
+        more = f" and {len(unknown) - 5} more" if len(unknown) > 5 else ""
+        raise ValueError(f"unknown {what} key(s) [{', '.join(shown)}]{more}; allowed: "
+                         f"{sorted(allowed)}")
+
+
 def _choice(v, name, allowed) -> str:
     if not isinstance(v, str):
         raise ValueError(f"{name} must be a string, got {describe_value(v)}")
     if v not in allowed:
         names = [repr(a) for a in allowed]
-        raise ValueError(f"{name} must be {', '.join(names[:-1])} or {names[-1]}, got {v!r}")
+        raise ValueError(f"{name} must be {', '.join(names[:-1])} or {names[-1]}, "
+                         f"got {describe_value(v)}")
     return str(v)
 
 
@@ -306,10 +320,7 @@ _TYPES = {"duration": float, "dt": float, "links": list, "obstacle_center": list
 
 
 def _trajectory_fields(d: dict) -> dict:
-    unknown = set(d) - _TRAJ_KEYS
-    if unknown:
-        raise ValueError(f"unknown trajectory key(s) {sorted(unknown, key=str)}; allowed: "
-                         f"{sorted(_TRAJ_KEYS)}")
+    _no_unknown(d, _TRAJ_KEYS, "trajectory")
     out = {}
     for k, v in d.items():
         if k in ("center", "semi_axes"):
@@ -327,6 +338,39 @@ class _HugeInteger:
 
     def __repr__(self) -> str:
         return f"an integer of {self.digits} digits"
+
+
+class _DuplicateKey(ValueError):
+    """A JSON object that names a key twice (JSON would keep the last, silently)."""
+
+
+def _unique_keys(pairs) -> dict:
+    """``object_pairs_hook`` of :func:`json.loads`: a dict, or ``_DuplicateKey``."""
+    out: dict = {}
+    for k, v in pairs:
+        if k in out:
+            raise _DuplicateKey(k)
+        out[k] = v
+    return out
+
+
+def _read_capped(path: Path) -> str:
+    """The text of a scenario file, read at most :data:`MAX_SCENARIO_BYTES` (+ 1) bytes."""
+    shown = quote(path)
+    try:
+        with open(path, "rb") as f:
+            raw = f.read(MAX_SCENARIO_BYTES + 1)
+    except FileNotFoundError:
+        raise ValueError(f"scenario file not found: {shown}") from None
+    except OSError as e:
+        raise ValueError(f"cannot read scenario file {shown}: {e.strerror}") from None
+    if len(raw) > MAX_SCENARIO_BYTES:
+        raise ValueError(f"scenario file {shown} is larger than {MAX_SCENARIO_BYTES:,} bytes "
+                         f"(a scenario is a few hundred): not reading it")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ValueError(f"scenario file {shown} is not UTF-8 text (byte {e.start})") from None
 
 
 def _json_int(text: str):
@@ -374,35 +418,30 @@ def load_scenario(source=None) -> Scenario:
         return source
     if isinstance(source, (str, Path)):
         path = Path(source)
+        text = _read_capped(path)
+        shown = quote(path)
         try:
-            text = path.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise ValueError(f"scenario file not found: {path}") from None
-        except UnicodeDecodeError as e:
-            raise ValueError(f"scenario file {path} is not UTF-8 text (byte {e.start})") from None
-        except OSError as e:
-            raise ValueError(f"cannot read scenario file {path}: {e.strerror}") from None
-        try:
-            data = json.loads(text, parse_int=_json_int)
+            data = json.loads(text, parse_int=_json_int, object_pairs_hook=_unique_keys)
         except json.JSONDecodeError as e:
-            raise ValueError(f"scenario file {path} is not valid JSON: {e.msg} at line "
+            raise ValueError(f"scenario file {shown} is not valid JSON: {e.msg} at line "
                              f"{e.lineno} column {e.colno}") from None
+        except _DuplicateKey as e:
+            raise ValueError(f"scenario file {shown} gives the key "
+                             f"{shorten(repr(e.args[0]), 40)} twice; give each key once "
+                             f"(JSON would keep the last silently)") from None
         except RecursionError:
-            raise ValueError(f"scenario file {path} is nested too deeply to read (a "
+            raise ValueError(f"scenario file {shown} is nested too deeply to read (a "
                              f"scenario is one object of numbers, strings and lists)") from None
         except ValueError as e:  # e.g. an integer literal of more than 4300 digits
-            raise ValueError(f"scenario file {path} cannot be read: "
-                             f"{' '.join(str(e).split())}") from None
+            raise ValueError(f"scenario file {shown} cannot be read: "
+                             f"{shorten(e, 200)}") from None
     elif isinstance(source, dict):
         data = source
     else:
         raise ValueError(f"a scenario is a JSON file path or a dict, got {type(source).__name__}")
     if not isinstance(data, dict):
         raise ValueError(f"a scenario must be a JSON object, got {type(data).__name__}")
-    unknown = set(data) - set(_TYPES)
-    if unknown:
-        raise ValueError(f"unknown scenario key(s) {sorted(unknown, key=str)}; allowed: "
-                         f"{sorted(_TYPES)}")
+    _no_unknown(data, _TYPES, "scenario")
     tr = data.get("trajectory")
     if "trajectory" in data and not isinstance(tr, (dict, Trajectory)):
         raise ValueError(f"trajectory must be an object, got {describe_value(tr)}")

@@ -14,7 +14,8 @@
   refinement;
 * :mod:`~p3rlib.studies.rate_reading`: the two readings of the rate of Eq. (12),
   refitted;
-* :mod:`~p3rlib.studies.tables`: the one Markdown table writer.
+* :mod:`~p3rlib.studies.tables`: the one Markdown table writer;
+* :mod:`~p3rlib.studies.work`: the steps a command asks for, counted before it starts.
 """
 
 from . import (
@@ -57,6 +58,12 @@ from . import rate_reading  # noqa: E402
 from .rate_reading import *  # noqa: E402,F401,F403
 
 __all__ += rate_reading.__all__
+
+# the work bound of every command (:mod:`~p3rlib.studies.work`)
+from . import work  # noqa: E402
+from .work import *  # noqa: E402,F401,F403
+
+__all__ += work.__all__
 
 # a sweep over obstacle positions for a generic arm (:mod:`~p3rlib.studies.arm_sweep`)
 from . import arm_sweep  # noqa: E402

@@ -14,13 +14,14 @@ from ..p3r.robot import JOINTS
 from ..p3r.scenario import load_scenario
 from ..p3r.simulation import Result, robot_of, simulate
 from .events import peak
+from .work import DT_STUDY_DTS, dt_study_steps
 
 __all__ = ["dt_study", "output_kink", "output_kink_study"]
 
 _JOINT_INDEX = {n: i for i, n in enumerate(JOINTS)}
 
 
-def dt_study(scenario, dts=(0.002, 0.001, 0.0005, 0.00025), progress: bool = False
+def dt_study(scenario, dts=DT_STUDY_DTS, progress: bool = False
              ) -> list[dict]:
     """Peak accelerations against the time step, abrupt and smooth.
 
@@ -43,6 +44,7 @@ def dt_study(scenario, dts=(0.002, 0.001, 0.0005, 0.00025), progress: bool = Fal
         raise ValueError(f"duration {sc.duration:g} s is too short for the dt study, whose "
                          f"steps go up to {max(too_coarse):g} s: give a duration longer "
                          f"than {max(float(d) for d in dts):g} s")
+    dt_study_steps(sc, dts)  # each of its runs in bounds, before the first one
     it = dts
     if progress:
         from tqdm.auto import tqdm

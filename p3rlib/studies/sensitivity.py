@@ -45,11 +45,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..arms.loop import accelerations
+from ..arms.loop import accelerations, sample_count
 from ..files import write_file
 from ..p3r.batch import BATCH_SIZE, simulate_batch
 from ..p3r.scenario import Scenario, load_scenario
 from ..p3r.simulation import simulate
+from .work import check_work
 
 __all__ = ["scaled", "RunMetrics", "run_metrics", "metrics_of", "SweepResult", "SweepPlan",
            "plan_sweep", "run_chunk", "sweep", "usable_cpus", "MAX_RUNS"]
@@ -493,6 +494,10 @@ def plan_sweep(scenario=None, t_in=None, speed=None, chunk: int | None = None,
     if runs > MAX_RUNS:
         raise ValueError(f"{runs} runs is more than the {MAX_RUNS} a sweep accepts "
                          "(about 4 ms of CPU each)")
+    # every run's steps (a speed f runs duration / f), before the first run
+    steps = sum(sample_count(base.duration / float(f), base.dt) for f in speed) * t_in.size
+    check_work({f"{runs:,} runs": steps}, "use fewer grid points (sweep --n), raise the "
+               "scenario's dt or shorten its duration")
     chunk = BATCH_SIZE if chunk is None else chunk
     if isinstance(chunk, (bool, np.bool_)) or not isinstance(chunk, (int, np.integer)) \
             or chunk < 1:
