@@ -356,3 +356,60 @@ def test_plan_sweep_checks_the_work_of_the_grid():
 
     with pytest.raises(ValueError, match="simulation steps"):
         plan_sweep(Scenario(dt=1e-5), t_in=np.linspace(0.1, 0.5, 60), speed=[0.5] * 60)
+
+
+# -- 4. results that know their plan ---------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def two_plans():
+    """A 2 x 2 plan, its rows, and the rows of plans that differ in one thing each."""
+    from p3rlib.studies.sensitivity import plan_sweep, run_chunk
+
+    def rows(plan):
+        return [run_chunk(c) for c in plan.chunks]
+
+    plan = plan_sweep(t_in=[0.2, 0.3], speed=[1.0, 1.5], chunk=2)
+    others = {"scenario": plan_sweep({"v_A": -0.11}, t_in=[0.2, 0.3], speed=[1.0, 1.5],
+                                     chunk=2),
+              "axes": plan_sweep(t_in=[0.2, 0.35], speed=[1.0, 1.5], chunk=2),
+              "grid": plan_sweep(t_in=[0.2, 0.3, 0.4], speed=[1.0, 1.5], chunk=2)}
+    return plan, rows(plan), {k: rows(p) for k, p in others.items()}
+
+
+@pytest.mark.parametrize("other", ["scenario", "axes", "grid"])
+def test_assemble_refuses_every_row_of_another_plan(other, two_plans):
+    plan, _, others = two_plans
+    with pytest.raises(ValueError, match="rows of another plan .* scenario, axes or grid"):
+        plan.assemble(others[other])
+
+
+def test_assemble_refuses_a_mix_of_two_plans_and_names_the_chunk(two_plans):
+    plan, rows, others = two_plans
+    with pytest.raises(ValueError, match="chunk 1 holds rows of another plan"):
+        plan.assemble([rows[0], others["axes"][1]])
+
+
+def test_assemble_names_a_run_outside_the_grid_not_an_index_error(two_plans):
+    plan, rows, _ = two_plans
+    forged = [[(5, 0, *rows[0][0][2:])], *rows]
+    with pytest.raises(ValueError, match=r"run \(5, 0\), outside this plan's 2 x 2 grid"):
+        plan.assemble(forged)
+    negative = [[(0, -1, *rows[0][0][2:])], *rows]
+    with pytest.raises(ValueError, match=r"run \(0, -1\), outside"):
+        plan.assemble(negative)
+
+
+def test_assemble_names_the_duplicate_and_counts_the_gaps(two_plans):
+    plan, rows, _ = two_plans
+    with pytest.raises(ValueError, match=r"run \(0, 0\) of the grid appears 2 times .*chunk 2"):
+        plan.assemble(rows + rows[:1])
+    with pytest.raises(ValueError, match=r"appears 0 times .*2 of the 4 runs are missing"):
+        plan.assemble(rows[:1])
+
+
+def test_assemble_refuses_rows_without_a_plan(two_plans):
+    plan, rows, _ = two_plans
+    old_style = [[r[:6] for r in chunk] for chunk in rows]  # rows of before the fingerprint
+    with pytest.raises(ValueError, match="not one of run_chunk's"):
+        plan.assemble(old_style)
+    assert plan.assemble(rows).peaks.shape == (2, 2, 4)

@@ -47,6 +47,7 @@ import numpy as np
 
 from ..arms.loop import accelerations, sample_count
 from ..files import write_file
+from ..kinematics.screws import describe_value
 from ..p3r.batch import BATCH_SIZE, simulate_batch
 from ..p3r.scenario import Scenario, load_scenario
 from ..p3r.simulation import simulate
@@ -202,7 +203,10 @@ def _orphaned() -> bool:
 
 
 def run_chunk(chunk, progress=None) -> list[tuple]:
-    """Run one chunk of a :class:`SweepPlan`: its rows ``(i, j, approach, peaks, low, status)``.
+    """Run one chunk of a :class:`SweepPlan`: its rows
+    ``(i, j, approach, peaks, low, status, plan)``, ``plan`` the plan's fingerprint
+    (:attr:`SweepPlan.fingerprint`, carried by each job), so that
+    :meth:`SweepPlan.assemble` knows the rows of its own plan from any other.
 
     A module-level function of picklable arguments, so any executor can call it
     (``concurrent.futures``, Dask's ``client.map``). The chunk's runs advance
@@ -212,7 +216,7 @@ def run_chunk(chunk, progress=None) -> list[tuple]:
     Examples
     --------
     >>> plan = plan_sweep(t_in=[0.2], speed=[1.0])
-    >>> [(i, j, status) for i, j, *_, status in run_chunk(plan.chunks[0])]
+    >>> [(i, j, status) for i, j, *_, status, _ in run_chunk(plan.chunks[0])]
     [(0, 0, 'ok')]
     """
     sc_dict, jobs = chunk
@@ -224,8 +228,9 @@ def run_chunk(chunk, progress=None) -> list[tuple]:
     # ten joints and its tool error cost more than the metrics themselves)
     rows = simulate_batch(scs, "smooth", chunk=max(1, len(scs)), progress=progress,
                           summary=_summary)
-    return [(i, j, *(r if isinstance(r, RunMetrics) else metrics_of(r)))
-            for (i, j, _, _), r in zip(jobs, rows, strict=True)]
+    return [(i, j, *(r if isinstance(r, RunMetrics) else metrics_of(r)),
+             job[4] if len(job) > 4 else None)
+            for job, r in zip(jobs, rows, strict=True) for i, j in [job[:2]]]
 
 
 def _scenarios(base: Scenario, jobs) -> list[Scenario]:
@@ -238,12 +243,12 @@ def _scenarios(base: Scenario, jobs) -> list[Scenario]:
     """
     speeds: dict = {}
     try:
-        for _, _, _, f in jobs:
+        for _, _, _, f, *_ in jobs:
             if f not in speeds:
                 speeds[f] = scaled(base, f)
-        return [speeds[f].replace(t_in=t_in) for _, _, t_in, f in jobs]
+        return [speeds[f].replace(t_in=t_in) for _, _, t_in, f, *_ in jobs]
     except ValueError:
-        return [scaled(base.replace(t_in=t_in), f) for _, _, t_in, f in jobs]
+        return [scaled(base.replace(t_in=t_in), f) for _, _, t_in, f, *_ in jobs]
 
 
 def _counted_chunk(chunk) -> list[tuple]:
@@ -377,7 +382,8 @@ class SweepPlan:
     t_in, speed : numpy.ndarray
         The grid's axes.
     chunks : list of (dict, list)
-        Each chunk: the base scenario as a dict and its jobs ``(i, j, t_in, speed)``.
+        Each chunk: the base scenario as a dict and its jobs ``(i, j, t_in, speed, plan)``,
+        ``plan`` the :attr:`fingerprint` that :func:`run_chunk` copies into each row.
 
     Examples
     --------
@@ -401,6 +407,21 @@ class SweepPlan:
         """Number of simulations in the grid."""
         return self.t_in.size * self.speed.size
 
+    @property
+    def fingerprint(self) -> str:
+        """A digest of what the plan computes (the scenario, both axes, so the grid): every
+        job and every row of :func:`run_chunk` carries it.
+
+        Examples
+        --------
+        >>> a = plan_sweep(t_in=[0.2], speed=[1.0])
+        >>> a.fingerprint == plan_sweep(t_in=[0.2], speed=[1.0]).fingerprint
+        True
+        >>> a.fingerprint == plan_sweep(t_in=[0.2], speed=[1.5]).fingerprint
+        False
+        """
+        return _fingerprint(self.scenario.to_dict(), self.t_in, self.speed)
+
     def assemble(self, rows, seconds: float = math.nan, workers: int = 1,
                  progress=None) -> SweepResult:
         """The :class:`SweepResult` of the rows of every chunk (lists of rows, any order).
@@ -410,27 +431,60 @@ class SweepPlan:
         Raises
         ------
         ValueError
-            If a run of the grid is missing from the rows or appears twice.
+            Saying which: a row that is not one of :func:`run_chunk`, a row of another
+            plan (another scenario, other axes or grid: its fingerprint differs), a run
+            outside the grid, a run that appears twice, or runs missing.
         """
-        shape = (self.t_in.size, self.speed.size)
+        m, k = shape = (self.t_in.size, self.speed.size)
+        mine = self.fingerprint
         approach, low = np.full(shape, math.nan), np.full(shape, math.nan)
         peaks = np.full((*shape, 4), math.nan)
         seen = np.zeros(shape, dtype=int)
         failures = {}
-        for chunk in rows:
-            for i, j, a, p, m, status in chunk:
-                approach[i, j], peaks[i, j], low[i, j] = a, p, m
+        for n, chunk in enumerate(rows):
+            for row in chunk:
+                if not isinstance(row, (tuple, list)) or len(row) != 7:
+                    raise ValueError(f"chunk {n} holds a row that is not one of run_chunk's "
+                                     f"(i, j, approach, peaks, low, status, plan): "
+                                     f"{describe_value(row)}")
+                i, j, a, p, low_ij, status, plan = row
+                if plan != mine:
+                    raise ValueError(
+                        f"chunk {n} holds rows of another plan (fingerprint "
+                        f"{describe_value(plan)}, this plan's is {mine!r}): its scenario, "
+                        f"axes or grid differ; assemble each plan's rows with that plan")
+                if not (isinstance(i, (int, np.integer)) and isinstance(j, (int, np.integer))
+                        and 0 <= i < m and 0 <= j < k):
+                    raise ValueError(f"chunk {n} holds run ({describe_value(i)}, "
+                                     f"{describe_value(j)}), outside this plan's {m} x {k} "
+                                     f"grid")
+                approach[i, j], peaks[i, j], low[i, j] = a, p, low_ij
                 seen[i, j] += 1
+                if seen[i, j] > 1:
+                    raise ValueError(f"run ({i}, {j}) of the grid appears {seen[i, j]} times "
+                                     f"in the rows (again in chunk {n}); every run must "
+                                     f"appear once")
                 if status != "ok":
-                    failures[(i, j)] = status
+                    failures[(int(i), int(j))] = status
             if progress is not None:
                 progress(len(chunk))
         if np.any(seen != 1):
-            i, j = np.argwhere(seen != 1)[0]
-            raise ValueError(f"run ({i}, {j}) of the grid appears {seen[i, j]} times in the "
-                             f"rows; every run must appear once")
+            gaps = np.argwhere(seen == 0)
+            i, j = gaps[0]
+            raise ValueError(f"run ({i}, {j}) of the grid appears 0 times in the rows "
+                             f"({len(gaps)} of the {m * k} runs are missing); every run "
+                             f"must appear once")
         return SweepResult(self.t_in, self.speed, approach, peaks, low, failures, seconds,
                            workers, self.scenario.clearance_limit)
+
+
+def _fingerprint(scenario: dict, t_in: np.ndarray, speed: np.ndarray) -> str:
+    """16 hex digits of SHA-256 over the scenario and the exact axis values."""
+    import hashlib
+
+    text = json.dumps({"scenario": scenario, "t_in": [float(x).hex() for x in t_in],
+                       "speed": [float(x).hex() for x in speed]}, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def _values(values, name: str) -> np.ndarray:
@@ -502,8 +556,10 @@ def plan_sweep(scenario=None, t_in=None, speed=None, chunk: int | None = None,
     if isinstance(chunk, (bool, np.bool_)) or not isinstance(chunk, (int, np.integer)) \
             or chunk < 1:
         raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
-    jobs = [(i, j, float(a), float(f)) for i, a in enumerate(t_in) for j, f in enumerate(speed)]
     d = base.to_dict()
+    plan = _fingerprint(d, t_in, speed)
+    jobs = [(i, j, float(a), float(f), plan) for i, a in enumerate(t_in)
+            for j, f in enumerate(speed)]
     if deal:
         n = -(-len(jobs) // chunk)
         return SweepPlan(base, t_in, speed, [(d, jobs[c::n]) for c in range(n)])
