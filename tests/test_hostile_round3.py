@@ -8,6 +8,7 @@ left behind; every library case a ``ValueError`` that names the field.
 import fcntl
 import io
 import json
+import math
 import os
 import sys
 import threading
@@ -413,3 +414,115 @@ def test_assemble_refuses_rows_without_a_plan(two_plans):
     with pytest.raises(ValueError, match="not one of run_chunk's"):
         plan.assemble(old_style)
     assert plan.assemble(rows).peaks.shape == (2, 2, 4)
+
+
+# -- 5. finite in, finite out, or a ValueError naming the field -------------------------------
+
+def _panda():
+    from p3rlib.arms import panda_arm
+
+    return panda_arm()
+
+
+@pytest.mark.parametrize("call, field", [
+    (lambda: _panda().tool_pose([1e300] * 7), "q"),
+    (lambda: _panda().point([1e300] * 7, "elbow"), "q"),
+    (lambda: _panda().screws([1e300] * 7), "q"),
+    (lambda: _panda().link_pose([1e300] * 7, 4), "q"),
+    (lambda: __import__("p3rlib.kinematics", fromlist=["x"]).exp_twist([0, 0, 1, 0, 0, 0],
+                                                                        1e300), "theta"),
+    (lambda: __import__("p3rlib.kinematics", fromlist=["x"]).screw([1, 1, 0],
+                                                                    [1.7e308, -1.7e308, 0]),
+     "point"),
+    (lambda: __import__("p3rlib.arms", fromlist=["x"]).dh_forward_kinematics(
+        [[1e308, 0, 0], [1e308, 0, 0]], [0, 0]), "row 1 of table"),
+    (lambda: __import__("p3rlib.arms", fromlist=["x"]).panda_example(t_in=1e300), "t_in"),
+    (lambda: __import__("p3rlib.arms", fromlist=["x"]).panda_example(t_out=float("nan")),
+     "t_out"),
+    (lambda: __import__("p3rlib.arms", fromlist=["x"]).panda_example(dt=-1.0), "dt"),
+])
+def test_huge_input_is_a_value_error_naming_the_field(call, field):
+    with pytest.raises(ValueError, match=field):
+        with np.errstate(all="raise"):  # no silent overflow on the way either
+            call()
+
+
+def test_the_dh_table_that_arm_from_modified_dh_refuses_is_refused_by_the_oracle_too():
+    from p3rlib.arms import arm_from_modified_dh, dh_forward_kinematics
+
+    table = [[1e308, 0, 0], [1e308, 0, 0]]
+    with pytest.raises(ValueError) as built:
+        arm_from_modified_dh(table)
+    with pytest.raises(ValueError) as oracle:
+        dh_forward_kinematics(table, [0.0, 0.0])
+    assert str(built.value) == str(oracle.value)
+
+
+_HOSTILE = [0.0, -0.0, 5e-324, -1e-300, 1e-12, 0.7, -3.0, 1e15, 1e154, -1e200, 1e300,
+            1.7976931348623157e308, float("inf"), -float("inf"), float("nan")]
+
+
+def _public_calls(x, y):
+    """Calls of the public kinematics and arms API with the numbers ``x`` and ``y`` put in
+    angles, positions, lengths, pitches, DH tables."""
+    from p3rlib import arms
+    from p3rlib import kinematics as k
+
+    panda, p3r = _panda(), arms.p3r_arm()
+    return {
+        "screw": lambda: k.screw([0, 0, 1], [x, y, 0], 0.0),
+        "screw_pitch": lambda: k.screw([1, 0, 0], [0, x, 0], y),
+        "revolute": lambda: k.revolute([x, 1, 0], [y, 0, 0]),
+        "prismatic": lambda: k.prismatic([x, y, 1]),
+        "helical": lambda: k.helical([0, 1, 0], [x, 0, 0], y),
+        "planar_revolute": lambda: k.planar_revolute([x, y]),
+        "planar_prismatic": lambda: k.planar_prismatic([x, 1.0]),
+        "twist": lambda: k.twist([0, 0, 1, x, 0, 0], y),
+        "exp_twist": lambda: k.exp_twist([0, 0, 1, 0, x, 0], y),
+        "exp_twist_planar": lambda: k.exp_twist([1, x, 0], y),
+        "velocity_at": lambda: k.velocity_at([0, 0, 1, 0, 0, 0], [[x, y, 0]]),
+        "adjoint": lambda: k.adjoint(k.exp_twist([0, 0, 1, x, 0, 0], y)),
+        "pose_inverse": lambda: k.pose_inverse(k.exp_twist([0, 0, 1, x, y, 0], 1.0)),
+        "log_pose": lambda: k.log_pose(k.exp_twist([0, 0, 1, x, y, 0], 1.0)),
+        "wrap_angle": lambda: k.wrap_angle(x),
+        "tool_pose": lambda: panda.tool_pose([x, y, 0, -1, 0, 1, 0]),
+        "point": lambda: panda.point([0, x, 0, y, 0, 1, 0], "elbow"),
+        "space_jacobian": lambda: panda.space_jacobian([y, 0, x, -1, 0, 1, 0]),
+        "p3r_tool_pose": lambda: p3r.tool_pose([x, y, 0.0, 0.0]),
+        "p3r_arm": lambda: arms.p3r_arm((x, 2.0, y)).tool_pose([0.0] * 4),
+        "dh_fk": lambda: arms.dh_forward_kinematics([[x, 0, 0], [0, y, 1.0]], [0.3, 0.1]),
+        "dh_transform": lambda: arms.modified_dh_transform(x, y, 0.5, 0.5),
+        "dh_arm": lambda: arms.arm_from_modified_dh([[0, 0, 0], [x, y, 0]],
+                                                    length=1.0).tool_pose([0.1, 0.2]),
+    }
+
+
+def _finite(out):
+    if isinstance(out, (list, tuple)):
+        return all(_finite(o) for o in out)
+    return bool(np.all(np.isfinite(np.asarray(out, dtype=float))))
+
+
+_FAILURES = {}
+
+
+@pytest.mark.parametrize("name", sorted(_public_calls(0.0, 0.0)))
+def test_property_finite_in_finite_out_or_a_value_error(name):
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    values = st.sampled_from(_HOSTILE) | st.floats(allow_nan=True, allow_infinity=True)
+
+    @settings(max_examples=60, deadline=None, derandomize=True)
+    @given(values, values)
+    def check(x, y):
+        try:
+            with np.errstate(all="ignore"):
+                out = _public_calls(x, y)[name]()
+        except ValueError as e:
+            assert "\n" not in str(e) and len(str(e)) < 400, str(e)
+            return
+        if math.isfinite(x) and math.isfinite(y):
+            assert _finite(out), (name, x, y, out)
+
+    check()

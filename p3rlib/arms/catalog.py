@@ -140,12 +140,17 @@ def dh_frames(table, q, flange=None) -> list[np.ndarray]:
     q = check_vector(q, "q", t.shape[0])
     T = np.eye(4)
     out = []
-    for (a, d, alpha), th in zip(t, q, strict=True):
-        T = T @ modified_dh_transform(a, d, alpha, th)
-        out.append(T)
+    rows = [*zip(t, q, strict=True)]
     if flange is not None:
-        a, d, alpha = check_vector(flange, "flange", 3)
-        out.append(T @ modified_dh_transform(a, d, alpha, 0.0))
+        rows.append((check_vector(flange, "flange", 3), 0.0))
+    with np.errstate(over="ignore", invalid="ignore"):
+        for k, ((a, d, alpha), th) in enumerate(rows):
+            T = T @ modified_dh_transform(a, d, alpha, th)
+            if not np.all(np.isfinite(T)):
+                what = "the flange row" if k == t.shape[0] else f"row {k} of table"
+                raise ValueError(f"{what} ({a:g}, {d:g}, {alpha:g}) takes the frame out of "
+                                 f"the range of floats (its position overflows)")
+            out.append(T)
     return out
 
 

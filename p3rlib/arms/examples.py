@@ -21,6 +21,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from ..kinematics.polynomials import check_transition
 from ..kinematics.screws import check_scalar, check_vector, wrap_angle
 from .arm import rigid_pose
 from .catalog import p3r_arm, panda_arm
@@ -468,6 +469,9 @@ def panda_example(dt: float = 0.001, t_in: float = 0.1, t_out: float = 0.05,
     >>> [name for _, name in simulate_arm(far, "smooth").events()]
     ['monitoring']
     """
+    # every number at the boundary, each named (a huge t_in would end as NaN coefficients)
+    dt = check_scalar(dt, "dt", positive=True, expected="a positive time step in s")
+    t_in, t_out = check_transition(t_in, "t_in"), check_transition(t_out, "t_out")
     lay = panda_layout()
     if centre is not None or radius is not None or limit is not None:
         lay = PandaLayout(lay.centre if centre is None else check_vector(centre, "centre", 3),

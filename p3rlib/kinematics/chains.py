@@ -129,9 +129,14 @@ class OpenChain:
         """Running products ``exp(S1 q1) ... exp(Si qi)`` for i = 0..k (first is identity)."""
         q = self._check_q(q)
         out = [np.eye(self.home_pose.shape[0])]
-        for S, qi in zip(self.home_screws, q, strict=True):
-            t = S * qi  # both finite; only an overflow to inf needs the checked path
-            out.append(out[-1] @ (_exp_twist(t) if np.isfinite(t).all() else exp_twist(S, qi)))
+        with np.errstate(over="ignore", invalid="ignore"):
+            for S, qi in zip(self.home_screws, q, strict=True):
+                t = S * qi  # both finite; only an overflow to inf needs the checked path
+                out.append(out[-1] @ (_exp_twist(t) if np.isfinite(t).all()
+                                      else exp_twist(S, qi)))
+        if not np.isfinite(out[-1]).all():  # an angle whose square overflows, say
+            raise ValueError(f"a displacement of q is too large to take its exponential "
+                             f"(chain {self.joints}): largest |q| = {np.abs(q).max():g}")
         return out
 
     def stacked_transforms(self, Q) -> np.ndarray:

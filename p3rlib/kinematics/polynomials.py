@@ -15,7 +15,31 @@ import numpy as np
 
 from .screws import check_scalar, describe_value
 
-__all__ = ["Polynomial"]
+__all__ = ["Polynomial", "MAX_TRANSITION", "check_transition"]
+
+#: Longest transition (``t_in``, ``t_out``) in s: the polynomials' ``t^5`` must stay
+#: a float (it overflows near 1e61 s); 1e6 s is eleven days.
+MAX_TRANSITION: float = 1e6
+
+
+def check_transition(value, name: str) -> float:
+    """A transition time in s: positive, finite and at most :data:`MAX_TRANSITION`, else a
+    ValueError naming ``name``.
+
+    Examples
+    --------
+    >>> check_transition(0.1, "t_in")
+    0.1
+    >>> check_transition(1e300, "t_in")
+    Traceback (most recent call last):
+        ...
+    ValueError: t_in must be at most 1e+06 s (its polynomial has terms in t_in^5), got 1e+300
+    """
+    v = check_scalar(value, name, positive=True, expected="a positive time in s")
+    if v > MAX_TRANSITION:
+        raise ValueError(f"{name} must be at most {MAX_TRANSITION:g} s (its polynomial "
+                         f"has terms in {name}^5), got {v!r}")
+    return v
 
 
 @dataclass(frozen=True)

@@ -67,18 +67,19 @@ def check_vector(value, name: str, size: int | tuple[int, ...]) -> np.ndarray:
     >>> check_vector([1, float("nan")], "point", 2)
     Traceback (most recent call last):
     ...
-    ValueError: point must be finite, got [ 1. nan]
+    ValueError: point must be finite, got [1.0, nan]
     """
     sizes = (size,) if isinstance(size, int) else tuple(size)
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a numeric vector, got {value!r}") from None
+        raise ValueError(f"{name} must be a numeric vector, got {describe_value(value)}"
+                         ) from None
     if arr.ndim != 1 or arr.shape[0] not in sizes:
         want = " or ".join(str(s) for s in sizes)
         raise ValueError(f"{name} must have shape ({want},), got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {arr}")
+        raise ValueError(f"{name} must be finite, got {describe_value(arr.tolist())}")
     return arr
 
 
@@ -233,7 +234,12 @@ def screw(axis, point=(0.0, 0.0, 0.0), pitch: float = 0.0) -> np.ndarray:
     h = check_scalar(pitch, "pitch", allow_inf=True, expected="a number or inf")
     if np.isinf(h):
         return np.concatenate([np.zeros(3), s])
-    return np.concatenate([s, np.cross(s0, s) + h * s])
+    with np.errstate(over="ignore", invalid="ignore"):
+        out = np.concatenate([s, np.cross(s0, s) + h * s])
+    if not np.all(np.isfinite(out)):
+        raise ValueError(f"point {s0.tolist()} and pitch {h!r} are too large: the screw's "
+                         f"moment s0 x s + h s overflows")
+    return out
 
 
 def revolute(axis, point) -> np.ndarray:
@@ -446,7 +452,12 @@ def exp_twist(twist_, theta: float = 1.0) -> np.ndarray:
         t = t * th
     if not np.all(np.isfinite(t)):
         raise ValueError(f"theta {theta!r} times twist overflows: twist * theta = {t.tolist()}")
-    return _exp_twist(t)
+    with np.errstate(over="ignore", invalid="ignore"):
+        T = _exp_twist(t)
+    if not np.all(np.isfinite(T)):  # an angle whose square overflows (|w theta| > 1e154)
+        raise ValueError(f"theta {theta!r} is too large to take the exponential of the twist "
+                         f"(|twist * theta| = {np.abs(t).max():g})")
+    return T
 
 
 def _exp_twist(t: np.ndarray) -> np.ndarray:

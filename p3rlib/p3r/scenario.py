@@ -19,6 +19,7 @@ import numpy as np
 
 from ..arms.loop import sample_count
 from ..files import quote, shorten
+from ..kinematics.polynomials import MAX_TRANSITION, check_transition
 from ..kinematics.screws import check_scalar, describe_value
 
 __all__ = ["Trajectory", "Scenario", "load_scenario", "PAPER_DEFAULTS", "TRIGGERS",
@@ -40,9 +41,7 @@ MAX_STEPS: int = 10**6
 #: ``1 / t^5``) leave the range of floats long before anything physical happens.
 MIN_DT: float = 1e-9
 
-#: Longest transition (``t_in``, ``t_out``) in s: the polynomials' ``t^5`` must stay
-#: a float (it overflows near 1e61 s); 1e6 s is eleven days.
-MAX_TRANSITION: float = 1e6
+# MAX_TRANSITION (the longest t_in and t_out) lives with the polynomials it protects
 
 
 @dataclass(frozen=True)
@@ -288,9 +287,7 @@ def _validate(sc: Scenario) -> None:
             raise ValueError(f"{name} ({getattr(sc, name)} s) must be at least dt ({sc.dt} s): "
                              f"a transition shorter than one time step has no sample "
                              f"inside it")
-        if getattr(sc, name) > MAX_TRANSITION:
-            raise ValueError(f"{name} must be at most {MAX_TRANSITION:g} s (its polynomial "
-                             f"has terms in {name}^5), got {getattr(sc, name)!r}")
+        check_transition(getattr(sc, name), name)
     put("clearance_limit", _finite(sc.clearance_limit, "clearance_limit"))
     if sc.clearance_limit <= 0:
         raise ValueError(f"clearance_limit must be > 0 m, got {sc.clearance_limit}")
