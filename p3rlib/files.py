@@ -50,6 +50,7 @@ imports nothing of p3rlib, so every layer may use it (the import contracts in
 from __future__ import annotations
 
 import contextlib
+import csv
 import errno
 import fcntl
 import os
@@ -62,7 +63,7 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 
 __all__ = ["OutputError", "OutputFiles", "write_file", "write_text", "remove_stale",
-           "LOCK_WAIT", "quote", "shorten", "output_folder"]
+           "LOCK_WAIT", "quote", "shorten", "output_folder", "read_csv_rows", "csv_columns"]
 
 #: Seconds a writer waits for another writer's renames into the same folder (they take
 #: milliseconds; a writer still renaming after this is stuck, on a hung disk say).
@@ -640,3 +641,74 @@ def write_text(path, write: Callable) -> None:
             write(f)
 
     write_file(path, staged_write)
+
+
+# -- reading back what was written: one line for a truncated or binary file -----------------
+
+def read_csv_rows(path, what: str) -> list[tuple[int, list[str]]]:
+    r"""The non-empty rows of the CSV file ``path`` with their line numbers; a file that is
+    not UTF-8 text or not CSV (a binary file) is a one-line ValueError that says it is not
+    ``what`` ("a result CSV").
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> p = pathlib.Path(tempfile.mkdtemp()) / "x.csv"
+    >>> _ = p.write_bytes(b"t,x\n0,\x89PNG")
+    >>> read_csv_rows(p, "a result CSV")
+    Traceback (most recent call last):
+        ...
+    ValueError: /.../x.csv is not a result CSV: byte 6 is not UTF-8 text (a binary file?)
+    """
+    shown = quote(path)
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            reader = csv.reader(f)
+            return [(reader.line_num, r) for r in reader if r]
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{shown} is not {what}: byte {e.start} is not UTF-8 text "
+                         f"(a binary file?)") from None
+    except csv.Error as e:
+        raise ValueError(f"{shown} is not {what}: {shorten(e, 120)}") from None
+
+
+def csv_columns(path, header: list[str], body, text=("condition",)) -> dict:
+    """Columns by name from rows ``(line, fields)`` under ``header``: the ``text`` columns
+    as str, the others float. A row of another length (a truncated file) or a field that
+    is no number is a one-line ValueError naming the line and the column.
+
+    Examples
+    --------
+    >>> csv_columns("x.csv", ["t", "x"], [(2, ["0", "1.5"]), (3, ["0.1"])])
+    Traceback (most recent call last):
+        ...
+    ValueError: x.csv: line 3 has 1 field, the header 2 (a truncated file?)
+    """
+    import numpy as np
+
+    for line, r in body:
+        if len(r) != len(header):
+            raise ValueError(f"{quote(path)}: line {line} has {len(r)} "
+                             f"field{'s' if len(r) != 1 else ''}, the header {len(header)} "
+                             f"(a truncated file?)")
+    out = {}
+    for i, name in enumerate(header):
+        col = [r[i] for _, r in body]
+        if name in text:
+            out[name] = np.array(col, dtype=str)
+            continue
+        try:
+            out[name] = np.array(col, dtype=float)
+        except ValueError:
+            k = next(k for k, v in enumerate(col) if not _is_float(v))
+            raise ValueError(f"{quote(path)}: line {body[k][0]}, column {shorten(name, 40)}: "
+                             f"{shorten(repr(col[k]), 40)} is not a number") from None
+    return out
+
+
+def _is_float(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True

@@ -526,3 +526,55 @@ def test_property_finite_in_finite_out_or_a_value_error(name):
             assert _finite(out), (name, x, y, out)
 
     check()
+
+
+# -- 6. read_csv: truncated and binary files in one line -----------------------------------
+
+@pytest.fixture(scope="module")
+def result_csv(tmp_path_factory):
+    from p3rlib.p3r.io import write_csv
+    from p3rlib.p3r.simulation import simulate
+
+    p = tmp_path_factory.mktemp("csv") / "run.csv"
+    write_csv(simulate(method="abrupt"), p)
+    return p.read_bytes()
+
+
+def _damaged(tmp_path, data):
+    p = tmp_path / "bad.csv"
+    p.write_bytes(data)
+    return p
+
+
+@pytest.mark.parametrize("damage, words", [
+    (lambda b: b[: len(b) // 2], "(a truncated file?)"),
+    (lambda b: b[: b.rindex(b",", 0, len(b) - 10)], "(a truncated file?)"),
+    (lambda b: b[:400] + b"\xff\xd8\xff\xe0" + b[400:], "is not UTF-8 text (a binary file?)"),
+    (lambda b: b[:400] + b"\0" + b[400:], "is not a number"),
+    (lambda b: b.replace(b"\n0.005,", b"\n0.0x5,", 1), "is not a number"),
+])
+def test_read_csv_reports_a_damaged_file_in_one_line(damage, words, result_csv, tmp_path):
+    from p3rlib.p3r.io import read_csv
+
+    path = _damaged(tmp_path, damage(result_csv))
+    with pytest.raises(ValueError) as e:
+        read_csv(path)
+    message = str(e.value)
+    assert words in message and str(path) in message, message
+    assert "\n" not in message and len(message) < 300
+    assert "zip()" not in message
+
+
+def test_read_arm_csv_reports_a_truncated_file_in_one_line(tmp_path):
+    from p3rlib.arms import panda_example, simulate_arm
+    from p3rlib.arms.io import read_arm_csv, write_arm_csv
+
+    p = tmp_path / "panda.csv"
+    write_arm_csv(simulate_arm(panda_example(dt=0.01), "abrupt"), p)
+    data = p.read_bytes()
+    bad = _damaged(tmp_path, data[: len(data) - 25])
+    with pytest.raises(ValueError, match=r"line \d+ has \d+ fields?, the header \d+ "
+                                         r"\(a truncated file\?\)"):
+        read_arm_csv(bad)
+    with pytest.raises(ValueError, match="is not an arm CSV: byte 0 is not UTF-8"):
+        read_arm_csv(_damaged(tmp_path, b"\x89PNG\r\n\x1a\n" + data))

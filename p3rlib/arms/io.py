@@ -20,11 +20,10 @@ Read it with :func:`read_arm_csv` or ``pandas.read_csv(path, comment="#")``.
 from __future__ import annotations
 
 import csv
-from pathlib import Path
 
 import numpy as np
 
-from ..files import write_text
+from ..files import csv_columns, quote, read_csv_rows, write_text
 from .loop import ArmResult
 from .tasks import JointLimitMargin
 
@@ -156,18 +155,10 @@ def read_arm_csv(path) -> dict[str, np.ndarray]:
     >>> bool((cols["qd_j2"] == run.arm_qd[:, 1]).all()), float(cols["t"][3])
     (True, 0.03)
     """
-    with Path(path).open(newline="", encoding="utf-8") as f:
-        rows = [r for r in csv.reader(f) if r and not r[0].startswith("#")]
-    if not rows or len(rows[0]) < 4 or rows[0][0] != "t" or not rows[0][1].startswith("q_") \
-            or "condition" not in rows[0]:
-        raise ValueError(f"{path}: not an arm CSV (its first line must be the header "
+    rows = [(n, r) for n, r in read_csv_rows(path, "an arm CSV") if not r[0].startswith("#")]
+    header = rows[0][1] if rows else []
+    if len(header) < 4 or header[0] != "t" or not header[1].startswith("q_") \
+            or "condition" not in header:
+        raise ValueError(f"{quote(path)}: not an arm CSV (its first line must be the header "
                          f"t,q_<joint>,qd_<joint>,...,condition,<task>)")
-    header, body = rows[0], rows[1:]
-    for n, r in enumerate(body, start=3):
-        if len(r) != len(header):
-            raise ValueError(f"{path}: row {n} has {len(r)} fields, the header {len(header)}")
-    out = {}
-    for i, name in enumerate(header):
-        col = [r[i] for r in body]
-        out[name] = np.array(col, dtype=str) if name == "condition" else np.array(col, float)
-    return out
+    return csv_columns(path, header, rows[1:])

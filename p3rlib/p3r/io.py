@@ -23,11 +23,10 @@ The layout of a result CSV (UTF-8, comma separated):
 from __future__ import annotations
 
 import csv
-from pathlib import Path
 
 import numpy as np
 
-from ..files import write_text
+from ..files import csv_columns, quote, read_csv_rows, write_text
 from .robot import JOINTS
 from .simulation import Result
 
@@ -125,7 +124,9 @@ def read_csv(path) -> dict[str, np.ndarray]:
     Raises
     ------
     ValueError
-        The file's first line is not the header of :func:`csv_header`.
+        The file's first line is not the header of :func:`csv_header`, it is not UTF-8
+        text (a binary file), or a row is cut short (a truncated file) or holds a
+        field that is no number: one line naming the line and the column.
 
     Examples
     --------
@@ -138,13 +139,8 @@ def read_csv(path) -> dict[str, np.ndarray]:
     >>> bool((cols["qd_pr"] == run.column("pr", "qd")).all()), float(cols["t"][9])
     (True, 0.009)
     """
-    with Path(path).open(newline="", encoding="utf-8") as f:
-        rows = list(csv.reader(f))
-    if not rows or rows[0] != csv_header():
-        raise ValueError(f"{path} is not a p3rlib result CSV (unexpected header)")
-    data = [r for r in rows[1:] if not (r and r[0].lstrip().startswith("#"))]
-    cols = list(zip(*data, strict=True)) if data else [()] * len(rows[0])
-    out = {}
-    for name, values in zip(rows[0], cols, strict=True):
-        out[name] = np.array(values) if name == "condition" else np.array(values, dtype=float)
-    return out
+    rows = read_csv_rows(path, "a p3rlib result CSV")
+    if not rows or rows[0][1] != csv_header():
+        raise ValueError(f"{quote(path)} is not a p3rlib result CSV (unexpected header)")
+    data = [(n, r) for n, r in rows[1:] if not r[0].lstrip().startswith("#")]
+    return csv_columns(path, rows[0][1], data)
