@@ -482,6 +482,13 @@ class OutputFiles:
             pass
         return d
 
+    def scratch(self) -> Path:
+        """A folder for the writer's temporary files, inside the staging folder: removed
+        with it, and after a ``kill -9`` by the next run into the same folder."""
+        d = next(iter(self._dirs.values())) / "scratch"
+        d.mkdir(exist_ok=True)
+        return d
+
     def __getitem__(self, target) -> Path:
         """The staged path to write ``target`` to (the same name, in the staging folder)."""
         return self._staged[str(target)]

@@ -21,13 +21,15 @@ notebook has run; a failing cell is a one-line error that writes nothing.
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
 import math
+import os
 import re
-import shutil
+import signal
 import subprocess
 import sys
-import tempfile
+import threading
 from pathlib import Path
 
 from ..files import OutputFiles, output_folder
@@ -146,13 +148,18 @@ def _failed(rel: str, error: Exception) -> ValueError:
     return ValueError(f"{rel}: nbconvert failed: {type(error).__name__}: {_one_line(error)}")
 
 
-def _execute(path: Path, rel: str, timeout: float):
+def _execute(path: Path, rel: str, timeout: float, scratch: Path | None = None):
     """``path`` executed in its own folder on a kernel of this interpreter (whatever
     kernel label the notebook carries): the executed notebook, or a one-line ValueError.
 
-    nbconvert's execution engine (nbclient) runs in this process, so only the kernel
-    starts per notebook; the kernel's own output and log lines go nowhere, off the
-    progress bar.
+    nbconvert's execution engine (nbclient) runs in this process, in a thread of its
+    own: nbclient replaces the SIGINT and SIGTERM handlers of the main thread while a
+    notebook runs (and leaves SIGTERM at its default after), which would turn Ctrl-C
+    into "DeadKernelError" and SIGTERM into a kill that leaves files behind. Outside
+    the main thread it installs none, so p3rlib's handlers stay; when one of them stops
+    the export, the kernel is killed and the thread ends. Only the kernel starts per
+    notebook; its own output and log lines go nowhere, off the progress bar. The
+    kernel's connection file goes into ``scratch`` (the staging folder) when given.
     """
     import nbformat
     from nbclient import NotebookClient
@@ -163,16 +170,51 @@ def _execute(path: Path, rel: str, timeout: float):
         raise _failed(rel, e) from None
     client = NotebookClient(nb, timeout=max(1, math.ceil(timeout)), kernel_name="python3",
                             allow_errors=True, resources={"metadata": {"path": str(path.parent)}})
+    if scratch is not None:  # the connection file where a kill -9 leaves nothing for good
+        client.create_kernel_manager()
+        client.km.connection_file = str(scratch / f"kernel-{path.stem}.json")
+    failure: list[BaseException] = []
+
+    def run() -> None:
+        try:
+            client.execute(stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        except BaseException as e:  # noqa: BLE001 - handed to the main thread
+            failure.append(e)
+
+    worker = threading.Thread(target=run, name=f"p3rlib-export {rel}", daemon=True)
+    worker.start()
     try:
-        client.execute(stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    except Exception as e:  # a cell that timed out, a kernel that died or never started
-        raise _failed(rel, e) from None
+        while worker.is_alive():
+            worker.join(0.2)  # a signal's handler runs in the main thread meanwhile
+    except BaseException:  # Ctrl-C, SIGTERM: stop the kernel, let the thread end
+        _kill_kernel(client)
+        worker.join(10)
+        raise
+    if failure:
+        e = failure[0]
+        if not isinstance(e, Exception):
+            raise e
+        raise _failed(rel, e) from None  # a cell that timed out, a kernel that died
     for cell in nb.get("cells", []):
         for output in cell.get("outputs", []):
             if output.get("output_type") == "error":
                 raise ValueError(f"{rel}: a cell failed: {output.get('ename')}: "
                                  f"{_one_line(output.get('evalue', ''))}")
     return nb
+
+
+def _kill_kernel(client) -> None:
+    """Kill the kernel of ``client`` (and its process group), if it has one running."""
+    provisioner = getattr(getattr(client, "km", None), "provisioner", None)
+    pid = getattr(getattr(provisioner, "process", None), "pid", None) or getattr(
+        provisioner, "pid", None)
+    if not pid:
+        return
+    with contextlib.suppress(OSError):
+        if os.getpgid(pid) == pid:  # a session of its own: its children go too
+            os.killpg(pid, signal.SIGKILL)
+        else:
+            os.kill(pid, signal.SIGKILL)
 
 
 def export_html(out, root=None, only=None, progress: bool = True,
@@ -225,15 +267,15 @@ def export_html(out, root=None, only=None, progress: bool = True,
 
     out = output_folder(out)
     pages = [str(p.with_suffix(".html")) for p in notebooks]
-    with OutputFiles([out / page for page in pages]) as staged, \
-            tempfile.TemporaryDirectory(prefix="p3rlib-export-") as tmp:
-        work = Path(tmp)
+    # the pages go straight into the staging folder (no other temporary folder: what a
+    # kill -9 leaves, the next run into the same folder removes)
+    with OutputFiles([out / page for page in pages]) as staged:
         with tqdm(total=len(notebooks) + 1, desc="export", unit="step", leave=False,
                   file=sys.stderr, disable=not progress) as bar:
             executed = {}
             for rel in notebooks:
                 bar.set_postfix_str(str(rel))
-                executed[rel] = nb = _execute(root / rel, str(rel), timeout)
+                executed[rel] = nb = _execute(root / rel, str(rel), timeout, staged.scratch())
                 _link_pages(nb)
                 bar.update()
             bar.set_postfix_str("HTML pages")
@@ -246,10 +288,6 @@ def export_html(out, root=None, only=None, progress: bool = True,
                 except Exception as e:  # pragma: no cover - nbconvert's own failure
                     raise ValueError(f"nbconvert could not write the HTML page of {rel}: "
                                      f"{type(e).__name__}: {_one_line(e)}") from None
-                page = (work / rel).with_suffix(".html")
-                page.parent.mkdir(parents=True, exist_ok=True)
-                page.write_text(body, encoding="utf-8")
+                staged[out / rel.with_suffix(".html")].write_text(body, encoding="utf-8")
             bar.update()
-        for page in pages:
-            shutil.copyfile(work / page, staged[out / page])
     return pages
