@@ -578,3 +578,20 @@ def test_read_arm_csv_reports_a_truncated_file_in_one_line(tmp_path):
         read_arm_csv(bad)
     with pytest.raises(ValueError, match="is not an arm CSV: byte 0 is not UTF-8"):
         read_arm_csv(_damaged(tmp_path, b"\x89PNG\r\n\x1a\n" + data))
+
+
+def test_the_stepper_counts_its_cost_in_the_work_bound(tmp_path, capsys):
+    sc = _scenario_file(tmp_path, '{"duration": 10.0}')  # fine on the kernel, not here
+    code = main(["reproduce", "--quiet", "--engine", "stepper", "--out", str(tmp_path / "r"),
+                 "--scenario", str(sc)])
+    one_line(code, capsys.readouterr().err, "simulation steps",
+             "use the kernel (a stepper step counts 100 kernel steps)")
+    assert os.listdir(tmp_path) == ["sc.json"]
+
+
+@pytest.mark.parametrize("args", [["export", "--only", "n" * 10**6, "--out", "{t}/html"],
+                                  SIM + ["{t}/" + "d" * 10**6 + "/x.csv"]])
+def test_a_megabyte_argument_gives_a_short_line(args, tmp_path, capsys):
+    code = main([a.format(t=tmp_path) for a in args])
+    assert len(one_line(code, capsys.readouterr().err)) <= 2007
+    assert os.listdir(tmp_path) == []

@@ -145,10 +145,12 @@ def _say(text: str) -> None:
 
 
 def _line(message) -> str:
-    """``message`` as one line: a control character (a newline in a path) is escaped."""
+    """``message`` as one line of at most 2,000 characters: a control character (a newline
+    in a path) is escaped, a longer message (a path of a megabyte) is cut."""
     text = str(message)
-    return text if text.isprintable() else "".join(
-        c if c.isprintable() else repr(c)[1:-1] for c in text)
+    if not text.isprintable():
+        text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+    return text if len(text) <= 2000 else text[:1997] + "..."
 
 
 def _load(modules, progress: bool) -> None:

@@ -32,7 +32,7 @@ import sys
 import threading
 from pathlib import Path
 
-from ..files import OutputFiles, output_folder
+from ..files import OutputFiles, output_folder, quote, shorten
 
 __all__ = ["FOLDERS", "default_notebooks", "find_notebooks", "export_html"]
 
@@ -104,7 +104,8 @@ def find_notebooks(root=None, only=None) -> list[Path]:
     for name in only:
         key = str(name).strip().removesuffix(".ipynb")
         if key not in keys:
-            raise ValueError(f"no notebook named {str(name).strip()!r} in the notebooks "
+            raise ValueError(f"no notebook named {shorten(repr(str(name).strip()), 80)} in "
+                             "the notebooks "
                              "folder or its exercises/ (names such as 00_index or "
                              "exercises/ex01_compute_a_screw)")
         if keys[key] not in chosen:
@@ -122,7 +123,7 @@ def _root(root) -> Path:
                              "--notebooks")
     root = Path(root)
     if not root.is_dir():
-        raise ValueError(f"--notebooks {root} is not a folder")
+        raise ValueError(f"--notebooks {quote(root)} is not a folder")
     return root
 
 

@@ -131,6 +131,8 @@ def reproduce(out, scenario=None, fit: bool = True, progress: bool = True,
     out = output_folder(out)
     names = output_files(formats)
     with OutputFiles([out / name for name in names]) as staged, default_engine(engine):
+        scenario = load_scenario(scenario)
+        reproduce_work(scenario, fit, engine)  # the whole run's steps, before the first one
         summary = _reproduce(out, {name: staged[out / name] for name in names}, scenario, fit,
                              progress, dpi)
     return {**summary, "engine": engine}
@@ -143,8 +145,7 @@ def _figure_bar(total: int, progress: bool):
 
 
 def _reproduce(out, paths, scenario, fit, progress, dpi=DEFAULT_DPI):
-    sc = load_scenario(scenario)
-    reproduce_work(sc, fit)  # the whole run's steps, before the first of them
+    sc = load_scenario(scenario)  # the whole run's steps, before the first of them
     fr = fit_reconstruction(sc, progress=progress) if fit else None
     if fr is not None:
         sc = fr.scenario

@@ -4,9 +4,11 @@ Every command that runs many simulations (``reproduce``: the fit, the two runs a
 the dt study; ``sweep``: the grid) adds up its simulation steps (runs x steps of
 each) before the first run, and refuses past :data:`MAX_WORK_STEPS` with a
 one-line message that names what to change. A step of the float kernel costs about
-15 microseconds of one core, so the bound is about 12 minutes of computing; the
-paper's reproduction is about 200,000 steps (3 s) and the largest default sweep
-(``--n 200``) 37 million.
+15 microseconds of one core (15 to 27 measured on the two-core development machine,
+``simulate(Scenario(), "smooth")``), so the bound is about 12 minutes of computing;
+the paper's reproduction is about 200,000 steps (3 s) and the largest default sweep
+(``--n 200``) 37 million. A step of the generic arm loop (``--engine stepper``) counts
+:data:`STEPPER_COST` kernel steps (about 2 ms measured, 75 times the kernel's).
 """
 
 from __future__ import annotations
@@ -14,11 +16,13 @@ from __future__ import annotations
 from ..arms.loop import sample_count
 from ..p3r.scenario import MAX_STEPS, Scenario
 
-__all__ = ["MAX_WORK_STEPS", "FIT_RUNS", "DT_STUDY_DTS", "check_work", "dt_study_steps",
-           "reproduce_work"]
+__all__ = ["MAX_WORK_STEPS", "STEPPER_COST", "FIT_RUNS", "DT_STUDY_DTS", "check_work",
+           "dt_study_steps", "reproduce_work"]
 
 #: Most simulation steps (runs x steps per run) one command may ask for.
 MAX_WORK_STEPS: int = 5 * 10**7
+#: Kernel steps one step of the generic arm loop (``engine="stepper"``) counts for.
+STEPPER_COST: int = 100
 #: Most simulations of :func:`~p3rlib.studies.fit.fit_reconstruction`: 60 evaluations
 #: of the residual, two more each for its finite-difference Jacobian, one final run.
 FIT_RUNS: int = 3 * 60 + 1
@@ -75,19 +79,25 @@ def dt_study_steps(sc: Scenario, dts=DT_STUDY_DTS) -> int:
     return total
 
 
-def reproduce_work(sc: Scenario, fit: bool) -> int:
-    """The steps of ``reproduce`` for ``sc`` (checked by :func:`check_work`).
+def reproduce_work(sc: Scenario, fit: bool, engine: str = "kernel") -> int:
+    """The steps of ``reproduce`` for ``sc`` (checked by :func:`check_work`), in kernel
+    steps (a step of ``engine="stepper"`` counts :data:`STEPPER_COST`).
 
     Examples
     --------
     >>> reproduce_work(Scenario(), fit=True)
     198191
+    >>> reproduce_work(Scenario(), fit=True, engine="stepper")
+    19819100
     """
     n = sc.n_steps
+    cost = STEPPER_COST if engine == "stepper" else 1
     parts = {}
     if fit:
-        parts[f"the fit, up to {FIT_RUNS} runs"] = FIT_RUNS * n
-    parts["2 runs"] = 2 * n
-    parts["the dt study"] = dt_study_steps(sc)
-    return check_work(parts, "raise dt or shorten duration"
-                      + (", or skip the fit (--no-fit)" if fit else ""))
+        parts[f"the fit, up to {FIT_RUNS} runs"] = FIT_RUNS * n * cost
+    parts["2 runs"] = 2 * n * cost
+    parts["the dt study"] = dt_study_steps(sc) * cost
+    change = "raise dt or shorten duration" + (", or skip the fit (--no-fit)" if fit else "")
+    if cost > 1:
+        change += f", or use the kernel (a stepper step counts {cost} kernel steps)"
+    return check_work(parts, change)
