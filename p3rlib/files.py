@@ -214,8 +214,8 @@ def quote(name) -> str:
         return text
     parts: list[str] = []
     plain, odd = "", ""
-    for ch in text + "\0":  # the sentinel flushes the last run
-        if ch.isprintable() and ch != "\0":
+    for ch in text:
+        if ch.isprintable():
             if odd:
                 parts.append(f"$'{odd}'")
                 odd = ""
@@ -224,8 +224,6 @@ def quote(name) -> str:
         if plain:
             parts.append("'" + plain.replace("'", "'\\''") + "'")
             plain = ""
-        if ch == "\0":
-            break
         code = ord(ch)
         if ch in _NAMED:
             odd += _NAMED[ch]
@@ -235,6 +233,8 @@ def quote(name) -> str:
             odd += f"\\x{code:02x}"
         else:
             odd += f"\\u{code:04x}" if code < 0x10000 else f"\\U{code:08x}"
+    if plain:
+        parts.append("'" + plain.replace("'", "'\\''") + "'")
     if odd:
         parts.append(f"$'{odd}'")
     return "".join(parts)
@@ -284,7 +284,10 @@ class _Target:
         path = Path(self.given)
         if not self.given:
             raise OutputError("the output path is empty; give a file name")
-        if self.given.endswith(os.sep) or not path.name or path.name in (".", ".."):
+        if "\0" in self.given:
+            raise OutputError(f"{shown_given} holds a NUL byte, which no file name can")
+        last = self.given.rsplit(os.sep, 1)[-1]  # as given: Path("x.csv/.").name is x.csv
+        if last in ("", ".", "..") or not path.name or path.name in (".", ".."):
             raise OutputError(f"{shown_given} names a folder; give a file name")
         if _STREAM.match(os.path.normpath(os.path.abspath(self.given))):
             raise OutputError(f"{shown_given} is a stream of this process, not a file; "

@@ -494,6 +494,17 @@ def _public_calls(x, y):
         "dh_transform": lambda: arms.modified_dh_transform(x, y, 0.5, 0.5),
         "dh_arm": lambda: arms.arm_from_modified_dh([[0, 0, 0], [x, y, 0]],
                                                     length=1.0).tool_pose([0.1, 0.2]),
+        "planar_arm": lambda: k.planar_arm([x, 1.0, y]).pose([0.1, 0.2, 0.3]),
+        "planar_arm_jacobian": lambda: k.planar_arm_jacobian([1.0, x], [y, 0.5]),
+        "ppr_chain": lambda: k.ppr_chain().pose([x, y, 0.3]),
+        "rpr_chain": lambda: k.rpr_chain([x, y], 0.5).pose([0.1, 1.0, 0.2]),
+        "spatial_3p3r": lambda: k.spatial_3p3r_chain().pose([x, 0, y, 0.1, 0.2, 0.3]),
+        "chain_screws": lambda: k.ppr_chain().screws([x, 0.0, y]),
+        "sphere_chain": lambda: arms.sphere_distance_chain([x, 0, 0], abs(y)).pose(
+            [0.1, 0.2, 0.3, 0, 0, 0]),
+        "p3r_start": lambda: arms.p3r_start((2.0, 2.0, 1.0), (4.5, 0.9, x), y),
+        "undershoot_margin": lambda: arms.undershoot_margin(0.1, x, y, 0.2),
+        "rigid_pose": lambda: arms.rigid_pose([[1, 0, x], [0, 1, y], [0, 0, 1]], "T", 3),
     }
 
 
@@ -595,3 +606,54 @@ def test_a_megabyte_argument_gives_a_short_line(args, tmp_path, capsys):
     code = main([a.format(t=tmp_path) for a in args])
     assert len(one_line(code, capsys.readouterr().err)) <= 2007
     assert os.listdir(tmp_path) == []
+
+
+def test_a_nul_byte_and_a_trailing_dot_are_refused_before_the_work(tmp_path, capsys):
+    with pytest.raises(OutputError, match="holds a NUL byte"):
+        files.write_file(str(tmp_path / "a\0b.csv"), lambda p: pytest.fail("written"))
+    (tmp_path / "x.csv").write_text("keep", encoding="utf-8")
+    one_line(main(SIM + [str(tmp_path / "x.csv") + "/."]), capsys.readouterr().err,
+             "names a folder")
+    assert os.listdir(tmp_path) == ["x.csv"] and (tmp_path / "x.csv").read_text() == "keep"
+
+
+def test_a_five_thousand_digit_argument_gives_a_short_line(capsys):
+    line = one_line(main(["sweep", "--n", "1" * 5000]), capsys.readouterr().err, "--n")
+    assert len(line) < 400
+
+
+def test_two_reproduce_runs_into_one_folder_leave_the_set_of_one(tmp_path, monkeypatch, capsys):
+    from p3rlib.cli import reproduction
+
+    def fake(out, paths, scenario, fit, progress, dpi):  # the computation, stubbed
+        me = threading.current_thread().name
+        for name, p in paths.items():
+            p.write_text(f"{me} {name}", encoding="utf-8")
+        return {"q_A0": 2.44, "v_A": -0.1, "fitted": False, "events": {}, "paper_events": {},
+                "abrupt_peak_pr_acceleration": None,
+                "paper_abrupt_peak_pr_acceleration": 422.95, "formats": ["png"],
+                "dpi": 200.0, "files": list(paths)}
+
+    monkeypatch.setattr(reproduction, "_reproduce", fake)
+    pause = _Paused(monkeypatch)
+    codes = {}
+    out = tmp_path / "res"
+
+    def run():
+        codes[threading.current_thread().name] = main(REP + [str(out)])
+
+    first = threading.Thread(target=run, name="first")
+    second = threading.Thread(target=run, name="second")
+    first.start()
+    assert pause.paused.wait(20)
+    second.start()
+    time.sleep(0.5)
+    pause.release.set()
+    first.join(30)
+    second.join(30)
+    assert codes == {"first": 0, "second": 0}
+    written = _contents(out)
+    assert sorted(written) == sorted(reproduction.FILES)
+    owners = {text.split()[0] for text in written.values()}
+    assert owners == {"second"}, written  # one run's complete set, never a mix
+    assert sorted(os.listdir(out)) == sorted(reproduction.FILES)

@@ -332,7 +332,9 @@ got shape (1,)
         k = self._link(link)
         d = self.home_pose.shape[0]
         M = np.eye(d) if home_pose is None else rigid_pose(home_pose, "home_pose", d)
-        return self.chain.transforms(q)[k] @ M
+        with np.errstate(over="ignore", invalid="ignore"):
+            T = self.chain.transforms(q)[k] @ M
+        return self.chain._finite(T, q, f"frame on link {k}")
 
     def point(self, q, name: str) -> np.ndarray:
         """Current position of the named point ``name`` (m).
@@ -345,9 +347,12 @@ got shape (1,)
         array([0., 1.])
         """
         p = self.link_point(name)
-        T = self.chain.transforms(self.check_q(q))[p.link]
+        q = self.check_q(q)
+        T = self.chain.transforms(q)[p.link]
         d = T.shape[0] - 1
-        return T[:d, :d] @ p.home + T[:d, d]
+        with np.errstate(over="ignore", invalid="ignore"):
+            out = T[:d, :d] @ p.home + T[:d, d]
+        return self.chain._finite(out, q, f"point {name!r}")
 
     def tool_poses(self, Q) -> np.ndarray:
         """:meth:`tool_pose` at each row of ``Q`` (shape (k, n), e.g. a run's ``arm_q``):

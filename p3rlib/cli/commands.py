@@ -20,7 +20,7 @@ import sys
 import threading
 from pathlib import Path
 
-from ..files import OutputFiles, quote
+from ..files import OutputFiles, quote, shorten
 from ..kinematics.davies import SingularNetworkError
 from ..p3r.simulation import ENGINES
 from .options import DEFAULT_DPI, FIGURE_FORMATS, MAX_DPI, MIN_DPI, check_dpi, figure_formats
@@ -45,7 +45,8 @@ class _UsageError(ValueError):
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # argparse would print the usage block and exit itself
-        raise _UsageError(f"{message} (see {self.prog} --help)")
+        # argparse quotes the value given whole: a 5,000-digit --n is cut
+        raise _UsageError(f"{shorten(message, 300)} (see {self.prog} --help)")
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -33,6 +33,7 @@ from .screws import (
     _pose_inverse,
     check_scalar,
     check_vector,
+    describe_value,
     exp_twist,
     planar_prismatic,
     planar_revolute,
@@ -201,7 +202,9 @@ class OpenChain:
 
     def pose(self, q) -> np.ndarray:
         """Pose of the last link for displacements ``q`` (rad or m): 3x3 or 4x4."""
-        return self.transforms(q)[-1] @ self.home_pose
+        with np.errstate(over="ignore", invalid="ignore"):
+            T = self.transforms(q)[-1] @ self.home_pose
+        return self._finite(T, q, "pose")
 
     def point(self, q, home_point) -> np.ndarray:
         """Where a point of the last link is now; ``home_point`` is its base-frame position
@@ -209,7 +212,18 @@ class OpenChain:
         T = self.transforms(q)[-1]
         d = T.shape[0] - 1
         p = check_vector(home_point, "home_point", d)
-        return T[:d, :d] @ p + T[:d, d]
+        with np.errstate(over="ignore", invalid="ignore"):
+            out = T[:d, :d] @ p + T[:d, d]
+        return self._finite(out, q, "point")
+
+    def _finite(self, value: np.ndarray, q, what: str) -> np.ndarray:
+        """``value`` when finite, else a ValueError: finite displacements whose ``what``
+        leaves the range of floats (a far home pose moved far again)."""
+        if not np.all(np.isfinite(value)):
+            raise ValueError(f"the {what} of chain {self.joints} at q = "
+                             f"{describe_value(np.asarray(q, dtype=float).tolist())} "
+                             f"overflows: its displacements or home pose are too large")
+        return value
 
     def screws(self, q) -> np.ndarray:
         """Current normalized screws of the joints in the base frame, shape (k, lambda)."""
