@@ -657,3 +657,17 @@ def test_two_reproduce_runs_into_one_folder_leave_the_set_of_one(tmp_path, monke
     owners = {text.split()[0] for text in written.values()}
     assert owners == {"second"}, written  # one run's complete set, never a mix
     assert sorted(os.listdir(out)) == sorted(reproduction.FILES)
+
+
+def test_a_reader_that_has_gone_does_not_turn_success_into_failure(tmp_path):
+    import subprocess
+
+    read, write = os.pipe()
+    os.close(read)  # the reader of stdout is gone before the report is printed
+    try:
+        p = subprocess.run([sys.executable, "-m", "p3rlib", *SIM, str(tmp_path / "x.csv")],
+                           stdout=write, stderr=subprocess.PIPE, text=True, timeout=120)
+    finally:
+        os.close(write)
+    assert (p.returncode, p.stderr) == (0, "")
+    assert os.listdir(tmp_path) == ["x.csv"]

@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import os
 import signal
 import sys
 import threading
@@ -135,14 +136,23 @@ def _seconds(text: str) -> float:
 
 
 def _say(text: str) -> None:
-    """Print the report of finished work on stdout. The work is done: a stdout that cannot
-    encode a character (a strict ASCII or UTF-8 one) gets it escaped, never an error
-    that would turn the exit code into a failure."""
+    """Print the report of finished work on stdout. The work is done, so nothing here may
+    turn the exit code into a failure: a stdout that cannot encode a character (a strict
+    ASCII or UTF-8 one) gets it escaped, and a reader that has gone (``| head -c0``)
+    gets nothing more."""
     try:
-        print(text)
-    except UnicodeEncodeError:
-        encoding = getattr(sys.stdout, "encoding", None) or "ascii"
-        print(text.encode(encoding, "backslashreplace").decode(encoding, "replace"))
+        try:
+            print(text)
+        except UnicodeEncodeError:
+            encoding = getattr(sys.stdout, "encoding", None) or "ascii"
+            print(text.encode(encoding, "backslashreplace").decode(encoding, "replace"))
+        sys.stdout.flush()
+    except BrokenPipeError:
+        try:  # what Python's documentation advises: the exit's flush must not fail again
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        except (OSError, ValueError, AttributeError):
+            pass
 
 
 def _line(message) -> str:
