@@ -63,7 +63,8 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 
 __all__ = ["OutputError", "OutputFiles", "write_file", "write_text", "remove_stale",
-           "LOCK_WAIT", "quote", "shorten", "output_folder", "read_csv_rows", "csv_columns"]
+           "LOCK_WAIT", "quote", "shorten", "output_folder", "read_capped", "read_csv_rows",
+           "csv_columns"]
 
 #: Seconds a writer waits for another writer's renames into the same folder (they take
 #: milliseconds; a writer still renaming after this is stuck, on a hung disk say).
@@ -654,6 +655,35 @@ def write_text(path, write: Callable) -> None:
 
 
 # -- reading back what was written: one line for a truncated or binary file -----------------
+
+def read_capped(path, limit: int, what: str) -> str:
+    """The UTF-8 text of ``path``, reading at most ``limit`` (+ 1) bytes: a larger file (or
+    an endless one, ``/dev/zero``) is refused unread, with a one-line ValueError that names
+    ``what`` it should have been ("scenario file"), as is a file that is missing, cannot be
+    read or is not UTF-8.
+
+    Examples
+    --------
+    >>> read_capped("/dev/zero", 1000, "scenario file")
+    Traceback (most recent call last):
+        ...
+    ValueError: scenario file /dev/zero is larger than 1,000 bytes: not reading it
+    """
+    shown = quote(path)
+    try:
+        with open(path, "rb") as f:
+            raw = f.read(limit + 1)
+    except FileNotFoundError:
+        raise ValueError(f"{what} not found: {shown}") from None
+    except OSError as e:
+        raise ValueError(f"cannot read {what} {shown}: {_why(e)}") from None
+    if len(raw) > limit:
+        raise ValueError(f"{what} {shown} is larger than {limit:,} bytes: not reading it")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{what} {shown} is not UTF-8 text (byte {e.start})") from None
+
 
 def read_csv_rows(path, what: str) -> list[tuple[int, list[str]]]:
     r"""The non-empty rows of the CSV file ``path`` with their line numbers; a file that is

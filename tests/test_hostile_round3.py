@@ -671,3 +671,13 @@ def test_a_reader_that_has_gone_does_not_turn_success_into_failure(tmp_path):
         os.close(write)
     assert (p.returncode, p.stderr) == (0, "")
     assert os.listdir(tmp_path) == ["x.csv"]
+
+
+def test_a_notebook_that_never_ends_is_refused_unread(tmp_path, capsys):
+    pytest.importorskip("nbconvert")
+    root = tmp_path / "nbs"
+    root.mkdir()
+    os.symlink("/dev/zero", root / "00_index.ipynb")
+    code = main(["export", "--quiet", "--notebooks", str(root), "--out", str(tmp_path / "h")])
+    one_line(code, capsys.readouterr().err, "00_index.ipynb is larger than 104,857,600 bytes")
+    assert os.listdir(tmp_path) == ["nbs"]

@@ -32,10 +32,13 @@ import sys
 import threading
 from pathlib import Path
 
-from ..files import OutputFiles, output_folder, quote, shorten
+from ..files import OutputFiles, output_folder, quote, read_capped, shorten
 
 __all__ = ["FOLDERS", "default_notebooks", "find_notebooks", "export_html"]
 
+#: Largest notebook read, in bytes: the collection's are stored without outputs (tens of
+#: kilobytes); an executed one with its figures is a few megabytes.
+MAX_NOTEBOOK_BYTES = 100 * 2**20
 #: The folders exported, relative to the notebooks folder ("" is the folder itself).
 FOLDERS = ("", "exercises")
 #: A relative link to a notebook in Markdown or HTML: ``](name.ipynb`` or ``href="x.ipynb``.
@@ -165,9 +168,10 @@ def _execute(path: Path, rel: str, timeout: float, scratch: Path | None = None):
     import nbformat
     from nbclient import NotebookClient
 
+    text = read_capped(path, MAX_NOTEBOOK_BYTES, "notebook")  # a link to /dev/zero, say
     try:
-        nb = nbformat.reads(path.read_text(encoding="utf-8"), as_version=4)
-    except Exception as e:  # not UTF-8, not JSON, not a notebook
+        nb = nbformat.reads(text, as_version=4)
+    except Exception as e:  # not JSON, not a notebook
         raise _failed(rel, e) from None
     client = NotebookClient(nb, timeout=max(1, math.ceil(timeout)), kernel_name="python3",
                             allow_errors=True, resources={"metadata": {"path": str(path.parent)}})

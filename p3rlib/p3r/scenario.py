@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..arms.loop import sample_count
-from ..files import quote, shorten
+from ..files import quote, read_capped, shorten
 from ..kinematics.polynomials import MAX_TRANSITION, check_transition
 from ..kinematics.screws import check_scalar, describe_value
 
@@ -351,25 +351,6 @@ def _unique_keys(pairs) -> dict:
     return out
 
 
-def _read_capped(path: Path) -> str:
-    """The text of a scenario file, read at most :data:`MAX_SCENARIO_BYTES` (+ 1) bytes."""
-    shown = quote(path)
-    try:
-        with open(path, "rb") as f:
-            raw = f.read(MAX_SCENARIO_BYTES + 1)
-    except FileNotFoundError:
-        raise ValueError(f"scenario file not found: {shown}") from None
-    except OSError as e:
-        raise ValueError(f"cannot read scenario file {shown}: {e.strerror}") from None
-    if len(raw) > MAX_SCENARIO_BYTES:
-        raise ValueError(f"scenario file {shown} is larger than {MAX_SCENARIO_BYTES:,} bytes "
-                         f"(a scenario is a few hundred): not reading it")
-    try:
-        return raw.decode("utf-8")
-    except UnicodeDecodeError as e:
-        raise ValueError(f"scenario file {shown} is not UTF-8 text (byte {e.start})") from None
-
-
 def _json_int(text: str):
     """``parse_int`` of :func:`json.loads`: Python refuses to convert over 4300 digits."""
     digits = len(text.lstrip("-"))
@@ -415,7 +396,7 @@ def load_scenario(source=None) -> Scenario:
         return source
     if isinstance(source, (str, Path)):
         path = Path(source)
-        text = _read_capped(path)
+        text = read_capped(path, MAX_SCENARIO_BYTES, "scenario file")
         shown = quote(path)
         try:
             data = json.loads(text, parse_int=_json_int, object_pairs_hook=_unique_keys)
