@@ -681,3 +681,22 @@ def test_a_notebook_that_never_ends_is_refused_unread(tmp_path, capsys):
     code = main(["export", "--quiet", "--notebooks", str(root), "--out", str(tmp_path / "h")])
     one_line(code, capsys.readouterr().err, "00_index.ipynb is larger than 104,857,600 bytes")
     assert os.listdir(tmp_path) == ["nbs"]
+
+
+def test_a_run_just_past_the_step_bound_says_how_many_steps_exactly():
+    from p3rlib.p3r.scenario import Scenario
+
+    with pytest.raises(ValueError, match=r"asks for 1,000,001 steps; at most 1,000,000") as e:
+        Scenario(duration=100.0, dt=1e-4)
+    assert "1e+06" not in str(e.value)
+
+
+def test_a_long_stepper_run_is_refused_before_it_starts(tmp_path, capsys, monkeypatch):
+    import p3rlib.p3r.simulation as simulation
+
+    monkeypatch.setattr(simulation, "simulate", lambda *a, **k: pytest.fail("a run started"))
+    sc = _scenario_file(tmp_path, '{"duration": 60.0, "dt": 0.0001}')
+    code = main(["simulate", "--engine", "stepper", "--scenario", str(sc), "--method",
+                 "smooth", "--out", str(tmp_path / "x.csv")])
+    one_line(code, capsys.readouterr().err, "1 run: 60,000,100", "use the kernel")
+    assert os.listdir(tmp_path) == ["sc.json"]

@@ -206,6 +206,10 @@ def _simulate(args) -> int:
     out = args.out
     with OutputFiles([out]) as staged:  # checks --out before computing
         sc = load_scenario(args.scenario)
+        if args.engine == "stepper":  # its long run refused first (a kernel run is in
+            from ..studies.work import simulate_work  # bounds: at most 10^6 steps)
+
+            simulate_work(sc, "stepper")
         result = simulate(sc, args.method, engine=args.engine or "kernel")
         with staged[out].open("w", newline="", encoding="utf-8") as f:  # already staged
             write_csv(result, f)

@@ -257,7 +257,9 @@ def _n_steps(duration: float, dt: float) -> int:
     ratio = duration / dt
     if not ratio + 1e-9 < MAX_STEPS:  # also inf (1e308 / 1e-3) and nan
         mb = MAX_STEPS * 10 * 8 / 1e6
-        raise ValueError(f"duration / dt = {duration:g} s / {dt:g} s asks for {ratio + 1:.3g} "
+        # exact near the bound (1,000,001 is not "1e+06"), rounded far past it
+        asked = f"{math.floor(ratio) + 1:,}" if ratio < 1e7 else f"{ratio + 1:.3g}"
+        raise ValueError(f"duration / dt = {duration:g} s / {dt:g} s asks for {asked} "
                          f"steps; at most {MAX_STEPS:,} steps are allowed ({mb:.0f} MB for "
                          f"each array of 10 joint columns, and a run keeps several): raise "
                          f"dt or shorten duration")

@@ -17,7 +17,7 @@ from ..arms.loop import sample_count
 from ..p3r.scenario import MAX_STEPS, Scenario
 
 __all__ = ["MAX_WORK_STEPS", "STEPPER_COST", "FIT_RUNS", "DT_STUDY_DTS", "check_work",
-           "dt_study_steps", "reproduce_work"]
+           "dt_study_steps", "reproduce_work", "simulate_work"]
 
 #: Most simulation steps (runs x steps per run) one command may ask for.
 MAX_WORK_STEPS: int = 5 * 10**7
@@ -101,3 +101,20 @@ def reproduce_work(sc: Scenario, fit: bool, engine: str = "kernel") -> int:
     if cost > 1:
         change += f", or use the kernel (a stepper step counts {cost} kernel steps)"
     return check_work(parts, change)
+
+
+def simulate_work(sc: Scenario, engine: str = "kernel") -> int:
+    """The steps of one ``simulate`` run of ``sc`` in kernel steps (checked by
+    :func:`check_work`): on the kernel always within the bound (a run has at most
+    1,000,000 steps); on the stepper a long run is refused before it starts.
+
+    Examples
+    --------
+    >>> simulate_work(Scenario(), engine="stepper")
+    100100
+    """
+    cost = STEPPER_COST if engine == "stepper" else 1
+    change = "raise dt or shorten duration"
+    if cost > 1:
+        change += f", or use the kernel (a stepper step counts {cost} kernel steps)"
+    return check_work({"1 run": sc.n_steps * cost}, change)
