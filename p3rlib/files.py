@@ -9,7 +9,13 @@ imports nothing of p3rlib, so every layer may use it (the import contracts in
 * **Checked before any work.** Every target is checked when the ``with`` block
   is entered, before anything is computed: an empty placeholder for each file
   is created in a staging folder on the target's own file system, which proves
-  that the folder can be written and the name is valid there.
+  that the folder can be written. Names are checked in bytes against the file
+  system's limit (``NAME_MAX``, 255 bytes: an 85-character CJK name is at it),
+  the target's and those of the folders still to create; the staged names are
+  short (a number and the suffix), so a name at the limit stays valid. Refused
+  there too: an empty path, a name that ends in ``/``, ``.`` or ``..``, a NUL
+  byte, ``..`` through a folder that does not exist, a parent that is a file,
+  and this process's own streams (``/dev/stdout``, ``/proc/self/fd/1``).
 * **Staged next to the real target.** The staging folder is a hidden
   ``.<name>.p3rlib-tmp-<pid>-<random>`` folder inside the folder that really
   holds the target (symlinks resolved), so the final ``rename`` never crosses a
@@ -44,7 +50,12 @@ imports nothing of p3rlib, so every layer may use it (the import contracts in
   cannot be caught: its staging folder is removed by the next run that writes
   into the same folder (a staging folder whose owner holds no lock on it any
   more, or whose process is gone, is stale).
-* **Messages name the user's path**, never the staging folder.
+* **Messages name the user's path**, never the staging folder, on one line: a
+  name with a newline or another control character is quoted as coreutils
+  quotes it (:func:`quote`).
+* **Scratch space stays inside.** A writer's temporary files (``export``'s
+  kernel connection files) go into :meth:`OutputFiles.scratch`, in the staging
+  folder, so they go with it.
 """
 
 from __future__ import annotations
