@@ -700,3 +700,20 @@ def test_a_long_stepper_run_is_refused_before_it_starts(tmp_path, capsys, monkey
                  "smooth", "--out", str(tmp_path / "x.csv")])
     one_line(code, capsys.readouterr().err, "1 run: 60,000,100", "use the kernel")
     assert os.listdir(tmp_path) == ["sc.json"]
+
+
+@pytest.mark.parametrize("rows, words", [(None, "rows must be the lists of rows"),
+                                         ([None], "chunk 0 of the rows is not a list"),
+                                         ([[None]], "not one of run_chunk's")])
+def test_assemble_refuses_what_is_not_rows(rows, words, two_plans):
+    plan, _, _ = two_plans
+    with pytest.raises(ValueError, match=words):
+        plan.assemble(rows)
+
+
+@pytest.mark.parametrize("chunk", [None, ({},), {"a": 1}, ({}, 3)])
+def test_run_chunk_refuses_what_is_not_a_chunk(chunk):
+    from p3rlib.studies.sensitivity import run_chunk
+
+    with pytest.raises(ValueError, match="chunk must be one of SweepPlan.chunks"):
+        run_chunk(chunk)

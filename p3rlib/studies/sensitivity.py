@@ -219,6 +219,10 @@ def run_chunk(chunk, progress=None) -> list[tuple]:
     >>> [(i, j, status) for i, j, *_, status, _ in run_chunk(plan.chunks[0])]
     [(0, 0, 'ok')]
     """
+    if not (isinstance(chunk, (tuple, list)) and len(chunk) == 2
+            and isinstance(chunk[1], (tuple, list))):
+        raise ValueError(f"chunk must be one of SweepPlan.chunks, (scenario dict, jobs), got "
+                         f"{describe_value(chunk)}")
     sc_dict, jobs = chunk
     if _orphaned():  # the parent is gone (no PDEATHSIG on this system)
         os._exit(1)
@@ -441,7 +445,18 @@ class SweepPlan:
         peaks = np.full((*shape, 4), math.nan)
         seen = np.zeros(shape, dtype=int)
         failures = {}
+        try:
+            rows = iter(rows)
+        except TypeError:
+            raise ValueError(f"rows must be the lists of rows run_chunk returns, one per "
+                             f"chunk, got {describe_value(rows)}") from None
         for n, chunk in enumerate(rows):
+            if not isinstance(chunk, (list, tuple)):
+                try:
+                    chunk = list(chunk)
+                except TypeError:
+                    raise ValueError(f"chunk {n} of the rows is not a list of rows of "
+                                     f"run_chunk: {describe_value(chunk)}") from None
             for row in chunk:
                 if not isinstance(row, (tuple, list)) or len(row) != 7:
                     raise ValueError(f"chunk {n} holds a row that is not one of run_chunk's "
