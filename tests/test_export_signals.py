@@ -117,7 +117,7 @@ def test_after_kill_9_the_next_export_removes_what_was_left(tmp_path):
     assert proc.returncode == -signal.SIGKILL
     left = [n for n in os.listdir(tmp_path) if ".p3rlib-tmp-" in n]
     assert len(left) == 1  # the staging folder, with the kernel's connection file in it
-    assert os.listdir(tmp_path / left[0] / "scratch") == ["kernel-00_index.json"]
+    assert os.listdir(tmp_path / left[0] / "scratch") == ["kernel-0.json"]
     assert os.listdir(tmp_path / "tmp") == []  # nothing of the export in $TMPDIR
     _no_kernel_left(tmp_path)
     marker.unlink()
@@ -131,3 +131,22 @@ def test_after_kill_9_the_next_export_removes_what_was_left(tmp_path):
     assert sorted(os.listdir(tmp_path)) == ["fast", "html", "nbs", "tmp"]  # stale one gone
     assert os.listdir(tmp_path / "html") == ["00_index.html"]
     assert os.listdir(tmp_path / "tmp") == []
+
+
+def test_a_notebook_whose_page_name_is_at_the_limit_exports(tmp_path):
+    import nbformat
+    from nbformat.v4 import new_code_cell, new_notebook
+
+    root = tmp_path / "nbs"
+    root.mkdir()
+    limit = os.pathconf(root, "PC_NAME_MAX")
+    stem = "日" * ((limit - 6) // 3)  # the .ipynb name near the limit in bytes, in CJK
+    stem += "x" * (limit - 6 - len(stem.encode()))
+    nbformat.write(new_notebook(cells=[new_code_cell("print(1)")]), root / f"{stem}.ipynb")
+    assert len(f"{stem}.ipynb".encode()) == limit
+    p = subprocess.run([sys.executable, "-m", "p3rlib", "export", "--quiet", "--notebooks",
+                        str(root), "--out", str(tmp_path / "html")], capture_output=True,
+                       text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert os.listdir(tmp_path / "html") == [f"{stem}.html"]
+    assert sorted(os.listdir(tmp_path)) == ["html", "nbs"]

@@ -177,7 +177,8 @@ def _execute(path: Path, rel: str, timeout: float, scratch: Path | None = None):
                             allow_errors=True, resources={"metadata": {"path": str(path.parent)}})
     if scratch is not None:  # the connection file where a kill -9 leaves nothing for good
         client.create_kernel_manager()
-        client.km.connection_file = str(scratch / f"kernel-{path.stem}.json")
+        # numbered, not named after the notebook (whose name may be 255 bytes already)
+        client.km.connection_file = str(scratch / f"kernel-{len(os.listdir(scratch))}.json")
     failure: list[BaseException] = []
 
     def run() -> None:
