@@ -265,13 +265,13 @@ def export_html(out, root=None, only=None, progress: bool = True,
     if isinstance(timeout, bool) or not isinstance(timeout, (int, float)) or not (
             0 < timeout < float("inf")):
         raise ValueError(f"timeout must be a positive number of seconds, got {timeout!r}")
+    out = output_folder(out)
     notebooks = find_notebooks(root, only)
     root = _root(root)
     if importlib.util.find_spec("nbconvert") is None:
         raise ValueError(_MISSING)
     from tqdm.auto import tqdm
 
-    out = output_folder(out)
     pages = [str(p.with_suffix(".html")) for p in notebooks]
     # the pages go straight into the staging folder (no other temporary folder: what a
     # kill -9 leaves, the next run into the same folder removes)
