@@ -508,6 +508,13 @@ def _public_calls(x, y):
     }
 
 
+def test_a_huge_direction_is_still_a_unit_direction():
+    from p3rlib.kinematics import prismatic, screw
+
+    np.testing.assert_allclose(prismatic([1e300, 1e300, 0])[3:], [0.5**0.5, 0.5**0.5, 0])
+    np.testing.assert_allclose(screw([0, 1.7e308, 1.7e308])[:3], [0, 0.5**0.5, 0.5**0.5])
+
+
 def _finite(out):
     if isinstance(out, (list, tuple)):
         return all(_finite(o) for o in out)

@@ -198,9 +198,14 @@ def _check_pose(T, name: str = "T", tol: float = 1e-9) -> np.ndarray:
 
 def _unit(axis, name: str, size: int | tuple[int, ...]) -> np.ndarray:
     s = check_vector(axis, name, size)
-    norm = np.linalg.norm(s)
+    with np.errstate(over="ignore"):
+        norm = np.linalg.norm(s)
+    if not np.isfinite(norm):  # |s| of [1e300, 1e300, 0] overflows: divide the size out
+        s = s / np.abs(s).max()
+        norm = np.linalg.norm(s)
     if norm < _EPS:
-        raise ValueError(f"{name} must be a non-zero direction, got {s}")
+        raise ValueError(f"{name} must be a non-zero direction, "
+                         f"got {describe_value(s.tolist())}")
     return s / norm
 
 
