@@ -129,10 +129,14 @@ def _install_cell(path: Path) -> str:
     return "".join(first["source"])
 
 
-def test_every_notebook_starts_with_the_install_cell_and_it_behaves(monkeypatch):
-    """Outside a clone the first cell installs p3rlib from P3RLIB_SOURCE; else it does nothing."""
+def test_every_notebook_starts_with_the_install_cell_and_it_behaves(monkeypatch, tmp_path):
+    """The first cell: nothing where p3rlib is importable, the clone on the path in a clone
+    that is not installed, else a pip install from P3RLIB_SOURCE (a git URL or a wheel)
+    or from a wheel next to the notebook, and a one-line error naming P3RLIB_SOURCE when
+    there is none."""
     import importlib.util
     import subprocess
+    import sys
 
     import pytest
 
@@ -145,19 +149,50 @@ def test_every_notebook_starts_with_the_install_cell_and_it_behaves(monkeypatch)
     cell = sources.pop()
     calls = []
     monkeypatch.setattr(subprocess, "run", lambda *a, **k: calls.append(a[0]))
-    monkeypatch.delenv("CI", raising=False)
+    monkeypatch.setattr(sys, "path", list(sys.path))      # restored after the test
+    monkeypatch.delenv("P3RLIB_SOURCE", raising=False)
+    monkeypatch.chdir(ROOT / "notebooks")
     exec(cell, {})                                   # p3rlib is importable here: nothing
-    assert calls == []
+    assert calls == [] and sys.path[0] != str(ROOT)
     real = importlib.util.find_spec
     monkeypatch.setattr(importlib.util, "find_spec",
                         lambda name, *a: None if name == "p3rlib" else real(name, *a))
-    monkeypatch.setenv("CI", "1")
-    exec(cell, {})                                   # under CI: nothing either
-    assert calls == []
-    monkeypatch.delenv("CI")
-    monkeypatch.delenv("P3RLIB_SOURCE", raising=False)
+    exec(cell, {})                                   # a clone, not installed: its path only
+    assert calls == [] and sys.path[0] == str(ROOT)
+    monkeypatch.chdir(tmp_path)                      # outside a clone (Colab, say)
     with pytest.raises(RuntimeError, match="P3RLIB_SOURCE"):
-        exec(cell, {})                               # outside a clone, nowhere to install from
+        exec(cell, {})                               # ... with nowhere to install from
+    assert calls == []
     monkeypatch.setenv("P3RLIB_SOURCE", "git+https://example.org/p3rlib.git")
     exec(cell, {})
-    assert calls and calls[0][-1] == "git+https://example.org/p3rlib.git[notebooks]"
+    assert calls[-1][-1] == "p3rlib[notebooks] @ git+https://example.org/p3rlib.git"
+    monkeypatch.delenv("P3RLIB_SOURCE")
+    wheel = tmp_path / "p3rlib-0.1.0-py3-none-any.whl"
+    wheel.write_bytes(b"")                           # a wheel uploaded next to the notebook
+    exec(cell, {})
+    assert calls[-1][-1] == f"p3rlib[notebooks] @ {wheel.as_uri()}"
+    monkeypatch.setitem(sys.modules, "google.colab", sys)  # on Colab: Jupyter is there
+    exec(cell, {})
+    assert calls[-1][-1] == f"p3rlib @ {wheel.as_uri()}" and len(calls) == 3
+
+
+def test_readme_is_a_front_door():
+    """Short enough to read to the end, with the venv step, the three installs, the paper's
+    full title and pointers into the book; nothing outside the repository."""
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert len(readme.splitlines()) <= 220, "the README is no longer a front door"
+    assert "python3 -m venv .venv && . .venv/bin/activate" in readme
+    venv, reproduce, test = (readme.index(s) for s in (
+        "python3 -m venv .venv", "&& python -m p3rlib reproduce", "&& python -m pytest"))
+    assert venv < reproduce < test
+    for install in ("python -m pip install .", 'python -m pip install ".[notebooks]"',
+                    "python -m pip install -r environment.txt"):
+        assert install in readme, install
+    title = ("Smooth transitions in trajectory profiles for redundant robots performing "
+             "secondary tasks")
+    assert title in " ".join(readme.split())
+    assert "../" not in readme, "the README points outside the repository"
+    pages = re.findall(r"\]\((docs/[\w-]+\.md)\)", readme)
+    assert len(pages) >= 6 and all((ROOT / p).is_file() for p in pages), pages
+    index = (ROOT / "docs" / "index.md").read_text(encoding="utf-8")
+    assert all(f"\n{Path(p).stem}\n" in index for p in pages), "a page is not in the toctree"

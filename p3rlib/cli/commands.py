@@ -19,8 +19,10 @@ import os
 import signal
 import sys
 import threading
+from contextlib import contextmanager
 from pathlib import Path
 
+from .. import __version__
 from ..files import OutputFiles, quote, shorten
 from ..kinematics.davies import SingularNetworkError
 from ..p3r.simulation import ENGINES
@@ -38,6 +40,10 @@ MAX_N = 200
 MAX_TIMEOUT = 1e6
 #: The robots of ``simulate --robot``.
 ROBOTS = ("p3r", "panda")
+#: The commands that run on this process alone, with BLAS on one thread
+#: (``sweep``'s workers run the batched engines, which limit it themselves; ``export``'s
+#: kernels are processes of their own).
+SERIAL = ("reproduce", "simulate")
 
 
 class _UsageError(ValueError):
@@ -56,6 +62,7 @@ def _parser() -> argparse.ArgumentParser:
         description="Reproduce the P3R smooth-switching experiment (Figures 3 to 6 and a "
                     "scorecard), simulate one scenario, sweep a grid of them, or export the "
                     "executed notebooks as HTML.")
+    p.add_argument("--version", action="version", version=f"p3rlib {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     r = sub.add_parser("reproduce", help="fit the reconstruction, simulate both methods, "
                                          "write figures, CSVs and the scorecard")
@@ -70,8 +77,9 @@ def _parser() -> argparse.ArgumentParser:
                    help=f"dots per inch of the PNG figures, {MIN_DPI} to {MAX_DPI} "
                         f"(default: {DEFAULT_DPI})")
     r.add_argument("--engine", choices=ENGINES, default="kernel",
-                   help="what runs every simulation: kernel (the float kernel, default) or "
-                        "stepper (the generic arm loop: the same numbers, slower)")
+                   help="the backend of every simulation: kernel (the float kernel, "
+                        "default), stepper (the generic arm backend: the same numbers, "
+                        "slower) or generic (every screw rebuilt from the chains: slowest)")
     r.add_argument("--json", action="store_true",
                    help="print the summary as JSON (only JSON on stdout)")
     r.add_argument("--quiet", action="store_true", help="no progress bars")
@@ -83,9 +91,9 @@ def _parser() -> argparse.ArgumentParser:
                                       "--robot p3r only)")
     s.add_argument("--method", choices=("abrupt", "smooth"), required=True)
     s.add_argument("--engine", choices=ENGINES, default=None,
-                   help="--robot p3r: kernel (the float kernel, default) or stepper (the "
-                        "generic arm loop; the same run); --robot panda always runs on the "
-                        "generic arm loop")
+                   help="--robot p3r: kernel (the float kernel, default), stepper (the "
+                        "generic arm backend; the same run) or generic (the chains' own "
+                        "kinematics); --robot panda always runs on the generic arm backend")
     s.add_argument("--out", required=True, help="CSV file to write")
     w = sub.add_parser("sweep", help="smooth runs over a grid of t_in and speed factors "
                                      "(heat-map data, .npz)")
@@ -177,6 +185,38 @@ def _load(modules, progress: bool) -> None:
             bar.update()
 
 
+#: What a BLAS reads when it loads: its number of threads.
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+@contextmanager
+def _one_blas_thread():
+    """BLAS limited to one thread for a serial run (``simulate``, ``reproduce``).
+
+    Every matrix of a run is 6 x 6 or smaller: BLAS threads only wait on each other,
+    and on a busy 2-core machine one Panda run took 5 to 11 s with them against 1.0 to
+    2.3 s with one thread, with the same CSV. The batched engines limit themselves the
+    same way (``threadpool_limits`` in ``p3rlib.p3r.batch`` and ``p3rlib.arms.batch``).
+    ``threadpool_limits`` reaches only the libraries already loaded (numpy's OpenBLAS);
+    scipy brings its own, loaded on first use (a Panda run loads it, a P3R run does
+    not), which reads its thread count from the environment when it loads: the
+    variables are set to 1 for the run, and put back after it.
+    """
+    from threadpoolctl import threadpool_limits
+
+    saved = {name: os.environ.get(name) for name in BLAS_THREAD_VARIABLES}
+    os.environ.update(dict.fromkeys(BLAS_THREAD_VARIABLES, "1"))
+    try:
+        with threadpool_limits(limits=1, user_api="blas"):
+            yield
+    finally:
+        for name, value in saved.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
+
+
 def _simulate_panda(args) -> int:
     from ..arms.examples import panda_example
     from ..arms.io import write_arm_csv
@@ -206,10 +246,10 @@ def _simulate(args) -> int:
     out = args.out
     with OutputFiles([out]) as staged:  # checks --out before computing
         sc = load_scenario(args.scenario)
-        if args.engine == "stepper":  # its long run refused first (a kernel run is in
-            from ..studies.work import simulate_work  # bounds: at most 10^6 steps)
+        if args.engine not in (None, "kernel"):  # a long run on the arm loop refused first
+            from ..studies.work import simulate_work  # (a kernel run is within bounds)
 
-            simulate_work(sc, "stepper")
+            simulate_work(sc, args.engine)
         result = simulate(sc, args.method, engine=args.engine or "kernel")
         with staged[out].open("w", newline="", encoding="utf-8") as f:  # already staged
             write_csv(result, f)
@@ -348,8 +388,12 @@ def main(argv=None) -> int:
             sig = getattr(signal, name)
             handlers[sig] = signal.signal(sig, _on_signal)
     try:
-        return {"reproduce": _reproduce, "simulate": _simulate, "sweep": _sweep,
-                "export": _export}[args.command](args)
+        command = {"reproduce": _reproduce, "simulate": _simulate, "sweep": _sweep,
+                   "export": _export}[args.command]
+        if args.command in SERIAL:
+            with _one_blas_thread():
+                return command(args)
+        return command(args)
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return INTERRUPTED
