@@ -698,14 +698,17 @@ def test_a_run_just_past_the_step_bound_says_how_many_steps_exactly():
     assert "1e+06" not in str(e.value)
 
 
-def test_a_long_stepper_run_is_refused_before_it_starts(tmp_path, capsys, monkeypatch):
+@pytest.mark.parametrize("engine", ["stepper", "generic"])
+def test_a_long_arm_loop_run_is_refused_before_it_starts(engine, tmp_path, capsys,
+                                                         monkeypatch):
     import p3rlib.p3r.simulation as simulation
 
     monkeypatch.setattr(simulation, "simulate", lambda *a, **k: pytest.fail("a run started"))
     sc = _scenario_file(tmp_path, '{"duration": 60.0, "dt": 0.0001}')
-    code = main(["simulate", "--engine", "stepper", "--scenario", str(sc), "--method",
+    code = main(["simulate", "--engine", engine, "--scenario", str(sc), "--method",
                  "smooth", "--out", str(tmp_path / "x.csv")])
-    one_line(code, capsys.readouterr().err, "1 run: 60,000,100", "use the kernel")
+    one_line(code, capsys.readouterr().err, "1 run: 60,000,100",
+             f"use the kernel (a {engine} step counts 100")
     assert os.listdir(tmp_path) == ["sc.json"]
 
 

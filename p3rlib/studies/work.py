@@ -21,7 +21,8 @@ __all__ = ["MAX_WORK_STEPS", "STEPPER_COST", "FIT_RUNS", "DT_STUDY_DTS", "check_
 
 #: Most simulation steps (runs x steps per run) one command may ask for.
 MAX_WORK_STEPS: int = 5 * 10**7
-#: Kernel steps one step of the generic arm loop (``engine="stepper"``) counts for.
+#: Kernel steps one step of the generic arm loop (``engine="stepper"`` or ``"generic"``)
+#: counts for.
 STEPPER_COST: int = 100
 #: Most simulations of :func:`~p3rlib.studies.fit.fit_reconstruction`: 60 evaluations
 #: of the residual, two more each for its finite-difference Jacobian, one final run.
@@ -91,7 +92,7 @@ def reproduce_work(sc: Scenario, fit: bool, engine: str = "kernel") -> int:
     19819100
     """
     n = sc.n_steps
-    cost = STEPPER_COST if engine == "stepper" else 1
+    cost = 1 if engine == "kernel" else STEPPER_COST
     parts = {}
     if fit:
         parts[f"the fit, up to {FIT_RUNS} runs"] = FIT_RUNS * n * cost
@@ -99,7 +100,7 @@ def reproduce_work(sc: Scenario, fit: bool, engine: str = "kernel") -> int:
     parts["the dt study"] = dt_study_steps(sc) * cost
     change = "raise dt or shorten duration" + (", or skip the fit (--no-fit)" if fit else "")
     if cost > 1:
-        change += f", or use the kernel (a stepper step counts {cost} kernel steps)"
+        change += f", or use the kernel (a {engine} step counts {cost} kernel steps)"
     return check_work(parts, change)
 
 
@@ -113,8 +114,8 @@ def simulate_work(sc: Scenario, engine: str = "kernel") -> int:
     >>> simulate_work(Scenario(), engine="stepper")
     100100
     """
-    cost = STEPPER_COST if engine == "stepper" else 1
+    cost = 1 if engine == "kernel" else STEPPER_COST
     change = "raise dt or shorten duration"
     if cost > 1:
-        change += f", or use the kernel (a stepper step counts {cost} kernel steps)"
+        change += f", or use the kernel (a {engine} step counts {cost} kernel steps)"
     return check_work({"1 run": sc.n_steps * cost}, change)
