@@ -9,11 +9,9 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from collections.abc import Iterable
-from pathlib import Path
 
-from ..files import OutputError, OutputFiles
+from ..files import OutputFiles, output_folder
 from ..p3r.io import write_csv
 from ..p3r.scenario import load_scenario
 from ..p3r.simulation import ENGINES, default_engine, simulate
@@ -26,6 +24,7 @@ from ..studies.paper_comparison import (
     scorecard,
     scorecard_markdown,
 )
+from ..studies.work import reproduce_work
 from ..viz.plots import figure3_positions, figure4_velocities, figure5_accelerations, figure6_pr
 from .options import DEFAULT_DPI, check_dpi, figure_formats
 
@@ -130,11 +129,11 @@ def reproduce(out, scenario=None, fit: bool = True, progress: bool = True,
     dpi = check_dpi(dpi)
     if engine not in ENGINES:
         raise ValueError(f"engine must be 'kernel', 'stepper' or 'generic', got {engine!r}")
-    out = Path(out)
-    if os.path.lexists(out) and not out.is_dir():
-        raise OutputError(f"--out {out} exists and is not a folder")
+    out = output_folder(out)
     names = output_files(formats)
     with OutputFiles([out / name for name in names]) as staged, default_engine(engine):
+        scenario = load_scenario(scenario)
+        reproduce_work(scenario, fit, engine)  # the whole run's steps, before the first one
         summary = _reproduce(out, {name: staged[out / name] for name in names}, scenario, fit,
                              progress, dpi)
     return {**summary, "engine": engine}
@@ -147,7 +146,7 @@ def _figure_bar(total: int, progress: bool):
 
 
 def _reproduce(out, paths, scenario, fit, progress, dpi=DEFAULT_DPI):
-    sc = load_scenario(scenario)
+    sc = load_scenario(scenario)  # the whole run's steps, before the first of them
     fr = fit_reconstruction(sc, progress=progress) if fit else None
     if fr is not None:
         sc = fr.scenario

@@ -17,7 +17,8 @@
 * :mod:`~p3rlib.studies.falsification`: the hypotheses about the abrupt peak,
   each against the paper's 422.95 m/s^2 at 0.279 s;
 * :mod:`~p3rlib.studies.tracking`: an arm run's tool errors, in m and in rad apart;
-* :mod:`~p3rlib.studies.tables`: the one Markdown table writer.
+* :mod:`~p3rlib.studies.tables`: the one Markdown table writer;
+* :mod:`~p3rlib.studies.work`: the steps a command asks for, counted before it starts.
 """
 
 from . import (
@@ -60,6 +61,12 @@ from . import rate_reading  # noqa: E402
 from .rate_reading import *  # noqa: E402,F401,F403
 
 __all__ += rate_reading.__all__
+
+# the work bound of every command (:mod:`~p3rlib.studies.work`)
+from . import work  # noqa: E402
+from .work import *  # noqa: E402,F401,F403
+
+__all__ += work.__all__
 
 # a sweep over obstacle positions for a generic arm (:mod:`~p3rlib.studies.arm_sweep`)
 from . import arm_sweep  # noqa: E402
