@@ -118,7 +118,8 @@ def pytest_configure(config):
 _SLOW_MODULES = {"test_browser.py", "test_browser_2.py", "test_faults.py", "test_packaging.py",
                  "test_hostile_exercises.py", "test_examples.py", "test_export.py",
                  "test_cli.py", "test_hostile_cli.py", "test_cli_panda.py", "test_course.py",
-                 "test_book.py", "test_book_deploy.py"}
+                 "test_book.py", "test_book_deploy.py", "test_hostile_round3.py",
+                 "test_export_signals.py"}
 #: Modules whose doctests draw animations or run sweeps and reproductions.
 _SLOW_DOCTESTS = {"p3rlib/cli/reproduction.py", "p3rlib/viz/arm_figures.py",
                   "p3rlib/viz/study_figures.py", "p3rlib/studies/arm_sweep.py",

@@ -106,3 +106,11 @@ def test_the_step_check_takes_whole_turns_back_and_refuses_a_jump():
     q[3, 0] = q[2, 0] - 0.05              # against its rate, by more than a step: refused
     with pytest.raises(StepTooCoarse, match=r"from t = 0\.0200 s to 0\.0300 s moved joint 'a'"):
         check_steps(t, q, qd, [1], ["a", "b"])
+
+
+@pytest.mark.parametrize("duration", [5e-324, 1e-70])
+def test_a_transition_too_short_for_its_coefficients_is_refused(duration):
+    # the quintic's coefficients divide by T^5: a duration whose fifth power underflows
+    # used to raise a bare ZeroDivisionError
+    with pytest.raises(ValueError, match="duration must be a positive time in s whose fifth"):
+        quintic(0.0, duration, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0))

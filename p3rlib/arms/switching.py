@@ -248,6 +248,9 @@ def _check_duration(duration: float, name: str) -> float:
     d = float(duration)
     if not np.isfinite(d) or d <= 0:
         raise ValueError(f"{name} must be a positive time in s, got {duration}")
+    if d ** 5 < 1e-300:  # the coefficients divide by T^5
+        raise ValueError(f"{name} must be a positive time in s whose fifth power is a "
+                         f"number, got {duration}")
     return d
 
 
