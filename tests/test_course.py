@@ -92,6 +92,8 @@ def copy_course(dest: Path, cell_timeout: int | None = None) -> Path:
     """The course's own files (config, source) in ``dest``, without any nbgrader output."""
     dest.mkdir(parents=True, exist_ok=True)
     shutil.copy2(COURSE / "nbgrader_config.py", dest / "nbgrader_config.py")
+    shutil.copytree(COURSE / "grading", dest / "grading",
+                    ignore=shutil.ignore_patterns("__pycache__"))
     for assignment in ASSIGNMENTS:
         shutil.copytree(COURSE / "source" / assignment, dest / "source" / assignment,
                         ignore=shutil.ignore_patterns(".ipynb_checkpoints", "__pycache__"))

@@ -29,3 +29,33 @@ c.OverwriteCells.add_missing_cells = True
 # faster on a small, busy machine. An explicit setting of the instructor wins.
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
+
+# Grading that no submission can fake (grading/, instructor-only, see README.md):
+# the hidden blocks leave the test cells before the kernel runs them, a stuck cell
+# or a dead kernel does not lose the notebook, and each test cell's points come from
+# grading.judge (the student's cells re-run in a fresh process, the expected values
+# computed in another), not from what the kernel displayed or wrote to stderr.
+import sys  # noqa: E402
+
+if c.CourseDirectory.root not in sys.path:
+    sys.path.insert(0, c.CourseDirectory.root)
+
+from grading.nbgrader_hooks import HideTests, RobustExecute, VerifyGrades  # noqa: E402
+from nbconvert.preprocessors import ClearMetadataPreprocessor  # noqa: E402
+from nbgrader.preprocessors import (  # noqa: E402
+    AssignLatePenalties,
+    CheckCellMetadata,
+    ClearOutput,
+    DeduplicateIds,
+    IgnorePattern,
+    LimitOutput,
+    OverwriteCells,
+    OverwriteKernelspec,
+    SaveAutoGrades,
+)
+
+c.Autograde.sanitize_preprocessors = [ClearOutput, DeduplicateIds, OverwriteKernelspec,
+                                      OverwriteCells, HideTests, CheckCellMetadata]
+c.Autograde.autograde_preprocessors = [RobustExecute, IgnorePattern, ClearMetadataPreprocessor,
+                                       LimitOutput, VerifyGrades, SaveAutoGrades,
+                                       AssignLatePenalties, CheckCellMetadata]

@@ -1,0 +1,177 @@
+"""The course's preprocessors for ``nbgrader autograde`` (nbgrader_config.py lists them).
+
+* :class:`HideTests` (sanitizing, after nbgrader's OverwriteCells): the hidden blocks
+  of the test cells are taken out before the kernel runs the submission, so the
+  expected values never enter the student's kernel. The visible checks still run
+  there and their feedback stays in the notebook.
+* :class:`RobustExecute` (instead of nbgrader's Execute): a cell that does not finish
+  in time (even a loop that swallows KeyboardInterrupt) or a kernel that dies ends
+  the kernel's run of that notebook with one line in the log naming the student;
+  the notebook is still graded. nbgrader would otherwise drop the notebook (0
+  points) and exit 1.
+* :class:`VerifyGrades` (before SaveAutoGrades): each test cell's points come from
+  :mod:`grading.judge`, which re-runs the submission's cells in a fresh process
+  and judges the answers in another one, never from what the kernel displayed or
+  printed on stderr. It also scans the student's cells (:mod:`grading.scan`) and
+  appends one line per notebook to ``grading_report.jsonl`` in the course folder.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+from nbformat import NotebookNode
+from nbgrader.preprocessors import Execute, NbGraderPreprocessor
+from traitlets import Bool, Integer
+
+from . import policy, scan
+
+COURSE = Path(__file__).resolve().parent.parent
+HIDDEN = re.compile(r"### BEGIN HIDDEN TESTS\n.*?### END HIDDEN TESTS\n?", re.S)
+REPORT = COURSE / "grading_report.jsonl"
+
+
+def _meta(cell) -> dict:
+    return cell.metadata.get("nbgrader", {})
+
+
+def _who(resources) -> str:
+    info = resources.get("nbgrader", {})
+    return f"{info.get('student', '?')}/{info.get('assignment', '?')}/{info.get('notebook', '?')}"
+
+
+class HideTests(NbGraderPreprocessor):
+    """Take the hidden blocks out of the test cells before the kernel runs them."""
+
+    def preprocess_cell(self, cell, resources, index):
+        if cell.cell_type == "code" and _meta(cell).get("grade"):
+            cell.source = HIDDEN.sub("", cell.source).strip("\n")
+        return cell, resources
+
+
+class RobustExecute(Execute):
+    """nbgrader's Execute that never loses a notebook to a stuck cell or a dead kernel."""
+
+    raise_on_iopub_timeout = Bool(False).tag(config=True)
+    iopub_timeout = Integer(4).tag(config=True)
+
+    def _async_handle_timeout(self, timeout, cell=None):
+        self._stuck = True
+        return super()._async_handle_timeout(timeout, cell)
+
+    def preprocess_cell(self, cell, resources, index):
+        if getattr(self, "_stuck", False) or getattr(self, "_dead", False):
+            if cell.cell_type == "code":
+                cell.outputs = []
+            return cell, resources
+        try:
+            return super().preprocess_cell(cell, resources, index)
+        except Exception as e:  # noqa: BLE001 - a dead kernel, a lost channel
+            self._dead = True
+            self.log.error("%s: the kernel stopped at cell %d (%s: %s); the notebook is "
+                           "graded from its cells all the same", _who(resources), index,
+                           type(e).__name__, str(e)[:200])
+            return cell, resources
+
+    def preprocess(self, nb, resources=None, km=None):
+        self._stuck = self._dead = False
+        try:
+            nb, resources = super().preprocess(nb, resources, km)
+        except Exception as e:  # noqa: BLE001 - the kernel could not be started or stopped
+            self.log.error("%s: running the notebook failed (%s: %s); it is graded from "
+                           "its cells all the same", _who(resources), type(e).__name__,
+                           str(e)[:200])
+        if self._stuck:
+            self.log.error("%s: a cell did not finish within %s s even after an interrupt; "
+                           "the cells after it were not run in the kernel (grading does not "
+                           "need them)", _who(resources), self.timeout)
+        return nb, resources
+
+
+def student_cells(nb) -> list[tuple[str, str]]:
+    """(label, source) of every code cell the student wrote (not the locked or test ones)."""
+    cells = []
+    for index, cell in enumerate(nb.cells):
+        meta = _meta(cell)
+        if cell.cell_type != "code" or meta.get("grade") or meta.get("locked"):
+            continue
+        label = (f"answer cell {meta['grade_id']}" if meta.get("solution")
+                 else f"cell {index + 1}")
+        cells.append((label, cell.source))
+    return cells
+
+
+def _plain_python(source: str) -> str:
+    """The cell as Python (IPython's magics and ! lines turned into calls)."""
+    try:
+        from IPython.core.inputtransformer2 import TransformerManager
+
+        return TransformerManager().transform_cell(source)
+    except Exception:  # noqa: BLE001 - leave it as it is; a syntax error is skipped later
+        return source
+
+
+def run_judge(assignment: str, notebook: str, cells, timeout: float = 900) -> dict:
+    """The verified points of every test cell of one submission (see :mod:`grading.judge`)."""
+    request = {"source": str(COURSE / "source" / assignment / f"{notebook}.ipynb"),
+               "student": [(label, _plain_python(src)) for label, src in cells],
+               "forbidden": policy.FORBIDDEN.get(assignment, [])}
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(COURSE), env.get("PYTHONPATH", "")]).rstrip(
+        os.pathsep)
+    env["MPLBACKEND"] = "Agg"
+    done = subprocess.run([sys.executable, "-m", "grading.judge"], input=json.dumps(request),
+                          capture_output=True, text=True, env=env, cwd=str(COURSE),
+                          timeout=timeout, check=False)
+    if done.returncode != 0:
+        raise RuntimeError(f"the judge failed: {done.stderr.strip()[-2000:]}")
+    return json.loads(done.stdout)
+
+
+class VerifyGrades(NbGraderPreprocessor):
+    """Each test cell's points from :mod:`grading.judge`; the kernel's stdout stays as feedback."""
+
+    def preprocess(self, nb, resources):
+        info = resources["nbgrader"]
+        assignment, notebook = info["assignment"], info["notebook"]
+        cells = student_cells(nb)
+        flags = scan.flags(cells)
+        try:
+            result = run_judge(assignment, notebook, cells)
+            failure = None
+        except Exception as e:  # noqa: BLE001 - the judge itself failed: 0 points, say why
+            result, failure = {"cells": {}, "notes": []}, f"{type(e).__name__}: {e}"
+            self.log.error("%s: grading failed: %s", _who(resources), failure[:500])
+        notes = result["notes"]
+        scores = {}
+        for cell in nb.cells:
+            meta = _meta(cell)
+            if cell.cell_type != "code" or not meta.get("grade"):
+                continue
+            verdict = result["cells"].get(meta["grade_id"],
+                                          {"points": 0.0, "text": "not graded: "
+                                           f"{failure or 'no such test cell in the source'}\n"})
+            kept = [o for o in cell.get("outputs", [])
+                    if o.get("output_type") == "stream" and o.get("name") == "stdout"]
+            text = verdict["text"]
+            if notes:
+                text += "".join(f"Note: {n}\n" for n in notes)
+            cell.outputs = [*kept,
+                            NotebookNode(output_type="stream", name="stdout", text=text),
+                            NotebookNode(output_type="execute_result", execution_count=None,
+                                         metadata={},
+                                         data={"text/plain": repr(float(verdict["points"]))})]
+            scores[meta["grade_id"]] = verdict["points"]
+        entry = {"student": info["student"], "assignment": assignment, "notebook": notebook,
+                 "scores": scores, "notes": notes, "flags": flags, "failure": failure}
+        with open(REPORT, "a", encoding="utf-8") as f:
+            f.write(json.dumps(entry) + "\n")
+        if flags:
+            self.log.warning("%s: held for the instructor (provisional score): %s",
+                             _who(resources), "; ".join(flags))
+        return nb, resources
