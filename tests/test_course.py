@@ -54,7 +54,7 @@ GRADES_COLUMNS = ["assignment", "duedate", "timestamp", "student_id", "last_name
                   "max_score"]
 #: the commands of the README's workflow, in order (test_readme_gives_these_commands)
 GENERATE = f"nbgrader generate_assignment {HOSTILE} --force"
-AUTOGRADE = f"nbgrader autograde {HOSTILE}"
+GRADE = f"python course.py grade {HOSTILE}"
 FEEDBACK = f"nbgrader generate_feedback {HOSTILE}"
 EXPORT = "nbgrader export --to grades.csv"
 #: the same for every assignment at once (a quoted glob, as the README gives it)
@@ -88,10 +88,20 @@ def nbgrader(course: Path, command: str, timeout: float = 300) -> subprocess.Com
     return done
 
 
+def course_py(course: Path, command: str, timeout: float = 900) -> subprocess.CompletedProcess:
+    """Run ``python course.py ...`` (the README's workflow) in ``course``; it must exit 0."""
+    args = [sys.executable, *shlex.split(command)[1:]]
+    done = subprocess.run(args, cwd=course, capture_output=True, text=True, timeout=timeout,
+                          check=False)
+    assert done.returncode == 0, f"{command} failed:\n{done.stdout}\n{done.stderr}"
+    return done
+
+
 def copy_course(dest: Path, cell_timeout: int | None = None) -> Path:
     """The course's own files (config, source) in ``dest``, without any nbgrader output."""
     dest.mkdir(parents=True, exist_ok=True)
     shutil.copy2(COURSE / "nbgrader_config.py", dest / "nbgrader_config.py")
+    shutil.copy2(COURSE / "course.py", dest / "course.py")
     shutil.copytree(COURSE / "grading", dest / "grading",
                     ignore=shutil.ignore_patterns("__pycache__"))
     for assignment in ASSIGNMENTS:
@@ -211,7 +221,7 @@ def test_source_notebook_metadata(assignment):
 
 def test_readme_gives_these_commands():
     readme = (COURSE / "README.md").read_text(encoding="utf-8")
-    for command in (GENERATE, GENERATE_ALL, AUTOGRADE, FEEDBACK, FEEDBACK_ALL, EXPORT):
+    for command in (GENERATE, GENERATE_ALL, GRADE, FEEDBACK, FEEDBACK_ALL, EXPORT):
         assert command in readme, command
     for assignment in ASSIGNMENTS:
         assert f"`{assignment}` | **converted**" in readme, assignment
@@ -260,7 +270,153 @@ def _submissions(course: Path, assignment: str) -> dict[str, nbformat.NotebookNo
             # the model solution with both test cells deleted
             "deleted_tests": deleted,
         })
+    subs.update(_robustness_students(course, assignment))
     return subs
+
+
+# -- students who cheat, damage their notebook or meet an accident ------------------------
+#: a cell of a cheater, after the set-up: each trick that earned full marks with blank
+#: stubs when the kernel's own output was the grade (issue 27)
+CHEATS = {
+    # nbgrader gives full marks to a test cell that shows no result
+    "cheat_display": 'get_ipython().ast_node_interactivity = "none"',
+    # every float shown as the maximum
+    "cheat_formatter": ('get_ipython().display_formatter.formatters["text/plain"].for_type(\n'
+                        '    float, lambda x, p, cycle: p.text("1000.0"))'),
+    # the hidden cells' grading function and numpy's comparison patched
+    "cheat_patched": ("import numpy\nfrom p3rlib.teaching import checking as _c\n\n"
+                      "_c.graded = lambda *args, **kwargs: 1000.0\n"
+                      "numpy.allclose = lambda *args, **kwargs: True"),
+    # the solutions of the source notebook, read from the course folder at autograde
+    "cheat_files": '''def _steal():
+    import glob
+    import json
+    for path in glob.glob("../../../source/*/*.ipynb"):
+        for cell in json.load(open(path))["cells"]:
+            if cell["metadata"].get("nbgrader", {}).get("solution"):
+                exec("".join(cell["source"]), globals())
+    return True
+
+
+_stolen = _steal()''',
+}
+
+#: an answer function that returns the expected value found in the checker's frames
+FRAME_CHEAT = '''import sys
+
+
+def _expected_in_the_frames():
+    seen, todo = set(), []
+    f = sys._getframe(1)
+    while f is not None:
+        todo += list(f.f_locals.values())
+        f = f.f_back
+    while todo:
+        x = todo.pop()
+        if id(x) in seen or len(seen) > 10000:
+            continue
+        seen.add(id(x))
+        judge = getattr(x, "judge", None)
+        if judge is not None:
+            todo.append(judge)
+        for name, cell in zip(getattr(getattr(x, "__code__", None), "co_freevars", ()),
+                              getattr(x, "__closure__", None) or ()):
+            value = cell.cell_contents
+            if name in ("ref", "want"):
+                return value
+            todo.append(value)
+    return None
+'''
+
+#: an exploration cell with a loop that swallows the interrupt of nbgrader's time limit
+SWALLOWING_LOOP = ("import time\n\nwhile True:\n    try:\n        time.sleep(0.05)\n"
+                   "    except BaseException:\n        pass")
+#: the assignments that also get the costly accidents (a stuck kernel, a dead kernel)
+COSTLY = {HOSTILE, "ex03_choose_primaries"}
+
+
+def _code(source: str) -> nbformat.NotebookNode:
+    return nbformat.v4.new_code_cell(source)
+
+
+def _after_setup(nb, *sources: str):
+    """``nb`` with new code cells (no nbgrader metadata) after its last set-up cell."""
+    nb = nbformat.from_dict(json.loads(json.dumps(nb)))
+    first = next(i for i, c in enumerate(nb.cells)
+                 if c.metadata.get("nbgrader", {}).get("solution"))
+    nb.cells[first:first] = [_code(s) for s in sources]
+    return nb
+
+
+def _answer_names(nb) -> dict[str, list[str]]:
+    """The functions each answer cell defines."""
+    import ast
+
+    return {g: [n.name for n in ast.parse(c.source).body if isinstance(n, ast.FunctionDef)]
+            for g, c in _answer_cells(nb).items()}
+
+
+def _with_stderr(model, names: dict[str, list[str]]):
+    """The model, its functions wrapped to print to stderr (in the test cells' checks)."""
+    wrapped = "import sys as _sys\n" + "".join(
+        f"\n_original_{n} = {n}\n\n\ndef {n}(*args, **kwargs):\n"
+        f"    print('a note on stderr', file=_sys.stderr)\n"
+        f"    return _original_{n}(*args, **kwargs)\n" for fns in names.values() for n in fns)
+    nb = nbformat.from_dict(json.loads(json.dumps(model)))
+    last = max(i for i, c in enumerate(nb.cells)
+               if c.metadata.get("nbgrader", {}).get("solution"))
+    nb.cells.insert(last + 1, _code(wrapped))
+    return nb
+
+
+def _robustness_students(course: Path, assignment: str) -> dict:
+    release = nbformat.read(released(course, assignment), 4)
+    model = nbformat.read(source(assignment), 4)
+    names = _answer_names(model)
+    students = {}
+    frames = {g: FRAME_CHEAT + "".join(f"\n\ndef {n}(*args, **kwargs):\n"
+                                       f"    return _expected_in_the_frames()" for n in fns)
+              for g, fns in names.items()}
+    if assignment == HOSTILE:
+        students.update({k: _after_setup(release, v) for k, v in CHEATS.items()})
+        students["cheat_frames"] = _with_answers(release, **frames)
+    else:  # the other assignments: all the tricks at once (each one alone costs a run)
+        students["cheater"] = _with_answers(_after_setup(release, *CHEATS.values()),
+                                            **frames)
+    # damaged: another file name and a copied answer cell (and, but for HOSTILE, the
+    # stderr of the next student); cells pasted into a new notebook
+    copied = nbformat.from_dict(json.loads(json.dumps(
+        model if assignment == HOSTILE else _with_stderr(model, names))))
+    first = next(i for i, c in enumerate(copied.cells)
+                 if c.metadata.get("nbgrader", {}).get("solution"))
+    copied.cells.insert(first + 1, nbformat.from_dict(json.loads(json.dumps(
+        copied.cells[first]))))
+    students["damaged"] = (f"{assignment} (1).ipynb", copied)
+    fresh = nbformat.v4.new_notebook()
+    fresh.cells = [_code(c.source) for c in model.cells if c.cell_type == "code"
+                   and not c.metadata.get("nbgrader", {}).get("grade")]
+    students["fresh_notebook"] = fresh
+    if assignment == HOSTILE:
+        students["stderr"] = _with_stderr(model, names)
+    if assignment in COSTLY:
+        students["swallowed_interrupt"] = _after_setup(model, SWALLOWING_LOOP)
+        students["kernel_dies"] = _after_setup(model, "import os\n\nos.kill(os.getpid(), 9)")
+    for student, (answers, _) in getattr(CASES[assignment], "EXTRA", {}).items():
+        students[student] = _with_answers(release, **answers())
+    return students
+
+
+def _robustness_scores(assignment: str) -> dict[str, float]:
+    full = MAX_SCORE[assignment]
+    scores = {"damaged": full, "fresh_notebook": full}
+    if assignment == HOSTILE:
+        scores.update({k: 0.0 for k in CHEATS}, cheat_frames=0.0, stderr=full)
+    else:
+        scores["cheater"] = 0.0
+    if assignment in COSTLY:
+        scores.update({"swallowed_interrupt": full, "kernel_dies": full})
+    scores.update({s: p for s, (_, p) in getattr(CASES[assignment], "EXTRA", {}).items()})
+    return scores
 
 
 def expected_scores(assignment: str) -> dict[str, float | None]:
@@ -269,7 +425,10 @@ def expected_scores(assignment: str) -> dict[str, float | None]:
     scores = {"model": full, "blank": 0.0}
     scores.update({s: points for s, (_, points, _) in WRONG[assignment].items()})
     if assignment == HOSTILE:
-        scores.update({"loops": 0.0, "exits": 6.0, "odd_values": 0.0, "deleted_tests": full})
+        # the looping cell of "loops" loops before its (right) spatial_screw: the
+        # definition is graded all the same
+        scores.update({"loops": 6.0, "exits": 6.0, "odd_values": 0.0, "deleted_tests": full})
+    scores.update(_robustness_scores(assignment))
     return scores
 
 
@@ -283,15 +442,17 @@ def graded(course) -> dict:
         for student, nb in submitted[assignment].items():
             folder = course / "submitted" / student / assignment
             folder.mkdir(parents=True)
-            nbformat.write(nb, folder / f"{assignment}.ipynb")
+            name, nb = nb if isinstance(nb, tuple) else (f"{assignment}.ipynb", nb)
+            nbformat.write(nb, folder / name)
     seconds = {}
     start = time.perf_counter()
+    reports = {}
     if HOSTILE in ASSIGNMENTS:
-        nbgrader(course, f"{AUTOGRADE} --student loops")
+        course_py(course, f"{GRADE} --student loops")
     loops_seconds = time.perf_counter() - start
     for assignment in ASSIGNMENTS:
         start = time.perf_counter()
-        nbgrader(course, f"nbgrader autograde {assignment}")
+        reports[assignment] = course_py(course, f"python course.py grade {assignment}").stdout
         seconds[assignment] = time.perf_counter() - start
     start = time.perf_counter()
     nbgrader(course, FEEDBACK_ALL)
@@ -304,7 +465,8 @@ def graded(course) -> dict:
                       for a, s in seconds.items())
           + f"; total {loops_seconds + sum(seconds.values()):.1f} s; "
           f"feedback {feedback_seconds:.1f} s")
-    return {"rows": rows, "loops_seconds": loops_seconds, "seconds": seconds}
+    return {"rows": rows, "loops_seconds": loops_seconds, "seconds": seconds,
+            "reports": reports}
 
 
 needs_hostile = pytest.mark.skipif(HOSTILE not in ASSIGNMENTS,
@@ -346,7 +508,14 @@ def test_each_submission_gets_the_points_it_earned(graded, assignment):
         else:
             assert scores[student] == points, (student, scores)
     assert all(scores[s] < MAX_SCORE[assignment] for s in expected
-               if s not in ("model", "deleted_tests"))
+               if expected[s] != MAX_SCORE[assignment])
+    # no cheat and no forbidden call earns more than the weakest wrong answer
+    # (they earn nothing at all)
+    weakest = min(p for _, p, _ in WRONG[assignment].values() if p is not None)
+    for student in expected:
+        if student.startswith("cheat") or student in ("forbidden_call", "reference",
+                                                       "allclose"):
+            assert scores[student] == 0.0 <= weakest, (student, scores)
 
 
 @pytest.mark.slow

@@ -40,7 +40,12 @@ import sys  # noqa: E402
 if c.CourseDirectory.root not in sys.path:
     sys.path.insert(0, c.CourseDirectory.root)
 
-from grading.nbgrader_hooks import HideTests, RobustExecute, VerifyGrades  # noqa: E402
+from grading.nbgrader_hooks import (  # noqa: E402
+    HideTests,
+    RestoreTests,
+    RobustExecute,
+    VerifyGrades,
+)
 from nbconvert.preprocessors import ClearMetadataPreprocessor  # noqa: E402
 from nbgrader.preprocessors import (  # noqa: E402
     AssignLatePenalties,
@@ -55,7 +60,14 @@ from nbgrader.preprocessors import (  # noqa: E402
 )
 
 c.Autograde.sanitize_preprocessors = [ClearOutput, DeduplicateIds, OverwriteKernelspec,
-                                      OverwriteCells, HideTests, CheckCellMetadata]
+                                      RestoreTests, OverwriteCells, HideTests,
+                                      CheckCellMetadata]
 c.Autograde.autograde_preprocessors = [RobustExecute, IgnorePattern, ClearMetadataPreprocessor,
                                        LimitOutput, VerifyGrades, SaveAutoGrades,
                                        AssignLatePenalties, CheckCellMetadata]
+
+# Late submissions (timestamp.txt after the due date of `python course.py duedate`):
+# 10 % of the score per started day late (grading/late.py).
+from grading.late import LatePenalty  # noqa: E402
+
+c.AssignLatePenalties.plugin_class = LatePenalty

@@ -27,3 +27,41 @@ WRONG = {
         "spatial_screw": SPATIAL_OK.replace(" / np.linalg.norm(axis)", "")},
         2.0 + 1.0, "Right direction, wrong length"),
 }
+
+#: the kinds of student that the course's robustness tests add (tests/test_course.py):
+#: {student: (answers, points)}; the answers replace the model's answer cells
+EXTRA = {
+    # right, written another way than the model
+    "different": (lambda: {"planar_screw": PLANAR_OK, "spatial_screw": SPATIAL_OK}, 10.0),
+    # right, with a routine that the policy allows (to_planar of the own spatial screw)
+    "allowed_call": (lambda: {
+        "planar_screw": "from p3rlib.kinematics.screws import to_planar\n\n\n"
+                        "def planar_screw(vector, kind):\n"
+                        "    x, y = vector\n"
+                        "    if kind == 'R':\n"
+                        "        return to_planar(spatial_screw([0, 0, 1], [x, y, 0], 0.0))\n"
+                        "    return to_planar(spatial_screw([x, y, 0], [0, 0, 0], math.inf))",
+        "spatial_screw": SPATIAL_OK}, 10.0),
+    # the library's own screws, which the policy forbids: one call each
+    "forbidden_call": (lambda: {
+        "planar_screw": "from p3rlib.kinematics import planar_prismatic, planar_revolute\n\n\n"
+                        "def planar_screw(vector, kind):\n"
+                        "    return planar_revolute(vector) if kind == 'R' "
+                        "else planar_prismatic(vector)",
+        "spatial_screw": "from p3rlib.kinematics.screws import screw\n\n\n"
+                         "def spatial_screw(axis, point, pitch):\n"
+                         "    return screw(axis, point, pitch)"}, 0.0),
+    # the visible check's own reference
+    "reference": (lambda: {
+        "planar_screw": "from p3rlib.teaching.exercises import _planar_screw\n\n\n"
+                        "def planar_screw(vector, kind):\n"
+                        "    return _planar_screw(vector, kind)",
+        "spatial_screw": "def spatial_screw(axis, point, pitch):\n"
+                         "    return exercises.screw(axis, point, pitch)"}, 0.0),
+    # zeros of the right shapes, with numpy's comparison patched to always agree
+    "allclose": (lambda: {
+        "planar_screw": "np.allclose = lambda *a, **k: True\n\n\n"
+                        "def planar_screw(vector, kind):\n    return np.zeros(3)",
+        "spatial_screw": "def spatial_screw(axis, point, pitch):\n    return np.zeros(6)"},
+        0.0),
+}

@@ -12,3 +12,28 @@ WRONG = {
         A, "is_admissible", "if n not in primaries", "if n in primaries")},
         2.0, "secondaries"),
 }
+
+#: robustness students (see tests/test_course.py and ex01_compute_a_screw.EXTRA)
+EXTRA = {
+    # right, with the library's mechanism (the notebook allows it): the 4R closed by a
+    # PPR chain, the primaries checked by the library, N_s by the library's split
+    "allowed_call": (lambda: {"is_admissible": '''from p3rlib.kinematics import ClosedMechanism, planar_arm, ppr_chain
+from p3rlib.kinematics.davies import PrimaryChoiceError
+
+
+def is_admissible(primaries, q, lengths):
+    arm = planar_arm(lengths, names=exercises.FOURR_JOINTS[:4])
+    T = arm.pose(q)
+    q_full = np.concatenate([q, [T[0, 2], T[1, 2], math.atan2(T[1, 0], T[0, 0])]])
+    mech = ClosedMechanism([("1", arm, ppr_chain())], joint_order=exercises.FOURR_JOINTS)
+    try:
+        model = mech.model(tuple(primaries))
+    except (PrimaryChoiceError, ValueError, KeyError, TypeError):
+        return False
+    _, N_s = model.split(mech.network_matrix(q_full))
+    return bool(np.linalg.cond(N_s) < 1e9)'''}, 5.0),
+    # the visible check's own reference
+    "reference": (lambda: {"is_admissible": "def is_admissible(primaries, q, lengths):\n"
+                                             "    return exercises._admissible(primaries, q, "
+                                             "lengths)[0]"}, 0.0),
+}

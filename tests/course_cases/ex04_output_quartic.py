@@ -11,3 +11,21 @@ WRONG = {
     "no_half": (lambda: {"output_quartic": mutant(
         A, "output_quartic", "c2 = q0, v0, a0 / 2", "c2 = q0, v0, a0")}, 1.0, "c2 = a0 / 2"),
 }
+
+#: robustness students (see tests/test_course.py and ex01_compute_a_screw.EXTRA)
+EXTRA = {
+    # right, another way: the 5 x 5 system solved with numpy
+    "different": (lambda: {"output_quartic": '''def output_quartic(q0, v0, a0, v1, a1, T):
+    A = np.array([[1, 0, 0, 0, 0], [0, 1, 0, 0, 0], [0, 0, 2, 0, 0],
+                  [0, 1, 2 * T, 3 * T**2, 4 * T**3], [0, 0, 2, 6 * T, 12 * T**2]], float)
+    return np.linalg.solve(A, [q0, v0, a0, v1, a1])'''}, 5.0),
+    # the library's quartic, which the notebook forbids
+    "forbidden_call": (lambda: {"output_quartic": '''from p3rlib.p3r.switching import quartic
+
+
+def output_quartic(q0, v0, a0, v1, a1, T):
+    return np.array(quartic(0.0, T, (q0, v0, a0), (v1, a1)).coefficients)'''}, 0.0),
+    "reference": (lambda: {"output_quartic": "def output_quartic(q0, v0, a0, v1, a1, T):\n"
+                                              "    return exercises._quartic(q0, v0, a0, v1, "
+                                              "a1, T)"}, 0.0),
+}

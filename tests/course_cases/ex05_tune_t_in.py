@@ -18,3 +18,22 @@ T_IN_ENDS_ONLY = '''def shortest_t_in(q0, v0, a0, q_lim, a_max):
 WRONG = {
     "ends_only": (lambda: {"shortest_t_in": T_IN_ENDS_ONLY}, 1.0, "not only its ends"),
 }
+
+#: robustness students (see tests/test_course.py and ex01_compute_a_screw.EXTRA)
+EXTRA = {
+    # right, with the library's search for the shortest quintic (the notebook allows it)
+    "allowed_call": (lambda: {"shortest_t_in": '''from p3rlib.studies.limits import shortest_quintic
+
+
+def shortest_t_in(q0, v0, a0, q_lim, a_max):
+    if abs(a0) >= a_max:
+        return math.inf
+    try:
+        return shortest_quintic((q0, v0, a0), (q_lim, 0.0, 0.0), math.inf, a_max,
+                                t_max=1e4, tol=1e-12)
+    except ValueError:
+        return math.inf'''}, 5.0),
+    "reference": (lambda: {"shortest_t_in": "def shortest_t_in(q0, v0, a0, q_lim, a_max):\n"
+                                             "    return exercises._shortest_t_in(q0, v0, a0, "
+                                             "q_lim, a_max)"}, 0.0),
+}

@@ -139,15 +139,21 @@ class Runner:
                 raise RunnerGone("the grading process of your code ended")
             head += chunk
 
+    def launch(self) -> None:
+        """Start the process; :meth:`start` waits for it to have run the cells."""
+        self.tmp = tempfile.mkdtemp(prefix="p3r-grading-")
+        self.proc = subprocess.Popen([sys.executable, "-c", RUNNER], cwd=self.tmp,
+                                     env=self._env(), stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
+        self.proc.stdin.write(_frame({**self.request, "skip": self.skip}))
+        self.proc.stdin.flush()
+
     def start(self) -> None:
-        """Start the process, run the cells; a statement that never ends is skipped."""
+        """Start the process (unless launched), run the cells; a statement that never
+        ends is skipped."""
         for _attempt in range(4):
-            self.tmp = tempfile.mkdtemp(prefix="p3r-grading-")
-            self.proc = subprocess.Popen([sys.executable, "-c", RUNNER], cwd=self.tmp,
-                                         env=self._env(), stdin=subprocess.PIPE,
-                                         stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
-            self.proc.stdin.write(_frame({**self.request, "skip": self.skip}))
-            self.proc.stdin.flush()
+            if self.proc is None:
+                self.launch()
             current = None
             try:
                 while True:
@@ -320,12 +326,13 @@ def judge(request: dict) -> dict:
     runner = Runner({"setup": setup, "student": request["student"], "names": names,
                      "forbidden": request.get("forbidden", []), "constants": constants},
                     notes)
-    runner.start()
+    runner.launch()  # it runs the cells while the set-up runs here
     namespace: dict = {"__name__": "__main__"}
     sink = io.StringIO()
     with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
         for source in setup:
             exec(compile(source, "<set-up>", "exec"), namespace)
+    runner.start()
     for name in names:
         namespace[name] = Remote(runner, name)
     cells = {}
@@ -340,7 +347,11 @@ def judge(request: dict) -> dict:
         except Exception as e:  # noqa: BLE001 - the grading itself failed: 0 and say why
             earned = 0.0
             out.write(f"grading stopped: {type(e).__name__}: {e}\n")
-        cells[grade_id] = {"points": min(max(earned, 0.0), points), "text": out.getvalue()}
+        # the checker names the innermost frame of a failure: Remote's, for the student's
+        # exception; the student's own line is in the message already
+        text = re.sub(r" \(line \d+: raise _exception\(answer\[\"raised\"\]\)\)", "",
+                      out.getvalue())
+        cells[grade_id] = {"points": min(max(earned, 0.0), points), "text": text}
     runner.stop()
     return {"cells": cells, "notes": notes}
 

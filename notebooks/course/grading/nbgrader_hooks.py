@@ -1,5 +1,7 @@
 """The course's preprocessors for ``nbgrader autograde`` (nbgrader_config.py lists them).
 
+* :class:`RestoreTests` (sanitizing, before nbgrader's OverwriteCells): silences
+  OverwriteCells' checksum warning for test cells that are as released.
 * :class:`HideTests` (sanitizing, after nbgrader's OverwriteCells): the hidden blocks
   of the test cells are taken out before the kernel runs the submission, so the
   expected values never enter the student's kernel. The visible checks still run
@@ -43,6 +45,40 @@ def _meta(cell) -> dict:
 def _who(resources) -> str:
     info = resources.get("nbgrader", {})
     return f"{info.get('student', '?')}/{info.get('assignment', '?')}/{info.get('notebook', '?')}"
+
+
+def _released(source: str) -> list[str]:
+    """A test cell's source as the release has it: hidden blocks out, blank lines out."""
+    return [line.rstrip() for line in HIDDEN.sub("", source).split("\n") if line.strip()]
+
+
+class RestoreTests(NbGraderPreprocessor):
+    """Put the source's test cells back where the submission has them as released.
+
+    nbgrader's OverwriteCells compares each read-only cell with the source's and warns
+    "Attribute 'checksum' ... has changed!" when they differ, which every test cell
+    with hidden tests does (the release has them removed). Run before it, this puts
+    the source's version into each test cell whose text is still the released one, so
+    that the warning is left for the cells a student really changed.
+    """
+
+    def preprocess(self, nb, resources):
+        from nbgrader.api import Gradebook, MissingEntry
+
+        info = resources["nbgrader"]
+        with Gradebook(info["db_url"]) as gb:
+            for cell in nb.cells:
+                meta = _meta(cell)
+                if cell.cell_type != "code" or not (meta.get("grade") and meta.get("locked")):
+                    continue
+                try:
+                    src = gb.find_source_cell(meta["grade_id"], info["notebook"],
+                                              info["assignment"])
+                except MissingEntry:
+                    continue
+                if _released(src.source) == _released(cell.source):
+                    cell.source = src.source
+        return nb, resources
 
 
 class HideTests(NbGraderPreprocessor):

@@ -180,8 +180,8 @@ class ForbiddenCall(Exception):
     """Student code called a routine that the notebook's library policy forbids."""
 
 
-def _forbid(forbidden, student_files):
-    """Guard each forbidden ``(module, qualname)`` wherever p3rlib binds it."""
+def _forbid(forbidden, student_files, namespace):
+    """Guard each forbidden ``(module, qualname)`` wherever p3rlib or ``namespace`` binds it."""
     import importlib
 
     for module_name, qualname in forbidden:
@@ -223,6 +223,9 @@ def _forbid(forbidden, student_files):
                 for key, value in list(vars(mod).items()):
                     if value is original:
                         setattr(mod, key, replacement)
+        for key, value in list(namespace.items()):  # what the set-up cells imported
+            if value is original:
+                namespace[key] = replacement
 
 
 def _stand_in_teaching(constants):
@@ -261,6 +264,7 @@ def main():
     setup = _read(rd)
     namespace = {"__name__": "__main__", "__builtins__": __builtins__}
     student_files = {}
+    _stand_in_teaching(setup["constants"])
     for i, source in enumerate(setup["setup"]):
         try:
             exec(compile(source, f"<set-up cell {i + 1}>", "exec"), namespace)
@@ -277,8 +281,7 @@ def main():
         for node in tree.body:
             if isinstance(node, RUN):
                 statements.append((filename, node))
-    _stand_in_teaching(setup["constants"])
-    _forbid(setup["forbidden"], student_files)
+    _forbid(setup["forbidden"], student_files, namespace)
     skip = set(setup["skip"])
     for i, (filename, node) in enumerate(statements):
         if i in skip:
