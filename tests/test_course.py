@@ -219,6 +219,22 @@ def test_source_notebook_metadata(assignment):
             assert "### BEGIN SOLUTION" in cell.source
 
 
+@pytest.mark.parametrize("assignment", ASSIGNMENTS)
+def test_each_notebook_states_the_library_policy_that_grading_enforces(assignment):
+    sys.path.insert(0, str(COURSE))
+    try:
+        from grading.policy import FORBIDDEN
+    finally:
+        sys.path.remove(str(COURSE))
+    for path in (source(assignment), exercise(assignment)):
+        policy = [c.source for c in nbformat.read(path, 4).cells
+                  if c.cell_type == "markdown" and c.source.startswith("**Library policy.**")]
+        assert len(policy) == 1, path
+        for module, name in FORBIDDEN.get(assignment, []):
+            assert f"`{module}`" in policy[0] and f"`{name}`" in policy[0], (module, name)
+        assert "`p3rlib.teaching`" in policy[0]
+
+
 def test_readme_gives_these_commands():
     readme = (COURSE / "README.md").read_text(encoding="utf-8")
     for command in (GENERATE, GENERATE_ALL, GRADE, FEEDBACK, FEEDBACK_ALL, EXPORT):

@@ -3,7 +3,7 @@
 from . import mutant
 
 A = "ex03_choose_primaries"
-POINTS = {"test_is_admissible": 5.0}
+POINTS = {"test_is_admissible": 6.0}
 SPELLED_OUT = ("-np.array([1.0, y_t, -x_t])", "if n not in primaries", "_checking.graded(",
                "_admissible_by_hadamard", "[0.4, -0.6, 0.9, 0.2]")
 WRONG = {
@@ -11,13 +11,20 @@ WRONG = {
     "wrong_choice": (lambda: {"is_admissible": mutant(
         A, "is_admissible", "if n not in primaries", "if n in primaries")},
         2.0, "secondaries"),
+    # the angles read as degrees: right wherever the singular choices survive scaling the
+    # angles (the bent, stretched and level poses, the invalid choices), wrong at the two
+    # folded poses
+    "degrees": (lambda: {"is_admissible": mutant(
+        A, "is_admissible", "phi = np.cumsum(q)", "phi = np.cumsum(np.radians(q))")},
+        4.0, "is singular here"),
 }
 
 #: robustness students (see tests/test_course.py and ex01_compute_a_screw.EXTRA)
 EXTRA = {
     # right, with the library's mechanism (the notebook allows it): the 4R closed by a
     # PPR chain, the primaries checked by the library, N_s by the library's split
-    "allowed_call": (lambda: {"is_admissible": '''from p3rlib.kinematics import ClosedMechanism, planar_arm, ppr_chain
+    "allowed_call": (lambda: {"is_admissible": '''from p3rlib.kinematics import (ClosedMechanism,
+                               planar_arm, ppr_chain)
 from p3rlib.kinematics.davies import PrimaryChoiceError
 
 
@@ -31,7 +38,7 @@ def is_admissible(primaries, q, lengths):
     except (PrimaryChoiceError, ValueError, KeyError, TypeError):
         return False
     _, N_s = model.split(mech.network_matrix(q_full))
-    return bool(np.linalg.cond(N_s) < 1e9)'''}, 5.0),
+    return bool(np.linalg.cond(N_s) < 1e9)'''}, 6.0),
     # the visible check's own reference
     "reference": (lambda: {"is_admissible": "def is_admissible(primaries, q, lengths):\n"
                                              "    return exercises._admissible(primaries, q, "

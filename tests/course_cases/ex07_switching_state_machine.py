@@ -37,7 +37,8 @@ WRONG = {
 #: robustness students (see tests/test_course.py and ex01_compute_a_screw.EXTRA)
 EXTRA = {
     # right, another way: a table of the guard that ends each condition
-    "different": (lambda: {G: '''def next_condition(condition, t, clearance, monitor_rate, t_end, limit):
+    "different": (lambda: {G: '''def next_condition(condition, t, clearance, monitor_rate, t_end,
+                   limit):
     cycle = ["monitoring", "input_transition", "avoid_collision", "output_transition"]
     over = t_end is not None and t_end - t <= 1e-9
     leave = {"monitoring": monitor_rate < 0 and clearance <= limit,
@@ -45,7 +46,8 @@ EXTRA = {
              "output_transition": over}[condition]
     return cycle[(cycle.index(condition) + 1) % 4] if leave else condition'''}, 6.0),
     # the library's own decision, which the notebook forbids: one call
-    "forbidden_call": (lambda: {G: '''def next_condition(condition, t, clearance, monitor_rate, t_end, limit):
+    "forbidden_call": (lambda: {G: '''def next_condition(condition, t, clearance, monitor_rate,
+                   t_end, limit):
     q = np.zeros(len(JOINTS))
     q[_PR] = clearance
     transition = None if t_end is None else SimpleNamespace(t_end=t_end)

@@ -306,41 +306,106 @@ class Remote:
         return f"<your function {self.__name__}>"
 
 
-def _run_hidden(code: str, namespace: dict):
-    """Run a hidden block; the value of its last expression (what a kernel would show)."""
-    tree = ast.parse(code)
-    last = tree.body.pop() if tree.body and isinstance(tree.body[-1], ast.Expr) else None
-    exec(compile(tree, "<hidden tests>", "exec"), namespace)
-    if last is None:
-        return None
-    return eval(compile(ast.Expression(last.value), "<hidden tests>", "eval"), namespace)
+def _top_level_names(statements) -> set[str]:
+    """The names that ``statements`` use when they run (not inside defs, lambdas, classes)."""
+    used: set[str] = set()
+
+    def visit(node):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda, ast.ClassDef)):
+            for default in getattr(getattr(node, "args", None), "defaults", []):
+                visit(default)
+            return
+        if isinstance(node, ast.Name):
+            used.add(node.id)
+        for child in ast.iter_child_nodes(node):
+            visit(child)
+
+    for statement in statements:
+        visit(statement)
+    return used
+
+
+class Source:
+    """One source notebook, run once per judge process: its set-up cells, and the part
+    of each hidden block before its last expression (the expected values), when that
+    part does not call the student's functions. Each submission then only binds its
+    functions and evaluates the last expressions (the ``checking.graded`` calls)."""
+
+    def __init__(self, path: str):
+        self.setup, self.tests, self.names = source_parts(path)
+        self.namespace: dict = {"__name__": "__main__"}
+        sink = io.StringIO()
+        with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
+            for source in self.setup:
+                exec(compile(source, "<set-up>", "exec"), self.namespace)
+        self.parts = {}
+        self.ready = True   # the prefixes ran: only the last expressions are left
+        for grade_id, (points, code) in self.tests.items():
+            tree = ast.parse(code)
+            last = tree.body.pop() if tree.body and isinstance(tree.body[-1], ast.Expr) \
+                else None
+            self.parts[grade_id] = (points, tree, last)
+            if _top_level_names(tree.body) & set(self.names):
+                self.ready = False
+        # each prefix runs in a namespace of its own, a copy of the one before, so that a
+        # later cell's `_cases` (say) does not replace an earlier one's
+        self.spaces = {grade_id: self.namespace for grade_id in self.parts}
+        if self.ready:
+            space = self.namespace
+            for name in self.names:   # a prefix may only define what uses them
+                space[name] = None
+            with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
+                for grade_id, (_, tree, _) in self.parts.items():
+                    space = dict(space)
+                    exec(compile(tree, "<hidden tests>", "exec"), space)
+                    self.spaces[grade_id] = space
+
+    def bind(self, name: str, value) -> None:
+        """``name`` is ``value`` in every namespace (functions look it up in theirs)."""
+        for space in [self.namespace, *self.spaces.values()]:
+            space[name] = value
+
+    def grade(self, grade_id: str):
+        """The value of the hidden block of ``grade_id`` (what a kernel would show)."""
+        _, tree, last = self.parts[grade_id]
+        space = self.spaces[grade_id]
+        if not self.ready:
+            exec(compile(tree, "<hidden tests>", "exec"), space)
+        if last is None:
+            return None
+        return eval(compile(ast.Expression(last.value), "<hidden tests>", "eval"), space)
+
+
+_SOURCES: dict[str, Source] = {}
+
+
+def _constants() -> dict:
+    from p3rlib.teaching import exercises
+
+    return {"exercises": {k: v for k, v in vars(exercises).items()
+                          if k.isupper() and isinstance(v, (tuple, str, int, float))}}
 
 
 def judge(request: dict) -> dict:
-    setup, tests, names = source_parts(request["source"])
-    from p3rlib.teaching import exercises
-
-    constants = {"exercises": {k: v for k, v in vars(exercises).items()
-                               if k.isupper() and isinstance(v, (tuple, str, int, float))}}
     notes: list[str] = []
+    path = request["source"]
+    setup, _, names = source_parts(path)
     runner = Runner({"setup": setup, "student": request["student"], "names": names,
-                     "forbidden": request.get("forbidden", []), "constants": constants},
+                     "forbidden": request.get("forbidden", []), "constants": _constants()},
                     notes)
-    runner.launch()  # it runs the cells while the set-up runs here
-    namespace: dict = {"__name__": "__main__"}
-    sink = io.StringIO()
-    with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
-        for source in setup:
-            exec(compile(source, "<set-up>", "exec"), namespace)
+    runner.launch()  # it runs the cells while the source is prepared here
+    if path not in _SOURCES:
+        _SOURCES[path] = Source(path)
+    source = _SOURCES[path]
     runner.start()
-    for name in names:
-        namespace[name] = Remote(runner, name)
+    for name in source.names:
+        source.bind(name, Remote(runner, name))
     cells = {}
-    for grade_id, (points, code) in tests.items():
+    for grade_id, (points, _, _) in source.parts.items():
         out = io.StringIO()
         try:
             with contextlib.redirect_stdout(out), contextlib.redirect_stderr(io.StringIO()):
-                value = _run_hidden(code, namespace)
+                value = source.grade(grade_id)
             earned = float(value)
             if not math.isfinite(earned):
                 raise ValueError(f"the hidden tests ended with {value!r}")
@@ -356,7 +421,26 @@ def judge(request: dict) -> dict:
     return {"cells": cells, "notes": notes}
 
 
+def serve() -> None:
+    """Answer one JSON request per line of stdin with one JSON line (the course's
+    preprocessor keeps one judge for a whole ``nbgrader autograde``)."""
+    channel = os.fdopen(os.dup(1), "w", encoding="utf-8")
+    os.dup2(2, 1)   # anything else written to stdout goes to stderr
+    for line in sys.stdin:
+        if not line.strip():
+            continue
+        try:
+            result = judge(json.loads(line))
+        except Exception as e:  # noqa: BLE001 - reported to the preprocessor, which says so
+            result = {"error": f"{type(e).__name__}: {e}"}
+        channel.write(json.dumps(result) + "\n")
+        channel.flush()
+
+
 def main() -> None:
+    if sys.argv[1:] == ["--serve"]:
+        serve()
+        return
     request = json.loads(sys.stdin.read())
     result = judge(request)
     sys.stdout.write(json.dumps(result))

@@ -20,9 +20,11 @@
 
 from __future__ import annotations
 
+import atexit
 import json
 import os
 import re
+import select
 import subprocess
 import sys
 from pathlib import Path
@@ -152,21 +154,57 @@ def _plain_python(source: str) -> str:
         return source
 
 
+class _Judge:
+    """One ``python -m grading.judge --serve`` for the whole nbgrader run (it keeps each
+    source notebook's set-up and expected values between submissions)."""
+
+    proc = None
+
+    @classmethod
+    def ask(cls, request: dict, timeout: float) -> dict:
+        for attempt in range(2):
+            if cls.proc is None or cls.proc.poll() is not None:
+                env = dict(os.environ)
+                env["PYTHONPATH"] = os.pathsep.join(
+                    [str(COURSE), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+                env["MPLBACKEND"] = "Agg"
+                cls.proc = subprocess.Popen(
+                    [sys.executable, "-m", "grading.judge", "--serve"], cwd=str(COURSE),
+                    env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                    stderr=subprocess.DEVNULL, text=True)
+                atexit.register(cls.stop)
+            try:
+                cls.proc.stdin.write(json.dumps(request) + "\n")
+                cls.proc.stdin.flush()
+                ready, _, _ = select.select([cls.proc.stdout], [], [], timeout)
+                line = cls.proc.stdout.readline() if ready else ""
+            except (BrokenPipeError, OSError):
+                line = ""
+            if line:
+                answer = json.loads(line)
+                if "error" in answer:
+                    raise RuntimeError(f"the judge failed: {answer['error']}")
+                return answer
+            cls.stop()
+            if attempt:
+                raise RuntimeError("the judge did not answer" if not ready
+                                   else "the judge ended")
+        raise AssertionError("unreachable")
+
+    @classmethod
+    def stop(cls) -> None:
+        if cls.proc is not None:
+            cls.proc.kill()
+            cls.proc.wait()
+            cls.proc = None
+
+
 def run_judge(assignment: str, notebook: str, cells, timeout: float = 900) -> dict:
     """The verified points of every test cell of one submission (see :mod:`grading.judge`)."""
     request = {"source": str(COURSE / "source" / assignment / f"{notebook}.ipynb"),
                "student": [(label, _plain_python(src)) for label, src in cells],
                "forbidden": policy.FORBIDDEN.get(assignment, [])}
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(COURSE), env.get("PYTHONPATH", "")]).rstrip(
-        os.pathsep)
-    env["MPLBACKEND"] = "Agg"
-    done = subprocess.run([sys.executable, "-m", "grading.judge"], input=json.dumps(request),
-                          capture_output=True, text=True, env=env, cwd=str(COURSE),
-                          timeout=timeout, check=False)
-    if done.returncode != 0:
-        raise RuntimeError(f"the judge failed: {done.stderr.strip()[-2000:]}")
-    return json.loads(done.stdout)
+    return _Judge.ask(request, timeout)
 
 
 class VerifyGrades(NbGraderPreprocessor):
