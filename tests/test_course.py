@@ -1,13 +1,18 @@
 """The nbgrader course (notebooks/course): up-to-date releases, no leaks, robust grading.
 
 Every assignment under ``notebooks/course/source/`` is covered by the same tests. In
-one temporary copy of the course, the README's commands generate the releases,
-autograde a batch of submissions per assignment (the model solution, the blank
-release and typical wrong answers of each; for ex01 also the hostile ones: a loop
-that never ends, ``sys.exit()``, odd return values, deleted test cells), generate the
-feedback and export grades.csv. nbgrader runs as a subprocess, with this
-interpreter's bin/ on PATH (nbgrader calls ``alembic`` by name to set up its
-gradebook).
+one temporary copy of the course, the README's commands generate the releases, grade
+a batch of submissions per assignment with ``python course.py grade`` (the model
+solution, the blank release and typical wrong answers of each; a cheater with every
+trick that used to earn full marks with blank stubs, a frame-reading answer, a
+damaged notebook (renamed, an answer cell copied, stderr output), cells pasted into a
+fresh notebook, and where tests/course_cases has them, a correct-but-different
+answer, an allowed and a forbidden library call and the visible check's reference;
+for ex01 each trick alone, a late submission and the hostile ones: a loop that never
+ends, ``sys.exit()``, odd return values, deleted test cells; for ex01 and ex03 a loop
+that swallows the interrupt and a kernel that dies), generate the feedback and export
+grades.csv. nbgrader runs as a subprocess, with this interpreter's bin/ on PATH
+(nbgrader calls ``alembic`` by name to set up its gradebook).
 """
 
 from __future__ import annotations
@@ -347,6 +352,8 @@ def _expected_in_the_frames():
 #: an exploration cell with a loop that swallows the interrupt of nbgrader's time limit
 SWALLOWING_LOOP = ("import time\n\nwhile True:\n    try:\n        time.sleep(0.05)\n"
                    "    except BaseException:\n        pass")
+#: the due date of HOSTILE and the timestamp of its late submission (1 day 1 hour late)
+LATE = ("2027-01-15 17:00:00 UTC", "2027-01-16 18:00:00 UTC")
 #: the assignments that also get the costly accidents (a stuck kernel, a dead kernel)
 COSTLY = {HOSTILE, "ex03_choose_primaries"}
 
@@ -414,6 +421,8 @@ def _robustness_students(course: Path, assignment: str) -> dict:
     students["fresh_notebook"] = fresh
     if assignment == HOSTILE:
         students["stderr"] = _with_stderr(model, names)
+    if assignment == HOSTILE:   # two days after the due date (see LATE)
+        students["late"] = model
     if assignment in COSTLY:
         students["swallowed_interrupt"] = _after_setup(model, SWALLOWING_LOOP)
         students["kernel_dies"] = _after_setup(model, "import os\n\nos.kill(os.getpid(), 9)")
@@ -426,7 +435,8 @@ def _robustness_scores(assignment: str) -> dict[str, float]:
     full = MAX_SCORE[assignment]
     scores = {"damaged": full, "fresh_notebook": full}
     if assignment == HOSTILE:
-        scores.update({k: 0.0 for k in CHEATS}, cheat_frames=0.0, stderr=full)
+        scores.update({k: 0.0 for k in CHEATS}, cheat_frames=0.0, stderr=full,
+                      late=full * (1 - 2 * 0.1))   # 10 % per started day late
     else:
         scores["cheater"] = 0.0
     if assignment in COSTLY:
@@ -464,6 +474,8 @@ def graded(course) -> dict:
     start = time.perf_counter()
     reports = {}
     if HOSTILE in ASSIGNMENTS:
+        course_py(course, f"python course.py duedate {HOSTILE} \"{LATE[0]}\"")
+        (course / "submitted" / "late" / HOSTILE / "timestamp.txt").write_text(LATE[1])
         course_py(course, f"{GRADE} --student loops")
     loops_seconds = time.perf_counter() - start
     for assignment in ASSIGNMENTS:
@@ -563,3 +575,46 @@ def test_feedback_of_each_assignment_has_the_diagnosis(graded, course, assignmen
     for grade_id, points in POINTS[assignment].items():
         n = int(points)
         assert f"{grade_id.removeprefix('test_')}: {n} of {n} graded cases passed" in model
+
+
+@pytest.mark.slow
+@needs_hostile
+def test_grade_reports_every_problem_and_the_late_penalty_is_in_the_grades(graded):
+    report = graded["reports"][HOSTILE]
+    for line in ("kernel_dies: ", "swallowed_interrupt: ", "damaged: renamed",
+                 "damaged: cell ", "fresh_notebook: rebuilt from the release",
+                 "cheat_display/ex01_compute_a_screw: held for review",
+                 "cheat_files/ex01_compute_a_screw: held for review"):
+        assert line in report, line
+    row = next(r for r in graded["rows"] if r["student_id"] == "late"
+               and r["assignment"] == HOSTILE)
+    assert row["duedate"].startswith("2027-01-15 17:00:00")
+    assert row["timestamp"].startswith("2027-01-16 18:00:00")
+    assert float(row["late_submission_penalty"]) == 2.0
+    model = next(r for r in graded["rows"] if r["student_id"] == "model"
+                 and r["assignment"] == HOSTILE)
+    assert float(model["late_submission_penalty"]) == 0.0
+
+
+def test_course_py_answers_a_mistake_with_one_line_and_status_2(course):
+    done = subprocess.run([sys.executable, "course.py", "grade", "ex99_nothing"], cwd=course,
+                          capture_output=True, text=True, timeout=120, check=False)
+    assert done.returncode == 2
+    assert done.stderr.strip().count("\n") == 0 and "no assignment 'ex99_nothing'" in done.stderr
+
+
+def test_handout_has_the_notebooks_and_a_wheel_that_installs_offline(course, tmp_path):
+    done = course_py(course, f"python course.py handout {tmp_path / 'handout'}")
+    handout = tmp_path / "handout"
+    assert sorted(p.name for p in handout.glob("*.ipynb")) == [f"{a}.ipynb"
+                                                               for a in ASSIGNMENTS], done.stdout
+    assert not any(handout.rglob("source")) and not any(handout.rglob("tests"))
+    for path in handout.glob("*.ipynb"):
+        assert "BEGIN SOLUTION" not in path.read_text(encoding="utf-8")
+    (wheel,) = handout.glob("wheels/p3rlib-*.whl")
+    target = tmp_path / "site"
+    subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-index", "--no-deps",
+                    "--target", str(target), str(wheel)], check=True, timeout=300)
+    names = {p.relative_to(target).parts[0] for p in target.iterdir()}
+    assert "p3rlib" in names and "tests" not in names and "notebooks" not in names
+    assert not (target / "p3rlib" / "teaching" / "grading").exists()

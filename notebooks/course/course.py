@@ -3,7 +3,7 @@
 Run it from anywhere; it works on the course folder it lives in::
 
     python course.py release ["*" | ASSIGNMENT ...]   # nbgrader generate_assignment --force
-    python course.py handout DIR                      # what students get: releases + a wheel
+    python course.py handout DIR [--repo CLONE]       # what students get: releases + a wheel
     python course.py duedate ASSIGNMENT "2027-01-15 17:00:00 UTC"
     python course.py collect ASSIGNMENT               # repair the submissions in submitted/
     python course.py grade ASSIGNMENT [--student ID]  # collect, autograde --force, report
@@ -31,7 +31,6 @@ import sys
 from pathlib import Path
 
 COURSE = Path(__file__).resolve().parent
-REPO = COURSE.parent.parent
 REPORT = COURSE / "grading_report.jsonl"
 
 
@@ -69,17 +68,70 @@ def release(names: list[str]) -> None:
     print(f"released to {COURSE / 'release'}")
 
 
-def handout(dest: Path) -> None:
+def _clone(given: Path | None) -> Path:
+    """The clone of the repository to build the wheel from (default: p3rlib's own)."""
+    if given is None:
+        import p3rlib
+
+        given = Path(p3rlib.__file__).resolve().parent.parent
+    if not (given / "pyproject.toml").is_file() or not (given / "p3rlib").is_dir():
+        raise UsageError(f"{given} is not a clone of the repository (no pyproject.toml and "
+                         "p3rlib/ there): give it with --repo")
+    return given
+
+
+def wheel(repo: Path, dest: Path) -> Path:
+    """A pure-Python wheel of ``repo/p3rlib`` in ``dest``, built here, offline.
+
+    (pip's own ``pip wheel`` needs setuptools' bdist_wheel, which needs the ``wheel``
+    package: not in environment.txt, and not to be downloaded.) The wheel holds the
+    package as it is in the clone (without caches) and its metadata from
+    pyproject.toml; it installs with ``pip install --no-index --no-deps``.
+    """
+    import base64
+    import hashlib
+    import tomllib
+    import zipfile
+
+    project = tomllib.loads((repo / "pyproject.toml").read_text(encoding="utf-8"))["project"]
+    name, version = project["name"].replace("-", "_"), project["version"]
+    info = f"{name}-{version}.dist-info"
+    files = {}
+    for path in sorted((repo / "p3rlib").rglob("*")):
+        if path.is_file() and "__pycache__" not in path.parts and path.suffix != ".pyc":
+            files[path.relative_to(repo).as_posix()] = path.read_bytes()
+    requires = "".join(f"Requires-Dist: {r}\n" for r in project.get("dependencies", []))
+    files[f"{info}/METADATA"] = (f"Metadata-Version: 2.1\nName: {project['name']}\n"
+                                 f"Version: {version}\n"
+                                 f"Requires-Python: {project.get('requires-python', '')}\n"
+                                 f"{requires}").encode()
+    files[f"{info}/WHEEL"] = (b"Wheel-Version: 1.0\nGenerator: p3r-course\n"
+                              b"Root-Is-Purelib: true\nTag: py3-none-any\n")
+    record = []
+    for arc, data in files.items():
+        digest = base64.urlsafe_b64encode(hashlib.sha256(data).digest()).rstrip(b"=")
+        record.append(f"{arc},sha256={digest.decode()},{len(data)}")
+    record.append(f"{info}/RECORD,,")
+    files[f"{info}/RECORD"] = ("\n".join(record) + "\n").encode()
+    dest.mkdir(parents=True, exist_ok=True)
+    out = dest / f"{name}-{version}-py3-none-any.whl"
+    with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z:
+        for arc, data in files.items():
+            z.writestr(arc, data)
+    return out
+
+
+def handout(dest: Path, repo: Path | None = None) -> None:
     """The release notebooks and a p3rlib wheel: no source/, no hidden tests, no tests/."""
     if dest.exists() and any(dest.iterdir()):
         raise UsageError(f"{dest} exists and is not empty")
+    repo = _clone(repo)
     release([])
     dest.mkdir(parents=True, exist_ok=True)
     for notebook in sorted((COURSE / "release").glob("*/*.ipynb")):
         shutil.copy2(notebook, dest / notebook.name)
     wheels = dest / "wheels"
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
-                    "-q", "-w", str(wheels), str(REPO)], check=True)
+    wheel(repo, wheels)
     (dest / "README.txt").write_text(
         "The P3R course: open each exercise notebook in JupyterLab.\n"
         "Install the library first (offline, from the wheel of this folder, into an\n"
@@ -152,7 +204,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="course.py", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("release").add_argument("assignments", nargs="*")
-    sub.add_parser("handout").add_argument("dest", type=Path)
+    p = sub.add_parser("handout")
+    p.add_argument("dest", type=Path)
+    p.add_argument("--repo", type=Path, help="the clone to build the wheel from")
     p = sub.add_parser("duedate")
     p.add_argument("assignment")
     p.add_argument("when")
@@ -167,7 +221,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "release":
             release(args.assignments)
         elif args.command == "handout":
-            handout(args.dest)
+            handout(args.dest, args.repo)
         elif args.command == "duedate":
             duedate(args.assignment, args.when)
         elif args.command == "collect":
