@@ -549,9 +549,12 @@ def test_each_submission_gets_the_points_it_earned(graded, assignment):
 @pytest.mark.slow
 @needs_hostile
 def test_a_looping_submission_finishes_within_the_timeout(graded):
-    # two cells can use their time: the planar check (its own per-case limits, 5 s + 2 s)
-    # and the looping cell (CELL_TIMEOUT); nbgrader's start-up and the kernel's come on top
-    assert graded["loops_seconds"] < 7 + CELL_TIMEOUT + 30, graded
+    # in the kernel two cells can use their time: the planar check (its per-case limit,
+    # 5 s) and the looping cell (CELL_TIMEOUT, then 4 s waiting for the kernel's output);
+    # in the judge the graded planar case (2 s). The start-ups of nbgrader, the kernel,
+    # the judge and the student's process (twice: again after the time-out) come on top:
+    # about 45 s on a loaded 2-core machine (load average 5)
+    assert graded["loops_seconds"] < 5 + CELL_TIMEOUT + 4 + 2 + 75, graded
 
 
 @pytest.mark.slow
@@ -581,7 +584,9 @@ def test_feedback_of_each_assignment_has_the_diagnosis(graded, course, assignmen
 @needs_hostile
 def test_grade_reports_every_problem_and_the_late_penalty_is_in_the_grades(graded):
     report = graded["reports"][HOSTILE]
-    for line in ("kernel_dies: ", "swallowed_interrupt: ", "damaged: renamed",
+    who = f"{HOSTILE}/{HOSTILE}"
+    for line in (f"kernel_dies/{who}: the kernel stopped at cell",
+                 f"swallowed_interrupt/{who}: a cell did not finish", "damaged: renamed",
                  "damaged: cell ", "fresh_notebook: rebuilt from the release",
                  "cheat_display/ex01_compute_a_screw: held for review",
                  "cheat_files/ex01_compute_a_screw: held for review"):
