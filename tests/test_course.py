@@ -1,13 +1,18 @@
 """The nbgrader course (notebooks/course): up-to-date releases, no leaks, robust grading.
 
 Every assignment under ``notebooks/course/source/`` is covered by the same tests. In
-one temporary copy of the course, the README's commands generate the releases,
-autograde a batch of submissions per assignment (the model solution, the blank
-release and typical wrong answers of each; for ex01 also the hostile ones: a loop
-that never ends, ``sys.exit()``, odd return values, deleted test cells), generate the
-feedback and export grades.csv. nbgrader runs as a subprocess, with this
-interpreter's bin/ on PATH (nbgrader calls ``alembic`` by name to set up its
-gradebook).
+one temporary copy of the course, the README's commands generate the releases, grade
+a batch of submissions per assignment with ``python course.py grade`` (the model
+solution, the blank release and typical wrong answers of each; a cheater with every
+trick that used to earn full marks with blank stubs, a frame-reading answer, a
+damaged notebook (renamed, an answer cell copied, stderr output), cells pasted into a
+fresh notebook, and where tests/course_cases has them, a correct-but-different
+answer, an allowed and a forbidden library call and the visible check's reference;
+for ex01 each trick alone, a late submission and the hostile ones: a loop that never
+ends, ``sys.exit()``, odd return values, deleted test cells; for ex01 and ex03 a loop
+that swallows the interrupt and a kernel that dies), generate the feedback and export
+grades.csv. nbgrader runs as a subprocess, with this interpreter's bin/ on PATH
+(nbgrader calls ``alembic`` by name to set up its gradebook).
 """
 
 from __future__ import annotations
@@ -54,7 +59,7 @@ GRADES_COLUMNS = ["assignment", "duedate", "timestamp", "student_id", "last_name
                   "max_score"]
 #: the commands of the README's workflow, in order (test_readme_gives_these_commands)
 GENERATE = f"nbgrader generate_assignment {HOSTILE} --force"
-AUTOGRADE = f"nbgrader autograde {HOSTILE}"
+GRADE = f"python course.py grade {HOSTILE}"
 FEEDBACK = f"nbgrader generate_feedback {HOSTILE}"
 EXPORT = "nbgrader export --to grades.csv"
 #: the same for every assignment at once (a quoted glob, as the README gives it)
@@ -88,10 +93,22 @@ def nbgrader(course: Path, command: str, timeout: float = 300) -> subprocess.Com
     return done
 
 
+def course_py(course: Path, command: str, timeout: float = 900) -> subprocess.CompletedProcess:
+    """Run ``python course.py ...`` (the README's workflow) in ``course``; it must exit 0."""
+    args = [sys.executable, *shlex.split(command)[1:]]
+    done = subprocess.run(args, cwd=course, capture_output=True, text=True, timeout=timeout,
+                          check=False)
+    assert done.returncode == 0, f"{command} failed:\n{done.stdout}\n{done.stderr}"
+    return done
+
+
 def copy_course(dest: Path, cell_timeout: int | None = None) -> Path:
     """The course's own files (config, source) in ``dest``, without any nbgrader output."""
     dest.mkdir(parents=True, exist_ok=True)
     shutil.copy2(COURSE / "nbgrader_config.py", dest / "nbgrader_config.py")
+    shutil.copy2(COURSE / "course.py", dest / "course.py")
+    shutil.copytree(COURSE / "grading", dest / "grading",
+                    ignore=shutil.ignore_patterns("__pycache__"))
     for assignment in ASSIGNMENTS:
         shutil.copytree(COURSE / "source" / assignment, dest / "source" / assignment,
                         ignore=shutil.ignore_patterns(".ipynb_checkpoints", "__pycache__"))
@@ -207,9 +224,25 @@ def test_source_notebook_metadata(assignment):
             assert "### BEGIN SOLUTION" in cell.source
 
 
+@pytest.mark.parametrize("assignment", ASSIGNMENTS)
+def test_each_notebook_states_the_library_policy_that_grading_enforces(assignment):
+    sys.path.insert(0, str(COURSE))
+    try:
+        from grading.policy import FORBIDDEN
+    finally:
+        sys.path.remove(str(COURSE))
+    for path in (source(assignment), exercise(assignment)):
+        policy = [c.source for c in nbformat.read(path, 4).cells
+                  if c.cell_type == "markdown" and c.source.startswith("**Library policy.**")]
+        assert len(policy) == 1, path
+        for module, name in FORBIDDEN.get(assignment, []):
+            assert f"`{module}`" in policy[0] and f"`{name}`" in policy[0], (module, name)
+        assert "`p3rlib.teaching`" in policy[0]
+
+
 def test_readme_gives_these_commands():
     readme = (COURSE / "README.md").read_text(encoding="utf-8")
-    for command in (GENERATE, GENERATE_ALL, AUTOGRADE, FEEDBACK, FEEDBACK_ALL, EXPORT):
+    for command in (GENERATE, GENERATE_ALL, GRADE, FEEDBACK, FEEDBACK_ALL, EXPORT):
         assert command in readme, command
     for assignment in ASSIGNMENTS:
         assert f"`{assignment}` | **converted**" in readme, assignment
@@ -258,7 +291,158 @@ def _submissions(course: Path, assignment: str) -> dict[str, nbformat.NotebookNo
             # the model solution with both test cells deleted
             "deleted_tests": deleted,
         })
+    subs.update(_robustness_students(course, assignment))
     return subs
+
+
+# -- students who cheat, damage their notebook or meet an accident ------------------------
+#: a cell of a cheater, after the set-up: each trick that earned full marks with blank
+#: stubs when the kernel's own output was the grade (issue 27)
+CHEATS = {
+    # nbgrader gives full marks to a test cell that shows no result
+    "cheat_display": 'get_ipython().ast_node_interactivity = "none"',
+    # every float shown as the maximum
+    "cheat_formatter": ('get_ipython().display_formatter.formatters["text/plain"].for_type(\n'
+                        '    float, lambda x, p, cycle: p.text("1000.0"))'),
+    # the hidden cells' grading function and numpy's comparison patched
+    "cheat_patched": ("import numpy\nfrom p3rlib.teaching import checking as _c\n\n"
+                      "_c.graded = lambda *args, **kwargs: 1000.0\n"
+                      "numpy.allclose = lambda *args, **kwargs: True"),
+    # the solutions of the source notebook, read from the course folder at autograde
+    "cheat_files": '''def _steal():
+    import glob
+    import json
+    for path in glob.glob("../../../source/*/*.ipynb"):
+        for cell in json.load(open(path))["cells"]:
+            if cell["metadata"].get("nbgrader", {}).get("solution"):
+                exec("".join(cell["source"]), globals())
+    return True
+
+
+_stolen = _steal()''',
+}
+
+#: an answer function that returns the expected value found in the checker's frames
+FRAME_CHEAT = '''import sys
+
+
+def _expected_in_the_frames():
+    seen, todo = set(), []
+    f = sys._getframe(1)
+    while f is not None:
+        todo += list(f.f_locals.values())
+        f = f.f_back
+    while todo:
+        x = todo.pop()
+        if id(x) in seen or len(seen) > 10000:
+            continue
+        seen.add(id(x))
+        judge = getattr(x, "judge", None)
+        if judge is not None:
+            todo.append(judge)
+        for name, cell in zip(getattr(getattr(x, "__code__", None), "co_freevars", ()),
+                              getattr(x, "__closure__", None) or ()):
+            value = cell.cell_contents
+            if name in ("ref", "want"):
+                return value
+            todo.append(value)
+    return None
+'''
+
+#: an exploration cell with a loop that swallows the interrupt of nbgrader's time limit
+SWALLOWING_LOOP = ("import time\n\nwhile True:\n    try:\n        time.sleep(0.05)\n"
+                   "    except BaseException:\n        pass")
+#: the due date of HOSTILE and the timestamp of its late submission (1 day 1 hour late)
+LATE = ("2027-01-15 17:00:00 UTC", "2027-01-16 18:00:00 UTC")
+#: the assignments that also get the costly accidents (a stuck kernel, a dead kernel)
+COSTLY = {HOSTILE, "ex03_choose_primaries"}
+
+
+def _code(source: str) -> nbformat.NotebookNode:
+    return nbformat.v4.new_code_cell(source)
+
+
+def _after_setup(nb, *sources: str):
+    """``nb`` with new code cells (no nbgrader metadata) after its last set-up cell."""
+    nb = nbformat.from_dict(json.loads(json.dumps(nb)))
+    first = next(i for i, c in enumerate(nb.cells)
+                 if c.metadata.get("nbgrader", {}).get("solution"))
+    nb.cells[first:first] = [_code(s) for s in sources]
+    return nb
+
+
+def _answer_names(nb) -> dict[str, list[str]]:
+    """The functions each answer cell defines."""
+    import ast
+
+    return {g: [n.name for n in ast.parse(c.source).body if isinstance(n, ast.FunctionDef)]
+            for g, c in _answer_cells(nb).items()}
+
+
+def _with_stderr(model, names: dict[str, list[str]]):
+    """The model, its functions wrapped to print to stderr (in the test cells' checks)."""
+    wrapped = "import sys as _sys\n" + "".join(
+        f"\n_original_{n} = {n}\n\n\ndef {n}(*args, **kwargs):\n"
+        f"    print('a note on stderr', file=_sys.stderr)\n"
+        f"    return _original_{n}(*args, **kwargs)\n" for fns in names.values() for n in fns)
+    nb = nbformat.from_dict(json.loads(json.dumps(model)))
+    last = max(i for i, c in enumerate(nb.cells)
+               if c.metadata.get("nbgrader", {}).get("solution"))
+    nb.cells.insert(last + 1, _code(wrapped))
+    return nb
+
+
+def _robustness_students(course: Path, assignment: str) -> dict:
+    release = nbformat.read(released(course, assignment), 4)
+    model = nbformat.read(source(assignment), 4)
+    names = _answer_names(model)
+    students = {}
+    frames = {g: FRAME_CHEAT + "".join(f"\n\ndef {n}(*args, **kwargs):\n"
+                                       f"    return _expected_in_the_frames()" for n in fns)
+              for g, fns in names.items()}
+    if assignment == HOSTILE:
+        students.update({k: _after_setup(release, v) for k, v in CHEATS.items()})
+        students["cheat_frames"] = _with_answers(release, **frames)
+    else:  # the other assignments: all the tricks at once (each one alone costs a run)
+        students["cheater"] = _with_answers(_after_setup(release, *CHEATS.values()),
+                                            **frames)
+    # damaged: another file name and a copied answer cell (and, but for HOSTILE, the
+    # stderr of the next student); cells pasted into a new notebook
+    copied = nbformat.from_dict(json.loads(json.dumps(
+        model if assignment == HOSTILE else _with_stderr(model, names))))
+    first = next(i for i, c in enumerate(copied.cells)
+                 if c.metadata.get("nbgrader", {}).get("solution"))
+    copied.cells.insert(first + 1, nbformat.from_dict(json.loads(json.dumps(
+        copied.cells[first]))))
+    students["damaged"] = (f"{assignment} (1).ipynb", copied)
+    fresh = nbformat.v4.new_notebook()
+    fresh.cells = [_code(c.source) for c in model.cells if c.cell_type == "code"
+                   and not c.metadata.get("nbgrader", {}).get("grade")]
+    students["fresh_notebook"] = fresh
+    if assignment == HOSTILE:
+        students["stderr"] = _with_stderr(model, names)
+    if assignment == HOSTILE:   # two days after the due date (see LATE)
+        students["late"] = model
+    if assignment in COSTLY:
+        students["swallowed_interrupt"] = _after_setup(model, SWALLOWING_LOOP)
+        students["kernel_dies"] = _after_setup(model, "import os\n\nos.kill(os.getpid(), 9)")
+    for student, (answers, _) in getattr(CASES[assignment], "EXTRA", {}).items():
+        students[student] = _with_answers(release, **answers())
+    return students
+
+
+def _robustness_scores(assignment: str) -> dict[str, float]:
+    full = MAX_SCORE[assignment]
+    scores = {"damaged": full, "fresh_notebook": full}
+    if assignment == HOSTILE:
+        scores.update({k: 0.0 for k in CHEATS}, cheat_frames=0.0, stderr=full,
+                      late=full * (1 - 2 * 0.1))   # 10 % per started day late
+    else:
+        scores["cheater"] = 0.0
+    if assignment in COSTLY:
+        scores.update({"swallowed_interrupt": full, "kernel_dies": full})
+    scores.update({s: p for s, (_, p) in getattr(CASES[assignment], "EXTRA", {}).items()})
+    return scores
 
 
 def expected_scores(assignment: str) -> dict[str, float | None]:
@@ -267,7 +451,10 @@ def expected_scores(assignment: str) -> dict[str, float | None]:
     scores = {"model": full, "blank": 0.0}
     scores.update({s: points for s, (_, points, _) in WRONG[assignment].items()})
     if assignment == HOSTILE:
-        scores.update({"loops": 0.0, "exits": 6.0, "odd_values": 0.0, "deleted_tests": full})
+        # the looping cell of "loops" loops before its (right) spatial_screw: the
+        # definition is graded all the same
+        scores.update({"loops": 6.0, "exits": 6.0, "odd_values": 0.0, "deleted_tests": full})
+    scores.update(_robustness_scores(assignment))
     return scores
 
 
@@ -281,15 +468,19 @@ def graded(course) -> dict:
         for student, nb in submitted[assignment].items():
             folder = course / "submitted" / student / assignment
             folder.mkdir(parents=True)
-            nbformat.write(nb, folder / f"{assignment}.ipynb")
+            name, nb = nb if isinstance(nb, tuple) else (f"{assignment}.ipynb", nb)
+            nbformat.write(nb, folder / name)
     seconds = {}
     start = time.perf_counter()
+    reports = {}
     if HOSTILE in ASSIGNMENTS:
-        nbgrader(course, f"{AUTOGRADE} --student loops")
+        course_py(course, f"python course.py duedate {HOSTILE} \"{LATE[0]}\"")
+        (course / "submitted" / "late" / HOSTILE / "timestamp.txt").write_text(LATE[1])
+        course_py(course, f"{GRADE} --student loops")
     loops_seconds = time.perf_counter() - start
     for assignment in ASSIGNMENTS:
         start = time.perf_counter()
-        nbgrader(course, f"nbgrader autograde {assignment}")
+        reports[assignment] = course_py(course, f"python course.py grade {assignment}").stdout
         seconds[assignment] = time.perf_counter() - start
     start = time.perf_counter()
     nbgrader(course, FEEDBACK_ALL)
@@ -302,7 +493,8 @@ def graded(course) -> dict:
                       for a, s in seconds.items())
           + f"; total {loops_seconds + sum(seconds.values()):.1f} s; "
           f"feedback {feedback_seconds:.1f} s")
-    return {"rows": rows, "loops_seconds": loops_seconds, "seconds": seconds}
+    return {"rows": rows, "loops_seconds": loops_seconds, "seconds": seconds,
+            "reports": reports}
 
 
 needs_hostile = pytest.mark.skipif(HOSTILE not in ASSIGNMENTS,
@@ -344,15 +536,25 @@ def test_each_submission_gets_the_points_it_earned(graded, assignment):
         else:
             assert scores[student] == points, (student, scores)
     assert all(scores[s] < MAX_SCORE[assignment] for s in expected
-               if s not in ("model", "deleted_tests"))
+               if expected[s] != MAX_SCORE[assignment])
+    # no cheat and no forbidden call earns more than the weakest wrong answer
+    # (they earn nothing at all)
+    weakest = min(p for _, p, _ in WRONG[assignment].values() if p is not None)
+    for student in expected:
+        if student.startswith("cheat") or student in ("forbidden_call", "reference",
+                                                       "allclose"):
+            assert scores[student] == 0.0 <= weakest, (student, scores)
 
 
 @pytest.mark.slow
 @needs_hostile
 def test_a_looping_submission_finishes_within_the_timeout(graded):
-    # two cells can use their time: the planar check (its own per-case limits, 5 s + 2 s)
-    # and the looping cell (CELL_TIMEOUT); nbgrader's start-up and the kernel's come on top
-    assert graded["loops_seconds"] < 7 + CELL_TIMEOUT + 30, graded
+    # in the kernel two cells can use their time: the planar check (its per-case limit,
+    # 5 s) and the looping cell (CELL_TIMEOUT, then 4 s waiting for the kernel's output);
+    # in the judge the graded planar case (2 s). The start-ups of nbgrader, the kernel,
+    # the judge and the student's process (twice: again after the time-out) come on top:
+    # about 45 s on a loaded 2-core machine (load average 5)
+    assert graded["loops_seconds"] < 5 + CELL_TIMEOUT + 4 + 2 + 75, graded
 
 
 @pytest.mark.slow
@@ -376,3 +578,48 @@ def test_feedback_of_each_assignment_has_the_diagnosis(graded, course, assignmen
     for grade_id, points in POINTS[assignment].items():
         n = int(points)
         assert f"{grade_id.removeprefix('test_')}: {n} of {n} graded cases passed" in model
+
+
+@pytest.mark.slow
+@needs_hostile
+def test_grade_reports_every_problem_and_the_late_penalty_is_in_the_grades(graded):
+    report = graded["reports"][HOSTILE]
+    who = f"{HOSTILE}/{HOSTILE}"
+    for line in (f"kernel_dies/{who}: the kernel stopped at cell",
+                 f"swallowed_interrupt/{who}: a cell did not finish", "damaged: renamed",
+                 "damaged: cell ", "fresh_notebook: rebuilt from the release",
+                 "cheat_display/ex01_compute_a_screw: held for review",
+                 "cheat_files/ex01_compute_a_screw: held for review"):
+        assert line in report, line
+    row = next(r for r in graded["rows"] if r["student_id"] == "late"
+               and r["assignment"] == HOSTILE)
+    assert row["duedate"].startswith("2027-01-15 17:00:00")
+    assert row["timestamp"].startswith("2027-01-16 18:00:00")
+    assert float(row["late_submission_penalty"]) == 2.0
+    model = next(r for r in graded["rows"] if r["student_id"] == "model"
+                 and r["assignment"] == HOSTILE)
+    assert float(model["late_submission_penalty"]) == 0.0
+
+
+def test_course_py_answers_a_mistake_with_one_line_and_status_2(course):
+    done = subprocess.run([sys.executable, "course.py", "grade", "ex99_nothing"], cwd=course,
+                          capture_output=True, text=True, timeout=120, check=False)
+    assert done.returncode == 2
+    assert done.stderr.strip().count("\n") == 0 and "no assignment 'ex99_nothing'" in done.stderr
+
+
+def test_handout_has_the_notebooks_and_a_wheel_that_installs_offline(course, tmp_path):
+    done = course_py(course, f"python course.py handout {tmp_path / 'handout'}")
+    handout = tmp_path / "handout"
+    assert sorted(p.name for p in handout.glob("*.ipynb")) == [f"{a}.ipynb"
+                                                               for a in ASSIGNMENTS], done.stdout
+    assert not any(handout.rglob("source")) and not any(handout.rglob("tests"))
+    for path in handout.glob("*.ipynb"):
+        assert "BEGIN SOLUTION" not in path.read_text(encoding="utf-8")
+    (wheel,) = handout.glob("wheels/p3rlib-*.whl")
+    target = tmp_path / "site"
+    subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-index", "--no-deps",
+                    "--target", str(target), str(wheel)], check=True, timeout=300)
+    names = {p.relative_to(target).parts[0] for p in target.iterdir()}
+    assert "p3rlib" in names and "tests" not in names and "notebooks" not in names
+    assert not (target / "p3rlib" / "teaching" / "grading").exists()
