@@ -8,7 +8,8 @@ trees see the same machine load:
 * ``panda``: one serial Panda run (``simulate_arm(panda_example())``), smooth;
 * ``panda-batch``: ``--panda-runs`` Panda runs (the sphere moved by seeded offsets of up
   to 3 cm) through the arm batch (``simulate_arm_batch``);
-* ``sweep``: the 2,500-run sensitivity sweep on one worker (``sweep(n=50, workers=1)``).
+* ``sweep``: the 2,500-run sensitivity sweep on one worker (``sweep(workers=1)``, its
+  default 50 x 50 grid).
 
 The base revision is imported as ``p3rlib_base`` (``bench_simulate.import_revision``).
 BLAS runs on one thread in both (``OPENBLAS_NUM_THREADS=1`` is set before numpy loads).
@@ -57,7 +58,7 @@ def _cases(lib, what: str, panda_runs: int):
                for _ in range(panda_runs)]
         return {f"panda batch x{panda_runs}": lambda: arms.simulate_arm_batch(scs, "smooth")}
     sens = __import__(f"{lib.__name__}.studies.sensitivity", fromlist=["x"])
-    return {"sweep 50x50, 1 worker": lambda: sens.sweep(n=50, workers=1, progress=False)}
+    return {"sweep 50x50, 1 worker": lambda: sens.sweep(workers=1, progress=False)}
 
 
 def main(argv=None) -> int:

@@ -803,17 +803,33 @@ class _RecordedArray:
         run._adopt(self.name, array)
 
 
+class _RowWriter:
+    """Writes each row it is given into the next row of its array (a ROWS backend's
+    recorder: nothing is kept but the array, so no list of arrays grows for the garbage
+    collector to walk)."""
+
+    __slots__ = ("arr", "n")
+
+    def __init__(self, arr: np.ndarray):
+        self.arr, self.n = arr, 0
+
+    def put(self, row) -> None:
+        self.arr[self.n] = row
+        self.n += 1
+
+
 class Recorded:
-    """A run's arrays ``q``, ``qd`` and ``monitor``, filled from lists as the loop goes.
+    """A run's arrays ``q``, ``qd`` and ``monitor``, filled as the loop goes.
 
     The time loop (:func:`steps`) hands each sample's state, rates and monitored rate
-    to the list methods :meth:`recorders` gives (one call each, the cheapest way to
-    keep a value), and the arrays are brought up to date from the lists whenever
-    they are read: by a policy that looks at the rates so far, by the result at the
-    end, and every :attr:`SYNC` samples. A backend records rows (``ROWS = True``:
-    each state an array, as :class:`ArmStepper`) or flat floats (``ROWS = False``: a
-    list of floats goes into numpy at half the cost of row by row, as the P3R's float
-    kernel, :class:`p3rlib.p3r.kernel.Kernel`).
+    to the three recorders :meth:`recorders` gives (one call each). A backend records
+    rows (``ROWS = True``, as :class:`ArmStepper`): each goes straight into the next
+    row of its array, so the arrays are always up to date and the Adams-Bashforth
+    history is a view of them. Or it records flat floats (``ROWS = False``, as the
+    P3R's float kernel, :class:`p3rlib.p3r.kernel.Kernel`): they go to lists, a list
+    of floats goes into numpy at half the cost of row by row, and the arrays are
+    brought up to date from the lists whenever they are read (by a policy that looks
+    at the rates so far, by the result at the end) and every :attr:`SYNC` samples.
 
     Examples
     --------
@@ -823,33 +839,34 @@ class Recorded:
     >>> run = Two()
     >>> put_q, put_monitor, put_qd = run.recorders()
     >>> put_q(np.array([1.0, 2.0, 3.0]))
-    >>> run.q[0].tolist()            # brought up to date when read
+    >>> run.q[0].tolist()
     [1.0, 2.0, 3.0]
     """
 
     #: Each recorded state and rate vector is one row (an array), not its floats.
     ROWS = True
-    #: Samples kept in the lists before they are copied into the arrays.
+    #: Samples kept in the lists (``ROWS = False``) before they are copied into the arrays.
     SYNC = 1024
 
     def _records(self, n: int, nj: int) -> None:
         self._flat = {"q": [], "qd": [], "monitor": []}
         self._done = {"q": 0, "qd": 0, "monitor": 0}  # items already in each array
-        self._arrays = {}
+        self._arrays, self._rows = {}, {}
         self.q, self.qd, self.monitor = np.empty((n, nj)), np.empty((n, nj)), np.empty(n)
 
     def recorders(self):
-        """``(state, monitored rate, rates)``: the three list methods a sample's values go to."""
-        f = self._flat
+        """``(state, monitored rate, rates)``: the three calls a sample's values go to."""
         if self.ROWS:
-            return f["q"].append, f["monitor"].append, f["qd"].append
+            r = self._rows
+            return r["q"].put, r["monitor"].put, r["qd"].put
+        f = self._flat
         return f["q"].extend, f["monitor"].append, f["qd"].extend
 
     def _synced(self, name: str) -> np.ndarray:
         arr, flat = self._arrays[name], self._flat[name]
         if flat:
             done = self._done[name]
-            (arr if self.ROWS else arr.reshape(-1))[done:done + len(flat)] = flat
+            arr.reshape(-1)[done:done + len(flat)] = flat
             self._done[name] = done + len(flat)
             flat.clear()
         return arr
@@ -858,11 +875,12 @@ class Recorded:
         if not arr.flags.c_contiguous:  # _synced writes through a flat view
             raise ValueError(f"{name} must be a C-contiguous array")
         self._arrays[name] = arr
+        self._rows[name] = _RowWriter(arr)
         self._flat[name].clear()
         self._done[name] = 0
 
     def _restart(self) -> None:
-        """Empty the lists: the next loop fills the arrays from their first sample."""
+        """Empty the recorders: the next loop fills the arrays from their first sample."""
         for name in self._flat:
             self._adopt(name, self._arrays[name])
 
@@ -1076,8 +1094,14 @@ class ArmStepper(Recorded):
     def step(self, q, qd, k: int, lu, cond: Condition, past=None):
         """:meth:`advance` from sample ``k``: ``past``, the rates at k-3 to k-1 when they lie
         after the rates' last jump, gives the Adams-Bashforth predictor (Euler's without
-        it, and always with ``predictor="euler"``). Returns ``(q, error, frame)``."""
-        hist = None if past is None or self.predictor == "euler" else np.array([*past, qd])
+        it, and always with ``predictor="euler"``). The loop (:func:`steps`) records
+        ``qd`` at ``k`` before the step, so the four rates are read as rows of the run's
+        array. Returns ``(q, error, frame)``."""
+        hist = None
+        if past is not None and self.predictor != "euler":
+            # the rates at k-3 .. k: the loop has recorded qd at k, so they are rows of
+            # the run's array (a view, not a copy)
+            hist = self._arrays["qd"][k - 3:k + 1]
         q, err = self.advance(q, qd, k, lu, cond, history=hist)
         return q, err, None
 
