@@ -117,6 +117,12 @@ class StepTooCoarse(ClosureError):
     """
 
 
+def _row_max(x: np.ndarray) -> np.ndarray:
+    """``x.max(axis=1)`` of a tall, narrow array, four times as fast: the reduction runs
+    along the long axis of the transposed copy (NaN propagates as in ``max``)."""
+    return np.ascontiguousarray(x.T).max(axis=0)
+
+
 def check_steps(t, q, qd, revolute, names) -> None:
     """Check every step of a finished run against the rates it was taken with (in place).
 
@@ -159,16 +165,15 @@ def check_steps(t, q, qd, revolute, names) -> None:
     if len(t) < 2:
         return
     rev = np.asarray(revolute, dtype=int)
-    if rev.size:
-        d = np.diff(q[:, rev], axis=0)
-        turns = np.round(d / (2 * math.pi))
-        if turns.any():
-            q[1:, rev] -= 2 * math.pi * np.cumsum(turns, axis=0)
-    dt = np.diff(t)[:, None]
-    motion = dt * qd[:-1]
-    miss = np.abs(np.diff(q, axis=0) - motion)
+    step = q[1:] - q[:-1]
+    if rev.size and np.abs(step[:, rev]).max() > math.pi:  # (rare: an alias somewhere)
+        turns = np.round(step[:, rev] / (2 * math.pi))
+        q[1:, rev] -= 2 * math.pi * np.cumsum(turns, axis=0)
+        step = q[1:] - q[:-1]
+    motion = qd[:-1] * (t[1:] - t[:-1])[:, None]
+    miss = np.abs(step - motion)
     with np.errstate(invalid="ignore"):
-        bad = ~(miss.max(axis=1) <= np.abs(motion).max(axis=1) + 1e-9)
+        bad = ~(_row_max(miss) <= _row_max(np.abs(motion)) + 1e-9)
     if not bad.any():
         return
     k = int(np.argmax(bad))
