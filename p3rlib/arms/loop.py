@@ -1127,9 +1127,7 @@ class ArmStepper(Recorded):
     def matched_quartic(self, q, k: int, start, guess, iterations: int = 25,
                         tol: float = 1e-10, rates=None) -> sw.Transition:
         """Quartic whose end rate and acceleration equal model 1's at its own end
-        (:func:`matched_quartic`); ``rates`` only while they lie after the rates' last
-        jump (:func:`~p3rlib.kinematics.integration.adams_ready`)."""
-        rates = rates if adams_ready(k, self.since) else None
+        (:func:`matched_quartic`)."""
         return matched_quartic(self, q, k, start, guess, iterations, tol, rates)
 
     def transition_end(self, q, k: int, cond: Condition, rates, end):
@@ -1210,7 +1208,9 @@ def matched_quartic(run, q, k: int, start, guess, iterations: int = 25, tol: flo
     iterations : int
     tol : float
     rates : array_like, optional
-        The rates at k-3 to k-1 (for the step-by-step fallback).
+        The rates at k-3 to k-1 (for the step-by-step fallback), used only while they
+        lie after the rates' last jump (``run.since``,
+        :func:`~p3rlib.kinematics.integration.adams_ready`).
 
     Returns
     -------
@@ -1236,6 +1236,8 @@ def matched_quartic(run, q, k: int, start, guess, iterations: int = 25, tol: flo
     ('output_transition', True)
     """
     t = run.t
+    if not adams_ready(k, run.since):  # rates from before the rates' last jump: no history
+        rates = None
     end = None  # (state, sample) at the end of the last transition evaluated
     it = sw.matched_end_iterates(guess, float(t[k]), run.dt, tol, iterations)
     x = next(it)

@@ -96,7 +96,7 @@ import numpy as np
 
 from ..arms.loop import Recorded, matched_quartic, time_loop
 from ..kinematics.davies import COND_LIMIT, SingularNetworkError
-from ..kinematics.integration import STEP_CLOSURE, adams_ready, adams_weights
+from ..kinematics.integration import STEP_CLOSURE, adams_weights
 from . import switching as sw
 from .policy import MONITORING, Condition, SwitchingPolicy
 from .stepper import Result, Stepper, _result, initial_configuration, robot_of
@@ -407,9 +407,7 @@ class Kernel(Recorded):
 
     def matched_quartic(self, q, k: int, start, guess, iterations: int = 25,
                         tol: float = 1e-10, rates=None) -> sw.Transition:
-        """:func:`~p3rlib.arms.loop.matched_quartic` with this kernel's float pieces (and
-        ``rates`` only while they lie after the rates' last jump, as the Stepper's)."""
-        rates = rates if adams_ready(k, self.since) else None
+        """:func:`~p3rlib.arms.loop.matched_quartic` with this kernel's float pieces."""
         return matched_quartic(self, q, k, start, guess, iterations, tol, rates)
 
     # -- the pieces of a step --------------------------------------------------------
