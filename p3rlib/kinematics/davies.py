@@ -249,6 +249,8 @@ class _Axes:
             w = S[..., 0]
             return np.stack([(-S[..., 2] / w).mean(axis=-1), (S[..., 1] / w).mean(axis=-1)],
                             axis=-1)
+        if not lead:  # one matrix (the serial step): the same sums in floats
+            return np.array(_centroid3(S.tolist(), self.k))
         w = S[..., :3]
         w0, w1, w2, v0, v1, v2 = (S[..., i] for i in range(6))
         n2 = w0 * w0 + w1 * w1 + w2 * w2
@@ -259,8 +261,6 @@ class _Axes:
                       ((w0 * v1 - w1 * v0) / n2).sum(axis=-1)], axis=-1)
         U = w / np.sqrt(n2)[..., None]
         A = self.k * np.eye(3) - np.swapaxes(U, -1, -2) @ U
-        if A.ndim == 2:  # one matrix: the 3 x 3 solve in floats, by cofactors
-            return np.array(_solve3(A.tolist(), b.tolist(), self.k))
         ok = np.abs(np.linalg.det(A)) > _PARALLEL * self.k ** 3
         # every axis along one direction u: A = k (I - u u^T), whose pseudo-inverse
         # gives the mean of the feet (b is perpendicular to u); the moments do not
@@ -283,6 +283,25 @@ class _Axes:
         T[..., self.tr, self.tc] = vals
         Ti[..., self.tr, self.tc] = -vals
         return T @ N_s, inverse @ Ti
+
+
+def _centroid3(S, k: int) -> tuple[float, float, float]:
+    """The spatial :meth:`_Axes.centroid` of one matrix, from its ``k`` screws ``S``
+    (lists ``[w0, w1, w2, v0, v1, v2]``), in floats."""
+    a00 = a11 = a22 = float(k)
+    a01 = a02 = a12 = b0 = b1 = b2 = 0.0
+    for w0, w1, w2, v0, v1, v2 in S:
+        n2 = w0 * w0 + w1 * w1 + w2 * w2
+        b0 += (w1 * v2 - w2 * v1) / n2
+        b1 += (w2 * v0 - w0 * v2) / n2
+        b2 += (w0 * v1 - w1 * v0) / n2
+        a00 -= w0 * w0 / n2
+        a11 -= w1 * w1 / n2
+        a22 -= w2 * w2 / n2
+        a01 -= w0 * w1 / n2
+        a02 -= w0 * w2 / n2
+        a12 -= w1 * w2 / n2
+    return _solve3(((a00, a01, a02), (a01, a11, a12), (a02, a12, a22)), (b0, b1, b2), k)
 
 
 def axes_centroid(N_s, lam: int) -> np.ndarray:
