@@ -27,7 +27,8 @@ Any serial arm, planar or spatial, closed by virtual chains (Sec. 3.3, 4):
   (:func:`arm_from_urdf`, :func:`urdf_arm`; Pinocchio is imported on first use);
 * :mod:`~p3rlib.arms.scenarios`: any spatial arm's tool on a circle with a point kept
   clear of a sphere (:func:`circle_scenario`, ``simulate --robot PATH.urdf``);
-* :mod:`~p3rlib.arms.io`: a run as CSV (:func:`write_arm_csv`, :func:`read_arm_csv`);
+* :mod:`~p3rlib.arms.io`: a run of the P3R or of any arm as CSV (:func:`write_csv`,
+  :func:`read_csv`);
 * :mod:`~p3rlib.arms.actuators` and :mod:`~p3rlib.arms.dynamics`: published actuator
   limits with their sources, and the torques of a run (recursive Newton-Euler).
 
@@ -66,7 +67,7 @@ from .examples import (
     panda_example,
     panda_layout,
 )
-from .io import read_arm_csv, write_arm_csv
+from .io import read_csv, write_csv
 from .loop import (
     METHODS,
     ArmScenario,
@@ -118,7 +119,7 @@ __all__ = [
     "SwitchingPolicy", "AbruptPolicy", "SmoothPolicy", "policy_for",
     # runs
     "ArmScenario", "Result", "ArmStepper", "simulate_arm", "simulate_arm_batch", "time_loop",
-    "steps", "METHODS", "write_arm_csv", "read_arm_csv",
+    "steps", "METHODS", "write_csv", "read_csv",
     # the examples
     "p3r_scenario", "panda_layout", "panda_example", "PANDA_READY", "CirclePath",
     "circle_scenario",

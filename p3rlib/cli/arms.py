@@ -3,7 +3,7 @@
 The options of an arm run (:func:`add_arm_options`) and the run itself
 (:func:`simulate_arm_command`): :func:`p3rlib.arms.scenarios.circle_scenario` on the
 arm the ``--robot`` option names, simulated by :func:`p3rlib.arms.simulate_arm` and
-written by :func:`p3rlib.arms.write_arm_csv`. Every value is checked when it is
+written by :func:`p3rlib.arms.write_csv`. Every value is checked when it is
 parsed or when the scenario is built, before anything is written: a bad one is a
 ``ValueError`` (or argparse's error), which :func:`p3rlib.cli.main` reports on one line
 with exit code 2.
@@ -163,7 +163,7 @@ def simulate_arm_command(args) -> str:
     >>> simulate_arm_command(args).endswith("p.csv (3 samples of panda, smooth switching)")
     True
     """
-    from ..arms.io import write_arm_csv
+    from ..arms.io import write_csv
     from ..arms.loop import simulate_arm
     from ..arms.robots import RobotsMissing
     from ..arms.scenarios import circle_scenario
@@ -188,5 +188,5 @@ def simulate_arm_command(args) -> str:
                              **options)
         result = simulate_arm(sc, args.method)
         with staged[out].open("w", newline="", encoding="utf-8") as f:  # already staged
-            write_arm_csv(result, f)
+            write_csv(result, f)
     return f"wrote {quote(out)} ({len(result.t)} samples of {arm.name}, {args.method} switching)"

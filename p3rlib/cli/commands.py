@@ -224,7 +224,7 @@ def _one_blas_thread():
 
 def _simulate_panda(args) -> int:
     from ..arms.examples import panda_example
-    from ..arms.io import write_arm_csv
+    from ..arms.io import write_csv
     from ..arms.loop import simulate_arm
 
     if args.scenario is not None:
@@ -237,7 +237,7 @@ def _simulate_panda(args) -> int:
         result = simulate_arm(panda_example(**({} if args.dt is None else {"dt": args.dt})),
                               args.method)
         with staged[out].open("w", newline="", encoding="utf-8") as f:  # already staged
-            write_arm_csv(result, f)
+            write_csv(result, f)
     _say(f"wrote {quote(out)} ({len(result.t)} samples of the Panda, {args.method} switching)")
     _warn_limits(result)
     return 0

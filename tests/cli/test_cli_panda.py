@@ -14,9 +14,8 @@ import numpy as np
 import pytest
 
 import p3rlib
-from p3rlib.arms import panda_example, read_arm_csv, simulate_arm, write_arm_csv
+from p3rlib.arms import panda_example, read_csv, simulate_arm, write_csv
 from p3rlib.cli.commands import USAGE_ERROR, main
-from p3rlib.p3r.io import write_csv
 
 
 @pytest.fixture(scope="module")
@@ -29,27 +28,31 @@ def test_the_panda_csv_holds_the_run(tmp_path, capsys, panda_smooth):
     assert main(["simulate", "--robot", "panda", "--method", "smooth", "--out", str(out)]) == 0
     said = capsys.readouterr().out.strip()
     assert said == f"wrote {out} (1001 samples of the Panda, smooth switching)"
-    cols = read_arm_csv(out)
+    cols = read_csv(out)
     r = panda_smooth
-    assert list(cols) == ["t", *[f"{k}_j{i}" for i in range(1, 8) for k in ("q", "qd")],
-                          "condition", "clearance"]
+    assert list(cols) == ["t", "condition",
+                          *[f"{k}_{j}" for j in r.joints for k in ("q", "qd", "qdd")],
+                          "clearance"]
     assert np.abs(cols["t"] - r.t).max() <= 1e-12
     for i, j in enumerate(r.arm_joints):
         assert np.array_equal(cols[f"q_{j}"], r.arm_q[:, i]), j
         assert np.array_equal(cols[f"qd_{j}"], r.arm_qd[:, i]), j
+    for j in r.joints:  # the virtual chains' joints and the accelerations too
+        assert np.array_equal(cols[f"qdd_{j}"], r.column(j, "qdd")), j
     assert np.array_equal(cols["condition"], r.condition)
     assert np.array_equal(cols["clearance"], r.task_value)
     # what the file says is what the run did: it switches, and holds the clearance at the limit
     avoid = cols["condition"] == "avoid_collision"
     assert avoid.any()
     assert np.abs(cols["clearance"][avoid] - r.scenario.clearance_limit).max() <= 1e-9
-    assert out.read_text(encoding="utf-8").splitlines()[1].startswith("# units: s,rad,rad/s")
+    units_row = out.read_text(encoding="utf-8").splitlines()[1]
+    assert units_row.startswith("# units: s,-,rad,rad/s,rad/s^2")
 
 
 def test_the_abrupt_panda_run_differs_from_the_smooth_one(tmp_path, panda_smooth):
     out = tmp_path / "abrupt.csv"
     assert main(["simulate", "--robot", "panda", "--method", "abrupt", "--out", str(out)]) == 0
-    cols = read_arm_csv(out)
+    cols = read_csv(out)
     names = [str(c) for i, c in enumerate(cols["condition"])
              if i == 0 or c != cols["condition"][i - 1]]
     assert names == ["monitoring", "avoid_collision", "monitoring"]
@@ -64,17 +67,19 @@ def test_the_default_robot_writes_what_simulate_always_wrote(tmp_path):
     assert default.read_bytes() == p3r.read_bytes() == ref.read_bytes()
 
 
-def test_the_writer_accepts_an_open_file_and_refuses_a_p3r_result(tmp_path, panda_smooth):
+def test_one_writer_serves_an_arm_run_and_a_p3r_run(tmp_path, panda_smooth):
     path = tmp_path / "x.csv"
     with path.open("w", newline="", encoding="utf-8") as f:
-        write_arm_csv(panda_smooth, f)
-    assert np.array_equal(read_arm_csv(path)["qd_j4"], panda_smooth.arm_qd[:, 3])
-    with pytest.raises(ValueError, match="result must be a Result of an ArmScenario"):
-        write_arm_csv(p3rlib.simulate(method="abrupt"), tmp_path / "y.csv")
+        write_csv(panda_smooth, f)
+    assert np.array_equal(read_csv(path)["qd_j4"], panda_smooth.arm_qd[:, 3])
+    run = p3rlib.simulate(method="abrupt")
     p3r = tmp_path / "p3r.csv"
-    write_csv(p3rlib.simulate(method="abrupt"), p3r)
-    with pytest.raises(ValueError, match="not an arm CSV"):
-        read_arm_csv(p3r)
+    write_csv(run, p3r)
+    cols = read_csv(p3r)
+    assert "clearance" not in cols and np.array_equal(cols["qd_pr"], run.column("pr", "qd"))
+    with pytest.raises(ValueError, match="result must be a Result"):
+        write_csv(panda_smooth.scenario, tmp_path / "y.csv")
+    assert not (tmp_path / "y.csv").exists()
 
 
 def _cli(*args, cwd):

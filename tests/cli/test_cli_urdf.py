@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 
-from p3rlib.arms import PANDA_READY, arm_from_urdf, panda_arm, read_arm_csv, simulate_arm
+from p3rlib.arms import PANDA_READY, arm_from_urdf, panda_arm, read_csv, simulate_arm
 from p3rlib.arms.scenarios import READY, circle_scenario
 from p3rlib.arms.urdf import urdf_arm, urdf_path
 from p3rlib.cli.commands import USAGE_ERROR, main
@@ -36,9 +36,10 @@ def test_a_urdf_panda_run_writes_its_csv(tmp_path, capfd):
     r = simulate_arm(circle_scenario(arm, PANDA_READY, duration=0.2, dt=0.01,
                                      obstacles=[((0.45, 0.25, 0.45), 0.1)],
                                      point="panda_link4"), "smooth")
-    cols = read_arm_csv(out)
-    assert list(cols)[:3] == ["t", "q_panda_joint1", "qd_panda_joint1"]
-    assert list(cols)[-2:] == ["condition", "clearance"]
+    cols = read_csv(out)
+    assert list(cols)[:5] == ["t", "condition", "q_panda_joint1", "qd_panda_joint1",
+                              "qdd_panda_joint1"]
+    assert list(cols)[-1] == "clearance"
     for i, j in enumerate(r.arm_joints):
         assert np.array_equal(cols[f"q_{j}"], r.arm_q[:, i]), j
         assert np.array_equal(cols[f"qd_{j}"], r.arm_qd[:, i]), j
@@ -52,11 +53,11 @@ def test_the_tiago_preset_runs_its_prismatic_torso(tmp_path, capfd):
     assert code == 0, said.err
     assert said.out.strip() == f"wrote {out} (11 samples of tiago, abrupt switching)"
     units = out.read_text(encoding="utf-8").splitlines()[1].split(",")
-    assert units[1:3] == ["m", "m/s"]  # q_torso_lift_joint, qd_torso_lift_joint
+    assert units[1:5] == ["-", "m", "m/s", "m/s^2"]  # condition, q_/qd_/qdd_torso_lift_joint
     q0, plane = READY["tiago"]
     r = simulate_arm(circle_scenario(urdf_arm("tiago"), q0, plane=plane, duration=0.1, dt=0.01),
                      "abrupt")
-    assert np.array_equal(read_arm_csv(out)["q_torso_lift_joint"], r.arm_q[:, 0])
+    assert np.array_equal(read_csv(out)["q_torso_lift_joint"], r.arm_q[:, 0])
 
 
 def test_panda_with_an_arm_option_is_the_dh_panda_on_a_circle(tmp_path, capfd):
@@ -65,7 +66,7 @@ def test_panda_with_an_arm_option_is_the_dh_panda_on_a_circle(tmp_path, capfd):
     assert code == 0, said.err
     r = simulate_arm(circle_scenario(panda_arm(), PANDA_READY, radius=0.05, duration=0.1,
                                      dt=0.01), "smooth")
-    assert np.array_equal(read_arm_csv(out)["q_j1"], r.arm_q[:, 0])
+    assert np.array_equal(read_csv(out)["q_j1"], r.arm_q[:, 0])
 
 
 def test_help_names_the_presets_and_the_arm_options(capsys):

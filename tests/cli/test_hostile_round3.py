@@ -584,19 +584,19 @@ def test_read_csv_reports_a_damaged_file_in_one_line(damage, words, result_csv, 
     assert "zip()" not in message
 
 
-def test_read_arm_csv_reports_a_truncated_file_in_one_line(tmp_path):
+def test_read_csv_reports_a_truncated_file_in_one_line(tmp_path):
     from p3rlib.arms import panda_example, simulate_arm
-    from p3rlib.arms.io import read_arm_csv, write_arm_csv
+    from p3rlib.arms.io import read_csv, write_csv
 
     p = tmp_path / "panda.csv"
-    write_arm_csv(simulate_arm(panda_example(dt=0.01), "abrupt"), p)
+    write_csv(simulate_arm(panda_example(dt=0.01), "abrupt"), p)
     data = p.read_bytes()
     bad = _damaged(tmp_path, data[: len(data) - 25])
     with pytest.raises(ValueError, match=r"line \d+ has \d+ fields?, the header \d+ "
                                          r"\(a truncated file\?\)"):
-        read_arm_csv(bad)
-    with pytest.raises(ValueError, match="is not an arm CSV: byte 0 is not UTF-8"):
-        read_arm_csv(_damaged(tmp_path, b"\x89PNG\r\n\x1a\n" + data))
+        read_csv(bad)
+    with pytest.raises(ValueError, match="is not a p3rlib result CSV: byte 0 is not UTF-8"):
+        read_csv(_damaged(tmp_path, b"\x89PNG\r\n\x1a\n" + data))
 
 
 def test_the_stepper_counts_its_cost_in_the_work_bound(tmp_path, capsys):
