@@ -147,23 +147,29 @@ def check_scalar(value, name: str, *, positive: bool = False, allow_zero: bool =
     ...
     ValueError: ground must be > 0, got -1.0
     """
+    if type(value) is float and value - value == 0 and (not positive or value > 0):
+        return value  # the common case (the engines' inner loops): finite, at once
+
     def bad(requirement: str) -> ValueError:
         return ValueError(f"{name} must be {expected or requirement}, "
                           f"got {describe_value(value)}")
 
-    x = value
-    if isinstance(x, np.ndarray) and x.ndim == 0:
-        x = x[()]
-    if isinstance(x, (bool, np.bool_)) or not isinstance(x, numbers.Real):
-        raise bad("a finite number")
-    try:
-        if isinstance(x, np.floating) and x.dtype.itemsize < 8:
-            out = float(str(x))  # the decimal the narrow float stands for
-        else:
-            out = float(x)
-    except (OverflowError, ValueError, TypeError):
-        raise bad("a finite number") from None
-    if math.isnan(out) or (math.isinf(out) and not allow_inf):
+    if type(value) is float:  # the common case (the engines' inner loops), at once
+        out = value
+    else:
+        x = value
+        if isinstance(x, np.ndarray) and x.ndim == 0:
+            x = x[()]
+        if isinstance(x, (bool, np.bool_)) or not isinstance(x, numbers.Real):
+            raise bad("a finite number")
+        try:
+            if isinstance(x, np.floating) and x.dtype.itemsize < 8:
+                out = float(str(x))  # the decimal the narrow float stands for
+            else:
+                out = float(x)
+        except (OverflowError, ValueError, TypeError):
+            raise bad("a finite number") from None
+    if out != out or (not allow_inf and (out == math.inf or out == -math.inf)):
         raise bad("a finite number")
     if positive and (out < 0 or (out == 0 and not allow_zero)):
         raise bad(">= 0" if allow_zero else "> 0")
