@@ -56,7 +56,7 @@ import numpy as np
 from ..kinematics.closure import close_many
 from ..kinematics.davies import COND_LIMIT
 from ..kinematics.integration import STEP_CLOSURE, adams_ready, adams_weights, check_steps
-from ..kinematics.screws import _log_pose, describe_value, wrap_angle
+from ..kinematics.screws import _log_pose, check_count, check_progress, describe_value, wrap_angle
 from . import switching as sw
 from .loop import (
     METHODS,
@@ -1086,12 +1086,8 @@ def simulate_arm_batch(scenarios: Sequence[ArmScenario], method: str = "smooth",
             raise ValueError(f"scenarios[{i}] must be an ArmScenario, got {type(sc).__name__}")
     if not isinstance(method, str) or method not in METHODS:
         raise ValueError(f"method must be 'abrupt' or 'smooth', got {describe_value(method)}")
-    if isinstance(chunk, (bool, np.bool_)) or not isinstance(chunk, (int, np.integer)) \
-            or chunk < 1:
-        raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
-    if progress is not None and not callable(progress):
-        raise ValueError(f"progress must be a function of the number of finished runs, got "
-                         f"{type(progress).__name__}")
+    check_count(chunk, "chunk")
+    check_progress(progress)
     scs = list(scenarios)
     kins = [_Kinematics(sc.mechanism) for sc in scs]
     _check_same(scs, kins)

@@ -22,6 +22,8 @@ import numpy as np
 __all__ = [
     "check_vector",
     "check_scalar",
+    "check_count",
+    "check_progress",
     "screw",
     "revolute",
     "prismatic",
@@ -174,6 +176,33 @@ def check_scalar(value, name: str, *, positive: bool = False, allow_zero: bool =
     if positive and (out < 0 or (out == 0 and not allow_zero)):
         raise bad(">= 0" if allow_zero else "> 0")
     return out
+
+
+def check_count(value, name: str) -> int:
+    """Return ``value`` as an int if it is an integer >= 1, or raise ``ValueError``
+    naming ``name`` (batch sizes, worker counts; ``bool`` is not an integer here).
+
+    Examples
+    --------
+    >>> check_count(np.int64(3), "chunk")
+    3
+    >>> check_count(0, "workers")
+    Traceback (most recent call last):
+    ...
+    ValueError: workers must be an integer >= 1, got 0
+    """
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) \
+            or value < 1:
+        raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+    return int(value)
+
+
+def check_progress(progress) -> None:
+    """``ValueError`` unless ``progress`` is None or callable (a batch's hook, called with
+    the number of runs just finished, e.g. a tqdm bar's ``update``)."""
+    if progress is not None and not callable(progress):
+        raise ValueError(f"progress must be a function of the number of finished runs, got "
+                         f"{type(progress).__name__}")
 
 
 def _check_pose(T, name: str = "T", tol: float = 1e-9) -> np.ndarray:

@@ -48,6 +48,7 @@ from ..arms.loop import ArmScenario
 from ..arms.policy import next_deferring_matched
 from ..kinematics.closure import close_many
 from ..kinematics.integration import STEP_CLOSURE, adams_ready, adams_weights, check_steps
+from ..kinematics.screws import check_count, check_progress
 from . import kernel
 from . import switching as sw
 from .policy import AbruptPolicy, Condition, SmoothPolicy, SwitchingPolicy, policy_for
@@ -638,10 +639,9 @@ def simulate_batch(scenarios: Sequence, method="smooth", *, chunk: int = BATCH_S
     >>> [r.method for r in simulate_batch([panda_example(dt=0.005)] * 2, "abrupt")]
     ['abrupt', 'abrupt']
     """
-    for name, value in (("chunk", chunk), ("min_batch", min_batch)):
-        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) \
-                or value < 1:
-            raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+    check_count(chunk, "chunk")
+    check_count(min_batch, "min_batch")
+    check_progress(progress)
     if summary is not None and not callable(summary):
         raise ValueError(f"summary must be a function of a finished run, got "
                          f"{type(summary).__name__}")

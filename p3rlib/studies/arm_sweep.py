@@ -28,7 +28,7 @@ import numpy as np
 from ..arms.batch import BATCH_SIZE, simulate_arm_batch
 from ..arms.examples import panda_example, panda_layout
 from ..arms.loop import METHODS, ArmScenario, check_arm_run
-from ..kinematics.screws import describe_value
+from ..kinematics.screws import check_count, check_progress, describe_value
 
 __all__ = ["offset_grid", "panda_obstacle", "switch_jump", "ObstacleSweep",
            "obstacle_sweep", "MAX_SWEEP_RUNS"]
@@ -273,12 +273,8 @@ def obstacle_sweep(make: Callable[[np.ndarray], ArmScenario], offsets, method: s
     g = _check_offsets(offsets)
     if not isinstance(method, str) or method not in METHODS:
         raise ValueError(f"method must be 'abrupt' or 'smooth', got {describe_value(method)}")
-    if isinstance(chunk, (bool, np.bool_)) or not isinstance(chunk, (int, np.integer)) \
-            or chunk < 1:
-        raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
-    if progress is not None and not callable(progress):
-        raise ValueError(f"progress must be a function of the number of finished runs, got "
-                         f"{type(progress).__name__}")
+    check_count(chunk, "chunk")
+    check_progress(progress)
     dim = getattr(make, "offset_dim", None)
     if dim is not None and g.shape[-1] != dim:
         raise ValueError(f"offsets must have shape grid + ({dim},) for this make (it moves its "

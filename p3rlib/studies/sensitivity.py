@@ -47,7 +47,7 @@ import numpy as np
 
 from ..arms.loop import accelerations, sample_count
 from ..files import write_file
-from ..kinematics.screws import describe_value
+from ..kinematics.screws import check_count, describe_value
 from ..p3r.batch import BATCH_SIZE, simulate_batch
 from ..p3r.scenario import Scenario, load_scenario
 from ..p3r.simulation import simulate
@@ -568,9 +568,7 @@ def plan_sweep(scenario=None, t_in=None, speed=None, chunk: int | None = None,
     check_work({f"{runs:,} runs": steps}, "use fewer grid points (sweep --n), raise the "
                "scenario's dt or shorten its duration")
     chunk = BATCH_SIZE if chunk is None else chunk
-    if isinstance(chunk, (bool, np.bool_)) or not isinstance(chunk, (int, np.integer)) \
-            or chunk < 1:
-        raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
+    check_count(chunk, "chunk")
     d = base.to_dict()
     plan = _fingerprint(d, t_in, speed)
     jobs = [(i, j, float(a), float(f), plan) for i, a in enumerate(t_in)
@@ -612,9 +610,7 @@ def sweep(scenario=None, t_in=None, speed=None, workers: int | None = None,
     True
     """
     workers = usable_cpus() if workers is None else workers
-    if isinstance(workers, (bool, np.bool_)) or not isinstance(workers, (int, np.integer)) \
-            or workers < 1:
-        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    check_count(workers, "workers")
     grid = plan_sweep(scenario, t_in, speed, 1)  # validates the grid
     runs = grid.runs
     workers = min(int(workers), runs, usable_cpus())
