@@ -56,6 +56,7 @@ import numpy as np
 from ..kinematics.closure import close_many
 from ..kinematics.davies import COND_LIMIT
 from ..kinematics.integration import STEP_CLOSURE, adams_ready, adams_weights, check_steps
+from ..kinematics.lapack import one_blas_thread
 from ..kinematics.screws import _log_pose, check_count, check_progress, describe_value, wrap_angle
 from . import switching as sw
 from .loop import (
@@ -1098,13 +1099,11 @@ def simulate_arm_batch(scenarios: Sequence[ArmScenario], method: str = "smooth",
 
 
 def _run_chunk(scs, kins, method, progress) -> list:
-    from threadpoolctl import threadpool_limits
-
     b = _ArmBatch(scs, kins, method, progress)
     enabled = gc.isenabled()
     gc.disable()  # the loop allocates many short-lived arrays and no cycles
     try:  # a threaded BLAS only waits on itself for thousands of small solves
-        with threadpool_limits(limits=1, user_api="blas"):
+        with one_blas_thread():
             while b.active.any():
                 b.step()
     finally:

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
+from contextlib import nullcontext
 from dataclasses import dataclass, field, fields
 from functools import cached_property
 from typing import Protocol, runtime_checkable
@@ -40,6 +41,7 @@ import numpy as np
 from ..kinematics.closure import ClosureError, close_circuits
 from ..kinematics.davies import PrimaryChoiceError, SingularNetworkError
 from ..kinematics.integration import STEP_CLOSURE, adams_ready, adams_weights, check_steps
+from ..kinematics.lapack import one_blas_thread
 from ..kinematics.screws import (
     _log_pose,
     _pose_inverse,
@@ -776,6 +778,9 @@ class Backend(PolicyRun, Protocol):
         The sample where the rates last jumped (the loop sets it).
     SYNC : int
         Samples between copies of the recorded lists into the arrays.
+    uses_blas : bool, optional
+        False for a backend that never calls BLAS (the float kernel): :func:`time_loop`
+        then leaves BLAS's thread count alone; absent means True.
 
     Examples
     --------
@@ -1496,7 +1501,9 @@ def time_loop(run, policy: SwitchingPolicy, q0=None):
     with its closed-form ``N(q)``) or the P3R's float kernel
     (:class:`~p3rlib.p3r.kernel.Kernel`): the loop is :func:`steps`, the same for all.
     It fills ``run.q``, ``run.qd`` and ``run.monitor`` and returns what else a result
-    needs.
+    needs. BLAS runs on one thread meanwhile
+    (:func:`~p3rlib.kinematics.lapack.one_blas_thread`), unless the backend says it
+    does not use it (``uses_blas = False``: the float kernel).
 
     Returns
     -------
@@ -1519,10 +1526,11 @@ def time_loop(run, policy: SwitchingPolicy, q0=None):
     ((0.276, 'avoid_collision'), True, (301, 10))
     """
     loop = steps(run, policy, q0)
-    try:
-        next(loop)  # (no trace: the loop runs to its end in this one call)
-    except StopIteration as stop:
-        return stop.value
+    with one_blas_thread() if getattr(run, "uses_blas", True) else nullcontext():
+        try:
+            next(loop)  # (no trace: the loop runs to its end in this one call)
+        except StopIteration as stop:
+            return stop.value
     raise AssertionError("steps without trace yields nothing")  # pragma: no cover
 
 

@@ -19,12 +19,12 @@ import os
 import signal
 import sys
 import threading
-from contextlib import contextmanager
 from pathlib import Path
 
 from .. import __version__
 from ..files import OutputFiles, quote, shorten
 from ..kinematics.davies import SingularNetworkError
+from ..kinematics.lapack import one_blas_thread
 from ..p3r.simulation import ENGINES
 from .arms import ROBOTS, add_arm_options, arm_options_given, robot_name, simulate_arm_command
 from .options import DEFAULT_DPI, FIGURE_FORMATS, MAX_DPI, MIN_DPI, check_dpi, figure_formats
@@ -191,37 +191,6 @@ def _load(modules, progress: bool) -> None:
 
 
 #: What a BLAS reads when it loads: its number of threads.
-BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
-
-
-@contextmanager
-def _one_blas_thread():
-    """BLAS limited to one thread for a serial run (``simulate``, ``reproduce``).
-
-    Every matrix of a run is 6 x 6 or smaller: BLAS threads only wait on each other,
-    and on a busy 2-core machine one Panda run took 5 to 11 s with them against 1.0 to
-    2.3 s with one thread, with the same CSV. The batched engines limit themselves the
-    same way (``threadpool_limits`` in ``p3rlib.p3r.batch`` and ``p3rlib.arms.batch``).
-    ``threadpool_limits`` reaches only the libraries already loaded (numpy's OpenBLAS);
-    scipy brings its own, loaded on first use (a Panda run loads it, a P3R run does
-    not), which reads its thread count from the environment when it loads: the
-    variables are set to 1 for the run, and put back after it.
-    """
-    from threadpoolctl import threadpool_limits
-
-    saved = {name: os.environ.get(name) for name in BLAS_THREAD_VARIABLES}
-    os.environ.update(dict.fromkeys(BLAS_THREAD_VARIABLES, "1"))
-    try:
-        with threadpool_limits(limits=1, user_api="blas"):
-            yield
-    finally:
-        for name, value in saved.items():
-            if value is None:
-                os.environ.pop(name, None)
-            else:
-                os.environ[name] = value
-
-
 def _simulate_panda(args) -> int:
     from ..arms.examples import panda_example
     from ..arms.io import write_csv
@@ -419,7 +388,7 @@ def main(argv=None) -> int:
         command = {"reproduce": _reproduce, "simulate": _simulate, "sweep": _sweep,
                    "export": _export}[args.command]
         if args.command in SERIAL:
-            with _one_blas_thread():
+            with one_blas_thread():
                 return command(args)
         return command(args)
     except KeyboardInterrupt:

@@ -48,6 +48,7 @@ from ..arms.loop import ArmScenario
 from ..arms.policy import next_deferring_matched
 from ..kinematics.closure import close_many
 from ..kinematics.integration import STEP_CLOSURE, adams_ready, adams_weights, check_steps
+from ..kinematics.lapack import one_blas_thread
 from ..kinematics.screws import check_count, check_progress
 from . import kernel
 from . import switching as sw
@@ -717,15 +718,13 @@ def _run_chunk(scs, methods, progress, summary) -> list:
     for j, (_, q0) in enumerate(where):
         b.Q[j][0] = q0
         b.closure[j][0] = float(np.abs(b.robots[j].closure_error(q0)).max())
-    from threadpoolctl import threadpool_limits
-
     enabled = gc.isenabled()
     gc.disable()  # the loop allocates many short-lived arrays and no cycles
     # a threaded BLAS only waits on itself for the few small products left (the solves
     # are closed forms): one thread (without this, two sweep workers on two cores ran
     # 7x slower here when the batch still inverted its 6 x 6 matrices with LAPACK)
     try:
-        with threadpool_limits(limits=1, user_api="blas"):
+        with one_blas_thread():
             while b.active.any():
                 b.step()
     finally:

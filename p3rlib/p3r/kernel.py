@@ -383,6 +383,10 @@ class Kernel(Recorded):
     #: q, qd and monitor fill from flat lists of floats (Recorded)
     ROWS = False
 
+    #: floats and closed forms, no BLAS: the loop leaves its thread count alone
+    #: (:func:`~p3rlib.kinematics.lapack.one_blas_thread` costs about 1 ms, 5 % of a run)
+    uses_blas = False
+
     def __init__(self, sc):
         self.sc = sc
         self.robot = robot = robot_of(sc)

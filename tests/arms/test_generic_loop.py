@@ -419,3 +419,43 @@ def test_sample_count_refuses_what_is_no_duration_or_time_step(args, words):
 
     with pytest.raises(ValueError, match=words):
         sample_count(*args)
+
+
+def _blas_threads_seen_by_the_loop(monkeypatch, run):
+    """The BLAS thread counts the one loop (``steps``) starts with, inside ``run()``
+    called with two threads; and the counts after it."""
+    import scipy.linalg  # noqa: F401 - scipy's OpenBLAS loaded before the run
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    import p3rlib.arms.loop as loop
+
+    seen, real = [], loop.steps
+
+    def spy(*args, **kwargs):
+        seen.append({i["filepath"]: i["num_threads"] for i in threadpool_info()
+                     if i["user_api"] == "blas"})
+        return (yield from real(*args, **kwargs))
+
+    monkeypatch.setattr(loop, "steps", spy)
+    with threadpool_limits(limits=2, user_api="blas"):
+        out = run()
+        after = {i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"}
+    monkeypatch.undo()
+    assert len(seen) == 1 and len(seen[0]) >= 2, seen  # numpy's and scipy's OpenBLAS
+    return set(seen[0].values()), after, out
+
+
+def test_an_arm_run_uses_one_blas_thread_and_gives_the_threads_back(monkeypatch):
+    """A serial arm run limits every loaded BLAS to one thread (6 x 6 solves: threads
+    only wait on each other) and restores the caller's count after it; the P3R's float
+    kernel, which calls no BLAS, leaves the count alone (the limit costs about 1 ms)."""
+    from p3rlib.arms.loop import simulate_arm
+
+    sc = panda_example(dt=0.01).replace(duration=0.05)
+    inside, after, r = _blas_threads_seen_by_the_loop(monkeypatch,
+                                                      lambda: simulate_arm(sc, "smooth"))
+    assert inside == {1} and after == {2}
+    assert np.array_equal(r.q, simulate_arm(sc, "smooth").q)
+    inside, after, _ = _blas_threads_seen_by_the_loop(
+        monkeypatch, lambda: p3rlib.simulate(p3rlib.Scenario(duration=0.05), "smooth"))
+    assert inside == {2} and after == {2}

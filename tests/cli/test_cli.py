@@ -416,10 +416,10 @@ def test_serial_commands_run_with_one_blas_thread(tmp_path, monkeypatch):
 
 BLAS_AT_LOAD = """
 import json, os
-from p3rlib.cli.commands import _one_blas_thread
+from p3rlib.kinematics.lapack import one_blas_thread
 from threadpoolctl import threadpool_info
 before = {i["filepath"] for i in threadpool_info()}
-with _one_blas_thread():
+with one_blas_thread():
     import scipy.linalg  # scipy's own OpenBLAS loads inside the run
     inside = {i["filepath"]: i["num_threads"] for i in threadpool_info()
               if i["user_api"] == "blas"}
