@@ -45,7 +45,7 @@ from .arm import Arm, LinkPoint, rigid_pose
 from .robots import _INSTALL, RobotsMissing, urdf_path
 
 __all__ = ["UrdfArm", "PinocchioChain", "pinocchio_chain", "arm_from_urdf", "URDF_PRESETS",
-           "urdf_arm"]
+           "urdf_arm", "collision_shapes", "collision_radius"]
 
 #: Pinocchio's joint types a chain may hold: kind and whether it is a (cos, sin) angle.
 _JOINT_KINDS = {
@@ -292,6 +292,10 @@ class UrdfArm(Arm):
         The URDF file.
     base_link, tool_link : str
         The links the chain runs between.
+    root_pose : numpy.ndarray, shape (4, 4), optional
+        The pose of the URDF's root frame in the arm's frame at the home
+        configuration (what :func:`collision_radius` needs to place the file's
+        collision geometry).
 
     Examples
     --------
@@ -305,9 +309,12 @@ class UrdfArm(Arm):
     source: str = ""
     base_link: str = ""
     tool_link: str = ""
+    root_pose: np.ndarray | None = None
 
     def __post_init__(self):
         super().__post_init__()
+        if self.root_pose is not None:
+            object.__setattr__(self, "root_pose", rigid_pose(self.root_pose, "root_pose", 4))
         object.__setattr__(self, "velocity_limits",
                            _limits_vector(self.velocity_limits, "velocity_limits", self.n))
         object.__setattr__(self, "effort_limits",
@@ -457,7 +464,7 @@ def arm_from_urdf(path, base_link: str, tool_link: str, *, base_transform=None,
     return UrdfArm(ch.joints, ch.kinds, S, M, limits=np.array([lo, hi]).T, points=pts,
                    name=model.name if name is None else name, length=length,
                    velocity_limits=vel, effort_limits=eff, source=str(path),
-                   base_link=base_link, tool_link=tool_link)
+                   base_link=base_link, tool_link=tool_link, root_pose=W)
 
 
 #: The catalogue's URDF arms: robot of :func:`~p3rlib.arms.robots.urdf_path`, base and
@@ -508,3 +515,202 @@ def urdf_arm(name: str) -> UrdfArm:
                          f"{', '.join(sorted(URDF_PRESETS))}")
     robot, base, tool, pts = URDF_PRESETS[name]
     return arm_from_urdf(urdf_path(robot), base, tool, points=pts, name=name)
+
+
+# -- a link's radius from the URDF's collision geometry --------------------------------
+#: Points sampled on each rim of a cylinder whose axis is not along the segment: the
+#: distance to the segment is 1-Lipschitz, so the sampled maximum plus the largest gap
+#: ``2 r sin(pi / (2 N))`` bounds the rim's from above.
+_RIM_SAMPLES = 4096
+_PRIMITIVES = ("Sphere", "Capsule", "Cylinder", "Box")
+
+
+def _package_dirs(source: str) -> list[str]:
+    """Where ``package://`` mesh names are looked up: the URDF's folders upwards and the
+    example-robot-data prefix (``share/``), if installed."""
+    dirs = [str(p) for p in Path(source).resolve().parents][:6]
+    try:
+        from .robots import descriptions_folder
+
+        robots = descriptions_folder()
+    except (RobotsMissing, ValueError, OSError):
+        return dirs
+    return [str(robots.parent.parent), str(robots.parent), *dirs]
+
+
+def collision_shapes(arm: UrdfArm, link: int) -> list[tuple[str, str, np.ndarray, object]]:
+    """The URDF's collision geometry fixed on link ``link`` of ``arm``, at home, in its frame.
+
+    Pinocchio reads the ``<collision>`` elements of ``arm.source``
+    (``pinocchio.buildGeomFromUrdf``, meshes through coal's loader, ``package://``
+    names looked up from the URDF's folders and example-robot-data's), and the
+    geometry model is reduced with the same locked joints as the arm
+    (:func:`pinocchio_chain`). Link ``k`` (``1 <= k <= n``) is the body moved by the
+    arm's first ``k`` joints; every URDF link fixed to it counts (a locked joint
+    makes its child fixed).
+
+    Returns
+    -------
+    list of (name, kind, pose, geometry)
+        For each geometry object on the link: its name, its kind (``"Sphere"``,
+        ``"Capsule"``, ``"Cylinder"``, ``"Box"`` or ``"mesh"``), its pose in the arm's
+        frame at the home configuration (4x4; a mesh's scale is folded into it) and
+        coal's shape.
+
+    Raises
+    ------
+    ValueError
+        ``arm`` is not a URDF arm, ``link`` is not one of its moving links, or the
+        file's collision geometry cannot be read.
+
+    Examples
+    --------
+    >>> arm = urdf_arm("panda")
+    >>> [(name, kind) for name, kind, _, _ in collision_shapes(arm, 4)]
+    [('panda_link4_0', 'mesh')]
+    """
+    pin = _pinocchio()
+    if not isinstance(arm, UrdfArm) or arm.root_pose is None:
+        raise ValueError(f"arm must be a URDF arm read by arm_from_urdf, got "
+                         f"{type(arm).__name__}")
+    if isinstance(link, (bool, np.bool_)) or not isinstance(link, (int, np.integer)) or not (
+            1 <= link <= arm.n):
+        raise ValueError(f"link must be a moving link of arm {arm.name!r}, an integer from 1 "
+                         f"to {arm.n}, got {describe_value(link)}")
+    full = _read_model(arm.source)
+    with _quiet_stderr() as said:
+        try:
+            geom = pin.buildGeomFromUrdf(full, str(arm.source), pin.GeometryType.COLLISION,
+                                         package_dirs=_package_dirs(arm.source))
+        except (ValueError, RuntimeError, OSError) as e:
+            err = e
+        else:
+            err = None
+    if err is not None:
+        why = _parser_message(said()) or str(err).splitlines()[0]
+        raise ValueError(f"cannot read the collision geometry of URDF file "
+                         f"{str(arm.source)!r}: {why}")
+    lock = [j for j in range(1, full.njoints) if full.names[j] not in arm.joints]
+    model, geom = (pin.buildReducedModel(full, geom, lock, pin.neutral(full)) if lock
+                   else (full, geom))
+    data = model.createData()
+    pin.forwardKinematics(model, data, pin.neutral(model))
+    joint = model.getJointId(arm.joints[link - 1])
+    out = []
+    for o in geom.geometryObjects:
+        if o.parentJoint != joint:
+            continue
+        T = arm.root_pose @ data.oMi[joint].homogeneous @ o.placement.homogeneous
+        kind = type(o.geometry).__name__
+        if kind not in _PRIMITIVES:
+            if not hasattr(o.geometry, "vertices"):
+                raise ValueError(f"collision geometry {o.name!r} of {str(arm.source)!r} is a "
+                                 f"{kind}; spheres, capsules, cylinders, boxes and meshes "
+                                 f"are supported")
+            kind = "mesh"
+            T = T @ np.diag([*np.asarray(o.meshScale, dtype=float), 1.0])
+        out.append((o.name, kind, T, o.geometry))
+    return out
+
+
+def _segment_distance(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The distance of each of ``points`` (shape (m, 3)) from the segment ``a b``."""
+    ab = b - a
+    L2 = float(ab @ ab)
+    t = np.zeros(len(points)) if L2 == 0 else np.clip((points - a) @ ab / L2, 0.0, 1.0)
+    return np.linalg.norm(points - (a + np.outer(t, ab)), axis=1)
+
+
+def _shape_reach(kind: str, T: np.ndarray, geometry, a: np.ndarray, b: np.ndarray) -> float:
+    """The largest distance of one shape from the segment ``a b`` (see
+    :func:`collision_radius` for where it is exact)."""
+    R, c = T[:3, :3], T[:3, 3]
+    if kind == "Sphere":
+        return float(_segment_distance(c[None], a, b)[0]) + float(geometry.radius)
+    if kind == "Capsule":
+        h = float(geometry.halfLength) * R[:, 2]
+        return float(_segment_distance(np.array([c - h, c + h]), a, b).max()) + float(
+            geometry.radius)
+    if kind == "Box":
+        signs = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)])
+        corners = c + (signs * np.asarray(geometry.halfSide, dtype=float)) @ R.T
+        return float(_segment_distance(corners, a, b).max())
+    if kind == "mesh":
+        v = np.asarray(geometry.vertices(), dtype=float).reshape(-1, 3)
+        return float(_segment_distance(v @ R.T + c, a, b).max())
+    # a cylinder: the farthest point is on a rim
+    r, z = float(geometry.radius), R[:, 2]
+    h = float(geometry.halfLength) * z
+    ab = b - a
+    e = ab / np.linalg.norm(ab) if np.linalg.norm(ab) > 0 else z
+    if np.linalg.norm(np.cross(z, e)) < 1e-12:  # along the segment: the rims' far points
+        off = (c - a) - ((c - a) @ e) * e  # from the segment's line to the cylinder's axis
+        u = off / np.linalg.norm(off) if np.linalg.norm(off) > 1e-15 else R[:, 0]
+        return float(_segment_distance(np.array([c - h + r * u, c + h + r * u]), a, b).max())
+    ang = np.linspace(0.0, 2 * math.pi, _RIM_SAMPLES, endpoint=False)
+    ring = r * (np.outer(np.cos(ang), R[:, 0]) + np.outer(np.sin(ang), R[:, 1]))
+    rims = np.vstack([c - h + ring, c + h + ring])
+    return float(_segment_distance(rims, a, b).max()) + 2 * r * math.sin(
+        math.pi / (2 * _RIM_SAMPLES))
+
+
+def collision_radius(arm: UrdfArm, ends) -> float:
+    """The radius of the capsule about a link's segment that holds its collision geometry.
+
+    ``ends = (a, b)`` are two named points of ``arm`` (:attr:`Arm.points`) on one
+    link (:class:`~p3rlib.arms.tasks.LinkClearanceTask`'s ``ends``); the geometry is
+    that of :func:`collision_shapes` on that link (the higher of the two points'
+    links: a point on the next joint's axis rides on the link before). The radius is
+    the largest distance of that geometry from the segment, so the capsule of this
+    radius about ``a b`` contains it:
+
+    * a sphere: its centre's distance plus its radius (exact);
+    * a capsule: the larger of its two end centres' distances plus its radius (exact:
+      the distance to a segment is convex, so its maximum over the capsule's axis is
+      at an end);
+    * a box or a mesh: the largest distance of its corners or vertices (exact for the
+      box and for the mesh's convex hull, for the same reason);
+    * a cylinder: the far points of its two rims when its axis is along the segment
+      (exact; parallel to 1e-12); otherwise its rims sampled at 4096 points each
+      plus the sampling gap ``2 r sin(pi / 8192)``: an upper bound within ``8e-4 r``.
+
+    Geometry of the links beyond (the next joints move it) is not counted: for the
+    Panda's forearm, ``("elbow", "wrist")`` on link 4, that is ``panda_link4``'s
+    mesh, not ``panda_link5``'s, which joint 5 turns about an axis that is not the
+    segment's.
+
+    Raises
+    ------
+    ValueError
+        ``arm`` is not a URDF arm, ``ends`` are not two named points of it, the
+        file's collision geometry cannot be read, or the link has none.
+
+    Examples
+    --------
+    >>> arm = urdf_arm("panda")
+    >>> round(collision_radius(arm, ("elbow", "wrist")), 4)
+    0.1169
+    """
+    if not isinstance(arm, UrdfArm):
+        raise ValueError(f"arm must be a URDF arm read by arm_from_urdf, got "
+                         f"{type(arm).__name__}")
+    if (not isinstance(ends, (tuple, list)) or len(ends) != 2
+            or not all(isinstance(e, str) for e in ends)):
+        raise ValueError(f"ends must be two names of points of arm {arm.name!r}, got "
+                         f"{describe_value(ends)}")
+    unknown = [e for e in ends if e not in arm.points]
+    if unknown:
+        raise ValueError(f"{unknown[0]!r} is not a named point of arm {arm.name!r}; its "
+                         f"points are {_names(arm.points)}")
+    pa, pb = (arm.points[e] for e in ends)
+    link = max(pa.link, pb.link)
+    if link == 0:
+        raise ValueError(f"the segment {ends[0]!r}-{ends[1]!r} is on the base (link 0), "
+                         f"which the arm's joints do not move")
+    shapes = collision_shapes(arm, link)
+    if not shapes:
+        raise ValueError(f"link {link} of arm {arm.name!r} (after joint "
+                         f"{arm.joints[link - 1]!r}) has no collision geometry in "
+                         f"{str(arm.source)!r}: give the radius")
+    a, b = np.asarray(pa.home, dtype=float), np.asarray(pb.home, dtype=float)
+    return max(_shape_reach(kind, T, g, a, b) for _, kind, T, g in shapes)
