@@ -98,7 +98,7 @@ def circle_scenario(arm: Arm, q0=None, *, centre=None, radius: float = 0.1,
                     dt: float = 0.001,
                     obstacles: Sequence = (), point: str | None = None, limit: float = 0.1,
                     t_in: float = 0.1, t_out: float = 0.05, trigger: str = "limit",
-                    output_end: str = "matched") -> ArmScenario:
+                    output_end: str = "matched", secondary=None) -> ArmScenario:
     """The tool of ``arm`` on a circle, one loop per ``period``, a point kept clear of a sphere.
 
     Parameters
@@ -132,6 +132,11 @@ def circle_scenario(arm: Arm, q0=None, *, centre=None, radius: float = 0.1,
         or m.
     t_in, t_out, trigger, output_end
         As :class:`~p3rlib.arms.loop.ArmScenario`.
+    secondary : callable, optional
+        ``secondary(arm, q0)``: the secondary task, in place of the one ``obstacles``
+        and ``point`` make (for a link or a capsule obstacle,
+        :func:`p3rlib.arms.scenario_files.clearance_task`); ``obstacles`` must then
+        be empty.
 
     Returns
     -------
@@ -177,7 +182,11 @@ def circle_scenario(arm: Arm, q0=None, *, centre=None, radius: float = 0.1,
     if len(obstacles) > 1:
         raise ValueError(f"{len(obstacles)} obstacles given, but the loop holds one secondary "
                          f"task at a time: give one")
-    if obstacles:
+    if secondary is not None:
+        if obstacles:
+            raise ValueError("give obstacles or secondary, not both")
+        task = secondary(arm, q0)
+    elif obstacles:
         ob = obstacles[0]
         if not (isinstance(ob, (tuple, list)) and len(ob) == 2):
             raise ValueError(f"an obstacle must be (centre, radius), got {describe_value(ob)}")
