@@ -75,7 +75,7 @@ from pathlib import Path
 
 __all__ = ["OutputError", "OutputFiles", "write_file", "write_text", "remove_stale",
            "LOCK_WAIT", "quote", "shorten", "output_folder", "read_capped", "read_csv_rows",
-           "csv_columns", "read_json_object"]
+           "csv_columns", "read_json"]
 
 #: Seconds a writer waits for another writer's renames into the same folder (they take
 #: milliseconds; a writer still renaming after this is stuck, on a hung disk say).
@@ -765,11 +765,24 @@ def _is_float(text: str) -> bool:
     return True
 
 
+
+class _HugeInteger:
+    """An integer literal too long for :class:`int` (over 4300 digits): read, then refused
+    by every number check (it is not a number)."""
+
+    def __init__(self, digits: int):
+        self.digits = digits
+
+    def __repr__(self) -> str:
+        return f"an integer of {self.digits} digits"
+
+
 class _DuplicateKey(ValueError):
     """A JSON object that names a key twice (JSON would keep the last, silently)."""
 
 
 def _unique_keys(pairs) -> dict:
+    """``object_pairs_hook`` of :func:`json.loads`: a dict, or ``_DuplicateKey``."""
     out: dict = {}
     for k, v in pairs:
         if k in out:
@@ -779,37 +792,39 @@ def _unique_keys(pairs) -> dict:
 
 
 def _json_int(text: str):
-    """An integer literal; over 4000 digits, a string that no number check accepts (Python
-    refuses to convert more than 4300)."""
+    """``parse_int`` of :func:`json.loads`: Python refuses to convert over 4300 digits."""
     digits = len(text.lstrip("-"))
-    return int(text) if digits <= 4000 else f"<an integer of {digits} digits>"
+    return int(text) if digits <= 4000 else _HugeInteger(digits)
 
 
-def read_json_object(path, limit: int, what: str) -> dict:
-    """The JSON object in ``path`` (at most ``limit`` bytes, :func:`read_capped`), or a
+def read_json(path, limit: int, what: str, deep: str = ""):
+    """The JSON value in ``path`` (at most ``limit`` bytes, :func:`read_capped`), or a
     one-line ValueError naming ``what`` and the file: not JSON (with line and column), a
-    key given twice, nested too deeply, or not an object.
+    key given twice, nested too deeply (``deep`` says what the file should hold), or an
+    integer literal too long to convert.
 
-    The same rules as :func:`p3rlib.p3r.load_scenario`'s reading of a P3R scenario.
+    The reader of the P3R's scenarios (:func:`p3rlib.p3r.load_scenario`) and of the
+    arms' (:func:`p3rlib.arms.scenario_files.load_arm_scenario`). An integer of over
+    4000 digits is read as a placeholder that no number check accepts.
 
     Examples
     --------
-    >>> import json, os, tempfile
+    >>> import os, tempfile
     >>> f = os.path.join(tempfile.mkdtemp(), "s.json")
     >>> with open(f, "w") as fh:
     ...     _ = fh.write('{"dt": 0.01, "dt": 0.02}')
-    >>> read_json_object(f, 1000, "arm scenario file")
+    >>> read_json(f, 1000, "scenario file")
     Traceback (most recent call last):
         ...
-    ValueError: arm scenario file ... gives the key 'dt' twice; give each key once (JSON \
-would keep the last silently)
+    ValueError: scenario file ... gives the key 'dt' twice; give each key once (JSON would \
+keep the last silently)
     """
     import json
 
     text = read_capped(path, limit, what)
     shown = quote(path)
     try:
-        data = json.loads(text, parse_int=_json_int, object_pairs_hook=_unique_keys)
+        return json.loads(text, parse_int=_json_int, object_pairs_hook=_unique_keys)
     except json.JSONDecodeError as e:
         raise ValueError(f"{what} {shown} is not valid JSON: {e.msg} at line {e.lineno} "
                          f"column {e.colno}") from None
@@ -817,9 +832,6 @@ would keep the last silently)
         raise ValueError(f"{what} {shown} gives the key {shorten(repr(e.args[0]), 40)} twice; "
                          f"give each key once (JSON would keep the last silently)") from None
     except RecursionError:
-        raise ValueError(f"{what} {shown} is nested too deeply to read") from None
-    except ValueError as e:
+        raise ValueError(f"{what} {shown} is nested too deeply to read{deep}") from None
+    except ValueError as e:  # e.g. an integer literal of more than 4300 digits
         raise ValueError(f"{what} {shown} cannot be read: {shorten(e, 200)}") from None
-    if not isinstance(data, dict):
-        raise ValueError(f"{what} {shown} must hold a JSON object, got {type(data).__name__}")
-    return data

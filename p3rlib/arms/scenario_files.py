@@ -2,22 +2,21 @@
 
 What ``python -m p3rlib simulate --robot ... --base-link ... --dt ...`` says with
 options, a file says with keys (:data:`ARM_SCENARIO_KEYS`); ``simulate --scenario
-FILE.json`` runs it, and options given on the command line replace the file's values.
-The example ``data/panda_forearm.json``::
+FILE.json`` runs it, and an option given on the command line replaces the file's
+value (:func:`load_arm_scenario`'s ``overrides``). For example::
 
     {"robot": "panda",
      "path": {"radius": 0.1, "plane": "yz", "period": 1.0, "duration": 1.0},
      "dt": 0.001,
      "obstacles": [{"sphere": [0.45, 0.0, 0.9], "radius": 0.1}],
-     "watch": [{"link": ["elbow", "wrist"], "radius": 0.0}],
-     "limit": 0.1, "method": "smooth"}
+     "watch": [{"link": ["elbow", "wrist"], "radius": 0.05}],
+     "limit": 0.1, "method": "smooth", "out": "panda.csv"}
 
 Keys (every one but ``robot`` optional; SI units):
 
 * ``robot``: ``"panda"`` (the DH Panda, :func:`~p3rlib.arms.catalog.panda_arm`),
-  ``"tiago"`` (:func:`~p3rlib.arms.urdf.urdf_arm`), or the path of a URDF file
-  (relative to the scenario file's folder), which needs ``base_link`` and
-  ``tool_link`` (:func:`~p3rlib.arms.urdf.arm_from_urdf`);
+  ``"tiago"`` (:func:`~p3rlib.arms.urdf.urdf_arm`), or the path of a URDF file,
+  which needs ``base_link`` and ``tool_link`` (:func:`~p3rlib.arms.urdf.arm_from_urdf`);
 * ``start``: the start configuration, one value per joint (default: the preset's
   ready pose, :data:`~p3rlib.arms.scenarios.READY`; the middle of the limits for a URDF);
 * ``path``: the tool's circle, ``centre`` (3 numbers), ``radius``, ``plane`` (``xy``,
@@ -33,7 +32,10 @@ Keys (every one but ``robot`` optional; SI units):
   Default: the point ``"elbow"``. A capsule obstacle needs a watched link;
 * ``limit`` (the clearance limit, or the joint-limit margin without obstacles),
   ``method`` (``abrupt`` or ``smooth``), ``trigger`` (``limit`` or ``anticipate``),
-  ``t_in`` and ``t_out``.
+  ``t_in`` and ``t_out``;
+* ``out``: the CSV file the command line writes.
+
+A relative path in a file (``robot``, ``out``) is relative to the file's folder.
 
 Each obstacle and each watched point or link make one clearance task; today's loop
 switches one secondary task (:class:`~p3rlib.arms.loop.ArmScenario`), so a file
@@ -52,7 +54,7 @@ from dataclasses import dataclass, fields
 from dataclasses import replace as _replace
 from pathlib import Path
 
-from ..files import quote, read_json_object, shorten
+from ..files import quote, read_json, shorten
 from ..kinematics.polynomials import check_transition
 from ..kinematics.screws import check_scalar, describe_value
 from .loop import MAX_STEPS, MIN_DT, ArmScenario
@@ -66,7 +68,7 @@ __all__ = ["ArmScenarioFile", "load_arm_scenario", "is_arm_scenario", "clearance
 ARM_PRESETS = ("panda", "tiago")
 #: The keys of an arm scenario file.
 ARM_SCENARIO_KEYS = ("robot", "base_link", "tool_link", "start", "path", "dt", "obstacles",
-                     "watch", "limit", "method", "trigger", "t_in", "t_out")
+                     "watch", "limit", "method", "trigger", "t_in", "t_out", "out")
 #: The keys of its ``path``.
 PATH_KEYS = ("centre", "radius", "plane", "period", "duration")
 #: The switching methods.
@@ -189,7 +191,7 @@ _CHECKS = {
     "limit": lambda v, f: check_scalar(v, f),
     "method": lambda v, f: _choice(v, f, METHODS),
     "trigger": lambda v, f: _choice(v, f, TRIGGERS),
-    "t_in": _time, "t_out": _time,
+    "t_in": _time, "t_out": _time, "out": _name,
 }
 
 
@@ -226,6 +228,7 @@ class ArmScenarioFile:
     trigger: str | None = None
     t_in: float | None = None
     t_out: float | None = None
+    out: str | None = None
     source: str = ""
 
     def __post_init__(self):
@@ -270,6 +273,9 @@ class ArmScenarioFile:
             changes["path"] = {**self.path, **_path(changes["path"])}
         return _replace(self, **changes)
 
+    def _where(self) -> str:
+        return f"arm scenario file {self.source}: " if self.source else ""
+
     def arm(self):
         """``(arm, ready, plane)``: the robot, its default start (``None``: the middle of
         its limits) and circle plane.
@@ -277,7 +283,7 @@ class ArmScenarioFile:
         Raises
         ------
         ValueError
-            A URDF that cannot be read, a link it does not have.
+            A URDF that cannot be read, a link it does not have (naming the file).
         RobotsMissing
             A URDF robot without the ``[robots]`` extra.
         """
@@ -293,7 +299,10 @@ class ArmScenarioFile:
             return (urdf_arm("tiago"), *scenarios.READY["tiago"])
         from .urdf import arm_from_urdf
 
-        return arm_from_urdf(self.robot, self.base_link, self.tool_link), None, "yz"
+        try:
+            return arm_from_urdf(self.robot, self.base_link, self.tool_link), None, "yz"
+        except ValueError as e:
+            raise ValueError(f"{self._where()}{e}") from None
 
     def scenario(self, built=None) -> ArmScenario:
         """The :class:`~p3rlib.arms.loop.ArmScenario` of the file (``built``: what
@@ -302,35 +311,83 @@ class ArmScenarioFile:
         Raises
         ------
         ValueError
-            What :func:`~p3rlib.arms.scenarios.circle_scenario` and the tasks refuse
-            (a start of the wrong length, a point the arm does not have, a start inside
-            the limit), a capsule obstacle without a watched link, ``"radius": "urdf"``
-            on an arm that is not read from a URDF, or more than one clearance task.
+            Naming the file and the field: what
+            :func:`~p3rlib.arms.scenarios.circle_scenario` and the tasks refuse (a
+            start of the wrong length, a point the arm does not have, a start inside
+            the limit), a capsule obstacle without a watched link, ``"radius":
+            "urdf"`` on an arm that is not read from a URDF, or more than one
+            clearance task.
+
+        Examples
+        --------
+        >>> sc = ArmScenarioFile(robot="panda", dt=0.01, path={"duration": 0.05},
+        ...                      obstacles=[{"sphere": [0.4, 0.3, 0.5], "radius": 0.1}],
+        ...                      watch=[{"link": ["elbow", "wrist"], "radius": 0.05}])
+        >>> run = sc.scenario()
+        >>> run.n_steps, type(run.mechanism.tasks[run.task]).__name__
+        (6, 'LinkClearanceTask')
+        >>> sc.replace(watch=["knee"]).scenario()
+        Traceback (most recent call last):
+        ...
+        ValueError: watch[0]: 'knee' is not a named point of arm 'panda'; its points are \
+elbow, wrist
         """
+        arm, ready, plane = self.arm() if built is None else built
+        try:
+            return self._scenario(arm, ready, plane)
+        except ValueError as e:
+            raise ValueError(f"{self._where()}{e}") from None
+
+    def _scenario(self, arm, ready, plane) -> ArmScenario:
         from .scenarios import circle_scenario
 
-        arm, ready, plane = self.arm() if built is None else built
+        for i, w in enumerate(self.watch):
+            for j, point in enumerate((w,) if isinstance(w, str) else w["link"]):
+                if point not in arm.points:
+                    at = f"watch[{i}]" if isinstance(w, str) else f"watch[{i}].link[{j}]"
+                    raise ValueError(f"{at}: {point!r} is not a named point of arm "
+                                     f"{arm.name!r}; its points are "
+                                     f"{_listed(arm.points)}")
         q0 = ready if self.start is None else self.start
+        if q0 is not None:
+            try:
+                q0 = arm.check_q(q0)
+            except ValueError as e:
+                raise ValueError(f"start: {e}") from None
         options = {k: v for k, v in self.path.items() if k != "plane"}
         options.update({k: getattr(self, k) for k in ("dt", "limit", "t_in", "t_out",
                                                       "trigger")
                         if getattr(self, k) is not None})
+        plane = self.path.get("plane", plane)
         if not self.obstacles and not self.watch:
-            return circle_scenario(arm, q0, plane=self.path.get("plane", plane), **options)
+            return circle_scenario(arm, q0, plane=plane, **options)
         if not self.obstacles:
             raise ValueError("watch names what is kept clear of the obstacles, but there are "
                              "no obstacles: give obstacles (or no watch, for the joint-limit "
                              "margin)")
         watch = self.watch or ("elbow",)
-        pairs = [(w, o) for o in self.obstacles for w in watch]
+        pairs = [(i, w, j, o) for j, o in enumerate(self.obstacles)
+                 for i, w in enumerate(watch)]
         if len(pairs) > 1:
             raise ValueError(f"{len(self.obstacles)} obstacle(s) and {len(watch)} watched "
                              f"point(s) or link(s) make {len(pairs)} clearance tasks, but the "
                              f"arm loop switches one secondary task at a time: give one "
                              f"obstacle and one watched point or link")
-        (w, o), = pairs
-        return circle_scenario(arm, q0, plane=self.path.get("plane", plane),
-                               secondary=lambda arm, q: clearance_task(arm, w, o, q), **options)
+        (i, w, j, o), = pairs
+
+        def secondary(arm, q):
+            try:
+                return clearance_task(arm, w, o, q)
+            except ValueError as e:
+                raise ValueError(f"watch[{i}] and obstacles[{j}]: {e}") from None
+
+        return circle_scenario(arm, q0, plane=plane, secondary=secondary, **options)
+
+
+def _listed(names, most: int = 12) -> str:
+    names = list(names)
+    more = f" and {len(names) - most} more" if len(names) > most else ""
+    return ", ".join(names[:most]) + more
 
 
 def clearance_task(arm, watched, obstacle: Mapping, q_ref=None):
@@ -387,19 +444,36 @@ point 'elbow'
                              q_ref=q_ref)
 
 
-def _from(data: Mapping, shown: str, folder: Path | None) -> ArmScenarioFile:
+def _from(data: Mapping, folder: Path | None, overrides: Mapping, shown: str
+          ) -> ArmScenarioFile:
     _unknown(data, ARM_SCENARIO_KEYS, "arm scenario")
+    data = dict(data)
+    for key in ("robot", "out"):  # a file's paths are relative to its folder
+        v = data.get(key)
+        if (folder is not None and isinstance(v, str) and v.strip()
+                and not (key == "robot" and v in ARM_PRESETS) and not Path(v).is_absolute()):
+            data[key] = str(folder / v)
+    overrides = dict(overrides or {})
+    _unknown(overrides, ARM_SCENARIO_KEYS, "override")
+    if overrides.get("path") is not None and isinstance(data.get("path"), Mapping):
+        overrides["path"] = {**data["path"], **overrides["path"]}
+    data.update({k: v for k, v in overrides.items() if v is not None})
     if "robot" not in data:
         raise ValueError("robot is missing: give \"panda\", \"tiago\" or a URDF file's path")
-    robot = data["robot"]
-    if (folder is not None and isinstance(robot, str) and robot not in ARM_PRESETS
-            and robot.strip() and not Path(robot).is_absolute()):
-        robot = str(folder / robot)
-    return ArmScenarioFile(**{**data, "robot": robot}, source=shown)
+    return ArmScenarioFile(**data, source=shown)
 
 
-def load_arm_scenario(source) -> ArmScenarioFile:
+def load_arm_scenario(source, overrides: Mapping | None = None) -> ArmScenarioFile:
     """Read an arm scenario from a JSON file (a path) or a dict, every field checked.
+
+    Parameters
+    ----------
+    source : str, pathlib.Path or mapping
+        The file (its relative ``robot`` and ``out`` paths are taken from its
+        folder) or the keys themselves (:data:`ARM_SCENARIO_KEYS`).
+    overrides : mapping, optional
+        Fields that replace the file's (``None`` values are skipped; ``path`` is merged
+        key by key): the command line's options. ``robot`` may be given here alone.
 
     Raises
     ------
@@ -410,6 +484,8 @@ def load_arm_scenario(source) -> ArmScenarioFile:
 
     Examples
     --------
+    >>> load_arm_scenario({"robot": "panda"}, {"dt": 0.01, "path": {"radius": 0.05}}).dt
+    0.01
     >>> load_arm_scenario({"robot": "panda", "path": {"radius": -0.1}})
     Traceback (most recent call last):
     ...
@@ -418,10 +494,19 @@ def load_arm_scenario(source) -> ArmScenarioFile:
     Traceback (most recent call last):
     ...
     ValueError: arm scenario: obstacles[0].sphere must be a list of 3 numbers, got [0, 0]
+    >>> load_arm_scenario({"robot": "panda", "speed": 2})
+    Traceback (most recent call last):
+    ...
+    ValueError: arm scenario: unknown arm scenario key(s) ['speed']; allowed: robot, \
+base_link, tool_link, start, path, dt, obstacles, watch, limit, method, trigger, t_in, t_out, out
     """
     if isinstance(source, (str, Path)):
         shown = quote(source)
-        data = read_json_object(source, MAX_ARM_SCENARIO_BYTES, "arm scenario file")
+        data = read_json(source, MAX_ARM_SCENARIO_BYTES, "arm scenario file",
+                         " (an arm scenario is one object of numbers, strings and lists)")
+        if not isinstance(data, dict):
+            raise ValueError(f"arm scenario file {shown} must hold a JSON object, got "
+                             f"{type(data).__name__}")
         folder = Path(source).parent
         where = f"arm scenario file {shown}"
     elif isinstance(source, Mapping):
@@ -430,7 +515,7 @@ def load_arm_scenario(source) -> ArmScenarioFile:
         raise ValueError(f"an arm scenario is a JSON file's path or a dict, got "
                          f"{type(source).__name__}")
     try:
-        return _from(data, shown, folder)
+        return _from(data, folder, overrides or {}, shown)
     except ValueError as e:
         raise ValueError(f"{where}: {e}") from None
 
@@ -445,7 +530,7 @@ def is_arm_scenario(path) -> bool:
     False
     """
     try:
-        data = read_json_object(path, MAX_ARM_SCENARIO_BYTES, "scenario file")
+        data = read_json(path, MAX_ARM_SCENARIO_BYTES, "scenario file")
     except ValueError:
         return False
-    return "robot" in data
+    return isinstance(data, dict) and "robot" in data

@@ -10,7 +10,6 @@ them. SI units throughout.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
@@ -19,7 +18,7 @@ import numpy as np
 
 from ..arms.loop import MAX_STEPS, MIN_DT, sample_count
 from ..arms.policy import TRIGGERS
-from ..files import quote, read_capped, shorten
+from ..files import read_json, shorten
 from ..kinematics.polynomials import MAX_TRANSITION, check_transition
 from ..kinematics.screws import check_scalar, describe_value
 
@@ -322,36 +321,6 @@ def _trajectory_fields(d: dict) -> dict:
     return out
 
 
-class _HugeInteger:
-    """An integer literal too long for :class:`int` (over 4300 digits): read, then refused."""
-
-    def __init__(self, digits: int):
-        self.digits = digits
-
-    def __repr__(self) -> str:
-        return f"an integer of {self.digits} digits"
-
-
-class _DuplicateKey(ValueError):
-    """A JSON object that names a key twice (JSON would keep the last, silently)."""
-
-
-def _unique_keys(pairs) -> dict:
-    """``object_pairs_hook`` of :func:`json.loads`: a dict, or ``_DuplicateKey``."""
-    out: dict = {}
-    for k, v in pairs:
-        if k in out:
-            raise _DuplicateKey(k)
-        out[k] = v
-    return out
-
-
-def _json_int(text: str):
-    """``parse_int`` of :func:`json.loads`: Python refuses to convert over 4300 digits."""
-    digits = len(text.lstrip("-"))
-    return int(text) if digits <= 4000 else _HugeInteger(digits)
-
-
 #: The scenario dictionary of the defaults, for reference and for the CLI.
 PAPER_DEFAULTS: dict = {}
 
@@ -391,23 +360,8 @@ def load_scenario(source=None) -> Scenario:
         return source
     if isinstance(source, (str, Path)):
         path = Path(source)
-        text = read_capped(path, MAX_SCENARIO_BYTES, "scenario file")
-        shown = quote(path)
-        try:
-            data = json.loads(text, parse_int=_json_int, object_pairs_hook=_unique_keys)
-        except json.JSONDecodeError as e:
-            raise ValueError(f"scenario file {shown} is not valid JSON: {e.msg} at line "
-                             f"{e.lineno} column {e.colno}") from None
-        except _DuplicateKey as e:
-            raise ValueError(f"scenario file {shown} gives the key "
-                             f"{shorten(repr(e.args[0]), 40)} twice; give each key once "
-                             f"(JSON would keep the last silently)") from None
-        except RecursionError:
-            raise ValueError(f"scenario file {shown} is nested too deeply to read (a "
-                             f"scenario is one object of numbers, strings and lists)") from None
-        except ValueError as e:  # e.g. an integer literal of more than 4300 digits
-            raise ValueError(f"scenario file {shown} cannot be read: "
-                             f"{shorten(e, 200)}") from None
+        data = read_json(path, MAX_SCENARIO_BYTES, "scenario file",
+                         " (a scenario is one object of numbers, strings and lists)")
     elif isinstance(source, dict):
         data = source
     else:
