@@ -521,16 +521,23 @@ base_link, tool_link, start, path, dt, obstacles, watch, limit, method, trigger,
 
 
 def is_arm_scenario(path) -> bool:
-    """Whether ``path`` holds an arm scenario (a JSON object with a ``robot`` key); a file
-    that cannot be read as JSON is not one (the P3R's reader reports why).
+    """Whether the scenario file ``path`` holds an arm scenario (a JSON object with a
+    ``robot`` key) rather than a P3R scenario (:func:`p3rlib.p3r.load_scenario`).
+
+    Raises
+    ------
+    ValueError
+        The file cannot be read as JSON (:func:`p3rlib.files.read_json`'s message).
 
     Examples
     --------
-    >>> is_arm_scenario("no such file.json")
-    False
+    >>> import os, tempfile
+    >>> f = os.path.join(tempfile.mkdtemp(), "s.json")
+    >>> with open(f, "w") as fh:
+    ...     _ = fh.write('{"robot": "panda"}')
+    >>> is_arm_scenario(f)
+    True
     """
-    try:
-        data = read_json(path, MAX_ARM_SCENARIO_BYTES, "scenario file")
-    except ValueError:
-        return False
+    data = read_json(path, MAX_ARM_SCENARIO_BYTES, "scenario file",
+                     " (a scenario is one object of numbers, strings and lists)")
     return isinstance(data, dict) and "robot" in data

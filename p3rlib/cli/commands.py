@@ -83,22 +83,28 @@ def _parser() -> argparse.ArgumentParser:
                    help="print the summary as JSON (only JSON on stdout)")
     r.add_argument("--quiet", action="store_true", help="no progress bars")
     s = sub.add_parser("simulate", help="simulate one scenario and write a CSV")
-    s.add_argument("--robot", type=robot_name, default="p3r", metavar="ROBOT",
+    s.add_argument("--robot", type=robot_name, metavar="ROBOT",
                    help=f"{', '.join(ROBOTS)} or PATH.urdf. p3r: the paper's robot (default); "
                         "panda: the Franka Emika Panda's elbow kept clear of a sphere "
                         "(p3rlib.arms.panda_example; with an arm option other than --dt, the "
                         "DH Panda "
                         "on a circle_scenario); tiago: PAL's TIAGo, torso lift and arm; "
                         "PATH.urdf: the chain from --base-link to --tool-link "
-                        "(p3rlib.arms.circle_scenario)")
-    s.add_argument("--scenario", help="scenario JSON file (default: the reconstruction; "
-                                      "--robot p3r only)")
-    s.add_argument("--method", choices=("abrupt", "smooth"), required=True)
+                        "(p3rlib.arms.circle_scenario); with --scenario ARM.json, the file's "
+                        "robot")
+    s.add_argument("--scenario", metavar="FILE.json",
+                   help="scenario JSON file: a P3R scenario (default: the reconstruction), "
+                        "or an arm scenario, which names its robot "
+                        "(p3rlib.arms.scenario_files; the options below replace its values)")
+    s.add_argument("--method", choices=("abrupt", "smooth"),
+                   help="the switching method (required, unless an arm scenario file "
+                        "gives it)")
     s.add_argument("--engine", choices=ENGINES, default=None,
                    help="--robot p3r: kernel (the float kernel, default), stepper (the "
                         "generic arm backend; the same run) or generic (the chains' own "
                         "kinematics); --robot panda always runs on the generic arm backend")
-    s.add_argument("--out", required=True, help="CSV file to write")
+    s.add_argument("--out", help="CSV file to write (required, unless an arm scenario file "
+                                 "gives it)")
     add_arm_options(s)
     w = sub.add_parser("sweep", help="smooth runs over a grid of t_in and speed factors "
                                      "(heat-map data, .npz)")
@@ -222,16 +228,23 @@ def _one_blas_thread():
                 os.environ[name] = value
 
 
+def _required(args) -> None:
+    """``--method`` and ``--out``, which only an arm scenario file may leave out."""
+    for name in ("method", "out"):
+        if getattr(args, name) is None:
+            raise ValueError(f"--{name} is required: give --{name} "
+                             + ("abrupt or smooth" if name == "method" else "FILE.csv"))
+
+
 def _simulate_panda(args) -> int:
     from ..arms.examples import panda_example
     from ..arms.io import write_csv
     from ..arms.loop import simulate_arm
 
-    if args.scenario is not None:
-        raise ValueError("--scenario is a P3R scenario: it cannot be used with --robot panda")
     if args.engine == "kernel":
         raise ValueError("--engine kernel is the P3R's float kernel: --robot panda always runs "
                          "on the generic arm loop (--engine stepper)")
+    _required(args)
     out = args.out
     with OutputFiles([out]) as staged:  # checks --out before computing
         result = simulate_arm(panda_example(**({} if args.dt is None else {"dt": args.dt})),
@@ -258,15 +271,26 @@ def _warn_limits(result) -> None:
 
 
 def _simulate(args) -> int:
+    from ..arms.scenario_files import is_arm_scenario
+
+    arm_file = args.scenario is not None and is_arm_scenario(args.scenario)
+    robot = args.robot or ("arm" if arm_file else "p3r")
+    if args.scenario is not None and robot != "p3r" and not arm_file:
+        raise ValueError(f"--scenario {quote(args.scenario)} is a P3R scenario (it names no "
+                         f"robot): it cannot be used with --robot {quote(robot)}")
+    if robot == "p3r" and arm_file:
+        raise ValueError(f"--scenario {quote(args.scenario)} is an arm scenario (it names a "
+                         f"robot): leave out --robot p3r, or give a P3R scenario")
     given = arm_options_given(args)
-    if args.robot == "p3r" and given:
+    if robot == "p3r" and given:
         raise ValueError(f"{given[0]} is for an arm (--robot panda, tiago or PATH.urdf); a P3R "
                          f"run is set by --scenario")
-    if args.robot == "panda" and given in ([], ["--dt"]):
+    if robot == "panda" and given in ([], ["--dt"]) and args.scenario is None:
         return _simulate_panda(args)
-    if args.robot != "p3r":
+    if robot != "p3r":
         _say(simulate_arm_command(args))
         return 0
+    _required(args)
     from ..p3r.io import write_csv
     from ..p3r.scenario import load_scenario
     from ..p3r.simulation import simulate

@@ -98,9 +98,9 @@ def test_a_bad_robot_is_one_line_and_exit_2(tmp_path):
 
 
 @pytest.mark.parametrize("extra, message", [
-    (["--scenario", "s.json"], "--scenario is a P3R scenario"),
+    (["--scenario", "s.json"], "scenario file not found: s.json"),
     (["--engine", "kernel"], "--robot panda always runs on the generic arm loop"),
-    (["--method", "smooth"], "the following arguments are required: --out"),
+    (["--method", "smooth"], "--out is required: give --out FILE.csv"),
 ])
 def test_panda_usage_errors_are_one_line(tmp_path, capsys, extra, message):
     args = ["simulate", "--robot", "panda", *extra]
