@@ -5,6 +5,16 @@ through the generic time loop (``p3rlib.arms.simulate_arm``), the P3R through th
 loop, and the P3R through ``p3rlib.simulate`` (the float kernel and the numpy
 Stepper loop), and reports medians and each one's ratio to the kernel.
 
+With ``--arms``: one 1 s / 1 ms smooth run of each arm of the catalogue, the tool on
+:func:`p3rlib.arms.scenarios.circle_scenario`'s circle from the arm's ready pose
+(:data:`p3rlib.arms.scenarios.READY`) with the margin to the nearest joint limit as the
+secondary task (``simulate --robot ...``'s default scenario): the DH Panda
+(``panda_arm``), the Panda of its URDF, TIAGo (torso lift and arm) and Baxter's left arm
+(``urdf_arm``), and the Panda example (``panda_example``: its elbow kept clear of a
+sphere, the run that switches), against one P3R run through ``p3rlib.simulate`` (the
+float kernel) in the same process, each a median of ``--repeat`` interleaved rounds
+(default 5) and its ratio to the P3R run. The URDF arms need the ``[robots]`` extra.
+
 With ``--batch N``: N Panda runs (the sphere moved by seeded random offsets of up to
 3 cm) through the batched engine (``p3rlib.arms.simulate_arm_batch``) against the same
 runs one by one through ``simulate_arm`` in this process, as the cost per run and
@@ -14,6 +24,7 @@ and its float kernel. The batched rows are medians of ``--repeat`` rounds (defau
 the serial runs are timed once each (their median and their sum).
 
 Run:  OPENBLAS_NUM_THREADS=1 python benchmarks/bench_arms.py [--repeat 7] [--json out.json]
+      OPENBLAS_NUM_THREADS=1 python benchmarks/bench_arms.py --arms [--repeat 5]
       OPENBLAS_NUM_THREADS=1 python benchmarks/bench_arms.py --batch 64 [--repeat 3]
 """
 
@@ -38,11 +49,13 @@ def main(argv=None) -> int:
                     help="timed rounds (default 7; 3 with --batch)")
     ap.add_argument("--batch", type=int, default=None, metavar="N",
                     help="N Panda runs batched against the same runs serial")
+    ap.add_argument("--arms", action="store_true",
+                    help="one smooth run of each arm (P3R, Panda DH and URDF, TIAGo, Baxter)")
     ap.add_argument("--json", help="also write the numbers to this file")
     args = ap.parse_args(argv)
     print(machine.line())
     if args.repeat is None:
-        args.repeat = 7 if args.batch is None else 3
+        args.repeat = 3 if args.batch is not None else 5 if args.arms else 7
     if args.repeat < 1:
         print("error: --repeat must be >= 1", file=sys.stderr)
         return 2
@@ -51,6 +64,8 @@ def main(argv=None) -> int:
             print("error: --batch must be >= 1", file=sys.stderr)
             return 2
         return batch_main(args)
+    if args.arms:
+        return arms_main(args)
     panda, p3r = panda_example(), p3r_scenario(Scenario())
     cases = {
         "panda smooth (generic loop)": lambda: simulate_arm(panda, "smooth"),
@@ -75,6 +90,50 @@ def main(argv=None) -> int:
         rows[k] = {"median_ms": m, "min_ms": min(v), "x_kernel": m / base}
         print(f"{k:34s} {m:8.1f} ms (min {min(v):7.1f})  {m / base:6.1f}x the kernel")
     print(f"(medians of {args.repeat} interleaved rounds, 1001 steps each)")
+    print(machine.line())
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as f:
+            json.dump({"machine": machine.describe(), "rows": rows}, f, indent=2)
+    return 0
+
+
+def arms_main(args) -> int:
+    """``--arms``: one 1 s / 1 ms smooth run per arm, the P3R's in the same process."""
+    from p3rlib.arms import panda_arm
+    from p3rlib.arms.scenarios import READY, circle_scenario
+    from p3rlib.arms.urdf import urdf_arm
+
+    def arm_run(arm, preset):
+        q0, plane = READY[preset]
+        return circle_scenario(arm, q0, plane=plane)  # 1 s, dt = 1 ms
+
+    arms = {"panda DH": arm_run(panda_arm(), "panda"),
+            "panda DH, elbow + sphere": panda_example(),
+            "panda URDF": arm_run(urdf_arm("panda"), "panda"),
+            "tiago (torso + arm)": arm_run(urdf_arm("tiago"), "tiago"),
+            "baxter left arm": arm_run(urdf_arm("baxter_left"), "baxter_left")}
+    base_name = "p3r (simulate, kernel)"
+    cases = {base_name: lambda: p3rlib.simulate(Scenario(), "smooth"),
+             **{k: (lambda sc=sc: simulate_arm(sc, "smooth")) for k, sc in arms.items()}}
+    runs = {k: f() for k, f in cases.items()}  # warm-up: the sympy polynomials, LAPACK, caches
+    times = {k: [] for k in cases}
+    for _ in range(args.repeat):  # interleaved: a change of load hits every case alike
+        for k, f in cases.items():
+            t0 = time.perf_counter()
+            f()
+            times[k].append((time.perf_counter() - t0) * 1e3)
+    base = statistics.median(times[base_name])
+    rows = {}
+    for k, v in times.items():
+        m, r = statistics.median(v), runs[k]
+        joints = len(r.arm_joints) if hasattr(r, "arm_joints") else 4
+        rows[k] = {"median_ms": m, "min_ms": min(v), "x_p3r": m / base, "samples": len(r.t),
+                   "arm_joints": joints, "transitions": len(r.transitions)}
+        print(f"{k:25s} {joints:2d} joints {len(r.t):5d} samples {m:8.1f} ms "
+              f"(min {min(v):7.1f})  {m / base:6.1f}x the P3R   "
+              f"{len(r.transitions)} transition(s)")
+    print(f"(smooth runs, 1 s at dt = 1 ms; medians of {args.repeat} interleaved rounds in "
+          f"one process; the arms on circle_scenario from their READY pose)")
     print(machine.line())
     if args.json:
         with open(args.json, "w", encoding="utf-8") as f:
