@@ -8,9 +8,11 @@ value (:func:`load_arm_scenario`'s ``overrides``). For example::
     {"robot": "panda",
      "path": {"radius": 0.1, "plane": "yz", "period": 1.0, "duration": 1.0},
      "dt": 0.001,
-     "obstacles": [{"sphere": [0.45, 0.0, 0.9], "radius": 0.1}],
-     "watch": [{"link": ["elbow", "wrist"], "radius": 0.05}],
-     "limit": 0.1, "method": "smooth", "out": "panda.csv"}
+     "obstacles": [{"sphere": [0.03, 0.3, 0.65], "radius": 0.05}],
+     "watch": [{"link": ["elbow", "wrist"], "radius": 0.06}],
+     "limit": 0.1, "method": "smooth", "out": "panda_forearm.csv"}
+
+(``docs/library.md`` shows the same file; a test runs it).
 
 Keys (every one but ``robot`` optional; SI units):
 

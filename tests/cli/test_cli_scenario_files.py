@@ -334,9 +334,37 @@ def test_usage_errors_are_one_line(tmp_path, capfd, monkeypatch, data, options, 
     assert not (tmp_path / "x.csv").exists()
 
 
-def test_the_keys_are_documented_where_the_cli_is():
+def _documented():
+    """The section of docs/library.md on arm runs, and the example file it shows."""
+    import re
     from pathlib import Path
 
     page = (Path(__file__).parents[2] / "docs" / "library.md").read_text(encoding="utf-8")
+    section = page[page.index("### Arm runs from the command line"):]
+    section = section[:section.index("\n## ")]
+    return section, json.loads(re.search(r"```json\n(.*?)```", section, re.S).group(1))
+
+
+def test_every_key_is_documented_where_the_cli_is():
+    section, _ = _documented()
     for key in ARM_SCENARIO_KEYS:
-        assert f"`{key}`" in page, key
+        assert f"`{key}`" in section, key
+    for option in ("--capsule", "--watch A,B", "--link-radius urdf", "--scenario FILE.json"):
+        assert option in section, option
+
+
+def test_the_documented_example_runs(tmp_path, capfd):
+    _, example = _documented()
+    f = _write(tmp_path, example)
+    code, said = _run(capfd, "--scenario", str(f), "--duration", "0.05", "--dt", "0.01")
+    out = tmp_path / example["out"]
+    assert code == 0, said.err
+    assert said.out.strip() == f"wrote {out} (6 samples of panda, smooth switching)"
+    (w,), (o,) = example["watch"], example["obstacles"]
+    sc = circle_scenario(panda_arm(), PANDA_READY, radius=example["path"]["radius"],
+                         plane=example["path"]["plane"], period=example["path"]["period"],
+                         duration=0.05, dt=0.01, limit=example["limit"],
+                         secondary=lambda arm, q: LinkClearanceTask(
+                             arm, tuple(w["link"]), o["sphere"], o["radius"],
+                             link_radius=w["radius"], q_ref=q))
+    _assert_same_run(out, simulate_arm(sc, example["method"]))
