@@ -17,6 +17,7 @@ from .arms import (
     ROBOTS,
     add_arm_options,
     arm_options_given,
+    arm_scenario_of,
     robot_name,
     simulate_arm_command,
 )
@@ -37,7 +38,8 @@ _LAZY = {"reproduce": "reproduction", "FIGURES": "reproduction", "FILES": "repro
 
 __all__ = ["main", "USAGE_ERROR", "summary_text", "FIGURE_FORMATS", "DEFAULT_DPI",
            "MIN_DPI", "MAX_DPI", "figure_formats", "check_dpi", "ROBOTS", "ARM_OPTIONS",
-           "robot_name", "add_arm_options", "arm_options_given", "simulate_arm_command",
+           "robot_name", "add_arm_options", "arm_options_given", "arm_scenario_of",
+           "simulate_arm_command",
            *_LAZY]
 
 
