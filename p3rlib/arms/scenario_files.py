@@ -173,7 +173,9 @@ def _watched(v, field: str):
     if ends[0] == ends[1]:
         raise ValueError(f"{field}.link's two ends are the same point {ends[0]!r}")
     r = v.get("radius", 0.0)
-    r = r if r == "urdf" else _length(r, f"{field}.radius")
+    if r != "urdf":
+        r = check_scalar(r, f"{field}.radius", positive=True, allow_zero=True,
+                         expected="a length in m, >= 0, or \"urdf\"")
     return {"link": ends, "radius": r}
 
 
@@ -449,6 +451,10 @@ point 'elbow'
 def _from(data: Mapping, folder: Path | None, overrides: Mapping, shown: str
           ) -> ArmScenarioFile:
     _unknown(data, ARM_SCENARIO_KEYS, "arm scenario")
+    nulls = [k for k, v in data.items() if v is None]
+    if nulls:
+        raise ValueError(f"{nulls[0]} is null: give a value, or leave the key out for the "
+                         f"default")
     data = dict(data)
     for key in ("robot", "out"):  # a file's paths are relative to its folder
         v = data.get(key)
