@@ -122,8 +122,9 @@ def add_arm_options(s: argparse.ArgumentParser) -> None:
                    help="a capsule obstacle: its axis from (x1,y1,z1) to (x2,y2,z2) and its "
                         "radius in m, kept clear of a watched link (--watch A,B)")
     g.add_argument("--watch", action="append", type=_watched, metavar="POINT | A,B",
-                   help="what is kept clear: a named point of the arm (default elbow; for a "
-                        "URDF, a link name of the chain), or A,B: the whole link between "
+                   help="what is kept clear (may repeat): a named point of the arm (default "
+                        "elbow; for a URDF, a link name of the chain), or A,B: the whole "
+                        "link between "
                         "the named points A and B, a segment or, with --link-radius, a "
                         "capsule (p3rlib.arms.tasks.LinkClearanceTask)")
     g.add_argument("--link-radius", type=_link_radius, metavar="R | urdf",

@@ -84,14 +84,14 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--quiet", action="store_true", help="no progress bars")
     s = sub.add_parser("simulate", help="simulate one scenario and write a CSV")
     s.add_argument("--robot", type=robot_name, metavar="ROBOT",
-                   help=f"{', '.join(ROBOTS)} or PATH.urdf. p3r: the paper's robot (default); "
+                   help=f"{', '.join(ROBOTS)} or PATH.urdf (default: p3r, or the robot an "
+                        "arm scenario file names). p3r: the paper's robot; "
                         "panda: the Franka Emika Panda's elbow kept clear of a sphere "
                         "(p3rlib.arms.panda_example; with an arm option other than --dt, the "
                         "DH Panda "
                         "on a circle_scenario); tiago: PAL's TIAGo, torso lift and arm; "
                         "PATH.urdf: the chain from --base-link to --tool-link "
-                        "(p3rlib.arms.circle_scenario); with --scenario ARM.json, the file's "
-                        "robot")
+                        "(p3rlib.arms.circle_scenario)")
     s.add_argument("--scenario", metavar="FILE.json",
                    help="scenario JSON file: a P3R scenario (default: the reconstruction), "
                         "or an arm scenario, which names its robot "
