@@ -185,6 +185,9 @@ def circle_scenario(arm: Arm, q0=None, *, centre=None, radius: float = 0.1,
     if secondary is not None:
         if obstacles:
             raise ValueError("give obstacles or secondary, not both")
+        if not callable(secondary):
+            raise ValueError(f"secondary must be a function secondary(arm, q0) that returns "
+                             f"the task, got {describe_value(secondary)}")
         task = secondary(arm, q0)
     elif obstacles:
         ob = obstacles[0]

@@ -371,3 +371,14 @@ def test_the_documented_example_runs(tmp_path, capfd):
                              arm, tuple(w["link"]), o["sphere"], o["radius"],
                              link_radius=w["radius"], q_ref=q))
     _assert_same_run(out, simulate_arm(sc, example["method"]))
+
+
+@pytest.mark.parametrize("options, message", [
+    ({"secondary": 3}, "secondary must be a function secondary(arm, q0)"),
+    ({"secondary": lambda arm, q: None, "obstacles": [((0.0, 0.0, 1.0), 0.1)]},
+     "give obstacles or secondary, not both"),
+])
+def test_circle_scenarios_secondary_is_checked(options, message):
+    with pytest.raises(ValueError) as e:
+        circle_scenario(panda_arm(), PANDA_READY, duration=0.01, **options)
+    assert message in str(e.value)
