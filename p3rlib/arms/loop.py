@@ -69,7 +69,7 @@ __all__ = ["ArmScenario", "ArmStepper", "Result", "JointColumns", "RunEvents", "
            "Recorded",
            "simulate_arm",
            "time_loop", "steps",
-           "matched_quartic", "accelerations", "policy_for",
+           "matched_quartic", "accelerations", "policy_for", "policy_of", "task_coordinate",
            "path_samples", "METHODS", "MAX_STEPS", "MIN_DT", "sample_count"]
 
 #: The switching methods :func:`simulate_arm` knows by name.
@@ -395,6 +395,10 @@ class ArmScenario:
             raise ValueError(f"task must be a secondary task of the mechanism {tasks}, "
                              f"got {describe_value(task)}")
         object.__setattr__(self, "task", task)
+        if mech.main.position_only:
+            raise ValueError("the main task imposes the tool's position only: the one-task "
+                             "loop imposes the whole pose; run it with "
+                             "p3rlib.arms.multitask.MultiTaskScenario")
         if not callable(self.path):
             raise ValueError(f"path must be a function of t giving (pose, velocity), "
                              f"got {type(self.path).__name__}")
@@ -520,11 +524,7 @@ class ArmScenario:
 
         A clearance: its prismatic joint; a margin: its arm joint, offset by the limit.
         """
-        t = self.mechanism.tasks[self.task]
-        i = int(self.mechanism.index(t.outputs)[0])
-        if isinstance(t, JointLimitMargin):
-            return TaskCoordinate(i, t.sign, t.limit)
-        return TaskCoordinate(i)
+        return task_coordinate(self.mechanism, self.task)
 
     def imposed_rate(self, joint: str, t) -> np.ndarray:
         """Rate model 1 imposes on its arm joint ``joint`` at the time(s) ``t``.
@@ -572,6 +572,27 @@ class ArmScenario:
         return ArmScenario(**kw)
 
 
+def task_coordinate(mechanism: TaskMechanism, task: str) -> TaskCoordinate:
+    """Where the secondary task ``task``'s coordinate is in ``mechanism``'s joint vector.
+
+    A clearance: its prismatic joint; a margin: its arm joint, offset by the limit
+    (:class:`~p3rlib.arms.policy.TaskCoordinate`).
+
+    Examples
+    --------
+    >>> from p3rlib.arms import JointLimitMargin, ToolTask, TaskMechanism, panda_arm
+    >>> arm = panda_arm()
+    >>> mech = TaskMechanism(ToolTask(arm), [JointLimitMargin(arm, "j4", "upper")])
+    >>> task_coordinate(mech, "j4_upper")
+    TaskCoordinate(index=3, sign=-1.0, offset=-0.0698)
+    """
+    t = mechanism.tasks[task]
+    i = int(mechanism.index(t.outputs)[0])
+    if isinstance(t, JointLimitMargin):
+        return TaskCoordinate(i, t.sign, t.limit)
+    return TaskCoordinate(i)
+
+
 def policy_for(scenario: ArmScenario, method: str) -> SwitchingPolicy:
     """The policy of ``method`` (``"abrupt"`` or ``"smooth"``) for an arm scenario.
 
@@ -588,12 +609,20 @@ def policy_for(scenario: ArmScenario, method: str) -> SwitchingPolicy:
     """
     if not isinstance(scenario, ArmScenario):
         raise ValueError(f"scenario must be an ArmScenario, got {type(scenario).__name__}")
-    c = scenario.coordinate
+    return policy_of(method, scenario.clearance_limit, scenario.coordinate, scenario)
+
+
+def policy_of(method: str, limit: float, coordinate: TaskCoordinate, times
+              ) -> SwitchingPolicy:
+    """The policy of ``method`` watching ``coordinate`` against ``limit``; ``times`` gives
+    ``t_in``, ``t_out``, ``trigger`` and ``output_end`` (a scenario). The one place the
+    names ``"abrupt"`` and ``"smooth"`` become policies (:func:`policy_for`, and each task
+    of :func:`p3rlib.arms.multitask.multitask_policy`)."""
     if method == "abrupt":
-        return AbruptPolicy(scenario.clearance_limit, coordinate=c)
+        return AbruptPolicy(limit, coordinate=coordinate)
     if method == "smooth":
-        return SmoothPolicy(scenario.clearance_limit, scenario.t_in, scenario.t_out,
-                            scenario.trigger, scenario.output_end, coordinate=c)
+        return SmoothPolicy(limit, times.t_in, times.t_out, times.trigger, times.output_end,
+                            coordinate=coordinate)
     raise ValueError(f"method must be 'abrupt' or 'smooth', got {method!r}")
 
 

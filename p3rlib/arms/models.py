@@ -181,7 +181,7 @@ def select_model(mechanism: ClosedMechanism, primaries: Sequence[str], q=None,
 
 
 def _fixed_default(mech: ClosedMechanism) -> tuple[str, ...]:
-    return mech.main.joints if isinstance(mech, TaskMechanism) else ()
+    return mech.main.outputs if isinstance(mech, TaskMechanism) else ()
 
 
 def _candidates_default(mech: ClosedMechanism, fixed: tuple[str, ...]) -> tuple[str, ...]:
@@ -213,8 +213,9 @@ def propose_primaries(mechanism: ClosedMechanism, q, *, fixed: Sequence[str] | N
         The configuration (full joint vector).
     fixed : sequence of str, optional
         Primaries in every choice (joint or task names). Default: the main task's
-        virtual joints for a :class:`~p3rlib.arms.tasks.TaskMechanism` (the tool
-        trajectory is always imposed), none otherwise.
+        imposed virtual joints (its ``outputs``) for a
+        :class:`~p3rlib.arms.tasks.TaskMechanism` (the tool trajectory is always
+        imposed), none otherwise.
     candidates : sequence of str, optional
         Where the other primaries are picked. Default: the arm's joints and the
         secondary tasks' outputs (the clearance ``pr``), for a ``TaskMechanism``;
@@ -328,7 +329,7 @@ def model_pair(mechanism: TaskMechanism, q, task: str, length: float | None = No
     if not isinstance(t, (ClearanceTask, JointLimitMargin)):
         raise ValueError(f"task must name a secondary task of the mechanism "
                          f"{[s.name for s in mechanism.secondaries]}, got {describe_value(task)}")
-    main = mechanism.main.joints
+    main = mechanism.main.outputs
     arm = tuple(mechanism.arm.joints)
     m1 = propose_primaries(mechanism, q, fixed=main, candidates=arm, top=1, length=length)[0]
     fixed2 = (*main, *t.outputs)

@@ -234,7 +234,13 @@ def history_breaks(old: Condition, new: Condition) -> bool:
     >>> p = sw.quintic(0.3, 0.3, (0.9, -0.2, 0.0), (0.8, 0.0, 0.0))
     >>> history_breaks(MONITORING, Condition(sw.INPUT_TRANSITION, p))
     False
+
+    Several tasks at once (:class:`p3rlib.arms.multitask.TaskConditions`, whose
+    ``parts`` are one condition per task): the rates jump when any task's do.
     """
+    parts = getattr(new, "parts", None)
+    if parts is not None:
+        return any(history_breaks(o, n) for o, n in zip(old.parts, parts, strict=True))
     return (old.model != new.model and old.transition is None
             and new.transition is None)
 

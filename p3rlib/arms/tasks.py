@@ -235,10 +235,19 @@ class ToolTask:
         Task and circuit name.
     reference : array_like, shape (3, 3), optional
         ``R_ref``, a rotation matrix (space only; default the identity).
+    position_only : bool
+        Impose the tool's position only (``px, py, pz``; ``px, py`` in the plane): the
+        chain's angles stay in the mechanism as secondaries, free, so the task takes
+        three (two) degrees of the arm instead of six (three) and leaves more
+        redundancy for secondary tasks held at once
+        (:class:`~p3rlib.arms.multitask.MultiTaskScenario`; the one-task loop
+        :class:`~p3rlib.arms.loop.ArmScenario` imposes the whole pose).
 
     Examples
     --------
     >>> from p3rlib.arms.catalog import p3r_arm
+    >>> ToolTask(p3r_arm(), position_only=True).outputs
+    ('px', 'py')
     >>> task = ToolTask(p3r_arm())
     >>> task.joints, task.outputs == task.joints
     (('px', 'py', 'rz'), True)
@@ -247,7 +256,7 @@ class ToolTask:
     """
 
     def __init__(self, arm: Arm, names: Sequence[str] | None = None, name: str = "tool",
-                 reference=None):
+                 reference=None, position_only: bool = False):
         self.arm = _check_arm(arm)
         self.name = _task_name(name)
         if names is None:
@@ -265,10 +274,16 @@ class ToolTask:
         #: ``R_ref`` of the 3P3R chain (3x3), None for the base axes (and in the plane)
         self.reference: np.ndarray | None = (None if reference is None
                                              else self.chain.home_pose[:3, :3].copy())
-        #: the virtual joints, imposed as primaries
+        if not isinstance(position_only, (bool, np.bool_)):
+            raise ValueError(f"position_only must be True or False, got "
+                             f"{describe_value(position_only)}")
+        #: whether only the tool's position is imposed (:attr:`outputs`)
+        self.position_only: bool = bool(position_only)
+        #: the virtual joints
         self.joints: tuple[str, ...] = self.chain.joints
-        #: the joints imposed when this task is a primary: all of them
-        self.outputs: tuple[str, ...] = self.chain.joints
+        #: the joints imposed as primaries: all of them, or the position's alone
+        self.outputs: tuple[str, ...] = (self.chain.joints[:2 if arm.planar else 3]
+                                         if position_only else self.chain.joints)
 
     def __repr__(self) -> str:
         return f"ToolTask({self.arm.name!r}, joints={list(self.joints)}, name={self.name!r})"
