@@ -39,8 +39,8 @@ lock-step batch (:mod:`p3rlib.arms.batch`) runs one task: several run here, seri
 from __future__ import annotations
 
 import itertools
-from collections.abc import Callable, Mapping, Sequence
 import math
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from functools import cached_property, lru_cache
 
@@ -51,6 +51,8 @@ from ..kinematics.davies import PrimaryChoiceError, SingularNetworkError
 from ..kinematics.integration import adams_weights, check_steps
 from ..kinematics.screws import check_scalar, describe_value
 from . import switching as sw
+from .catalog import panda_arm
+from .examples import PANDA_READY, CirclePath
 from .loop import (
     MAX_STEPS,
     METHODS,
@@ -68,15 +70,14 @@ from .loop import (
     task_coordinate,
     time_loop,
 )
-from .catalog import panda_arm
-from .examples import PANDA_READY, CirclePath
 from .models import propose_primaries
 from .policy import MONITORING, OUTPUT_ENDS, TRIGGERS, Condition, SwitchingPolicy
 from .tasks import JointLimitMargin, LinkClearanceTask, TaskMechanism, ToolTask
 
 __all__ = ["TaskConditions", "MultiTaskScenario", "MultiTaskPolicy", "multitask_policy",
            "MultiTaskStepper", "TaskView", "MultiTaskResult", "simulate_multitask",
-           "PandaMultiLayout", "panda_multitask_layout", "panda_multitask_example"]
+           "Halving", "halving", "PandaMultiLayout", "panda_multitask_layout",
+           "panda_multitask_example"]
 
 
 @dataclass(frozen=True)
@@ -199,9 +200,9 @@ class MultiTaskScenario:
     >>> MultiTaskScenario(TaskMechanism(ToolTask(arm), tasks), path, PANDA_READY, 0.05)
     Traceback (most recent call last):
     ...
-    ValueError: 2 secondary tasks held at once need 2 degrees of redundancy, but arm \
-'panda' (7 joints) has 1 over its 6-dof tool task ['px', 'py', 'pz', 'rx', 'ry', 'rz']: \
-give at most 1 task; or impose the tool's position only, ToolTask(arm, \
+    ValueError: arm 'panda' has too little redundancy for 2 secondary tasks held at once: \
+its 7 joints over its 6-dof tool task ['px', 'py', 'pz', 'rx', 'ry', 'rz'] leave r = 1 < \
+k = 2: give at most 1 task; or impose the tool's position only, ToolTask(arm, \
 position_only=True), which leaves 4
 
     Its position alone leaves four:
@@ -255,10 +256,10 @@ position_only=True), which leaves 4
                    "; or impose the tool's position only, ToolTask(arm, position_only=True), "
                    f"which leaves {mech.primary_count - (2 if mech.arm.planar else 3)}")
             raise ValueError(
-                f"{len(tasks)} secondary tasks held at once need {len(tasks)} degrees of "
-                f"redundancy, but arm {mech.arm.name!r} ({mech.arm.n} joints) has {r} over "
-                f"its {len(outputs)}-dof tool task {list(outputs)}: give at most {r} "
-                f"task{'s' if r != 1 else ''}{pos}")
+                f"arm {mech.arm.name!r} has too little redundancy for {len(tasks)} secondary "
+                f"tasks held at once: its {mech.arm.n} joints over its {len(outputs)}-dof "
+                f"tool task {list(outputs)} leave r = {r} < k = {len(tasks)}: give at most "
+                f"{r} task{'s' if r != 1 else ''}{pos}")
         put(self, "limits", _limits(self.limits, tasks))
         if not callable(self.path):
             raise ValueError(f"path must be a function of t giving (pose, velocity), "
@@ -446,7 +447,8 @@ class MultiTaskPolicy(SwitchingPolicy):
         return TaskConditions(tuple(p.start() for p in self.policies))
 
     def next(self, cond, k, q, monitor_rate, run):
-        """Each task's ``next`` from its own condition and monitored rate; ``cond`` if none changes."""
+        """Each task's ``next`` from its own condition and monitored rate; ``cond`` if none
+        changes."""
         new = cond
         for i, p in enumerate(self.policies):
             part = new.parts[i]
@@ -710,6 +712,23 @@ class MultiTaskResult(Result):
         return {t: np.array([mech.tasks[t].measure(qa) for qa in self.arm_q])
                 for t in self.scenario.tasks}
 
+    @property
+    def task_minimum(self) -> dict:
+        """Each task's smallest value over the run (:attr:`task_value`)."""
+        return {t: float(v.min()) for t, v in self.task_value.items()}
+
+    @property
+    def active_count(self) -> np.ndarray:
+        """How many tasks are imposed (not monitoring) at each sample."""
+        return sum((c != sw.MONITORING).astype(int) for c in self.task_condition.values())
+
+    @property
+    def velocity_change(self) -> float:
+        """The largest change of any arm joint's rate from one sample to the next (rad/s,
+        m/s): it halves with ``dt`` when the rates are continuous, and does not where
+        they jump (:func:`halving`)."""
+        return float(np.abs(np.diff(self.arm_qd, axis=0)).max())
+
     def task_events(self, task: str) -> list[tuple[float, str]]:
         """``(time, condition entered)`` of one task, its first sample included."""
         if task not in self.task_condition:
@@ -770,6 +789,54 @@ def simulate_multitask(scenario: MultiTaskScenario, method="smooth") -> MultiTas
     return MultiTaskResult(scenario, policy.method, run.mech.joint_names, run.t, run.q, run.qd,
                            qdd, names[codes], run.monitor, closure, err, tuple(transitions),
                            per_task)
+
+
+@dataclass(frozen=True)
+class Halving:
+    """:func:`halving`'s measure of one method: the largest step-to-step change of a
+    joint rate at ``dt`` and at ``dt / 2``, and their ratio.
+
+    Examples
+    --------
+    >>> Halving("smooth", 0.004, 0.2, 0.1).ratio
+    0.5
+    """
+
+    method: str
+    dt: float
+    change: float
+    change_half: float
+
+    @property
+    def ratio(self) -> float:
+        """``change_half / change``: about 0.5 for continuous rates, about 1 for a jump."""
+        return self.change_half / self.change
+
+
+def halving(scenario: MultiTaskScenario, methods: Sequence[str] = METHODS
+            ) -> dict[str, Halving]:
+    """Run ``scenario`` at its ``dt`` and at ``dt / 2`` with each method and compare the
+    largest change of a joint rate in one step (:attr:`MultiTaskResult.velocity_change`).
+
+    Continuous rates change by about their acceleration times ``dt`` in a step, so the
+    change halves with ``dt`` (ratio about 0.5); a jump stays (ratio about 1).
+
+    Examples
+    --------
+    >>> halving("scenario")
+    Traceback (most recent call last):
+    ...
+    ValueError: scenario must be a MultiTaskScenario, got str
+    """
+    if not isinstance(scenario, MultiTaskScenario):
+        raise ValueError(f"scenario must be a MultiTaskScenario, got {type(scenario).__name__}")
+    methods = (methods,) if isinstance(methods, str) else tuple(methods)
+    bad = [m for m in methods if m not in METHODS]
+    if not methods or bad:
+        raise ValueError(f"methods must be some of {list(METHODS)}, got {list(methods)}")
+    half = scenario.replace(dt=scenario.dt / 2)
+    return {m: Halving(m, scenario.dt, simulate_multitask(scenario, m).velocity_change,
+                       simulate_multitask(half, m).velocity_change) for m in methods}
 
 
 # -- the Panda's forearm against two spheres and its first joint against a limit ------
