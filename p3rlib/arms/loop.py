@@ -614,10 +614,25 @@ def policy_for(scenario: ArmScenario, method: str) -> SwitchingPolicy:
 
 def policy_of(method: str, limit: float, coordinate: TaskCoordinate, times
               ) -> SwitchingPolicy:
-    """The policy of ``method`` watching ``coordinate`` against ``limit``; ``times`` gives
-    ``t_in``, ``t_out``, ``trigger`` and ``output_end`` (a scenario). The one place the
-    names ``"abrupt"`` and ``"smooth"`` become policies (:func:`policy_for`, and each task
-    of :func:`p3rlib.arms.multitask.multitask_policy`)."""
+    """The policy of ``method`` watching ``coordinate`` against ``limit``.
+
+    ``times`` gives ``t_in``, ``t_out``, ``trigger`` and ``output_end`` (a scenario).
+    The one place the names ``"abrupt"`` and ``"smooth"`` become policies
+    (:func:`policy_for`, and each task of
+    :func:`p3rlib.arms.multitask.multitask_policy`).
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> times = SimpleNamespace(t_in=0.1, t_out=0.05, trigger="limit", output_end="exit")
+    >>> p = policy_of("smooth", 0.05, TaskCoordinate(3), times)
+    >>> type(p).__name__, p.clearance_limit
+    ('SmoothPolicy', 0.05)
+    >>> policy_of("gentle", 0.05, TaskCoordinate(3), times)
+    Traceback (most recent call last):
+    ...
+    ValueError: method must be 'abrupt' or 'smooth', got 'gentle'
+    """
     if method == "abrupt":
         return AbruptPolicy(limit, coordinate=coordinate)
     if method == "smooth":

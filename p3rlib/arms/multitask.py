@@ -443,7 +443,7 @@ class MultiTaskPolicy(SwitchingPolicy):
         self.method = policies[0].method
 
     def start(self) -> TaskConditions:
-        """Every task monitoring."""
+        """The start: every task in its monitoring condition."""
         return TaskConditions(tuple(p.start() for p in self.policies))
 
     def next(self, cond, k, q, monitor_rate, run):
