@@ -1174,22 +1174,28 @@ class ArmStepper(Recorded):
         q, err = self.advance(q, qd, k, lu, cond, history=hist)
         return q, err, None
 
-    def follow(self, q, k: int, cond: Condition, rates=None):
+    def follow(self, q, k: int, cond: Condition, rates=None, conditions=None):
         """Run model 2 along the transition of ``cond`` from sample ``k`` to its end.
 
         ``rates`` (shape (3, n), optional): the rates at k-3 to k-1, for the
-        Adams-Bashforth predictor. Returns ``(q, k)`` at the end.
+        Adams-Bashforth predictor. ``conditions`` (optional): ``conditions(k)`` is the
+        condition in force at sample ``k`` (default ``cond`` throughout; a multi-task
+        run's look-ahead lets the other tasks' transitions run out,
+        :class:`p3rlib.arms.multitask.TaskView`). Returns ``(q, k)`` at the end.
         """
         t, end = self.t, cond.transition.t_end
         if self.predictor == "euler":
             rates = None
         hist = None if rates is None else np.vstack([np.zeros(self.nj), rates])
+        c = cond
         while t[k] < end - sw.END_TOL and k < len(t) - 1:
-            qd, lu = self.solve(q, k, cond)
+            if conditions is not None:
+                c = conditions(k)
+            qd, lu = self.solve(q, k, c)
             if hist is not None:
                 hist[:-1] = hist[1:]
                 hist[-1] = qd
-            q, _ = self.advance(q, qd, k, lu, cond, history=hist)
+            q, _ = self.advance(q, qd, k, lu, c, history=hist)
             k += 1
         return q, k
 

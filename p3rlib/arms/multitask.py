@@ -75,7 +75,7 @@ from .policy import MONITORING, OUTPUT_ENDS, TRIGGERS, Condition, SwitchingPolic
 from .tasks import JointLimitMargin, LinkClearanceTask, TaskMechanism, ToolTask
 
 __all__ = ["TaskConditions", "MultiTaskScenario", "MultiTaskPolicy", "multitask_policy",
-           "MultiTaskStepper", "TaskView", "MultiTaskResult", "simulate_multitask",
+           "replan_output", "MultiTaskStepper", "TaskView", "MultiTaskResult", "simulate_multitask",
            "Halving", "halving", "PandaMultiLayout", "panda_multitask_layout",
            "panda_multitask_example"]
 
@@ -448,14 +448,57 @@ class MultiTaskPolicy(SwitchingPolicy):
 
     def next(self, cond, k, q, monitor_rate, run):
         """Each task's ``next`` from its own condition and monitored rate; ``cond`` if none
-        changes."""
-        new = cond
+        changes.
+
+        When a task enters a transition (an input quintic or an output quartic: what
+        a look-ahead cannot foresee, :meth:`TaskView.conditions_at`), every other task in
+        a matched output transition has its quartic found again from ``t_k``
+        (:func:`replan_output`): its look-ahead had that task in its old condition.
+        """
+        new, changed = cond, []
         for i, p in enumerate(self.policies):
             part = new.parts[i]
             c = p.next(part, k, q, monitor_rate[i], run.view(i, new))
             if c is not part:
                 new = new.with_part(i, c)
-        return new
+                if c.name in _UNFORESEEN:
+                    changed.append(i)
+        if not changed:
+            return new
+        entered = new.transition
+        for i, p in enumerate(self.policies):
+            part = new.parts[i]
+            if (i not in changed and part.name == sw.OUTPUT_TRANSITION
+                    and getattr(p, "output_end", None) == "matched"):
+                new = new.with_part(i, replan_output(part, k, q, run.view(i, new)))
+        return TaskConditions(new.parts, entered)
+
+
+#: The conditions a task enters on its state (not at a transition's end): the ones
+#: a look-ahead does not foresee.
+_UNFORESEEN = (sw.INPUT_TRANSITION, sw.OUTPUT_TRANSITION)
+
+
+def replan_output(cond: Condition, k: int, q, view: TaskView) -> Condition:
+    """Task's output transition ``cond`` found again at sample ``k``: a matched quartic
+    (:func:`~p3rlib.arms.loop.matched_quartic`) from where ``cond``'s quartic is at
+    ``t_k`` (value, rate and acceleration, so nothing jumps), over ``t_out`` again, its
+    look-ahead under the conditions in force now (``view``).
+
+    Examples
+    --------
+    >>> replan_output(MONITORING, 0, None, None)
+    Traceback (most recent call last):
+    ...
+    ValueError: cond must be an output transition, got 'monitoring'
+    """
+    if cond.name != sw.OUTPUT_TRANSITION:
+        raise ValueError(f"cond must be an output transition, got {cond.name!r}")
+    old = cond.transition
+    start = old.at(float(view.t[k]))
+    guess = old.at(old.t_end)[1:]
+    rates = view.qd[k - 3:k] if k >= 3 else None
+    return Condition(sw.OUTPUT_TRANSITION, view.matched_quartic(q, k, start, guess, rates=rates))
 
 
 def multitask_policy(scenario: MultiTaskScenario, method: str) -> MultiTaskPolicy:
@@ -529,26 +572,60 @@ class TaskView:
 
     def matched_quartic(self, q, k: int, start, guess, iterations: int = 25,
                         tol: float = 1e-10, rates=None) -> sw.Transition:
-        """Task ``i``'s output quartic ending on the rate the model without it gives there."""
-        return matched_quartic(self, q, k, start, guess, iterations, tol, rates)
+        """Task ``i``'s output quartic ending on the rate the model without it gives there.
+
+        The look-ahead holds the other tasks as they are (:meth:`conditions_at`); where
+        that cannot be followed (a task held that would have left, the circuits do not
+        close), the quartic ends on ``guess``, the exit instant's rate (the
+        ``output_end="exit"`` quartic), and :attr:`MultiTaskStepper.fallbacks` records
+        ``(t, task)``.
+        """
+        try:
+            return matched_quartic(self, q, k, start, guess, iterations, tol, rates)
+        except ValueError:
+            self.run.fallbacks.append((float(self.t[k]), self.run.sc.tasks[self.i]))
+            return sw.quartic(self.t[k], self.t_out, start, guess)
+
+    def conditions_at(self, k: int, cond: Condition | None = None) -> TaskConditions:
+        """The conditions of the look-ahead at sample ``k``: ``base`` with task ``i``'s
+        replaced by ``cond`` (kept when None), every other task's transition that has
+        ended by ``t_k`` moved on by that task's own policy (an input quintic to its
+        hold, an output quartic to monitoring). Nothing else changes: the look-ahead
+        does not predict a task entering or leaving (with the run's policies unknown,
+        :attr:`MultiTaskStepper.policies` None, ``base`` stays as it is)."""
+        c = self.base if cond is None else self.base.with_part(self.i, cond)
+        policies = self.run.policies
+        if policies is None:
+            return c
+        parts = list(c.parts)
+        for j, p in enumerate(policies):
+            while j != self.i and parts[j].transition is not None:
+                nxt = p.next(parts[j], k, None, math.nan, self)   # decided by time alone
+                if nxt is parts[j]:
+                    break
+                parts[j] = nxt
+        return TaskConditions(tuple(parts), c.transition)
 
     def transition_end(self, q, k: int, cond: Condition, rates, end):
         """``(state, sample)`` where task ``i``'s transition ``cond`` from ``k`` ends."""
-        run, c = self.run, self.base.with_part(self.i, cond)
+        run, coord = self.run, self.coordinate
+
+        def at(kk):
+            return self.conditions_at(kk, cond)
+
         if end is not None:
             try:
                 qe, ke = end[0].copy(), end[1]
-                qe[self.coordinate.index] = self.coordinate.joint_value(
-                    cond.clearance_target(run.t[ke]))
-                run.close(qe, c.model)
+                qe[coord.index] = coord.joint_value(cond.clearance_target(run.t[ke]))
+                run.close(qe, at(ke).model)
                 return qe, ke
             except ValueError:
                 pass
-        return run.follow(q, k, c, rates)
+        return run.follow(q, k, at(k), rates, conditions=at)
 
     def exit_rates(self, q, k: int) -> tuple[float, float]:
         """Task ``i``'s rate, task ``i`` released, at sample ``k`` and one step later."""
-        run, m = self.run, self.base.with_part(self.i, MONITORING)
+        run, m = self.run, self.conditions_at(k, MONITORING)
         r0, lu = run.solve(q, k, m)
         q1, _ = run.advance(q, r0, k, lu, m)
         r1, _ = run.solve(q1, k + 1, m)
@@ -603,6 +680,12 @@ class MultiTaskStepper(ArmStepper):
                                   dtype=int)
         #: the conditions in force at each sample (set by :meth:`rates`)
         self.conditions: list = [None] * n
+        #: the tasks' policies (set by :func:`simulate_multitask`): the look-ahead lets
+        #: the other tasks' transitions run out by them (:meth:`TaskView.conditions_at`)
+        self.policies: tuple | None = None
+        #: ``(t, task)`` of every output quartic whose look-ahead failed and that ends
+        #: on the exit instant's rate instead (:meth:`TaskView.matched_quartic`)
+        self.fallbacks: list = []
 
     def _held(self, key):
         """``(joint indices, columns of rates_imposed)`` of the arm joints model ``key`` imposes."""
@@ -698,6 +781,9 @@ class MultiTaskResult(Result):
     """
 
     task_condition: dict = field(default_factory=dict)
+    #: ``(t, task)`` of each output quartic whose look-ahead failed, ending on the exit
+    #: instant's rate instead (:meth:`TaskView.matched_quartic`); empty when none did
+    fallbacks: tuple = ()
 
     @property
     def task_value(self) -> dict:
@@ -774,6 +860,7 @@ def simulate_multitask(scenario: MultiTaskScenario, method="smooth") -> MultiTas
         raise ValueError(f"method must be 'abrupt', 'smooth' or a MultiTaskPolicy, "
                          f"got {describe_value(method)}")
     run = MultiTaskStepper(scenario)
+    run.policies = policy.policies
     codes, closure, _ = time_loop(run, policy, scenario.start_state)
     check_steps(run.t, run.q, run.qd, run._revolute, run.mech.joint_names)
     qdd = accelerations(run.qd, run.dt, scenario.differentiation)
@@ -788,7 +875,7 @@ def simulate_multitask(scenario: MultiTaskScenario, method="smooth") -> MultiTas
     err = _position_error(run) if scenario.mechanism.main.position_only else _tool_error(run)
     return MultiTaskResult(scenario, policy.method, run.mech.joint_names, run.t, run.q, run.qd,
                            qdd, names[codes], run.monitor, closure, err, tuple(transitions),
-                           per_task)
+                           per_task, tuple(run.fallbacks))
 
 
 @dataclass(frozen=True)

@@ -6,6 +6,8 @@ of a lower limit, each task with its own four conditions (two for abrupt switchi
 The runs are short (1 s at dt = 4 ms and 2 ms) so the file stays within seconds.
 """
 
+import inspect
+
 import numpy as np
 import pytest
 
@@ -24,12 +26,16 @@ from p3rlib.arms.multitask import (
     MultiTaskPolicy,
     MultiTaskResult,
     MultiTaskScenario,
+    MultiTaskStepper,
+    TaskConditions,
     halving,
+    multitask_policy,
     panda_multitask_example,
     panda_multitask_layout,
     simulate_multitask,
 )
-from p3rlib.arms.policy import AbruptPolicy
+from p3rlib.arms.policy import MONITORING, AbruptPolicy, Condition
+from p3rlib.kinematics.closure import ClosureError
 from p3rlib.kinematics.davies import PrimaryChoiceError
 
 DT = 0.004
@@ -81,6 +87,7 @@ def test_two_tasks_are_active_together_and_both_are_held(runs):
     arm = sc.mechanism.arm
     assert np.all(run.arm_q >= arm.limits[:, 0]) and np.all(run.arm_q <= arm.limits[:, 1])
     assert run.tool_error.max() <= 1e-9
+    assert run.fallbacks == ()
 
 
 def test_every_task_goes_through_its_four_conditions(runs):
@@ -96,8 +103,9 @@ def test_every_task_goes_through_its_four_conditions(runs):
 def test_model_1_alone_would_cross_every_limit():
     # the layout puts each limit where model 1 alone goes `depth` inside it
     lay = panda_multitask_layout()
+    depth = inspect.signature(panda_multitask_layout).parameters["depth"].default
     for name, low in lay.model1_minimum.items():
-        assert low == pytest.approx(lay.limit - 0.015, abs=1e-9), name
+        assert low == pytest.approx(lay.limit - depth, abs=1e-9), name
 
 
 # -- (b) velocity continuity under dt halving -------------------------------------------
@@ -133,6 +141,56 @@ def test_a_task_entering_during_anothers_transition_stays_smooth():
         assert c["sphere1"][k - 1] == sw.INPUT_TRANSITION   # it was already under way
     ratio = res[DT / 2].velocity_change / res[DT].velocity_change
     assert 0.3 < ratio < 0.7
+
+
+def test_a_task_entering_during_anothers_output_transition_stays_smooth():
+    # short input transitions, long output ones: sphere2 enters while j1_lower's quartic
+    # runs, whose look-ahead had sphere2 watched; the quartic is found again there
+    res = {dt: simulate_multitask(panda_multitask_example(dt=dt, t_in=0.05, t_out=0.15),
+                                  "smooth") for dt in (DT, DT / 2)}
+    for run in res.values():
+        c = run.task_condition
+        k = int(np.flatnonzero(c["sphere2"] == sw.INPUT_TRANSITION)[0])
+        assert c["j1_lower"][k] == sw.OUTPUT_TRANSITION
+        replanned = [x for x in run.transitions
+                     if x[1] == "j1_lower" and x[2] == sw.OUTPUT_TRANSITION]
+        assert len(replanned) >= 2 and any(x[0] == run.t[k] for x in replanned)
+        assert run.fallbacks == ()
+        tol = _tol(run)
+        assert all(v >= run.scenario.limits[t] - tol for t, v in run.task_minimum.items())
+    ratio = res[DT / 2].velocity_change / res[DT].velocity_change
+    assert 0.3 < ratio < 0.7
+
+
+def test_the_look_ahead_lets_the_other_tasks_transitions_run_out():
+    sc = panda_multitask_example(dt=DT, duration=0.2)
+    run = MultiTaskStepper(sc)
+    quintic = sw.quintic(0.0, 0.1, (0.08, -0.3, 0.0), (sc.limits["sphere1"], 0.0, 0.0))
+    base = TaskConditions((Condition(sw.INPUT_TRANSITION, quintic), MONITORING, MONITORING))
+    view = run.view(2, base)
+    assert view.conditions_at(40) is base                    # the policies unknown
+    run.policies = multitask_policy(sc, "smooth").policies
+    assert view.conditions_at(10).parts[0] is base.parts[0]  # still in the quintic
+    later = view.conditions_at(40)                           # t = 0.16 s: it has ended
+    assert later.parts[0].name == sw.AVOID_COLLISION
+    assert later.parts[0].hold == pytest.approx(sc.limits["sphere1"], abs=1e-15)
+    assert later.parts[1:] == base.parts[1:]
+
+
+def test_a_failed_look_ahead_ends_the_quartic_on_the_exit_rate(monkeypatch):
+    import p3rlib.arms.multitask as mt
+
+    def fails(*args, **kwargs):
+        raise ClosureError("the circuits could not be closed")
+
+    monkeypatch.setattr(mt, "matched_quartic", fails)
+    run = simulate_multitask(panda_multitask_example(dt=DT), "smooth")
+    outs = [(t, task) for t, task, name, _ in run.transitions if name == sw.OUTPUT_TRANSITION]
+    assert run.fallbacks == tuple(outs) and len(outs) == 3
+    for t, task, name, quartic in run.transitions:
+        if name == sw.OUTPUT_TRANSITION:   # it ends on the task's exit-test rate at t
+            exit_rate = run.monitor_rate[round(t / DT), run.scenario.tasks.index(task)]
+            assert quartic.at(quartic.t_end)[1] == pytest.approx(exit_rate, abs=1e-12)
 
 
 # -- (d) too little redundancy -------------------------------------------------------------
