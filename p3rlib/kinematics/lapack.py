@@ -21,7 +21,7 @@ from __future__ import annotations
 import os
 from contextlib import contextmanager
 
-__all__: list[str] = ["one_blas_thread", "BLAS_THREAD_VARIABLES"]
+__all__: list[str] = []  # the library's own plumbing, not re-exported by kinematics
 
 #: The environment variables a BLAS library reads its thread count from when it loads.
 BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")

@@ -199,7 +199,16 @@ def check_count(value, name: str) -> int:
 
 def check_progress(progress) -> None:
     """``ValueError`` unless ``progress`` is None or callable (a batch's hook, called with
-    the number of runs just finished, e.g. a tqdm bar's ``update``)."""
+    the number of runs just finished, e.g. a tqdm bar's ``update``).
+
+    Examples
+    --------
+    >>> check_progress(print)
+    >>> check_progress(3)
+    Traceback (most recent call last):
+    ...
+    ValueError: progress must be a function of the number of finished runs, got int
+    """
     if progress is not None and not callable(progress):
         raise ValueError(f"progress must be a function of the number of finished runs, got "
                          f"{type(progress).__name__}")
