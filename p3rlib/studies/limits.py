@@ -4,15 +4,19 @@ Sec. 5 asks that the input and output transitions last long enough for the joint
 velocities and accelerations to stay within the actuators' limits, but gives no
 rule. This module turns the rule into a computation:
 
-* :class:`JointLimits` holds per-joint bounds on ``|qd|``, ``|qdd|`` and (optionally)
-  ``|qddd|``;
+* the limits are an :class:`~p3rlib.arms.actuators.ActuatorLimits`, the one limits
+  type of the collection (the Panda's published ones, :mod:`p3rlib.studies.arm_limits`
+  for any arm): its joints are any of the P3R's :data:`~p3rlib.p3r.robot.JOINTS`
+  (the clearance ``pr`` included), and :class:`JointLimits` builds one from dicts
+  joint -> bound on ``|qd|``, ``|qdd|`` and (optionally) ``|qddd|``;
 * :func:`peaks` and :func:`violations` measure a simulated run against them;
 * :func:`shortest_t_in` and :func:`shortest_t_out` bisect over the transition time,
   with a full simulation per trial, for the shortest one whose whole smooth run
   respects the limits;
 * :func:`quintic_peaks` and :func:`shortest_quintic` do the same for the quintic of
   the clearance alone, and :func:`ruckig_profile` asks the jerk-limited,
-  time-optimal generator of the ``ruckig`` package how fast the same move can be.
+  time-optimal generator of the ``ruckig`` package how fast the same move can be
+  (:func:`ruckig_duration`: the time alone, for several joints at once).
 
 Units: prismatic joints (``A``, ``pr``) in m, m/s, m/s^2, m/s^3; revolute joints
 (``B``, ``C``, ``D``) in rad, rad/s, rad/s^2, rad/s^3; times in s. Jerks of a
@@ -22,10 +26,11 @@ simulated run are central differences of its accelerations.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
+from ..arms.actuators import LIMIT_KINDS, ActuatorLimits
 from ..kinematics.davies import SingularNetworkError
 from ..p3r import switching as sw
 from ..p3r.robot import JOINTS
@@ -44,6 +49,7 @@ __all__ = [
     "shortest_quintic",
     "RuckigProfile",
     "ruckig_profile",
+    "ruckig_duration",
 ]
 
 #: The joints whose limits matter: the robot's four and the clearance joint pr.
@@ -68,9 +74,13 @@ def _check_bounds(bounds, name: str) -> dict[str, float]:
     return out
 
 
-@dataclass(frozen=True)
-class JointLimits:
-    """Per-joint bounds on the magnitudes of velocity, acceleration and jerk.
+class JointLimits(ActuatorLimits):
+    """:class:`~p3rlib.arms.actuators.ActuatorLimits` of the P3R given as dicts joint -> bound.
+
+    Its ``joints`` are those named (in the order of :data:`p3rlib.p3r.robot.JOINTS`),
+    each bounded where a dict names it and unbounded (``inf``) elsewhere; it bounds
+    no torque. Any other :class:`~p3rlib.arms.actuators.ActuatorLimits` over the
+    P3R's joints serves the functions of this module as well.
 
     Parameters
     ----------
@@ -85,8 +95,10 @@ class JointLimits:
     Examples
     --------
     >>> lim = JointLimits({"pr": 1.0}, {"pr": 10.0}, {"pr": 200.0})
-    >>> lim.bound("pr", "jerk"), lim.bound("A", "velocity")
-    (200.0, inf)
+    >>> lim.bound("pr", "jerk"), lim.bound("A", "velocity"), lim.joints
+    (200.0, inf, ('pr',))
+    >>> isinstance(lim, ActuatorLimits), lim.velocity.tolist()
+    (True, [1.0])
     >>> JointLimits({"E": 1.0}, {})
     Traceback (most recent call last):
     ...
@@ -94,25 +106,43 @@ class JointLimits:
 'rz2', 'rz', 'px', 'py']
     """
 
-    velocity: dict = field(default_factory=dict)
-    acceleration: dict = field(default_factory=dict)
-    jerk: dict = field(default_factory=dict)
-
-    def __post_init__(self):
-        for kind in _KINDS:
-            object.__setattr__(self, kind, _check_bounds(getattr(self, kind), kind))
+    def __init__(self, velocity=None, acceleration=None, jerk=None):
+        given = {k: _check_bounds(b, k) for k, b in
+                 zip(_KINDS, (velocity, acceleration, jerk), strict=True)}
+        named = set().union(*given.values())
+        joints = tuple(j for j in JOINTS if j in named)
+        if not joints:
+            raise ValueError("JointLimits needs at least one bound (velocity, acceleration "
+                             "or jerk of a joint)")
+        super().__init__(joints, *([given[k].get(j, math.inf) for j in joints]
+                                   for k in _KINDS),
+                         source="bounds given as JointLimits (p3rlib.studies.limits)")
 
     def bound(self, joint: str, kind: str) -> float:
-        """The bound on ``kind`` (velocity, acceleration, jerk) of ``joint``; inf if none."""
+        """The bound on ``kind`` (velocity, acceleration, jerk) of ``joint``; inf if none
+        (also for a joint of the P3R that no dict names)."""
         if kind not in _KINDS:
             raise ValueError(f"kind must be one of {list(_KINDS)}, got {kind!r}")
-        return getattr(self, kind).get(joint, math.inf)
+        return super().bound(joint, kind) if joint in self.joints else math.inf
 
-    @property
-    def joints(self) -> tuple[str, ...]:
-        """Joints with at least one bound, in the order of :data:`p3rlib.p3r.robot.JOINTS`."""
-        named = set(self.velocity) | set(self.acceleration) | set(self.jerk)
-        return tuple(j for j in JOINTS if j in named)
+
+def _check_limits(limits) -> ActuatorLimits:
+    """``limits`` as limits of the P3R's joints, or a precise ``ValueError``."""
+    if not isinstance(limits, ActuatorLimits):
+        raise ValueError(f"limits must be a JointLimits or an ActuatorLimits of the P3R's "
+                         f"joints, got {type(limits).__name__}")
+    unknown = [j for j in limits.joints if j not in _I]
+    if unknown:
+        raise ValueError(f"limits: unknown joint {unknown[0]!r}; the P3R's joints are "
+                         f"{list(JOINTS)}")
+    dynamic = [k for k in LIMIT_KINDS if k not in _KINDS
+               and np.isfinite(getattr(limits, k)).any()]
+    if dynamic:
+        raise ValueError(f"the {dynamic[0].replace('_', ' ')} limits need the inverse "
+                         f"dynamics: use p3rlib.studies.arm_limits.shortest_transition "
+                         f"with p3rlib.arms.examples.p3r_scenario and "
+                         f"p3rlib.arms.dynamics.p3r_dynamics")
+    return limits
 
 
 def peaks(result: Result, joints=LIMITED_JOINTS) -> dict[str, dict[str, float]]:
@@ -145,8 +175,12 @@ def peaks(result: Result, joints=LIMITED_JOINTS) -> dict[str, dict[str, float]]:
     return out
 
 
-def violations(result: Result, limits: JointLimits) -> list[tuple[str, str, float, float]]:
+def violations(result: Result, limits: ActuatorLimits) -> list[tuple[str, str, float, float]]:
     """Every bound a run exceeds, as ``(joint, kind, peak, bound)``; empty if none.
+
+    ``limits``: a :class:`JointLimits` or any
+    :class:`~p3rlib.arms.actuators.ActuatorLimits` of the P3R's joints, joints in its
+    order, kinds velocity, acceleration, jerk.
 
     Examples
     --------
@@ -155,6 +189,7 @@ def violations(result: Result, limits: JointLimits) -> list[tuple[str, str, floa
     ...  violations(simulate(method="smooth"), JointLimits({"A": 5.0}, {"pr": 20.0}))]
     [('A', 'velocity', 5.43, 5.0)]
     """
+    limits = _check_limits(limits)
     p = peaks(result, limits.joints)
     out = []
     for j in limits.joints:
@@ -201,11 +236,10 @@ class LimitSearch:
     evaluations: int
 
 
-def _search(scenario, limits: JointLimits, parameter: str, lo: float, hi: float,
+def _search(scenario, limits: ActuatorLimits, parameter: str, lo: float, hi: float,
             tol: float) -> LimitSearch:
     sc = load_scenario(scenario)
-    if not isinstance(limits, JointLimits):
-        raise ValueError(f"limits must be a JointLimits, got {type(limits).__name__}")
+    limits = _check_limits(limits)
     if not (0 < lo < hi) or not math.isfinite(hi):
         raise ValueError(f"need 0 < lo < hi for the {parameter} search, got lo={lo}, hi={hi}")
     if not tol > 0:
@@ -238,7 +272,7 @@ def _search(scenario, limits: JointLimits, parameter: str, lo: float, hi: float,
     return LimitSearch(parameter, float(good), float(bad), v_bad, peaks(r_good), count[0])
 
 
-def shortest_t_in(scenario, limits: JointLimits, lo: float = 0.02, hi: float = 0.45,
+def shortest_t_in(scenario, limits: ActuatorLimits, lo: float = 0.02, hi: float = 0.45,
                   tol: float = 1e-4) -> LimitSearch:
     """Shortest input-transition time whose whole smooth run respects ``limits``.
 
@@ -251,7 +285,8 @@ def shortest_t_in(scenario, limits: JointLimits, lo: float = 0.02, hi: float = 0
     ----------
     scenario : Scenario, dict, path or None
         The other parameters (``t_out``, ``trigger``, ...) are kept.
-    limits : JointLimits
+    limits : JointLimits or ActuatorLimits
+        Bounds on joints of the P3R (:func:`violations`).
     lo, hi : float
         Search bracket in s; ``hi`` must respect the limits.
     tol : float
@@ -275,7 +310,7 @@ def shortest_t_in(scenario, limits: JointLimits, lo: float = 0.02, hi: float = 0
     return _search(scenario, limits, "t_in", lo, hi, tol)
 
 
-def shortest_t_out(scenario, limits: JointLimits, lo: float = 0.002, hi: float = 0.15,
+def shortest_t_out(scenario, limits: ActuatorLimits, lo: float = 0.002, hi: float = 0.15,
                    tol: float = 1e-4) -> LimitSearch:
     """Shortest output-transition time whose whole smooth run respects ``limits``.
 
@@ -434,29 +469,97 @@ def ruckig_profile(start, end, v_max: float, a_max: float, j_max: float,
     >>> 0.25 < p.duration < 0.3, bool(abs(p.qd).max() <= 1.0 + 1e-9)
     (True, True)
     """
+    s = sw.boundary_values(start, 3, "start")
+    e = sw.boundary_values(end, 3, "end")
+    traj = _ruckig([s], [e], [v_max], [a_max], [j_max])
+    t = np.linspace(0.0, traj.duration, samples)
+    q, qd, qdd = (np.array(x) for x in zip(*[(p[0], v[0], a[0]) for p, v, a in
+                                              (traj.at_time(float(x)) for x in t)],
+                                            strict=True))
+    return RuckigProfile(float(traj.duration), t, q, qd, qdd)
+
+
+def _ruckig(starts, ends, v_max, a_max, j_max):
+    """ruckig's time-optimal trajectory of ``len(starts)`` joints, synchronised in time."""
     try:
         from ruckig import InputParameter, Ruckig, RuckigError, Trajectory
         from ruckig import Result as RResult
     except ImportError:  # pragma: no cover - pinned in environment.txt
         raise ValueError("ruckig is not installed: python -m pip install ruckig==0.19.4"
                          ) from None
-    s = sw.boundary_values(start, 3, "start")
-    e = sw.boundary_values(end, 3, "end")
-    inp = InputParameter(1)
-    inp.current_position, inp.current_velocity, inp.current_acceleration = (
-        [s[0]], [s[1]], [s[2]])
-    inp.target_position, inp.target_velocity, inp.target_acceleration = [e[0]], [e[1]], [e[2]]
-    inp.max_velocity, inp.max_acceleration, inp.max_jerk = [v_max], [a_max], [j_max]
-    traj = Trajectory(1)
+    n = len(starts)
+    inp = InputParameter(n)
+    inp.current_position = [float(x[0]) for x in starts]
+    inp.current_velocity = [float(x[1]) for x in starts]
+    inp.current_acceleration = [float(x[2]) for x in starts]
+    inp.target_position = [float(x[0]) for x in ends]
+    inp.target_velocity = [float(x[1]) for x in ends]
+    inp.target_acceleration = [float(x[2]) for x in ends]
+    inp.max_velocity, inp.max_acceleration, inp.max_jerk = (
+        [float(x) for x in b] for b in (v_max, a_max, j_max))
+    traj = Trajectory(n)
+    where = f"from {_states(starts)} to {_states(ends)}"
     try:
-        res = Ruckig(1).calculate(inp, traj)
+        res = Ruckig(n).calculate(inp, traj)
     except RuckigError as err:  # invalid input
-        raise ValueError(f"ruckig could not compute the move from {s} to {e}: "
+        raise ValueError(f"ruckig could not compute the move {where}: "
                          f"{str(err).strip()}") from None
     if res not in (RResult.Working, RResult.Finished):
-        raise ValueError(f"ruckig could not compute the move from {s} to {e}: {res}")
-    t = np.linspace(0.0, traj.duration, samples)
-    q, qd, qdd = (np.array(x) for x in zip(*[(p[0], v[0], a[0]) for p, v, a in
-                                              (traj.at_time(float(x)) for x in t)],
-                                            strict=True))
-    return RuckigProfile(float(traj.duration), t, q, qd, qdd)
+        raise ValueError(f"ruckig could not compute the move {where}: {res}")
+    return traj
+
+
+def _states(rows) -> str:
+    rows = [tuple(float(x) for x in r) for r in rows]
+    return str(rows[0]) if len(rows) == 1 else str(rows)
+
+
+def ruckig_duration(start, end, v_max, a_max, j_max) -> float:
+    """Shortest time of a jerk-limited move from ``start`` to ``end`` (ruckig), in s.
+
+    For one joint, ``start`` and ``end`` are ``(q, qd, qdd)``; for ``n`` joints,
+    arrays of shape ``(n, 3)`` and the bounds sequences of ``n``: all joints then
+    arrive together (ruckig's time synchronisation), which takes at least as long as
+    the slowest joint alone. A bound may be ``inf`` (ruckig then drops that limit).
+
+    Parameters
+    ----------
+    start, end : array_like, shape (3,) or (n, 3)
+        Boundary states (m, m/s, m/s^2 or rad, rad/s, rad/s^2).
+    v_max, a_max, j_max : float or sequence of float
+        Symmetric bounds, one per joint.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ValueError
+        Bad shapes or bounds, ruckig missing, or a move ruckig cannot compute.
+
+    Examples
+    --------
+    >>> one = ruckig_duration((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), 2.0, 4.0, 16.0)
+    >>> two = ruckig_duration([(0.0, 0.0, 0.0), (0.0, 0.0, 0.0)],
+    ...                       [(1.0, 0.0, 0.0), (3.0, 0.0, 0.0)], [2, 2], [4, 4], [16, 16])
+    >>> round(one, 4), bool(two > one)
+    (1.2808, True)
+    """
+    s = np.asarray(start, dtype=float)
+    e = np.asarray(end, dtype=float)
+    if s.shape != e.shape or s.shape[-1:] != (3,) or s.ndim > 2 or s.size == 0:
+        raise ValueError(f"start and end must both be (q, qd, qdd) or arrays of shape (n, 3), "
+                         f"got shapes {s.shape} and {e.shape}")
+    s, e = s.reshape(-1, 3), e.reshape(-1, 3)
+    if not (np.isfinite(s).all() and np.isfinite(e).all()):
+        raise ValueError("start and end must be finite")
+    bounds = []
+    for name, b in (("v_max", v_max), ("a_max", a_max), ("j_max", j_max)):
+        b = np.broadcast_to(np.asarray(b, dtype=float), (len(s),)) if np.ndim(b) == 0 \
+            else np.asarray(b, dtype=float).reshape(-1)
+        if b.size != len(s) or not (b > 0).all():
+            raise ValueError(f"{name} must be {len(s)} positive bounds (inf for none), got "
+                             f"{b.tolist()}")
+        bounds.append(b)
+    return float(_ruckig(s, e, *bounds).duration)

@@ -37,7 +37,7 @@ def _detection_state(run):
 
 def test_joint_limits_validation():
     lim = lm.JointLimits({"A": 1}, {"pr": 2.5}, {"pr": 3})
-    assert lim.velocity == {"A": 1.0} and lim.joints == ("A", "pr")
+    assert lim.velocity.tolist() == [1.0, math.inf] and lim.joints == ("A", "pr")
     assert lim.bound("pr", "jerk") == 3.0 and lim.bound("B", "acceleration") == math.inf
     with pytest.raises(ValueError, match=r"^velocity: unknown joint 'E'"):
         lm.JointLimits({"E": 1.0})
