@@ -10,6 +10,10 @@ the source of the numbers.
 * The P3R is the paper's planar example (Sec. 6); no manufacturer builds it, so it
   has **no** published limits: :func:`p3r_limits` gives none (every bound ``inf``),
   and the paper states none either.
+* :func:`published_limits`: the limits an arm comes with (the Panda's, or a URDF's
+  ``<limit velocity effort>``), or ``None``; :class:`LimitWarning` is what a run beyond
+  them warns with (:func:`p3rlib.arms.dynamics.warn_limits`, called by
+  :func:`~p3rlib.arms.loop.simulate_arm`).
 """
 
 from __future__ import annotations
@@ -24,7 +28,7 @@ from ..kinematics.screws import describe_value
 
 __all__ = ["LIMIT_KINDS", "ActuatorLimits", "PANDA_LIMITS_SOURCE", "PANDA_VELOCITY",
            "PANDA_ACCELERATION", "PANDA_JERK", "PANDA_TORQUE", "PANDA_TORQUE_RATE",
-           "panda_limits", "p3r_limits"]
+           "panda_limits", "p3r_limits", "LimitWarning", "published_limits"]
 
 #: The quantities an :class:`ActuatorLimits` bounds, in the order of its fields.
 LIMIT_KINDS: tuple[str, ...] = ("velocity", "acceleration", "jerk", "torque", "torque_rate")
@@ -158,3 +162,54 @@ def p3r_limits(joints=("A", "B", "C", "D")) -> ActuatorLimits:
     """
     return ActuatorLimits(joints, source="none: the P3R is the paper's planar example "
                                          "(Sec. 6); no manufacturer publishes its limits")
+
+
+class LimitWarning(UserWarning):
+    """A run beyond its arm's actuator limits: one warning per joint, its message one line.
+
+    The line names the joint and, for every quantity beyond its bound (velocity,
+    acceleration, jerk; torque and torque rate where the torques were computed), the
+    peak, its ratio to the bound, the bound and the time of the peak. Silence it with
+    ``warnings.simplefilter("ignore", LimitWarning)`` or ``simulate_arm(..., limits=None)``.
+    """
+
+
+def _is_panda(arm) -> bool:
+    from .catalog import PANDA_LIMITS  # the catalogue's joint ranges, from the same page
+
+    lim = getattr(arm, "limits", None)
+    return (getattr(arm, "name", None) == "panda" and getattr(arm, "n", 0) == 7
+            and tuple(getattr(arm, "kinds", ())) == ("R",) * 7 and lim is not None
+            and np.shape(lim) == (7, 2)
+            and bool(np.allclose(lim, PANDA_LIMITS, rtol=0.0, atol=1e-9)))
+
+
+def published_limits(arm) -> ActuatorLimits | None:
+    """The actuator limits ``arm`` comes with, or ``None`` if it has none.
+
+    * The Panda (an arm named ``"panda"`` with 7 revolute joints and Franka's joint
+      ranges :data:`~p3rlib.arms.catalog.PANDA_LIMITS`: :func:`~p3rlib.arms.catalog.panda_arm`,
+      or ``urdf_arm("panda")``): :func:`panda_limits` on its joint names.
+    * An arm read from a URDF with finite ``<limit velocity>`` or ``<limit effort>``
+      (:class:`~p3rlib.arms.urdf.UrdfArm`): those, as velocity and torque bounds,
+      the file named as their source.
+    * Any other arm (the P3R among them): ``None``.
+
+    Examples
+    --------
+    >>> from p3rlib.arms.catalog import p3r_arm, panda_arm
+    >>> published_limits(panda_arm()).bound("j1", "acceleration")
+    15.0
+    >>> published_limits(p3r_arm()) is None
+    True
+    """
+    if _is_panda(arm):
+        return panda_limits(tuple(arm.joints))
+    velocity = getattr(arm, "velocity_limits", None)
+    effort = getattr(arm, "effort_limits", None)
+    finite = [x for x in (velocity, effort) if x is not None and np.isfinite(x).any()]
+    if not finite:
+        return None
+    return ActuatorLimits(tuple(arm.joints), velocity=velocity, torque=effort,
+                          source=f"the <limit velocity effort> tags of the URDF "
+                                 f"{getattr(arm, 'source', '') or arm.name}")

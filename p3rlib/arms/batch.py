@@ -1118,7 +1118,7 @@ def _run_chunk(scs, kins, method, progress) -> list:
     for j, sc in enumerate(scs):
         if j in b.serial:
             try:
-                out.append(simulate_arm(sc, method))
+                out.append(simulate_arm(sc, method, limits=None))  # as the batch
             except ValueError as e:
                 out.append(e)
             if progress is not None:

@@ -34,12 +34,17 @@ Instances:
 :func:`run_dynamics` turns a :class:`~p3rlib.arms.loop.Result` into torques
 ``tau(t)``, torque rates, jerks; :func:`limit_ratios` gives per joint the peaks of
 ``|q_dot|, |q_ddot|, jerk, |tau|, |tau_dot|`` and their ratios to an
-:class:`~p3rlib.arms.actuators.ActuatorLimits`.
+:class:`~p3rlib.arms.actuators.ActuatorLimits`; :func:`warn_limits` warns a
+:class:`~p3rlib.arms.actuators.LimitWarning` per joint beyond them (what
+:func:`~p3rlib.arms.loop.simulate_arm` does after a run of an arm with published limits,
+from :func:`run_kinematics`: no inertias needed).
 """
 
 from __future__ import annotations
 
 import math
+import sys
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -47,13 +52,14 @@ import numpy as np
 
 from ..kinematics.chains import OpenChain
 from ..kinematics.screws import check_scalar, check_vector, describe_value, to_spatial
-from .actuators import LIMIT_KINDS, ActuatorLimits
+from .actuators import LIMIT_KINDS, ActuatorLimits, LimitWarning, published_limits
 from .arm import Arm, rigid_pose
 from .catalog import p3r_arm, panda_arm
 
 __all__ = ["P3R_BAR_DENSITY", "P3R_CARRIAGE_MASS", "P3R_GRAVITY", "STANDARD_GRAVITY",
            "LinkInertia", "ArmDynamics", "bar_inertia", "p3r_dynamics", "urdf_dynamics",
-           "panda_dynamics", "RunDynamics", "run_dynamics", "limit_ratios", "limit_warnings"]
+           "panda_dynamics", "RunDynamics", "run_dynamics", "limit_ratios", "limit_warnings",
+           "run_kinematics", "warn_limits"]
 
 #: Standard gravity (m/s^2).
 STANDARD_GRAVITY = 9.80665
@@ -573,15 +579,42 @@ def run_dynamics(result, dynamics: ArmDynamics, backend: str = "library") -> Run
     if backend not in ("library", "pinocchio"):
         raise ValueError(f"backend must be 'library' or 'pinocchio', got {backend!r}")
     dt = float(result.scenario.dt)
-    q, qd = result.arm_q, result.arm_qd
-    qdd = getattr(result, "arm_qdd", None)
-    if qdd is None:
-        qdd = result.qdd[:, result.scenario.mechanism.arm_index]
+    q, qd, qdd = _run_states(result)
     solve = (dynamics.inverse_dynamics if backend == "library"
              else dynamics.pinocchio_inverse_dynamics)
     tau = solve(q, qd, qdd)
     return RunDynamics(tuple(arm.joints), np.asarray(result.t), q, qd, qdd,
                        _rate(qdd, dt), tau, _rate(tau, dt), tuple(arm.kinds))
+
+
+def _run_states(result):
+    qdd = getattr(result, "arm_qdd", None)
+    if qdd is None:
+        qdd = result.qdd[:, result.scenario.mechanism.arm_index]
+    return result.arm_q, result.arm_qd, qdd
+
+
+def run_kinematics(result) -> RunDynamics:
+    """A run's rates, accelerations and jerks, without inertias: no torques.
+
+    The :class:`RunDynamics` of :func:`run_dynamics` with ``tau`` and ``tau_rate``
+    NaN (not computed): :func:`limit_ratios` gives NaN ratios for them and
+    :func:`limit_warnings` checks only velocity, acceleration and jerk.
+
+    Examples
+    --------
+    >>> from p3rlib.arms.examples import p3r_scenario
+    >>> from p3rlib.arms.loop import simulate_arm
+    >>> from p3rlib.p3r import Scenario
+    >>> rk = run_kinematics(simulate_arm(p3r_scenario(Scenario(dt=0.01)), "abrupt"))
+    >>> rk.jerk.shape, bool(np.isnan(rk.tau).all())
+    ((101, 4), True)
+    """
+    arm = result.scenario.mechanism.arm
+    q, qd, qdd = _run_states(result)
+    nan = np.full(np.shape(q), math.nan)
+    return RunDynamics(tuple(arm.joints), np.asarray(result.t), q, qd, qdd,
+                       _rate(qdd, float(result.scenario.dt)), nan, nan, tuple(arm.kinds))
 
 
 def _rate(x: np.ndarray, dt: float) -> np.ndarray:
@@ -662,11 +695,75 @@ def limit_warnings(run: RunDynamics, limits: ActuatorLimits) -> list[str]:
         for kind in LIMIT_KINDS:
             b = float(getattr(limits, kind)[i])
             x = np.abs(run.series(kind)[:, i])
-            k = int(np.argmax(x))
-            if math.isfinite(b) and x[k] > b:
+            if not math.isfinite(b) or np.isnan(x).all():  # no bound, or not computed
+                continue
+            k = int(np.nanargmax(x))
+            if x[k] > b:
                 unit = _UNITS[kind][0 if kinds[i] == "R" else 1]
                 parts.append(f"{kind.replace('_', ' ')} {x[k]:.3g} {unit} = {x[k] / b:.3g}x "
                              f"its limit {b:.4g} {unit} (t = {run.t[k]:.3f} s)")
         if parts:
             lines.append(f"{j} exceeds " + "; ".join(parts))
+    return lines
+
+
+def _outside_p3rlib() -> int:
+    """The ``stacklevel`` of the first caller outside the library (for ``warnings.warn``)."""
+    frame, level = sys._getframe(1), 1
+    while frame is not None and frame.f_globals.get("__name__", "").startswith("p3rlib."):
+        frame, level = frame.f_back, level + 1
+    return level
+
+
+def warn_limits(result, limits="published", dynamics: ArmDynamics | None = None) -> list[str]:
+    """Warn a :class:`~p3rlib.arms.actuators.LimitWarning` per joint of a run beyond a limit.
+
+    Parameters
+    ----------
+    result : Result
+        A run of :func:`~p3rlib.arms.loop.simulate_arm`.
+    limits : ActuatorLimits, "published" or None
+        The bounds; ``"published"`` for the arm's own
+        (:func:`~p3rlib.arms.actuators.published_limits`: the Panda's, a URDF's);
+        ``None``, or an arm with no published limits, checks nothing.
+    dynamics : ArmDynamics, optional
+        The arm's inertias: with them the torques and torque rates are checked too
+        (:func:`run_dynamics`); without, velocity, acceleration and jerk
+        (:func:`run_kinematics`).
+
+    Returns
+    -------
+    list of str
+        The lines warned (:func:`limit_warnings`), one per joint beyond a limit.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> from p3rlib.arms.actuators import ActuatorLimits
+    >>> from p3rlib.arms.examples import p3r_scenario
+    >>> from p3rlib.arms.loop import simulate_arm
+    >>> from p3rlib.p3r import Scenario
+    >>> r = simulate_arm(p3r_scenario(Scenario(dt=0.002)), "smooth")
+    >>> lim = ActuatorLimits(("A", "B", "C", "D"), velocity=[6.0, 1.0, 3.0, 2.0], source="a test")
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     lines = warn_limits(r, lim)
+    >>> [str(w.message) for w in caught] == lines, lines[0].split()[:3]
+    (True, ['B', 'exceeds', 'velocity'])
+    """
+    if getattr(getattr(result, "scenario", None), "mechanism", None) is None:
+        raise ValueError(f"result must be a run of simulate_arm, got "
+                         f"{type(result).__name__}")
+    if isinstance(limits, str):
+        if limits != "published":
+            raise ValueError(f"limits must be an ActuatorLimits, 'published' or None, got "
+                             f"{limits!r}")
+        limits = published_limits(result.scenario.mechanism.arm)
+    if limits is None:
+        return []
+    run = run_kinematics(result) if dynamics is None else run_dynamics(result, dynamics)
+    lines = limit_warnings(run, limits)
+    level = _outside_p3rlib()
+    for line in lines:
+        warnings.warn(line, LimitWarning, stacklevel=level)
     return lines

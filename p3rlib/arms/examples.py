@@ -381,7 +381,8 @@ def panda_layout(radius: float = 0.1, limit: float = 0.1, depth: float = 0.02,
     path = _panda_path(arm, q0, 0.1, 2 * math.pi)
     # 1. model 1 alone: a margin on j1 whose limit is never reached
     free = TaskMechanism(ToolTask(arm), [JointLimitMargin(arm, "j1", "upper")])
-    run = simulate_arm(ArmScenario(free, path, q0, -1e3, model1=("tool", "j3")), "abrupt")
+    run = simulate_arm(ArmScenario(free, path, q0, -1e3, model1=("tool", "j3")), "abrupt",
+                       limits=None)
     t, Q = run.t, run.arm_q
     E = np.array([arm.point(x, "elbow") for x in Q])
     Ed = np.gradient(E, t, axis=0)
@@ -407,7 +408,7 @@ def panda_layout(radius: float = 0.1, limit: float = 0.1, depth: float = 0.02,
         lay = PandaLayout(c, radius, limit, ts, Q[k].copy(), align, below)
         try:
             r = simulate_arm(_panda_scenario(lay, 0.001, t_in, t_out, "limit", "matched"),
-                             "smooth")
+                             "smooth", limits=None)
         except ValueError:
             continue
         if [name for _, name in r.events()] == want:

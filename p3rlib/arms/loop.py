@@ -49,6 +49,7 @@ from ..kinematics.screws import (
     wrap_angle,
 )
 from . import switching as sw
+from .actuators import ActuatorLimits
 from .models import propose_primaries
 from .policy import (
     MONITORING,
@@ -1437,7 +1438,7 @@ def check_arm_run(run, name: str = "run") -> Result:
                      f"simulate_arm_batch), got {what}")
 
 
-def simulate_arm(scenario: ArmScenario, method="smooth") -> Result:
+def simulate_arm(scenario: ArmScenario, method="smooth", limits="published") -> Result:
     """Run an :class:`ArmScenario` with ``"abrupt"`` or ``"smooth"`` switching (Sec. 4.3, 5).
 
     Parameters
@@ -1446,6 +1447,12 @@ def simulate_arm(scenario: ArmScenario, method="smooth") -> Result:
     method : {"abrupt", "smooth"} or SwitchingPolicy
         A name (:func:`policy_for` builds the policy from the scenario) or a policy
         of :mod:`p3rlib.arms.policy` watching the scenario's coordinate.
+    limits : "published", ActuatorLimits or None
+        After the run, one :class:`~p3rlib.arms.actuators.LimitWarning` per joint
+        whose velocity, acceleration or jerk exceeds these bounds
+        (:func:`~p3rlib.arms.dynamics.warn_limits`). ``"published"``: the arm's own
+        (:func:`~p3rlib.arms.actuators.published_limits`: the Panda's, a URDF's;
+        the P3R has none); ``None``: no check.
 
     Returns
     -------
@@ -1483,9 +1490,18 @@ def simulate_arm(scenario: ArmScenario, method="smooth") -> Result:
     else:
         raise ValueError(f"method must be 'abrupt', 'smooth' or a SwitchingPolicy, "
                          f"got {describe_value(method)}")
+    if not (limits is None or isinstance(limits, ActuatorLimits)
+            or (isinstance(limits, str) and limits == "published")):
+        raise ValueError(f"limits must be 'published', an ActuatorLimits or None, got "
+                         f"{describe_value(limits)}")
     run = ArmStepper(scenario, getattr(policy, "t_out", None))
     codes, closure, transitions = time_loop(run, policy, scenario.start_state)
-    return _result(run, policy.method, codes, closure, transitions)
+    result = _result(run, policy.method, codes, closure, transitions)
+    if limits is not None:
+        from .dynamics import warn_limits
+
+        warn_limits(result, limits)
+    return result
 
 
 def time_loop(run, policy: SwitchingPolicy, q0=None):

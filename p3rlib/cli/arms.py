@@ -13,12 +13,13 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from pathlib import Path
 
 from ..files import OutputFiles, quote
 
 __all__ = ["ROBOTS", "ARM_OPTIONS", "robot_name", "add_arm_options", "arm_options_given",
-           "simulate_arm_command"]
+           "simulate_arm_command", "warn_panda_limits"]
 
 #: The presets of ``simulate --robot`` (else a URDF file).
 ROBOTS = ("p3r", "panda", "tiago")
@@ -186,7 +187,29 @@ def simulate_arm_command(args) -> str:
         sc = circle_scenario(arm, ready if args.start is None else args.start,
                              plane=args.plane or plane, obstacles=obstacles, point=args.watch,
                              **options)
-        result = simulate_arm(sc, args.method)
+        panda = args.robot == "panda"  # its torques are checked too, below
+        result = simulate_arm(sc, args.method, limits=None if panda else "published")
         with staged[out].open("w", newline="", encoding="utf-8") as f:  # already staged
             write_csv(result, f)
+    if panda:
+        warn_panda_limits(result)
     return f"wrote {quote(out)} ({len(result.t)} samples of {arm.name}, {args.method} switching)"
+
+
+def warn_panda_limits(result) -> list[str]:
+    """A Panda run against Franka's published limits, torques and torque rates included.
+
+    :func:`p3rlib.arms.dynamics.warn_limits` with the inertias of the Panda's URDF
+    (:func:`~p3rlib.arms.dynamics.panda_dynamics`); without the ``[robots]`` extra,
+    velocity, acceleration and jerk only, and a line saying so. Returns the lines.
+    """
+    from ..arms.dynamics import panda_dynamics, warn_limits
+    from ..arms.robots import RobotsMissing
+
+    try:
+        dynamics = panda_dynamics()
+    except RobotsMissing:
+        dynamics = None
+        print("warning: the torques were not checked against the Panda's limits: the robots "
+              "extra (Pinocchio) is missing", file=sys.stderr)
+    return warn_limits(result, "published", dynamics)

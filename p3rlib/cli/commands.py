@@ -19,6 +19,7 @@ import os
 import signal
 import sys
 import threading
+import warnings
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -26,7 +27,14 @@ from .. import __version__
 from ..files import OutputFiles, quote, shorten
 from ..kinematics.davies import SingularNetworkError
 from ..p3r.simulation import ENGINES
-from .arms import ROBOTS, add_arm_options, arm_options_given, robot_name, simulate_arm_command
+from .arms import (
+    ROBOTS,
+    add_arm_options,
+    arm_options_given,
+    robot_name,
+    simulate_arm_command,
+    warn_panda_limits,
+)
 from .options import DEFAULT_DPI, FIGURE_FORMATS, MAX_DPI, MIN_DPI, check_dpi, figure_formats
 
 __all__ = ["main", "USAGE_ERROR", "summary_text"]
@@ -235,26 +243,32 @@ def _simulate_panda(args) -> int:
     out = args.out
     with OutputFiles([out]) as staged:  # checks --out before computing
         result = simulate_arm(panda_example(**({} if args.dt is None else {"dt": args.dt})),
-                              args.method)
+                              args.method, limits=None)  # checked below, torques included
         with staged[out].open("w", newline="", encoding="utf-8") as f:  # already staged
             write_csv(result, f)
     _say(f"wrote {quote(out)} ({len(result.t)} samples of the Panda, {args.method} switching)")
-    _warn_limits(result)
+    warn_panda_limits(result)
     return 0
 
 
-def _warn_limits(result) -> None:
-    """One line on stderr per joint of a Panda run beyond Franka's published limits."""
-    from ..arms.actuators import panda_limits
-    from ..arms.dynamics import limit_warnings, panda_dynamics, run_dynamics
-    from ..arms.robots import RobotsMissing
+@contextmanager
+def _limit_warnings_as_lines():
+    """Every :class:`~p3rlib.arms.actuators.LimitWarning` of a command as one line on
+    stderr, ``warning: <message>`` (each one, even if repeated); other warnings as usual."""
+    from ..arms.actuators import LimitWarning
 
-    try:
-        lines = limit_warnings(run_dynamics(result, panda_dynamics()), panda_limits())
-    except RobotsMissing:
-        lines = ["the joint limits were not checked: the robots extra (Pinocchio) is missing"]
-    for line in lines:
-        print(f"warning: {line}", file=sys.stderr)
+    with warnings.catch_warnings():  # restores the filters and showwarning on exit
+        warnings.simplefilter("always", LimitWarning)
+        shown = warnings.showwarning
+
+        def show(message, category, filename, lineno, file=None, line=None):
+            if issubclass(category, LimitWarning):
+                print(f"warning: {message}", file=sys.stderr)
+            else:
+                shown(message, category, filename, lineno, file, line)
+
+        warnings.showwarning = show
+        yield
 
 
 def _simulate(args) -> int:
@@ -418,10 +432,11 @@ def main(argv=None) -> int:
     try:
         command = {"reproduce": _reproduce, "simulate": _simulate, "sweep": _sweep,
                    "export": _export}[args.command]
-        if args.command in SERIAL:
-            with _one_blas_thread():
-                return command(args)
-        return command(args)
+        with _limit_warnings_as_lines():
+            if args.command in SERIAL:
+                with _one_blas_thread():
+                    return command(args)
+            return command(args)
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return INTERRUPTED

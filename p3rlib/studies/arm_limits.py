@@ -125,7 +125,7 @@ def _exceeded(rows: list[dict], kinds) -> list[tuple[str, str, float]]:
 
 
 def _ratios(scenario, method, dynamics, limits):
-    return limit_ratios(run_dynamics(simulate_arm(scenario, method), dynamics), limits)
+    return limit_ratios(run_dynamics(simulate_arm(scenario, method, limits=None), dynamics), limits)
 
 
 def path_demand(scenario: ArmScenario, dynamics: ArmDynamics, limits: ActuatorLimits
@@ -333,7 +333,7 @@ def fit_time_scale(scenario: ArmScenario, dynamics: ArmDynamics, limits: Actuato
     def ratios_at(s):
         count[0] += 1
         sc = scenario if s == 1.0 else time_scaled(scenario, s)
-        r = simulate_arm(sc, method)
+        r = simulate_arm(sc, method, limits=None)
         return r, worst_ratio(limit_ratios(run_dynamics(r, dynamics), limits), kinds)
 
     r1, w1 = ratios_at(1.0)

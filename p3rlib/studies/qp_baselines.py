@@ -356,7 +356,7 @@ def paper_run(scenario: ArmScenario, method: str):
     ('smooth', True)
     """
     start = time.perf_counter()
-    r = simulate_arm(scenario, method)
+    r = simulate_arm(scenario, method, limits=None)
     return r, (time.perf_counter() - start) / scenario.n_steps
 
 

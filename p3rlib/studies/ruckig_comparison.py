@@ -273,7 +273,7 @@ def compare_with_ruckig(scenario: ArmScenario, dynamics: ArmDynamics, limits: Ac
                                 kinds=KINEMATIC_KINDS)
         if not s.possible:
             raise ValueError(s.reason)
-        run = simulate_arm(scenario.replace(**{p: s.value}), "smooth")
+        run = simulate_arm(scenario.replace(**{p: s.value}), "smooth", limits=None)
         mine = [b for b in ruckig_bounds(run, limits) if b.parameter == p]
         if not mine:
             raise ValueError(f"the smooth run at {p} = {s.value:g} s has no "

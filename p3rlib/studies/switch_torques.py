@@ -133,7 +133,7 @@ def switch_torque_study(arms=("p3r", "panda"), dts=(0.002, 0.001, 0.0005),
         has_limits = bool(np.isfinite(lim.torque_rate).any())
         for method in methods:
             for trigger in triggers:
-                per_dt = [torques_at_switches(simulate_arm(make(dt, trigger), method), dyn,
+                per_dt = [torques_at_switches(simulate_arm(make(dt, trigger), method, None), dyn,
                                          lim if has_limits else None, window)
                           for dt in dts]
                 names = [[s["condition"] for s in sw] for sw in per_dt]

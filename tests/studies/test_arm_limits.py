@@ -4,8 +4,16 @@ import pytest
 
 pytest.importorskip("pinocchio")
 
-from p3rlib.arms.actuators import panda_limits  # noqa: E402
-from p3rlib.arms.dynamics import limit_warnings, panda_dynamics, run_dynamics  # noqa: E402
+import warnings  # noqa: E402
+
+from p3rlib.arms.actuators import LIMIT_KINDS, LimitWarning, panda_limits  # noqa: E402
+from p3rlib.arms.dynamics import (  # noqa: E402
+    limit_ratios,
+    limit_warnings,
+    panda_dynamics,
+    run_dynamics,
+    run_kinematics,
+)
 from p3rlib.arms.examples import panda_example  # noqa: E402
 from p3rlib.arms.loop import simulate_arm  # noqa: E402
 from p3rlib.cli import main  # noqa: E402
@@ -22,18 +30,29 @@ def test_warnings_name_each_joint_beyond_a_limit():
     assert "j2" not in joints and "j6" not in joints  # well within every limit
 
 
-def test_simulate_warns_on_stderr(tmp_path, capsys):
+def _beyond(rows):
+    """The joints whose ratio to some limit exceeds 1, from limit_ratios, in order."""
+    return [row["joint"] for row in rows
+            if any(row[f"ratio_{k}"] > 1.0 for k in LIMIT_KINDS)]
+
+
+def test_simulate_warns_on_stderr_one_line_per_joint(tmp_path, capsys):
     out = tmp_path / "panda.csv"
     assert main(["simulate", "--robot", "panda", "--method", "abrupt", "--out", str(out)]) == 0
     captured = capsys.readouterr()
+    assert "Traceback" not in captured.err and "LimitWarning" not in captured.err
     warned = [x for x in captured.err.splitlines() if x.startswith("warning: ")]
+    assert len(warned) == len(captured.err.splitlines())  # nothing else on stderr
+    # the same run, its torques included: the joints its ratios put beyond a limit
+    r = simulate_arm(panda_example(), "abrupt", limits=None)
+    rows = limit_ratios(run_dynamics(r, panda_dynamics()), panda_limits())
+    assert [x.split()[1] for x in warned] == _beyond(rows) != []
     assert any(x.startswith("warning: j1 exceeds") and "torque rate" in x for x in warned)
     assert out.exists() and captured.out.startswith("wrote ")
 
 
 # -- time scaling and transition sizing (p3rlib.studies.arm_limits) -------------------
 
-from p3rlib.arms.dynamics import limit_ratios  # noqa: E402
 from p3rlib.studies.arm_limits import (  # noqa: E402
     fit_time_scale,
     path_demand,
@@ -66,8 +85,12 @@ def test_time_scaled_panda_example_respects_every_published_limit(panda_case, pa
     assert 1.5 < panda_fit.factor < 2.5 and panda_fit.worst[0] <= 1.0
     # checked independently, 5 % slower still: every ratio of every joint below 1
     slow = time_scaled(sc, 1.05 * panda_fit.factor)
-    r = simulate_arm(slow, "smooth")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        r = simulate_arm(slow, "smooth")  # its published limits checked after the run
     rows = limit_ratios(run_dynamics(r, dyn), lim)
+    warned = [str(w.message).split()[0] for w in caught if issubclass(w.category, LimitWarning)]
+    assert warned == _beyond(rows) == _beyond(limit_ratios(run_kinematics(r), lim)) == []
     assert max(row[f"ratio_{k}"] for row in rows for k in
                ("velocity", "acceleration", "jerk", "torque", "torque_rate")) < 0.95
     # the same experiment, slower: the same conditions in the same order
