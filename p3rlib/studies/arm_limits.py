@@ -1,9 +1,10 @@
 """Motions within the actuator limits, on any arm (Sec. 5's "long enough", made a number).
 
-:mod:`p3rlib.studies.limits` sizes the P3R's transitions from bounds on its joint
-rates. This module does it for any :class:`~p3rlib.arms.loop.ArmScenario` and every
-limit of an :class:`~p3rlib.arms.actuators.ActuatorLimits`, the torques and torque
-rates included (through :mod:`p3rlib.arms.dynamics`):
+:mod:`p3rlib.studies.limits` sizes the transitions of the P3R or of any arm from
+bounds on the joints' rates, accelerations and jerks (no inertias needed). This module
+does it for any :class:`~p3rlib.arms.loop.ArmScenario` and every limit of an
+:class:`~p3rlib.arms.actuators.ActuatorLimits`, the torques and torque rates included
+(through :mod:`p3rlib.arms.dynamics`):
 
 * :func:`path_demand`: what the path alone asks (model 1 throughout, nothing
   switches). If it already exceeds a limit, no transition time can help: only a

@@ -12,7 +12,12 @@ rule. This module turns the rule into a computation:
 * :func:`peaks` and :func:`violations` measure a simulated run against them;
 * :func:`shortest_t_in` and :func:`shortest_t_out` bisect over the transition time,
   with a full simulation per trial, for the shortest one whose whole smooth run
-  respects the limits;
+  respects the limits. They take the P3R's :class:`~p3rlib.p3r.scenario.Scenario` or
+  the :class:`~p3rlib.arms.loop.ArmScenario` of **any arm** (its limits an
+  :class:`~p3rlib.arms.actuators.ActuatorLimits` of the arm's joints: the Panda's
+  published ones, a URDF's), and first check the path's own demand
+  (:func:`path_violations`): when the path alone already exceeds a limit, no
+  transition time can help, and they say so (``ValueError``);
 * :func:`quintic_peaks` and :func:`shortest_quintic` do the same for the quintic of
   the clearance alone, and :func:`ruckig_profile` asks the jerk-limited,
   time-optimal generator of the ``ruckig`` package how fast the same move can be
@@ -31,17 +36,20 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..arms.actuators import LIMIT_KINDS, ActuatorLimits
+from ..arms.dynamics import run_kinematics
+from ..arms.loop import ArmScenario, simulate_arm
 from ..kinematics.davies import SingularNetworkError
 from ..p3r import switching as sw
 from ..p3r.robot import JOINTS
 from ..p3r.scenario import load_scenario
-from ..p3r.simulation import Result, simulate
+from ..p3r.simulation import simulate
 
 __all__ = [
     "LIMITED_JOINTS",
     "JointLimits",
     "peaks",
     "violations",
+    "path_violations",
     "LimitSearch",
     "shortest_t_in",
     "shortest_t_out",
@@ -126,32 +134,48 @@ class JointLimits(ActuatorLimits):
         return super().bound(joint, kind) if joint in self.joints else math.inf
 
 
-def _check_limits(limits) -> ActuatorLimits:
-    """``limits`` as limits of the P3R's joints, or a precise ``ValueError``."""
+def _is_arm_run(x) -> bool:
+    return isinstance(getattr(x, "scenario", None), ArmScenario)
+
+
+def _check_limits(limits, joints=JOINTS, robot: str = "the P3R's") -> ActuatorLimits:
+    """``limits`` as limits of some of ``joints``, or a precise ``ValueError``."""
     if not isinstance(limits, ActuatorLimits):
-        raise ValueError(f"limits must be a JointLimits or an ActuatorLimits of the P3R's "
+        raise ValueError(f"limits must be a JointLimits or an ActuatorLimits of {robot} "
                          f"joints, got {type(limits).__name__}")
-    unknown = [j for j in limits.joints if j not in _I]
+    unknown = [j for j in limits.joints if j not in joints]
     if unknown:
-        raise ValueError(f"limits: unknown joint {unknown[0]!r}; the P3R's joints are "
-                         f"{list(JOINTS)}")
+        raise ValueError(f"limits: unknown joint {unknown[0]!r}; {robot} joints are "
+                         f"{list(joints)}")
     dynamic = [k for k in LIMIT_KINDS if k not in _KINDS
                and np.isfinite(getattr(limits, k)).any()]
     if dynamic:
+        p3r = robot == "the P3R's"
         raise ValueError(f"the {dynamic[0].replace('_', ' ')} limits need the inverse "
                          f"dynamics: use p3rlib.studies.arm_limits.shortest_transition "
-                         f"with p3rlib.arms.examples.p3r_scenario and "
-                         f"p3rlib.arms.dynamics.p3r_dynamics")
+                         + ("with p3rlib.arms.examples.p3r_scenario and "
+                            "p3rlib.arms.dynamics.p3r_dynamics" if p3r else
+                            "with the arm's ArmDynamics (p3rlib.arms.dynamics)"))
     return limits
 
 
-def peaks(result: Result, joints=LIMITED_JOINTS) -> dict[str, dict[str, float]]:
+def _limits_of(result, limits) -> ActuatorLimits:
+    if _is_arm_run(result):
+        return _check_limits(limits, tuple(result.scenario.mechanism.arm.joints),
+                             "the arm's")
+    return _check_limits(limits)
+
+
+def peaks(result, joints=None) -> dict[str, dict[str, float]]:
     """Largest ``|qd|``, ``|qdd|`` and ``|qddd|`` of each joint over a whole run.
 
     Parameters
     ----------
     result : Result
-    joints : sequence of str
+        A P3R run (:func:`~p3rlib.p3r.simulation.simulate`) or an arm's
+        (:func:`~p3rlib.arms.loop.simulate_arm`).
+    joints : sequence of str, optional
+        Default: :data:`LIMITED_JOINTS` for the P3R, the arm's joints for an arm.
 
     Returns
     -------
@@ -165,22 +189,37 @@ def peaks(result: Result, joints=LIMITED_JOINTS) -> dict[str, dict[str, float]]:
     >>> round(p["A"]["velocity"], 2), round(p["pr"]["acceleration"], 2)
     (5.43, 9.71)
     """
-    jerk = np.gradient(result.qdd, result.scenario.dt, axis=0)
+    if _is_arm_run(result):
+        rk = run_kinematics(result)
+        index = {n: i for i, n in enumerate(rk.joints)}
+        joints = rk.joints if joints is None else joints
+        qd, qdd, jerk = rk.qd, rk.qdd, rk.jerk
+        robot = "the arm's"
+    else:
+        index = _I
+        joints = LIMITED_JOINTS if joints is None else joints
+        qd, qdd = result.qd, result.qdd
+        jerk = np.gradient(result.qdd, result.scenario.dt, axis=0)
+        robot = "the P3R's"
+    unknown = [j for j in joints if j not in index]
+    if unknown:
+        raise ValueError(f"unknown joint {unknown[0]!r}; {robot} joints are {list(index)}")
     out = {}
     for j in joints:
-        i = _I[j]
-        out[j] = {"velocity": float(np.abs(result.qd[:, i]).max()),
-                  "acceleration": float(np.abs(result.qdd[:, i]).max()),
+        i = index[j]
+        out[j] = {"velocity": float(np.abs(qd[:, i]).max()),
+                  "acceleration": float(np.abs(qdd[:, i]).max()),
                   "jerk": float(np.abs(jerk[:, i]).max())}
     return out
 
 
-def violations(result: Result, limits: ActuatorLimits) -> list[tuple[str, str, float, float]]:
+def violations(result, limits: ActuatorLimits) -> list[tuple[str, str, float, float]]:
     """Every bound a run exceeds, as ``(joint, kind, peak, bound)``; empty if none.
 
-    ``limits``: a :class:`JointLimits` or any
-    :class:`~p3rlib.arms.actuators.ActuatorLimits` of the P3R's joints, joints in its
-    order, kinds velocity, acceleration, jerk.
+    ``result``: a P3R run, ``limits`` a :class:`JointLimits` or any
+    :class:`~p3rlib.arms.actuators.ActuatorLimits` of the P3R's joints; or an arm's
+    run and an :class:`~p3rlib.arms.actuators.ActuatorLimits` of (some of) its joints.
+    Joints in the limits' order, kinds velocity, acceleration, jerk.
 
     Examples
     --------
@@ -189,7 +228,7 @@ def violations(result: Result, limits: ActuatorLimits) -> list[tuple[str, str, f
     ...  violations(simulate(method="smooth"), JointLimits({"A": 5.0}, {"pr": 20.0}))]
     [('A', 'velocity', 5.43, 5.0)]
     """
-    limits = _check_limits(limits)
+    limits = _limits_of(result, limits)
     p = peaks(result, limits.joints)
     out = []
     for j in limits.joints:
@@ -198,6 +237,41 @@ def violations(result: Result, limits: ActuatorLimits) -> list[tuple[str, str, f
             if p[j][kind] > b:
                 out.append((j, kind, p[j][kind], b))
     return out
+
+
+def _path_alone(scenario):
+    """The run of the path alone: model 1 throughout, the task's limit out of reach."""
+    if isinstance(scenario, ArmScenario):
+        return simulate_arm(scenario.replace(clearance_limit=-1e9), "abrupt", limits=None)
+    # the P3R's clearance limit must stay positive: one no elbow comes near
+    return simulate(scenario.replace(clearance_limit=1e-9), "abrupt")
+
+
+def path_violations(scenario, limits: ActuatorLimits) -> list[tuple[str, str, float, float]]:
+    """What the path alone exceeds (model 1 throughout, nothing switching): :func:`violations`
+    of that run. When it is not empty, no transition time can keep the run within
+    ``limits``: only a slower path can (:func:`p3rlib.studies.arm_limits.time_scaled`,
+    :func:`~p3rlib.studies.arm_limits.fit_time_scale`).
+
+    Parameters
+    ----------
+    scenario : Scenario, dict, path, None or ArmScenario
+    limits : ActuatorLimits
+        Of the P3R's joints, or of the arm's.
+
+    Examples
+    --------
+    >>> path_violations(None, JointLimits({"A": 5.0}, {"pr": 20.0}))  # the path is slow
+    []
+    >>> [(j, k) for j, k, _, _ in path_violations(None, JointLimits({"D": 1.0}, {}))]
+    [('D', 'velocity')]
+    """
+    sc = scenario if isinstance(scenario, ArmScenario) else load_scenario(scenario)
+    if isinstance(sc, ArmScenario):
+        _check_limits(limits, tuple(sc.mechanism.arm.joints), "the arm's")
+    else:
+        _check_limits(limits)
+    return violations(_path_alone(sc), limits)
 
 
 @dataclass(frozen=True)
@@ -218,7 +292,7 @@ class LimitSearch:
     peaks : dict
         :func:`peaks` of the run at ``value``.
     evaluations : int
-        Simulations run.
+        Simulations run (the path alone's included).
 
     Examples
     --------
@@ -238,18 +312,35 @@ class LimitSearch:
 
 def _search(scenario, limits: ActuatorLimits, parameter: str, lo: float, hi: float,
             tol: float) -> LimitSearch:
-    sc = load_scenario(scenario)
-    limits = _check_limits(limits)
+    if isinstance(scenario, ArmScenario):
+        sc = scenario
+        limits = _check_limits(limits, tuple(sc.mechanism.arm.joints), "the arm's")
+
+        def run(x):
+            return simulate_arm(sc.replace(**{parameter: float(x)}), "smooth", limits=None)
+    else:
+        sc = load_scenario(scenario)
+        limits = _check_limits(limits)
+
+        def run(x):
+            return simulate(sc.replace(**{parameter: float(x)}), "smooth")
     if not (0 < lo < hi) or not math.isfinite(hi):
         raise ValueError(f"need 0 < lo < hi for the {parameter} search, got lo={lo}, hi={hi}")
     if not tol > 0:
         raise ValueError(f"tol must be > 0 s, got {tol}")
-    count = [0]
+    count = [1]
+    alone = violations(_path_alone(sc), limits)
+    if alone:
+        detail = ", ".join(f"{j} {k} {p:.4g} > {b:.4g}" for j, k, p, b in alone)
+        raise ValueError(f"the path alone (model 1 throughout, nothing switching) exceeds "
+                         f"the limits ({detail}): no {parameter} can keep the run within "
+                         f"them; slow the path (p3rlib.studies.arm_limits.time_scaled, "
+                         f"fit_time_scale)")
 
     def trial(x):
         count[0] += 1
         try:
-            r = simulate(sc.replace(**{parameter: float(x)}), "smooth")
+            r = run(x)
         except (ValueError, SingularNetworkError) as e:
             return None, [("run", "failed", math.nan, math.nan)], str(e)
         return r, violations(r, limits), ""
@@ -281,12 +372,19 @@ def shortest_t_in(scenario, limits: ActuatorLimits, lo: float = 0.02, hi: float 
     It assumes that, inside the bracket, longer transitions only lower the peaks;
     the result is checked at both ends of its final bracket.
 
+    Before the search, the path alone (:func:`path_violations`): if it already
+    exceeds a limit, no transition time can help, and a ``ValueError`` says so.
+
     Parameters
     ----------
-    scenario : Scenario, dict, path or None
-        The other parameters (``t_out``, ``trigger``, ...) are kept.
+    scenario : Scenario, dict, path, None or ArmScenario
+        The P3R's scenario, or any arm's (:class:`~p3rlib.arms.loop.ArmScenario`,
+        run by :func:`~p3rlib.arms.loop.simulate_arm`). The other parameters
+        (``t_out``, ``trigger``, ...) are kept.
     limits : JointLimits or ActuatorLimits
-        Bounds on joints of the P3R (:func:`violations`).
+        Bounds on joints of the P3R, or of the arm (:func:`violations`): velocity,
+        acceleration and jerk (torque bounds need the inverse dynamics:
+        :func:`p3rlib.studies.arm_limits.shortest_transition`).
     lo, hi : float
         Search bracket in s; ``hi`` must respect the limits.
     tol : float
@@ -299,7 +397,8 @@ def shortest_t_in(scenario, limits: ActuatorLimits, lo: float = 0.02, hi: float 
     Raises
     ------
     ValueError
-        If even ``hi`` violates the limits (the message says which), or bad arguments.
+        If the path alone exceeds a limit (no transition time can help), if even
+        ``hi`` violates the limits (the message says which), or bad arguments.
 
     Examples
     --------
