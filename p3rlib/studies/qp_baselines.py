@@ -455,7 +455,10 @@ def comparison_table(arms=("p3r", "panda"), dts=(0.002, 0.001), methods=None,
     -------
     list of dict
         One row per arm and method: ``arm``, ``method``, the measures of
-        :func:`baseline_metrics` at the finest step, ``order_qd``, ``order_qdd`` and
+        :func:`baseline_metrics` at the finest step (``step_time``: the wall time of
+        the whole run, set-up included, per sample, of every method alike; one run,
+        so as loaded as the machine was: ``benchmarks/bench_baselines.py`` measures it
+        over rounds), ``order_qd``, ``order_qdd`` and
         ``order_tau`` (:func:`~p3rlib.studies.continuity.observed_order` of the
         largest one-step change: about 1 continuous, 0 a jump, -1 the derivative of
         a jump), and ``parameters`` (what must be tuned).
@@ -485,9 +488,11 @@ def comparison_table(arms=("p3r", "panda"), dts=(0.002, 0.001), methods=None,
                 if "/" in m:
                     switching, trigger = m.split("/")
                     run, step = paper_run(make(dt, trigger), switching)
-                else:
-                    run = baseline_run(make(dt, "limit"), m, **baseline_kwargs)
-                    step = run.step_time
+                else:  # timed as paper_run times simulate_arm: the whole call per sample
+                    sc = make(dt, "limit")
+                    start = time.perf_counter()
+                    run = baseline_run(sc, m, **baseline_kwargs)
+                    step = (time.perf_counter() - start) / sc.n_steps
                 per_dt.append(baseline_metrics(run, dyn, lim, step))
             row = {"arm": arm_name, "method": m, **per_dt[finest]}
             for kind in ("qd", "qdd", "tau"):
