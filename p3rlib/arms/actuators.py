@@ -171,6 +171,15 @@ class LimitWarning(UserWarning):
     acceleration, jerk; torque and torque rate where the torques were computed), the
     peak, its ratio to the bound, the bound and the time of the peak. Silence it with
     ``warnings.simplefilter("ignore", LimitWarning)`` or ``simulate_arm(..., limits=None)``.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     warnings.warn("j1 exceeds velocity ...", LimitWarning)
+    >>> issubclass(caught[0].category, UserWarning), str(caught[0].message)
+    (True, 'j1 exceeds velocity ...')
     """
 
 

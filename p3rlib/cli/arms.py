@@ -19,7 +19,7 @@ from pathlib import Path
 from ..files import OutputFiles, quote
 
 __all__ = ["ROBOTS", "ARM_OPTIONS", "robot_name", "add_arm_options", "arm_options_given",
-           "simulate_arm_command", "warn_panda_limits"]
+           "simulate_arm_command"]
 
 #: The presets of ``simulate --robot`` (else a URDF file).
 ROBOTS = ("p3r", "panda", "tiago")
@@ -192,11 +192,11 @@ def simulate_arm_command(args) -> str:
         with staged[out].open("w", newline="", encoding="utf-8") as f:  # already staged
             write_csv(result, f)
     if panda:
-        warn_panda_limits(result)
+        _warn_panda_limits(result)
     return f"wrote {quote(out)} ({len(result.t)} samples of {arm.name}, {args.method} switching)"
 
 
-def warn_panda_limits(result) -> list[str]:
+def _warn_panda_limits(result) -> list[str]:
     """A Panda run against Franka's published limits, torques and torque rates included.
 
     :func:`p3rlib.arms.dynamics.warn_limits` with the inertias of the Panda's URDF

@@ -29,11 +29,11 @@ from ..kinematics.davies import SingularNetworkError
 from ..p3r.simulation import ENGINES
 from .arms import (
     ROBOTS,
+    _warn_panda_limits,
     add_arm_options,
     arm_options_given,
     robot_name,
     simulate_arm_command,
-    warn_panda_limits,
 )
 from .options import DEFAULT_DPI, FIGURE_FORMATS, MAX_DPI, MIN_DPI, check_dpi, figure_formats
 
@@ -247,7 +247,7 @@ def _simulate_panda(args) -> int:
         with staged[out].open("w", newline="", encoding="utf-8") as f:  # already staged
             write_csv(result, f)
     _say(f"wrote {quote(out)} ({len(result.t)} samples of the Panda, {args.method} switching)")
-    warn_panda_limits(result)
+    _warn_panda_limits(result)
     return 0
 
 
