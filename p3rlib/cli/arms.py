@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from pathlib import Path
 
 from ..files import OutputFiles, quote
@@ -277,8 +278,31 @@ def simulate_arm_command(args) -> str:
             built = sc.arm()
         except RobotsMissing as e:  # the extra is missing: one line, as every bad input
             raise ValueError(str(e)) from None
-        result = simulate_arm(sc.scenario(built), sc.method)
+        panda = sc.robot == "panda"  # its torques are checked too, below
+        result = simulate_arm(sc.scenario(built), sc.method,
+                              limits=None if panda else "published")
         with staged[sc.out].open("w", newline="", encoding="utf-8") as f:  # already staged
             write_csv(result, f)
+    if panda:
+        _warn_panda_limits(result)
     return (f"wrote {quote(sc.out)} ({len(result.t)} samples of {built[0].name}, "
             f"{sc.method} switching)")
+
+
+def _warn_panda_limits(result) -> list[str]:
+    """A Panda run against Franka's published limits, torques and torque rates included.
+
+    :func:`p3rlib.arms.dynamics.warn_limits` with the inertias of the Panda's URDF
+    (:func:`~p3rlib.arms.dynamics.panda_dynamics`); without the ``[robots]`` extra,
+    velocity, acceleration and jerk only, and a line saying so. Returns the lines.
+    """
+    from ..arms.dynamics import panda_dynamics, warn_limits
+    from ..arms.robots import RobotsMissing
+
+    try:
+        dynamics = panda_dynamics()
+    except RobotsMissing:
+        dynamics = None
+        print("warning: the torques were not checked against the Panda's limits: the robots "
+              "extra (Pinocchio) is missing", file=sys.stderr)
+    return warn_limits(result, "published", dynamics)

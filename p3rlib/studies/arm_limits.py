@@ -1,9 +1,10 @@
 """Motions within the actuator limits, on any arm (Sec. 5's "long enough", made a number).
 
-:mod:`p3rlib.studies.limits` sizes the P3R's transitions from bounds on its joint
-rates. This module does it for any :class:`~p3rlib.arms.loop.ArmScenario` and every
-limit of an :class:`~p3rlib.arms.actuators.ActuatorLimits`, the torques and torque
-rates included (through :mod:`p3rlib.arms.dynamics`):
+:mod:`p3rlib.studies.limits` sizes the transitions of the P3R or of any arm from
+bounds on the joints' rates, accelerations and jerks (no inertias needed). This module
+does it for any :class:`~p3rlib.arms.loop.ArmScenario` and every limit of an
+:class:`~p3rlib.arms.actuators.ActuatorLimits`, the torques and torque rates included
+(through :mod:`p3rlib.arms.dynamics`):
 
 * :func:`path_demand`: what the path alone asks (model 1 throughout, nothing
   switches). If it already exceeds a limit, no transition time can help: only a
@@ -125,7 +126,7 @@ def _exceeded(rows: list[dict], kinds) -> list[tuple[str, str, float]]:
 
 
 def _ratios(scenario, method, dynamics, limits):
-    return limit_ratios(run_dynamics(simulate_arm(scenario, method), dynamics), limits)
+    return limit_ratios(run_dynamics(simulate_arm(scenario, method, limits=None), dynamics), limits)
 
 
 def path_demand(scenario: ArmScenario, dynamics: ArmDynamics, limits: ActuatorLimits
@@ -333,7 +334,7 @@ def fit_time_scale(scenario: ArmScenario, dynamics: ArmDynamics, limits: Actuato
     def ratios_at(s):
         count[0] += 1
         sc = scenario if s == 1.0 else time_scaled(scenario, s)
-        r = simulate_arm(sc, method)
+        r = simulate_arm(sc, method, limits=None)
         return r, worst_ratio(limit_ratios(run_dynamics(r, dynamics), limits), kinds)
 
     r1, w1 = ratios_at(1.0)
