@@ -182,9 +182,9 @@ def test_runs_the_batch_cannot_decide_go_to_the_serial_loop(monkeypatch):
     calls = []
     serial = batch.simulate_arm
 
-    def counted(sc, method):
+    def counted(sc, method, **options):
         calls.append(sc)
-        return serial(sc, method)
+        return serial(sc, method, **options)
 
     monkeypatch.setattr(batch, "_NEAR", 0.0)
     monkeypatch.setattr(batch, "simulate_arm", counted)
