@@ -1365,6 +1365,9 @@ class Result(JointColumns, RunEvents):
         path: position components (m) and the angle (rad) between the orientations.
     transitions : tuple
         ``(t, condition, Transition or None)`` at every change of condition.
+    robust : RobustRecord or None
+        With ``simulate_arm(..., robust=...)``: where the solve was damped and the
+        primaries chosen again (:class:`p3rlib.arms.robust.RobustRecord`).
 
     The properties ``arm_*`` and ``task_*`` read an :class:`ArmScenario`'s mechanism.
 
@@ -1389,6 +1392,7 @@ class Result(JointColumns, RunEvents):
     closure: np.ndarray
     tool_error: np.ndarray
     transitions: tuple = ()
+    robust: object = None
 
     @property
     def arm_joints(self) -> tuple[str, ...]:
@@ -1437,7 +1441,7 @@ def check_arm_run(run, name: str = "run") -> Result:
                      f"simulate_arm_batch), got {what}")
 
 
-def simulate_arm(scenario: ArmScenario, method="smooth") -> Result:
+def simulate_arm(scenario: ArmScenario, method="smooth", robust=None) -> Result:
     """Run an :class:`ArmScenario` with ``"abrupt"`` or ``"smooth"`` switching (Sec. 4.3, 5).
 
     Parameters
@@ -1446,6 +1450,10 @@ def simulate_arm(scenario: ArmScenario, method="smooth") -> Result:
     method : {"abrupt", "smooth"} or SwitchingPolicy
         A name (:func:`policy_for` builds the policy from the scenario) or a policy
         of :mod:`p3rlib.arms.policy` watching the scenario's coordinate.
+    robust : p3rlib.arms.robust.Robustness, optional
+        Damp the solve near singularities and choose the primaries again when they
+        degrade (:mod:`p3rlib.arms.robust`); the run's :attr:`Result.robust` says
+        where. Without it, a singular ``N_s`` stops the run.
 
     Returns
     -------
@@ -1483,9 +1491,22 @@ def simulate_arm(scenario: ArmScenario, method="smooth") -> Result:
     else:
         raise ValueError(f"method must be 'abrupt', 'smooth' or a SwitchingPolicy, "
                          f"got {describe_value(method)}")
-    run = ArmStepper(scenario, getattr(policy, "t_out", None))
+    t_out = getattr(policy, "t_out", None)
+    run = ArmStepper(scenario, t_out) if robust is None else _robust(robust).stepper(scenario,
+                                                                                     t_out)
     codes, closure, transitions = time_loop(run, policy, scenario.start_state)
-    return _result(run, policy.method, codes, closure, transitions)
+    result = _result(run, policy.method, codes, closure, transitions)
+    return result if robust is None else robust.finish(run, result)
+
+
+def _robust(robust):
+    """``robust`` if it is a :class:`p3rlib.arms.robust.Robustness`, else a ValueError."""
+    from .robust import Robustness
+
+    if not isinstance(robust, Robustness):
+        raise ValueError(f"robust must be a p3rlib.arms.robust.Robustness or None, got "
+                         f"{describe_value(robust)}")
+    return robust
 
 
 def time_loop(run, policy: SwitchingPolicy, q0=None):
