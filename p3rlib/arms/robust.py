@@ -63,8 +63,8 @@ import numpy as np
 
 from ..kinematics.closure import ClosureError, close_circuits
 from ..kinematics.davies import COND_LIMIT, SingularNetworkError, unit_free_scaling
-from ..kinematics.screws import check_scalar, describe_value
 from ..kinematics.integration import STEP_CLOSURE
+from ..kinematics.screws import check_scalar, describe_value
 from .loop import ArmScenario, ArmStepper
 from .models import propose_primaries
 from .policy import MONITORING, Condition

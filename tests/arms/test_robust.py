@@ -1,0 +1,197 @@
+"""The damped solve and the re-choice of primaries near singular arms (p3rlib.arms.robust)."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from p3rlib.arms.catalog import panda_arm
+from p3rlib.arms.examples import PANDA_READY, p3r_scenario, panda_example
+from p3rlib.arms.loop import ArmScenario, simulate_arm
+from p3rlib.arms.robust import Robustness, RobustnessWarning
+from p3rlib.arms.tasks import JointLimitMargin, TaskMechanism, ToolTask
+from p3rlib.kinematics.davies import COND_LIMIT, SingularNetworkError
+from p3rlib.p3r import Scenario
+
+ARM = panda_arm()
+READY = np.array(PANDA_READY)
+DT = 1e-3
+
+
+class JointLine:
+    """The Panda's tool along the forward kinematics of a straight joint path
+    ``q(t) = q0 + rate t``: a path the arm can follow exactly."""
+
+    def __init__(self, q0, rate):
+        self.q0, self.rate = np.asarray(q0, float), np.asarray(rate, float)
+
+    def __call__(self, t):
+        q = self.q0 + self.rate * t
+        T = ARM.tool_pose(q)
+        w, v = np.split(ARM.space_jacobian(q) @ self.rate, 2)
+        return T, np.concatenate([w, v + np.cross(w, T[:3, 3])])
+
+
+def _scenario(q_cross, rate, t_cross, duration):
+    """The Panda along the joint line through ``q_cross`` at ``t_cross``, model 1 holding
+    ``j3`` at the line's rate (0: the line keeps j3 still), nothing switching (a margin
+    on j1 whose limit is never reached)."""
+    q0 = q_cross - rate * t_cross
+    mech = TaskMechanism(ToolTask(ARM), [JointLimitMargin(ARM, "j1", "upper")])
+    return ArmScenario(mech, JointLine(q0, rate), q0, -1e3, model1=("tool", "j3"),
+                       dt=DT, duration=duration)
+
+
+def _stretched_elbow() -> float:
+    """``q4`` where the elbow is straight in the ready pose's plane: the points of the
+    axes of j2, j4 and j6 in a line, the distance from the shoulder to the wrist at its
+    largest (its derivative in q4 vanishes), a real singularity (rank 5) of the arm."""
+    shoulder = ARM.home_screws[1]
+    shoulder = np.cross(shoulder[:3], shoulder[3:])  # the point of j2's axis nearest 0
+
+    def g(q4):
+        q = READY.copy()
+        q[3] = q4
+        s = ARM.space_jacobian(q)[:, 3]
+        w = ARM.point(q, "wrist")
+        return (w - shoulder) @ (s[3:] + np.cross(s[:3], w))
+
+    return brentq(g, -1.0, -0.2, xtol=1e-15)
+
+
+def _j3_loses_the_self_motion() -> float:
+    """``s`` such that at ``READY`` with ``q2`` lowered by ``s`` the self-motion of the arm
+    (the null vector of its Jacobian) leaves j3 still: model ``tool + j3`` is singular
+    there, the arm is not (j1, j5 and j7 still fix the self-motion)."""
+    def n3(s):
+        q = READY.copy()
+        q[1] -= s
+        J = ARM.space_jacobian(q).copy()
+        J[3:] /= ARM.length
+        n = np.linalg.svd(J)[2][-1]
+        return n[2] / n[0]
+
+    return brentq(n3, 0.5, 0.9, xtol=1e-15)
+
+
+@pytest.fixture(scope="module")
+def through_singularity():
+    q = READY.copy()
+    q[3] = _stretched_elbow()
+    rate = np.zeros(7)
+    rate[3] = 2.0       # the elbow straightens and bends again through the singularity
+    return _scenario(q, rate, 0.1, 0.2)
+
+
+@pytest.fixture(scope="module")
+def degrading_primaries():
+    q = READY.copy()
+    q[1] -= _j3_loses_the_self_motion()
+    rate = np.zeros(7)
+    rate[1] = -2.0      # q2 lowered: the arm stays in the plane of q1 = q3 = q5 = 0
+    return _scenario(q, rate, 0.15, 0.3)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("make", [panda_example, lambda: p3r_scenario(Scenario())],
+                         ids=["panda", "p3r"])
+def test_bit_identical_away_from_singularities(make):
+    sc = make()
+    plain = simulate_arm(sc, "smooth")
+    robust = simulate_arm(sc, "smooth", robust=Robustness(rechoose_above=1e3))
+    for name in ("q", "qd", "qdd", "monitor_rate", "closure", "tool_error", "condition"):
+        assert np.array_equal(getattr(plain, name), getattr(robust, name)), name
+    rec = robust.robust
+    assert plain.robust is None
+    assert rec.damped_samples == 0 and rec.events == () and rec.jumps == ()
+    assert np.all(rec.measure < 1e3) and np.all(rec.measure >= 1.0)
+    assert np.all(rec.tool_bound == 0.0) and np.all(rec.damping == 0.0)
+
+
+def test_a_real_singularity_stops_today(through_singularity):
+    with pytest.raises(SingularNetworkError, match="model 1 at t = 0.1000 s"):
+        simulate_arm(through_singularity, "abrupt")
+
+
+def test_the_damped_solve_carries_the_arm_through_it(through_singularity):
+    sc = through_singularity
+    settings = Robustness()
+    with pytest.warns(RobustnessWarning, match="damped solve of N_s was active"):
+        r = simulate_arm(sc, "abrupt", robust=settings)
+    rec = r.robust
+    k = round(0.1 / DT)                      # the sample on the singularity
+    # the measure there is what stopped the plain run
+    assert rec.measure[k] >= COND_LIMIT
+    # damped only near it: where the measure crossed the threshold, and until it fell
+    # below the threshold over the hysteresis
+    on = np.flatnonzero(rec.active)
+    assert on[0] == k
+    assert np.all(rec.measure[rec.active] >= settings.damp_above / settings.hysteresis)
+    assert np.all(rec.measure[:k] < settings.damp_above)
+    assert np.all(rec.measure[on[-1] + 1:] < settings.damp_above)
+    assert np.all(np.diff(on) == 1)          # one stretch
+    assert [kind for _, kind, _ in rec.events] == ["damped", "exact"]
+    assert rec.damping[k] > 0 and np.all(rec.damping[~rec.active] == 0)
+    # the circuits stay closed, and the tool error is bounded by the deviation of the
+    # main task's virtual chain from the path (0 before the damping sets in)
+    assert r.closure.max() <= 1e-10
+    assert np.all(rec.tool_bound[:k + 1] == 0.0)
+    assert np.all(r.tool_error <= rec.tool_bound + 1e-10)
+    # that deviation is less than the path moves in one step
+    speed = np.array([np.abs(sc.path(t)[1]).max() for t in r.t])
+    assert rec.tool_bound.max() < DT * speed.max()
+    assert rec.tool_bound.max() > 0.0        # the damped solve did leave the path
+    # the rates stay finite and the run ends on the exact solve, on the path
+    assert np.all(np.isfinite(r.qd))
+    assert r.tool_error[-1] <= 1e-10
+
+
+def test_degrading_primaries_stop_today(degrading_primaries):
+    with pytest.raises(SingularNetworkError, match="model 1 at t = 0.1500 s"):
+        simulate_arm(degrading_primaries, "abrupt")
+
+
+def test_primaries_chosen_again_with_continuous_rates(degrading_primaries):
+    sc = degrading_primaries
+    settings = Robustness(rechoose_above=100.0)
+    r = simulate_arm(sc, "abrupt", robust=settings)
+    rec = r.robust
+    assert [kind for _, kind, _ in rec.events] == ["rechoice"]
+    (t_switch, _, detail), = rec.events
+    assert detail.startswith("j3 -> ")
+    assert t_switch < 0.15                   # before the old choice became singular
+    assert rec.primaries[0][1][-1] == "j3" and rec.primaries[1][1][-1] != "j3"
+    # the same solution of the same constraints: the rates do not jump
+    qd_scale = np.abs(r.qd).max()
+    assert rec.jumps[0] <= 1e-12 * qd_scale
+    k = round(t_switch / DT)
+    d = np.abs(np.diff(r.qd, axis=0)).max(axis=1)   # d[i]: change from sample i to i+1
+    assert d[k - 1] <= 2 * max(d[k - 2], d[k])
+    # nothing damped, the tool on its path, the new choice well conditioned
+    assert rec.damped_samples == 0
+    assert r.tool_error.max() <= 1e-10
+    assert np.all(rec.measure[k:] < settings.rechoose_above)
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"damp_above": 0.5}, "damp_above must be in"),
+    ({"damp_above": COND_LIMIT}, "damp_above must be in"),
+    ({"damp_above": math.nan}, "damp_above"),
+    ({"damping": 0.0}, "damping"),
+    ({"damping": 2.0}, "damping must be in"),
+    ({"rechoose_above": 0.5}, "rechoose_above must be at least 1"),
+    ({"rechoose_above": 1e5}, "rechoose_above .* must be below damp_above"),
+    ({"rechoose_ratio": 1.0}, "rechoose_ratio must be above 1"),
+    ({"hysteresis": 0.5}, "hysteresis must be at least 1"),
+    ({"recovery": 0}, "recovery must be a positive number of steps"),
+    ({"recovery": 1.5}, "recovery must be a positive number of steps"),
+])
+def test_bad_settings(kw, match):
+    with pytest.raises(ValueError, match=match):
+        Robustness(**kw)
+
+
+def test_robust_must_be_settings():
+    with pytest.raises(ValueError, match="robust must be a p3rlib.arms.robust.Robustness"):
+        simulate_arm(p3r_scenario(Scenario(duration=0.01)), "abrupt", robust=1e4)
