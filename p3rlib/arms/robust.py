@@ -22,17 +22,22 @@ the secondaries' revolute axes).
   every choice is poor), the secondaries' rates are the damped least-squares
   solution of ``N_s x = -N_p q_dot_p`` in the unit-free, frame-free coordinates of
   the measure (``M = R T N_s C``, ``T`` the move of the moments to the centroid, ``R``
-  and ``C`` the length scales):
-  ``y = -(M^T M + mu^2 I)^-1 M^T beta``, with
+  and ``C`` the length scales): ``y = -(M^T M + mu^2 I)^-1 M^T beta``, with
   ``mu^2 = (damping sigma_max(M))^2 (1 - (damp_above / kappa)^2)``, so that ``mu``
-  starts from zero at the threshold (no jump in the rates when the damping sets in
-  or ends). The imposed rates of the virtual joints (the tool, and in model 2 the
-  task's coordinate) ask for their targets plus the deviation left so far over one
-  step; what the damped arm rates cannot give is not forced: the virtual chains
-  follow the arm (their rates from the arm's by the model whose primaries are the
-  arm's joints, and the step's closure moves them, not the arm), so the circuits stay
-  closed and the deviation of the main task's chain from the path is the tool's
-  error. :attr:`RobustRecord.tool_bound` bounds it from that chain's deviation.
+  starts from zero at the threshold. What the damped arm rates cannot give is not
+  forced: the virtual chains follow the arm (their rates from the arm's by the model
+  whose primaries are the arm's joints, and the step's closure moves them, not the
+  arm), so the circuits stay closed and the deviation of the main task's chain from
+  the path is the tool's error; :attr:`RobustRecord.tool_bound` bounds it. The virtual
+  primaries (the tool, and in model 2 the task's coordinate) ask besides for that
+  deviation back over ``recovery`` steps, with the full damping. While the tool lags
+  its path by more than the path moves in a step, the path's rates are damped as
+  ``(kappa hysteresis / damp_above)^2`` of the full damping (away from the path, the
+  exact rates of a nearly singular ``N_s`` would be large).
+* **Back to the exact solve** once ``kappa`` is below ``damp_above / hysteresis`` and
+  the tool lags its path by less than the path moves in a step. An exact step that
+  cannot be closed on the path (the path out of reach), or whose closure leaves the
+  run's branch, is taken again from the fully damped solve (an ``"unclosed"`` event).
 
 Away from both thresholds the run is the plain one, bit for bit
 (``tests/arms/test_robust.py``). The record (:class:`RobustRecord`) is
@@ -98,10 +103,10 @@ class Robustness:
     rechoose_ratio : float
         How many times better conditioned the other choice must be (> 1).
     hysteresis : float
-        Once damped, the solve stays damped until ``kappa`` is below ``damp_above /
-        hysteresis`` (>= 1): the exact solve takes over where ``N_s`` is regular enough
-        for its closure to put the tool back on its path (in the band between, the
-        damping is zero and the virtual chains still follow the arm).
+        Once damped, the exact solve takes over again when ``kappa`` is below
+        ``damp_above / hysteresis`` (>= 1) and the tool lags its path by less than the
+        path moves in a step: where ``N_s`` is regular enough for the exact closure to
+        put the tool back on its path without leaving the run's branch.
     recovery : int
         In a damped step the virtual primaries ask for their targets plus the
         deviation left so far over this many steps (>= 1; 1 asks for all of it at
@@ -292,42 +297,55 @@ class RobustStepper(ArmStepper):
         except SingularNetworkError as e:
             return e.condition_number
 
-    def _targets(self, q, k: int, cond: Condition) -> np.ndarray:
-        """The imposed rates of ``cond``'s model at ``k``, secondaries zero; in a damped
-        step the virtual primaries also ask for the deviation left so far."""
+    def _targets(self, q, k: int, cond: Condition) -> tuple[np.ndarray, np.ndarray]:
+        """The imposed rates of ``cond``'s model at ``k`` (secondaries zero), and what the
+        virtual primaries ask for besides: the deviation left so far, over ``recovery``
+        steps."""
         w = cond.model
         qd = np.zeros(self.nj)
+        back = np.zeros(self.nj)
         tau = self.dt * self.settings.recovery
-        qd[self.main] = self.V[k] + (self.P[k] - q[self.main]) / tau
+        qd[self.main] = self.V[k]
+        back[self.main] = (self.P[k] - q[self.main]) / tau
         qd[self.imposed[w]] = self.rates_imposed[k, self._cols[w]]
         if w == 2:
             c = self.coordinate
             ti = self.t[k]
-            qd[self._ci] = (c.joint_rate(cond.clearance_rate(ti))
-                            + (c.joint_value(cond.clearance_target(ti)) - q[self._ci]) / tau)
-        return qd
+            qd[self._ci] = c.joint_rate(cond.clearance_rate(ti))
+            back[self._ci] = (c.joint_value(cond.clearance_target(ti)) - q[self._ci]) / tau
+        return qd, back
 
     def _damped(self, q, k: int, cond: Condition, N, kappa: float):
+        """Damped least squares for the model of ``cond`` at ``k``: the path's rates with
+        the damping of ``kappa`` (zero at ``damp_above`` and below, ``damping`` at
+        ``inf``), the way back to the path with the full damping (so that a deviation
+        asked back where ``N_s`` is nearly singular does not become large rates). The
+        virtual chains then take the rates of the arm's motion: ``N qd = 0`` exactly."""
         model = self.models[cond.model]
         s = model.secondary_index
-        qd = self._targets(q, k, cond)
-        b = N @ qd
-        A = np.column_stack([N[:, s], b])
-        A = model.centred(A, np.eye(len(b)))[0]  # moments about the axes' centroid
-        Ns, beta = A[:, :-1], A[:, -1]
+        qd, back = self._targets(q, k, cond)
+        A = np.column_stack([N[:, s], N @ qd, N @ back])
+        A = model.centred(A, np.eye(len(A)))[0]  # moments about the axes' centroid
+        Ns = A[:, :-2]
         if model.length is None:
             rows, cols = unit_free_scaling(Ns, model.lam)
         else:
             rows, cols = model._scale[:2]
         M = rows[:, None] * Ns * cols[None, :]
         U, sig, Vt = np.linalg.svd(M)
-        # zero at the threshold and below it (the hysteresis band), the full damping at
-        # kappa = inf
-        fade = max(0.0, 1.0 - (self.settings.damp_above / kappa) ** 2)
-        mu2 = (self.settings.damping * sig[0]) ** 2 * fade
-        y = -(Vt.T @ ((sig / (sig * sig + mu2)) * (U.T @ (rows * beta))))
+        full = (self.settings.damping * sig[0]) ** 2
+        st = self.settings
+        # the path's rates damped from damp_above on; while the tool lags its path by
+        # more than the path moves in a step, as (kappa / (damp_above / hysteresis))^2 up
+        # to the full damping (rates asked of a nearly singular N_s away from the path
+        # would be large; far from the singularity they are the exact ones)
+        if self._far(qd, back):
+            mu2 = full * min(1.0, (kappa * st.hysteresis / st.damp_above) ** 2)
+        else:
+            mu2 = full * max(0.0, 1.0 - (st.damp_above / kappa) ** 2)
+        ub = U.T @ (rows[:, None] * A[:, -2:])
+        y = -(Vt.T @ (sig / (sig * sig + mu2) * ub[:, 0] + sig / (sig * sig + full) * ub[:, 1]))
         qd[s] = cols * y
-        # the virtual chains take the rates of the arm's motion: N qd = 0 exactly
         out = np.zeros(self.nj)
         out[self._arm_idx] = qd[self._arm_idx]
         try:
@@ -337,12 +355,22 @@ class RobustStepper(ArmStepper):
                                        f"the virtual chains at t = {self.t[k]:.4f} s") from None
         return out, math.sqrt(mu2)
 
+    def _far(self, qd, back) -> bool:
+        """Does the tool lag its path by more than the path moves in a step?"""
+        return bool(np.abs(back).max() * self.settings.recovery > np.abs(qd[self.main]).max())
+
     def solve(self, q, k: int, cond: Condition, N=None):
-        """:meth:`ArmStepper.solve`, damped where ``kappa >= damp_above``."""
+        """:meth:`ArmStepper.solve`, damped where ``kappa >= damp_above`` (and after that
+        while ``kappa >= damp_above / hysteresis``)."""
         N = self.kin.network_matrix(q) if N is None else N
         kappa = self.measure(self.models[cond.model], N)
         st = self.settings
-        if kappa < (st.damp_above / st.hysteresis if self._on else st.damp_above):
+        if self._on:  # back to the exact solve once regular enough and near the path
+            exact = kappa < st.damp_above / st.hysteresis and not self._far(
+                *self._targets(q, k, cond))
+        else:
+            exact = kappa < st.damp_above
+        if exact:
             self._last = (kappa, 0.0)
             return super().solve(q, k, cond, N)
         qd, mu = self._damped(q, k, cond, N, kappa)
@@ -361,11 +389,7 @@ class RobustStepper(ArmStepper):
         """:meth:`ArmStepper.advance`; after a damped solve, the arm's joints move by
         their rates (Euler's step) and the virtual chains are closed onto the arm."""
         if not isinstance(lu, _Damped):
-            try:
-                return super().advance(q, qd, k, lu, cond, history)
-            except ClosureError as e:  # the target out of reach: the arm goes where it can
-                self._events.append((float(self.t[k + 1]), "unclosed", str(e)))
-                self._on = True
+            return super().advance(q, qd, k, lu, cond, history)
         w = cond.model
         q_next = q + qd * self.dt
         idx = self.imposed[w]
@@ -385,6 +409,35 @@ class RobustStepper(ArmStepper):
         except ClosureError as e:
             raise ClosureError(f"{e} {when}") from None
         return q_next, float(err)
+
+    def step(self, q, qd, k: int, lu, cond: Condition, past=None):
+        """:meth:`ArmStepper.step`. An exact step that cannot be closed on the path, or
+        whose closure leaves the run's branch (the test of
+        :func:`~p3rlib.kinematics.integration.check_steps`), is taken again from the
+        damped solve with the full damping (the rates recorded at ``k`` replaced, an
+        ``"unclosed"`` event): the path is out of reach, or the exact solve cannot yet
+        put the tool back on it."""
+        if isinstance(lu, _Damped):
+            return super().step(q, qd, k, lu, cond, past)
+        try:
+            out = super().step(q, qd, k, lu, cond, past)
+        except ClosureError as e:
+            why = str(e)
+        else:
+            step = self.dt * qd
+            miss = out[0] - q - step
+            rev = self._revolute  # a whole turn is the same configuration
+            miss[rev] -= 2 * math.pi * np.round(miss[rev] / (2 * math.pi))
+            if np.abs(miss).max() <= np.abs(step).max() + 1e-9:
+                return out
+            why = f"the exact step at t = {self.t[k + 1]:.4f} s left the run's branch"
+        N = self.kin.network_matrix(q)
+        qd, mu = self._damped(q, k, cond, N, math.inf)
+        self._arrays["qd"][k] = qd
+        self._mu[k], self._active[k], self._on = mu, True, True
+        self._events.append((float(self.t[k]), "unclosed", why))
+        q1, err = self.advance(q, qd, k, _Damped((mu,)), cond)
+        return q1, err, None
 
     # -- the loop's call: the measure recorded, the primaries chosen again -----------
     def rates(self, q, frame, k: int, cond: Condition):

@@ -11,6 +11,7 @@ from p3rlib.arms.examples import PANDA_READY, p3r_scenario, panda_example
 from p3rlib.arms.loop import ArmScenario, simulate_arm
 from p3rlib.arms.robust import Robustness, RobustnessWarning
 from p3rlib.arms.tasks import JointLimitMargin, TaskMechanism, ToolTask
+from p3rlib.kinematics.closure import ClosureError
 from p3rlib.kinematics.davies import COND_LIMIT, SingularNetworkError
 from p3rlib.p3r import Scenario
 
@@ -47,8 +48,7 @@ def _stretched_elbow() -> float:
     """``q4`` where the elbow is straight in the ready pose's plane: the points of the
     axes of j2, j4 and j6 in a line, the distance from the shoulder to the wrist at its
     largest (its derivative in q4 vanishes), a real singularity (rank 5) of the arm."""
-    shoulder = ARM.home_screws[1]
-    shoulder = np.cross(shoulder[:3], shoulder[3:])  # the point of j2's axis nearest 0
+    shoulder = _shoulder()
 
     def g(q4):
         q = READY.copy()
@@ -145,6 +145,81 @@ def test_the_damped_solve_carries_the_arm_through_it(through_singularity):
     # the rates stay finite and the run ends on the exact solve, on the path
     assert np.all(np.isfinite(r.qd))
     assert r.tool_error[-1] <= 1e-10
+
+
+class OutOfReach:
+    """The flange from the ready pose straight away from the shoulder and back, the
+    orientation held, ``p(t) = p0 + A sin(pi t / T) u``: at the far end 5 mm beyond
+    ``r_max + c`` from the shoulder (``r_max`` the largest distance of the wrist from
+    the shoulder, at the straight elbow; ``c`` the wrist's fixed distance from the
+    flange), so out of reach for any configuration."""
+
+    def __init__(self, duration):
+        self.shoulder = _shoulder()
+        q = READY.copy()
+        q[3] = _stretched_elbow()
+        self.r_max = np.linalg.norm(ARM.point(q, "wrist") - self.shoulder)
+        self.T0 = ARM.tool_pose(READY)
+        p0 = self.T0[:3, 3]
+        self.c = np.linalg.norm(p0 - ARM.point(READY, "wrist"))
+        self.u = (p0 - self.shoulder) / np.linalg.norm(p0 - self.shoulder)
+        self.A = self.r_max + self.c + 0.005 - np.linalg.norm(p0 - self.shoulder)
+        self.duration = duration
+
+    def __call__(self, t):
+        w = math.pi / self.duration
+        T = self.T0.copy()
+        T[:3, 3] += self.A * math.sin(w * t) * self.u
+        return T, np.concatenate([np.zeros(3), self.A * w * math.cos(w * t) * self.u])
+
+    def beyond(self, t) -> np.ndarray:
+        """How far the path is beyond the reach bound at the times ``t`` (m, <= 0 inside):
+        a lower bound on the flange's distance from it."""
+        p = np.array([self(x)[0][:3, 3] for x in t])
+        return np.linalg.norm(p - self.shoulder, axis=1) - self.r_max - self.c
+
+
+def _shoulder() -> np.ndarray:
+    """Where the axes of j1 and j2 meet: the point of j2's axis nearest the origin."""
+    s = ARM.home_screws[1]
+    return np.cross(s[:3], s[3:])
+
+
+@pytest.fixture(scope="module")
+def out_of_reach():
+    path = OutOfReach(0.6)
+    mech = TaskMechanism(ToolTask(ARM), [JointLimitMargin(ARM, "j1", "upper")])
+    return path, ArmScenario(mech, path, READY, -1e3, model1=("tool", "j3"), dt=DT,
+                             duration=path.duration)
+
+
+def test_a_path_out_of_reach(out_of_reach):
+    path, sc = out_of_reach
+    with pytest.raises(ClosureError, match="the path left the arm's reach"):
+        simulate_arm(sc, "abrupt")
+    with pytest.warns(RobustnessWarning):
+        r = simulate_arm(sc, "abrupt", robust=Robustness())
+    rec = r.robust
+    beyond = path.beyond(r.t)
+    assert beyond.max() == pytest.approx(0.005)
+    # damped wherever the path is out of the reach bound, in one stretch, and the run
+    # back on the exact solve and on its path before the end
+    assert np.all(rec.active[beyond > 0])
+    on = np.flatnonzero(rec.active)
+    assert np.all(np.diff(on) == 1) and on[-1] < len(r.t) - 1
+    assert [k for _, k, _ in rec.events if k != "unclosed"] == ["damped", "exact"]
+    assert r.tool_error[-1] <= 1e-10 and r.closure.max() <= 1e-10
+    # the tool error between two computed bounds: at least how far the path is out of
+    # reach (a position component is at least |dp| / sqrt 3), at most the virtual
+    # chain's deviation
+    pos = np.linalg.norm(ARM.tool_poses(r.arm_q)[:, :3, 3]
+                         - np.array([path(t)[0][:3, 3] for t in r.t]), axis=1)
+    assert np.all(pos >= beyond - 1e-9)
+    assert np.all(r.tool_error >= beyond / math.sqrt(3) - 1e-9)
+    assert np.all(r.tool_error <= rec.tool_bound + 1e-10)
+    # where the path is out of reach the damped rates are small: a tenth of the exact
+    # rates the path asked for before the damping
+    assert np.abs(r.qd[beyond > 0]).max() < 0.1 * np.abs(r.qd[:on[0]]).max()
 
 
 def test_degrading_primaries_stop_today(degrading_primaries):
