@@ -202,8 +202,9 @@ class RobustRecord:
     damping : numpy.ndarray, shape (n,)
         The damping ``mu`` of the solve in force (0 where it is exact).
     active : numpy.ndarray of bool, shape (n,)
-        Where the damped solve was in force (``measure >= damp_above``, and after that
-        while ``measure >= damp_above / hysteresis``).
+        Where the damped solve was in force: from a sample with ``measure >=
+        damp_above`` (or an exact step that could not be taken) until the exact solve
+        takes over again (see :class:`Robustness`'s ``hysteresis``).
     tool_bound : numpy.ndarray, shape (n,)
         A bound on :attr:`~p3rlib.arms.loop.Result.tool_error` from the main task's
         virtual chain, whose joints leave the path only where the solve was damped: the
@@ -212,9 +213,11 @@ class RobustRecord:
         its three turns; in the plane, the angle's own). 0 where the chain is on the
         path.
     events : tuple
-        ``(t, kind, detail)``: ``"damped"`` and ``"exact"`` where the damped solve sets
-        in and ends, ``"rechoice"`` where a primary is chosen again (``detail`` says
-        which and the condition numbers).
+        ``(t, kind, detail)``, in time order: ``"damped"`` and ``"exact"`` where the
+        damped solve sets in and ends, ``"rechoice"`` where a primary is chosen again
+        (``detail`` says which and the condition numbers), ``"unclosed"`` where an exact
+        step could not be closed on the path or left the run's branch and was taken
+        again damped (``detail``: why).
     primaries : tuple
         ``(t, model 1's primaries)`` from the start and at every re-choice.
     jumps : tuple of float
@@ -249,8 +252,7 @@ class RobustRecord:
         if not self.damped_samples:
             return "the damped solve was never active"
         spans = ", ".join(f"{a:.4g} s to {b:.4g} s" for a, b in self.intervals())
-        finite = self.measure[self.active]
-        kmax = finite.max()
+        kmax = self.measure[self.active].max()
         return (f"the damped solve of N_s was active at {self.damped_samples} samples "
                 f"({spans}): condition number up to {kmax:.3g} (threshold "
                 f"{self.settings.damp_above:.3g}); the tool left its path by at most "
@@ -287,6 +289,20 @@ class RobustStepper(ArmStepper):
         self._active = np.zeros(n, dtype=bool)
         outputs = mech.tasks[scenario.task].outputs
         self._pool = [j for j in arm.joints if j not in outputs]
+        # what a re-choice changes, as it was at the start (begin() puts it back)
+        self._start = (self.models[1], self.imposed[1].copy(), self._swap,
+                       self.rates_imposed.copy(), self.increments.copy())
+
+    def begin(self, q0=None):
+        """:meth:`ArmStepper.begin`, with the primaries and the record as at the start."""
+        m1, imposed, swap, rates, inc = self._start
+        self.models[1], self.imposed[1], self._swap = m1, imposed.copy(), swap
+        self.rates_imposed, self.increments = rates.copy(), inc.copy()
+        self._kappa[:], self._mu[:], self._active[:] = math.nan, 0.0, False
+        self._events, self._jumps = [], []
+        self._primaries = [(0.0, tuple(self.scenario.model1))]
+        self._on = False
+        return super().begin(q0)
 
     # -- the measure and the damped solve ------------------------------------------
     @staticmethod

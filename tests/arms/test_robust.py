@@ -1,6 +1,7 @@
 """The damped solve and the re-choice of primaries near singular arms (p3rlib.arms.robust)."""
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -8,7 +9,7 @@ from scipy.optimize import brentq
 
 from p3rlib.arms.catalog import panda_arm
 from p3rlib.arms.examples import PANDA_READY, p3r_scenario, panda_example
-from p3rlib.arms.loop import ArmScenario, simulate_arm
+from p3rlib.arms.loop import ArmScenario, policy_for, simulate_arm, time_loop
 from p3rlib.arms.robust import Robustness, RobustnessWarning
 from p3rlib.arms.tasks import JointLimitMargin, TaskMechanism, ToolTask
 from p3rlib.kinematics.closure import ClosureError
@@ -247,6 +248,18 @@ def test_primaries_chosen_again_with_continuous_rates(degrading_primaries):
     assert rec.damped_samples == 0
     assert r.tool_error.max() <= 1e-10
     assert np.all(rec.measure[k:] < settings.rechoose_above)
+
+
+def test_a_stepper_run_twice_starts_from_its_own_primaries(degrading_primaries):
+    sc = degrading_primaries
+    run = Robustness(rechoose_above=100.0).stepper(sc)
+    policy = policy_for(sc, "abrupt")
+    time_loop(run, policy, sc.start_state)
+    first = run.q.copy(), run.record(SimpleNamespace(q=run.q)).events
+    assert run.models[1].primaries[-1] != "j3"          # chosen again on the way
+    time_loop(run, policy, sc.start_state)
+    assert np.array_equal(run.q, first[0])
+    assert run.record(SimpleNamespace(q=run.q)).events == first[1]
 
 
 @pytest.mark.parametrize("kw, match", [
