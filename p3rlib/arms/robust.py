@@ -81,7 +81,13 @@ _TOL, _MAX_ITER, _ACCEPT, _ = STEP_CLOSURE
 
 
 class RobustnessWarning(UserWarning):
-    """A run in which the damped solve was active: the tool left its path there."""
+    """A run in which the damped solve was active: the tool left its path there.
+
+    Examples
+    --------
+    >>> issubclass(RobustnessWarning, UserWarning)
+    True
+    """
 
 
 @dataclass(frozen=True)
@@ -223,6 +229,16 @@ class RobustRecord:
     jumps : tuple of float
         At every re-choice, the largest change of any joint rate between the old and
         the new model's solution at that sample (round-off).
+
+    Examples
+    --------
+    >>> from p3rlib.arms.examples import p3r_scenario
+    >>> from p3rlib.arms.loop import simulate_arm
+    >>> from p3rlib.p3r import Scenario
+    >>> rec = simulate_arm(p3r_scenario(Scenario(duration=0.02)), "abrupt",
+    ...                    robust=Robustness()).robust
+    >>> rec.measure.shape, rec.intervals(), rec.summary()
+    ((21,), [], 'the damped solve was never active')
     """
 
     settings: Robustness
@@ -266,7 +282,18 @@ class _Damped(tuple):
 class RobustStepper(ArmStepper):
     """:class:`~p3rlib.arms.loop.ArmStepper` with :class:`Robustness`: the same backend of
     the one time loop, its solve damped and its primaries chosen again where the
-    measure says so (see the module's text)."""
+    measure says so (see the module's text).
+
+    Examples
+    --------
+    >>> from p3rlib.arms.examples import p3r_scenario
+    >>> from p3rlib.p3r import Scenario
+    >>> sc = p3r_scenario(Scenario(duration=0.02))
+    >>> run = Robustness().stepper(sc)
+    >>> N = run.kin.network_matrix(sc.start_state)
+    >>> bool(1.0 <= run.measure(run.models[1], N) < run.settings.damp_above)
+    True
+    """
 
     def __init__(self, scenario: ArmScenario, settings: Robustness, t_out: float | None = None):
         if not isinstance(settings, Robustness):
