@@ -98,7 +98,10 @@ class Robustness:
     ----------
     damp_above : float
         Unit-free condition number of ``N_s`` at and above which the damped solve is
-        used (at least 1, below :data:`~p3rlib.kinematics.davies.COND_LIMIT`).
+        used (at least 1, below :data:`~p3rlib.kinematics.davies.COND_LIMIT`). Take it
+        well above the arm's usual range (the Panda example's runs stay below about
+        100, the P3R's below about 500): below ``damp_above / hysteresis`` the exact
+        solve must be good enough to take over again.
     damping : float
         The largest damping ``mu``, relative to the largest singular value of the
         scaled ``N_s`` (in (0, 1]); reached as ``kappa`` goes to infinity.
@@ -312,6 +315,7 @@ class RobustStepper(ArmStepper):
         self._primaries = [(0.0, tuple(scenario.model1))]
         self._jumps = []
         self._last = (math.nan, 0.0)
+        self._q = None  # the state at the loop's sample
         self._on = False  # the solve in force at the last sample was damped
         self._active = np.zeros(n, dtype=bool)
         outputs = mech.tasks[scenario.task].outputs
@@ -405,6 +409,8 @@ class RobustStepper(ArmStepper):
     def solve(self, q, k: int, cond: Condition, N=None):
         """:meth:`ArmStepper.solve`, damped where ``kappa >= damp_above`` (and after that
         while ``kappa >= damp_above / hysteresis``)."""
+        if q is None:  # (monitor_rate's call: the state of the loop's sample)
+            q = self._q
         N = self.kin.network_matrix(q) if N is None else N
         kappa = self.measure(self.models[cond.model], N)
         st = self.settings
@@ -485,6 +491,7 @@ class RobustStepper(ArmStepper):
     # -- the loop's call: the measure recorded, the primaries chosen again -----------
     def rates(self, q, frame, k: int, cond: Condition):
         """:meth:`ArmStepper.rates`, recording the measure, with the re-choice first."""
+        self._q = q
         N = self.kin.network_matrix(q)
         if self.settings.rechoose_above is not None and cond.model == 1:
             self._rechoose(q, N, k)

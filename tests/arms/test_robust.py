@@ -110,6 +110,26 @@ def test_bit_identical_away_from_singularities(make):
     assert np.all(rec.tool_bound == 0.0) and np.all(rec.damping == 0.0)
 
 
+@pytest.mark.slow
+def test_damped_while_model_2_holds_the_clearance():
+    """A threshold inside the Panda example's own range of kappa (up to about 100 in
+    model 2): the damped solve runs in both models, through the switching."""
+    sc = panda_example()
+    plain = simulate_arm(sc, "smooth")
+    settings = Robustness(damp_above=60.0)
+    with pytest.warns(RobustnessWarning):
+        r = simulate_arm(sc, "smooth", robust=settings)
+    rec = r.robust
+    assert [c for _, c in r.events()] == [c for _, c in plain.events()]
+    assert np.all(rec.active[rec.measure >= settings.damp_above])
+    model2 = np.isin(r.condition, ["input_transition", "avoid_collision",
+                                   "output_transition"])
+    assert np.any(rec.damping[model2] > 0) and np.any(rec.damping[~model2] > 0)
+    assert r.closure.max() <= 1e-10
+    assert np.all(r.tool_error <= rec.tool_bound + 1e-10)
+    assert np.all(np.isfinite(r.monitor_rate))
+
+
 def test_a_real_singularity_stops_today(through_singularity):
     with pytest.raises(SingularNetworkError, match="model 1 at t = 0.1000 s"):
         simulate_arm(through_singularity, "abrupt")
