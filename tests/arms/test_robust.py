@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from p3rlib.arms.arm import Arm, LinkPoint
 from p3rlib.arms.catalog import panda_arm
 from p3rlib.arms.examples import PANDA_READY, p3r_scenario, panda_example
 from p3rlib.arms.loop import ArmScenario, policy_for, simulate_arm, time_loop
@@ -25,24 +26,36 @@ class JointLine:
     """The Panda's tool along the forward kinematics of a straight joint path
     ``q(t) = q0 + rate t``: a path the arm can follow exactly."""
 
-    def __init__(self, q0, rate):
-        self.q0, self.rate = np.asarray(q0, float), np.asarray(rate, float)
+    def __init__(self, q0, rate, arm=ARM):
+        self.q0, self.rate, self.arm = np.asarray(q0, float), np.asarray(rate, float), arm
 
     def __call__(self, t):
         q = self.q0 + self.rate * t
-        T = ARM.tool_pose(q)
-        w, v = np.split(ARM.space_jacobian(q) @ self.rate, 2)
+        T = self.arm.tool_pose(q)
+        w, v = np.split(self.arm.space_jacobian(q) @ self.rate, 2)
         return T, np.concatenate([w, v + np.cross(w, T[:3, 3])])
 
 
-def _scenario(q_cross, rate, t_cross, duration):
+def _scenario(q_cross, rate, t_cross, duration, arm=ARM):
     """The Panda along the joint line through ``q_cross`` at ``t_cross``, model 1 holding
     ``j3`` at the line's rate (0: the line keeps j3 still), nothing switching (a margin
     on j1 whose limit is never reached)."""
     q0 = q_cross - rate * t_cross
-    mech = TaskMechanism(ToolTask(ARM), [JointLimitMargin(ARM, "j1", "upper")])
-    return ArmScenario(mech, JointLine(q0, rate), q0, -1e3, model1=("tool", "j3"),
+    mech = TaskMechanism(ToolTask(arm), [JointLimitMargin(arm, "j1", "upper")])
+    return ArmScenario(mech, JointLine(q0, rate, arm), q0, -1e3, model1=("tool", "j3"),
                        dt=DT, duration=duration)
+
+
+def _moved(d, scale: float = 1.0) -> Arm:
+    """The Panda with the world origin moved by ``-d`` (its base at ``d``) and lengths in
+    ``1 / scale`` m (1000: mm), its characteristic length the same."""
+    S = ARM.home_screws.copy()
+    S[:, 3:] = scale * (S[:, 3:] - np.cross(S[:, :3], d))
+    M = ARM.home_pose.copy()
+    M[:3, 3] = scale * (M[:3, 3] + d)
+    pts = {n: LinkPoint(p.link, scale * (p.home + d)) for n, p in ARM.points.items()}
+    return Arm(ARM.joints, ARM.kinds, S, M, limits=ARM.limits, points=pts, name="moved",
+               length=scale * ARM.length)
 
 
 def _stretched_elbow() -> float:
@@ -128,6 +141,28 @@ def test_damped_while_model_2_holds_the_clearance():
     assert r.closure.max() <= 1e-10
     assert np.all(r.tool_error <= rec.tool_bound + 1e-10)
     assert np.all(np.isfinite(r.monitor_rate))
+
+
+@pytest.mark.parametrize("d, scale", [((3.0, -20.0, 5.0), 1.0), ((0.0, 0.0, 0.0), 1000.0)],
+                         ids=["origin moved 21 m", "mm"])
+def test_the_damped_run_is_frame_and_unit_free(through_singularity, d, scale):
+    sc = through_singularity
+    q = READY.copy()
+    q[3] = _stretched_elbow()
+    rate = np.zeros(7)
+    rate[3] = 2.0
+    moved = _scenario(q, rate, 0.1, 0.2, _moved(np.array(d), scale))
+    with pytest.warns(RobustnessWarning):
+        a = simulate_arm(sc, "abrupt", robust=Robustness())
+        b = simulate_arm(moved, "abrupt", robust=Robustness())
+    ra, rb = a.robust, b.robust
+    assert np.array_equal(ra.active, rb.active)
+    # the same run to round-off, which the passage through the singularity amplifies
+    # (in mm: 7e-8 of the measure, 1.5e-7 rad/s of the rates, 1.6e-9 rad of the joints)
+    regular = ra.measure < 1e12            # (on the singularity itself: round-off alone)
+    np.testing.assert_allclose(rb.measure[regular], ra.measure[regular], rtol=1e-5)
+    np.testing.assert_allclose(b.arm_qd, a.arm_qd, rtol=0, atol=1e-5)
+    np.testing.assert_allclose(b.arm_q, a.arm_q, rtol=0, atol=1e-6)   # the same motion
 
 
 def test_a_real_singularity_stops_today(through_singularity):
