@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
+from contextlib import nullcontext
 from dataclasses import dataclass, field, fields
 from functools import cached_property
 from typing import Protocol, runtime_checkable
@@ -40,6 +41,7 @@ import numpy as np
 from ..kinematics.closure import ClosureError, close_circuits
 from ..kinematics.davies import PrimaryChoiceError, SingularNetworkError
 from ..kinematics.integration import STEP_CLOSURE, adams_ready, adams_weights, check_steps
+from ..kinematics.lapack import one_blas_thread
 from ..kinematics.screws import (
     _log_pose,
     _pose_inverse,
@@ -69,7 +71,7 @@ __all__ = ["ArmScenario", "ArmStepper", "Result", "JointColumns", "RunEvents", "
            "Recorded",
            "simulate_arm",
            "time_loop", "steps",
-           "matched_quartic", "accelerations", "policy_for",
+           "matched_quartic", "accelerations", "policy_for", "policy_of", "task_coordinate",
            "path_samples", "METHODS", "MAX_STEPS", "MIN_DT", "sample_count"]
 
 #: The switching methods :func:`simulate_arm` knows by name.
@@ -395,6 +397,10 @@ class ArmScenario:
             raise ValueError(f"task must be a secondary task of the mechanism {tasks}, "
                              f"got {describe_value(task)}")
         object.__setattr__(self, "task", task)
+        if mech.main.position_only:
+            raise ValueError("the main task imposes the tool's position only: the one-task "
+                             "loop imposes the whole pose; run it with "
+                             "p3rlib.arms.multitask.MultiTaskScenario")
         if not callable(self.path):
             raise ValueError(f"path must be a function of t giving (pose, velocity), "
                              f"got {type(self.path).__name__}")
@@ -520,11 +526,7 @@ class ArmScenario:
 
         A clearance: its prismatic joint; a margin: its arm joint, offset by the limit.
         """
-        t = self.mechanism.tasks[self.task]
-        i = int(self.mechanism.index(t.outputs)[0])
-        if isinstance(t, JointLimitMargin):
-            return TaskCoordinate(i, t.sign, t.limit)
-        return TaskCoordinate(i)
+        return task_coordinate(self.mechanism, self.task)
 
     def imposed_rate(self, joint: str, t) -> np.ndarray:
         """Rate model 1 imposes on its arm joint ``joint`` at the time(s) ``t``.
@@ -572,6 +574,27 @@ class ArmScenario:
         return ArmScenario(**kw)
 
 
+def task_coordinate(mechanism: TaskMechanism, task: str) -> TaskCoordinate:
+    """Where the secondary task ``task``'s coordinate is in ``mechanism``'s joint vector.
+
+    A clearance: its prismatic joint; a margin: its arm joint, offset by the limit
+    (:class:`~p3rlib.arms.policy.TaskCoordinate`).
+
+    Examples
+    --------
+    >>> from p3rlib.arms import JointLimitMargin, ToolTask, TaskMechanism, panda_arm
+    >>> arm = panda_arm()
+    >>> mech = TaskMechanism(ToolTask(arm), [JointLimitMargin(arm, "j4", "upper")])
+    >>> task_coordinate(mech, "j4_upper")
+    TaskCoordinate(index=3, sign=-1.0, offset=-0.0698)
+    """
+    t = mechanism.tasks[task]
+    i = int(mechanism.index(t.outputs)[0])
+    if isinstance(t, JointLimitMargin):
+        return TaskCoordinate(i, t.sign, t.limit)
+    return TaskCoordinate(i)
+
+
 def policy_for(scenario: ArmScenario, method: str) -> SwitchingPolicy:
     """The policy of ``method`` (``"abrupt"`` or ``"smooth"``) for an arm scenario.
 
@@ -588,12 +611,35 @@ def policy_for(scenario: ArmScenario, method: str) -> SwitchingPolicy:
     """
     if not isinstance(scenario, ArmScenario):
         raise ValueError(f"scenario must be an ArmScenario, got {type(scenario).__name__}")
-    c = scenario.coordinate
+    return policy_of(method, scenario.clearance_limit, scenario.coordinate, scenario)
+
+
+def policy_of(method: str, limit: float, coordinate: TaskCoordinate, times
+              ) -> SwitchingPolicy:
+    """The policy of ``method`` watching ``coordinate`` against ``limit``.
+
+    ``times`` gives ``t_in``, ``t_out``, ``trigger`` and ``output_end`` (a scenario).
+    The one place the names ``"abrupt"`` and ``"smooth"`` become policies
+    (:func:`policy_for`, and each task of
+    :func:`p3rlib.arms.multitask.multitask_policy`).
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> times = SimpleNamespace(t_in=0.1, t_out=0.05, trigger="limit", output_end="exit")
+    >>> p = policy_of("smooth", 0.05, TaskCoordinate(3), times)
+    >>> type(p).__name__, p.clearance_limit
+    ('SmoothPolicy', 0.05)
+    >>> policy_of("gentle", 0.05, TaskCoordinate(3), times)
+    Traceback (most recent call last):
+    ...
+    ValueError: method must be 'abrupt' or 'smooth', got 'gentle'
+    """
     if method == "abrupt":
-        return AbruptPolicy(scenario.clearance_limit, coordinate=c)
+        return AbruptPolicy(limit, coordinate=coordinate)
     if method == "smooth":
-        return SmoothPolicy(scenario.clearance_limit, scenario.t_in, scenario.t_out,
-                            scenario.trigger, scenario.output_end, coordinate=c)
+        return SmoothPolicy(limit, times.t_in, times.t_out, times.trigger, times.output_end,
+                            coordinate=coordinate)
     raise ValueError(f"method must be 'abrupt' or 'smooth', got {method!r}")
 
 
@@ -776,6 +822,9 @@ class Backend(PolicyRun, Protocol):
         The sample where the rates last jumped (the loop sets it).
     SYNC : int
         Samples between copies of the recorded lists into the arrays.
+    uses_blas : bool, optional
+        False for a backend that never calls BLAS (the float kernel): :func:`time_loop`
+        then leaves BLAS's thread count alone; absent means True.
 
     Examples
     --------
@@ -1130,22 +1179,28 @@ class ArmStepper(Recorded):
         q, err = self.advance(q, qd, k, lu, cond, history=hist)
         return q, err, None
 
-    def follow(self, q, k: int, cond: Condition, rates=None):
+    def follow(self, q, k: int, cond: Condition, rates=None, conditions=None):
         """Run model 2 along the transition of ``cond`` from sample ``k`` to its end.
 
         ``rates`` (shape (3, n), optional): the rates at k-3 to k-1, for the
-        Adams-Bashforth predictor. Returns ``(q, k)`` at the end.
+        Adams-Bashforth predictor. ``conditions`` (optional): ``conditions(k)`` is the
+        condition in force at sample ``k`` (default ``cond`` throughout; a multi-task
+        run's look-ahead lets the other tasks' transitions run out,
+        :class:`p3rlib.arms.multitask.TaskView`). Returns ``(q, k)`` at the end.
         """
         t, end = self.t, cond.transition.t_end
         if self.predictor == "euler":
             rates = None
         hist = None if rates is None else np.vstack([np.zeros(self.nj), rates])
+        c = cond
         while t[k] < end - sw.END_TOL and k < len(t) - 1:
-            qd, lu = self.solve(q, k, cond)
+            if conditions is not None:
+                c = conditions(k)
+            qd, lu = self.solve(q, k, c)
             if hist is not None:
                 hist[:-1] = hist[1:]
                 hist[-1] = qd
-            q, _ = self.advance(q, qd, k, lu, cond, history=hist)
+            q, _ = self.advance(q, qd, k, lu, c, history=hist)
             k += 1
         return q, k
 
@@ -1517,7 +1572,9 @@ def time_loop(run, policy: SwitchingPolicy, q0=None):
     with its closed-form ``N(q)``) or the P3R's float kernel
     (:class:`~p3rlib.p3r.kernel.Kernel`): the loop is :func:`steps`, the same for all.
     It fills ``run.q``, ``run.qd`` and ``run.monitor`` and returns what else a result
-    needs.
+    needs. BLAS runs on one thread meanwhile
+    (:func:`~p3rlib.kinematics.lapack.one_blas_thread`), unless the backend says it
+    does not use it (``uses_blas = False``: the float kernel).
 
     Returns
     -------
@@ -1540,10 +1597,11 @@ def time_loop(run, policy: SwitchingPolicy, q0=None):
     ((0.276, 'avoid_collision'), True, (301, 10))
     """
     loop = steps(run, policy, q0)
-    try:
-        next(loop)  # (no trace: the loop runs to its end in this one call)
-    except StopIteration as stop:
-        return stop.value
+    with one_blas_thread() if getattr(run, "uses_blas", True) else nullcontext():
+        try:
+            next(loop)  # (no trace: the loop runs to its end in this one call)
+        except StopIteration as stop:
+            return stop.value
     raise AssertionError("steps without trace yields nothing")  # pragma: no cover
 
 

@@ -19,12 +19,12 @@ import os
 import signal
 import sys
 import threading
-from contextlib import contextmanager
 from pathlib import Path
 
 from .. import __version__
 from ..files import OutputFiles, quote, shorten
 from ..kinematics.davies import SingularNetworkError
+from ..kinematics.lapack import one_blas_thread
 from ..p3r.simulation import ENGINES
 from .arms import ROBOTS, add_arm_options, arm_options_given, robot_name, simulate_arm_command
 from .options import DEFAULT_DPI, FIGURE_FORMATS, MAX_DPI, MIN_DPI, check_dpi, figure_formats
@@ -83,22 +83,28 @@ def _parser() -> argparse.ArgumentParser:
                    help="print the summary as JSON (only JSON on stdout)")
     r.add_argument("--quiet", action="store_true", help="no progress bars")
     s = sub.add_parser("simulate", help="simulate one scenario and write a CSV")
-    s.add_argument("--robot", type=robot_name, default="p3r", metavar="ROBOT",
-                   help=f"{', '.join(ROBOTS)} or PATH.urdf. p3r: the paper's robot (default); "
+    s.add_argument("--robot", type=robot_name, metavar="ROBOT",
+                   help=f"{', '.join(ROBOTS)} or PATH.urdf (default: p3r, or the robot an "
+                        "arm scenario file names). p3r: the paper's robot; "
                         "panda: the Franka Emika Panda's elbow kept clear of a sphere "
                         "(p3rlib.arms.panda_example; with an arm option other than --dt, the "
                         "DH Panda "
                         "on a circle_scenario); tiago: PAL's TIAGo, torso lift and arm; "
                         "PATH.urdf: the chain from --base-link to --tool-link "
                         "(p3rlib.arms.circle_scenario)")
-    s.add_argument("--scenario", help="scenario JSON file (default: the reconstruction; "
-                                      "--robot p3r only)")
-    s.add_argument("--method", choices=("abrupt", "smooth"), required=True)
+    s.add_argument("--scenario", metavar="FILE.json",
+                   help="scenario JSON file: a P3R scenario (default: the reconstruction), "
+                        "or an arm scenario, which names its robot "
+                        "(p3rlib.arms.scenario_files; the options below replace its values)")
+    s.add_argument("--method", choices=("abrupt", "smooth"),
+                   help="the switching method (required, unless an arm scenario file "
+                        "gives it)")
     s.add_argument("--engine", choices=ENGINES, default=None,
                    help="--robot p3r: kernel (the float kernel, default), stepper (the "
                         "generic arm backend; the same run) or generic (the chains' own "
                         "kinematics); --robot panda always runs on the generic arm backend")
-    s.add_argument("--out", required=True, help="CSV file to write")
+    s.add_argument("--out", help="CSV file to write (required, unless an arm scenario file "
+                                 "gives it)")
     add_arm_options(s)
     w = sub.add_parser("sweep", help="smooth runs over a grid of t_in and speed factors "
                                      "(heat-map data, .npz)")
@@ -191,35 +197,12 @@ def _load(modules, progress: bool) -> None:
 
 
 #: What a BLAS reads when it loads: its number of threads.
-BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
-
-
-@contextmanager
-def _one_blas_thread():
-    """BLAS limited to one thread for a serial run (``simulate``, ``reproduce``).
-
-    Every matrix of a run is 6 x 6 or smaller: BLAS threads only wait on each other,
-    and on a busy 2-core machine one Panda run took 5 to 11 s with them against 1.0 to
-    2.3 s with one thread, with the same CSV. The batched engines limit themselves the
-    same way (``threadpool_limits`` in ``p3rlib.p3r.batch`` and ``p3rlib.arms.batch``).
-    ``threadpool_limits`` reaches only the libraries already loaded (numpy's OpenBLAS);
-    scipy brings its own, loaded on first use (a Panda run loads it, a P3R run does
-    not), which reads its thread count from the environment when it loads: the
-    variables are set to 1 for the run, and put back after it.
-    """
-    from threadpoolctl import threadpool_limits
-
-    saved = {name: os.environ.get(name) for name in BLAS_THREAD_VARIABLES}
-    os.environ.update(dict.fromkeys(BLAS_THREAD_VARIABLES, "1"))
-    try:
-        with threadpool_limits(limits=1, user_api="blas"):
-            yield
-    finally:
-        for name, value in saved.items():
-            if value is None:
-                os.environ.pop(name, None)
-            else:
-                os.environ[name] = value
+def _required(args) -> None:
+    """``--method`` and ``--out``, which only an arm scenario file may leave out."""
+    for name in ("method", "out"):
+        if getattr(args, name) is None:
+            raise ValueError(f"--{name} is required: give --{name} "
+                             + ("abrupt or smooth" if name == "method" else "FILE.csv"))
 
 
 def _simulate_panda(args) -> int:
@@ -227,11 +210,10 @@ def _simulate_panda(args) -> int:
     from ..arms.io import write_csv
     from ..arms.loop import simulate_arm
 
-    if args.scenario is not None:
-        raise ValueError("--scenario is a P3R scenario: it cannot be used with --robot panda")
     if args.engine == "kernel":
         raise ValueError("--engine kernel is the P3R's float kernel: --robot panda always runs "
                          "on the generic arm loop (--engine stepper)")
+    _required(args)
     out = args.out
     with OutputFiles([out]) as staged:  # checks --out before computing
         result = simulate_arm(panda_example(**({} if args.dt is None else {"dt": args.dt})),
@@ -258,15 +240,26 @@ def _warn_limits(result) -> None:
 
 
 def _simulate(args) -> int:
+    from ..arms.scenario_files import is_arm_scenario
+
+    arm_file = args.scenario is not None and is_arm_scenario(args.scenario)
+    robot = args.robot or ("arm" if arm_file else "p3r")
+    if args.scenario is not None and robot != "p3r" and not arm_file:
+        raise ValueError(f"--scenario {quote(args.scenario)} is a P3R scenario (it names no "
+                         f"robot): it cannot be used with --robot {quote(robot)}")
+    if robot == "p3r" and arm_file:
+        raise ValueError(f"--scenario {quote(args.scenario)} is an arm scenario (it names a "
+                         f"robot): leave out --robot p3r, or give a P3R scenario")
     given = arm_options_given(args)
-    if args.robot == "p3r" and given:
+    if robot == "p3r" and given:
         raise ValueError(f"{given[0]} is for an arm (--robot panda, tiago or PATH.urdf); a P3R "
                          f"run is set by --scenario")
-    if args.robot == "panda" and given in ([], ["--dt"]):
+    if robot == "panda" and given in ([], ["--dt"]) and args.scenario is None:
         return _simulate_panda(args)
-    if args.robot != "p3r":
+    if robot != "p3r":
         _say(simulate_arm_command(args))
         return 0
+    _required(args)
     from ..p3r.io import write_csv
     from ..p3r.scenario import load_scenario
     from ..p3r.simulation import simulate
@@ -419,7 +412,7 @@ def main(argv=None) -> int:
         command = {"reproduce": _reproduce, "simulate": _simulate, "sweep": _sweep,
                    "export": _export}[args.command]
         if args.command in SERIAL:
-            with _one_blas_thread():
+            with one_blas_thread():
                 return command(args)
         return command(args)
     except KeyboardInterrupt:

@@ -22,6 +22,8 @@ import numpy as np
 __all__ = [
     "check_vector",
     "check_scalar",
+    "check_count",
+    "check_progress",
     "screw",
     "revolute",
     "prismatic",
@@ -147,27 +149,60 @@ def check_scalar(value, name: str, *, positive: bool = False, allow_zero: bool =
     ...
     ValueError: ground must be > 0, got -1.0
     """
+    if type(value) is float and value - value == 0 and (not positive or value > 0):
+        return value  # the common case (the engines' inner loops): finite, at once
+
     def bad(requirement: str) -> ValueError:
         return ValueError(f"{name} must be {expected or requirement}, "
                           f"got {describe_value(value)}")
 
-    x = value
-    if isinstance(x, np.ndarray) and x.ndim == 0:
-        x = x[()]
-    if isinstance(x, (bool, np.bool_)) or not isinstance(x, numbers.Real):
-        raise bad("a finite number")
-    try:
-        if isinstance(x, np.floating) and x.dtype.itemsize < 8:
-            out = float(str(x))  # the decimal the narrow float stands for
-        else:
-            out = float(x)
-    except (OverflowError, ValueError, TypeError):
-        raise bad("a finite number") from None
-    if math.isnan(out) or (math.isinf(out) and not allow_inf):
+    if type(value) is float:  # the common case (the engines' inner loops), at once
+        out = value
+    else:
+        x = value
+        if isinstance(x, np.ndarray) and x.ndim == 0:
+            x = x[()]
+        if isinstance(x, (bool, np.bool_)) or not isinstance(x, numbers.Real):
+            raise bad("a finite number")
+        try:
+            if isinstance(x, np.floating) and x.dtype.itemsize < 8:
+                out = float(str(x))  # the decimal the narrow float stands for
+            else:
+                out = float(x)
+        except (OverflowError, ValueError, TypeError):
+            raise bad("a finite number") from None
+    if out != out or (not allow_inf and (out == math.inf or out == -math.inf)):
         raise bad("a finite number")
     if positive and (out < 0 or (out == 0 and not allow_zero)):
         raise bad(">= 0" if allow_zero else "> 0")
     return out
+
+
+def check_count(value, name: str) -> int:
+    """Return ``value`` as an int if it is an integer >= 1, or raise ``ValueError``
+    naming ``name`` (batch sizes, worker counts; ``bool`` is not an integer here).
+
+    Examples
+    --------
+    >>> check_count(np.int64(3), "chunk")
+    3
+    >>> check_count(0, "workers")
+    Traceback (most recent call last):
+    ...
+    ValueError: workers must be an integer >= 1, got 0
+    """
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) \
+            or value < 1:
+        raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+    return int(value)
+
+
+def check_progress(progress) -> None:
+    """``ValueError`` unless ``progress`` is None or callable (a batch's hook, called with
+    the number of runs just finished, e.g. a tqdm bar's ``update``)."""
+    if progress is not None and not callable(progress):
+        raise ValueError(f"progress must be a function of the number of finished runs, got "
+                         f"{type(progress).__name__}")
 
 
 def _check_pose(T, name: str = "T", tol: float = 1e-9) -> np.ndarray:

@@ -48,6 +48,8 @@ from ..arms.loop import ArmScenario
 from ..arms.policy import next_deferring_matched
 from ..kinematics.closure import close_many
 from ..kinematics.integration import STEP_CLOSURE, adams_ready, adams_weights, check_steps
+from ..kinematics.lapack import one_blas_thread
+from ..kinematics.screws import check_count, check_progress
 from . import kernel
 from . import switching as sw
 from .policy import AbruptPolicy, Condition, SmoothPolicy, SwitchingPolicy, policy_for
@@ -638,10 +640,9 @@ def simulate_batch(scenarios: Sequence, method="smooth", *, chunk: int = BATCH_S
     >>> [r.method for r in simulate_batch([panda_example(dt=0.005)] * 2, "abrupt")]
     ['abrupt', 'abrupt']
     """
-    for name, value in (("chunk", chunk), ("min_batch", min_batch)):
-        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) \
-                or value < 1:
-            raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+    check_count(chunk, "chunk")
+    check_count(min_batch, "min_batch")
+    check_progress(progress)
     if summary is not None and not callable(summary):
         raise ValueError(f"summary must be a function of a finished run, got "
                          f"{type(summary).__name__}")
@@ -717,15 +718,13 @@ def _run_chunk(scs, methods, progress, summary) -> list:
     for j, (_, q0) in enumerate(where):
         b.Q[j][0] = q0
         b.closure[j][0] = float(np.abs(b.robots[j].closure_error(q0)).max())
-    from threadpoolctl import threadpool_limits
-
     enabled = gc.isenabled()
     gc.disable()  # the loop allocates many short-lived arrays and no cycles
     # a threaded BLAS only waits on itself for the few small products left (the solves
     # are closed forms): one thread (without this, two sweep workers on two cores ran
     # 7x slower here when the batch still inverted its 6 x 6 matrices with LAPACK)
     try:
-        with threadpool_limits(limits=1, user_api="blas"):
+        with one_blas_thread():
             while b.active.any():
                 b.step()
     finally:
