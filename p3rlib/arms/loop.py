@@ -51,6 +51,7 @@ from ..kinematics.screws import (
     wrap_angle,
 )
 from . import switching as sw
+from .actuators import ActuatorLimits
 from .models import propose_primaries
 from .policy import (
     MONITORING,
@@ -1496,7 +1497,8 @@ def check_arm_run(run, name: str = "run") -> Result:
                      f"simulate_arm_batch), got {what}")
 
 
-def simulate_arm(scenario: ArmScenario, method="smooth", robust=None) -> Result:
+def simulate_arm(scenario: ArmScenario, method="smooth", limits="published",
+                 robust=None) -> Result:
     """Run an :class:`ArmScenario` with ``"abrupt"`` or ``"smooth"`` switching (Sec. 4.3, 5).
 
     Parameters
@@ -1505,6 +1507,12 @@ def simulate_arm(scenario: ArmScenario, method="smooth", robust=None) -> Result:
     method : {"abrupt", "smooth"} or SwitchingPolicy
         A name (:func:`policy_for` builds the policy from the scenario) or a policy
         of :mod:`p3rlib.arms.policy` watching the scenario's coordinate.
+    limits : "published", ActuatorLimits or None
+        After the run, one :class:`~p3rlib.arms.actuators.LimitWarning` per joint
+        whose velocity, acceleration or jerk exceeds these bounds
+        (:func:`~p3rlib.arms.dynamics.warn_limits`). ``"published"``: the arm's own
+        (:func:`~p3rlib.arms.actuators.published_limits`: the Panda's, a URDF's;
+        the P3R has none); ``None``: no check.
     robust : p3rlib.arms.robust.Robustness, optional
         Damp the solve near singularities and choose the primaries again when they
         degrade (:mod:`p3rlib.arms.robust`); the run's :attr:`Result.robust` says
@@ -1546,12 +1554,22 @@ def simulate_arm(scenario: ArmScenario, method="smooth", robust=None) -> Result:
     else:
         raise ValueError(f"method must be 'abrupt', 'smooth' or a SwitchingPolicy, "
                          f"got {describe_value(method)}")
+    if not (limits is None or isinstance(limits, ActuatorLimits)
+            or (isinstance(limits, str) and limits == "published")):
+        raise ValueError(f"limits must be 'published', an ActuatorLimits or None, got "
+                         f"{describe_value(limits)}")
     t_out = getattr(policy, "t_out", None)
     run = ArmStepper(scenario, t_out) if robust is None else _robust(robust).stepper(scenario,
                                                                                      t_out)
     codes, closure, transitions = time_loop(run, policy, scenario.start_state)
     result = _result(run, policy.method, codes, closure, transitions)
-    return result if robust is None else robust.finish(run, result)
+    if robust is not None:
+        result = robust.finish(run, result)
+    if limits is not None:
+        from .dynamics import warn_limits
+
+        warn_limits(result, limits)
+    return result
 
 
 def _robust(robust):

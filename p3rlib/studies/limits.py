@@ -4,15 +4,24 @@ Sec. 5 asks that the input and output transitions last long enough for the joint
 velocities and accelerations to stay within the actuators' limits, but gives no
 rule. This module turns the rule into a computation:
 
-* :class:`JointLimits` holds per-joint bounds on ``|qd|``, ``|qdd|`` and (optionally)
-  ``|qddd|``;
+* the limits are an :class:`~p3rlib.arms.actuators.ActuatorLimits`, the one limits
+  type of the collection (the Panda's published ones, :mod:`p3rlib.studies.arm_limits`
+  for any arm): its joints are any of the P3R's :data:`~p3rlib.p3r.robot.JOINTS`
+  (the clearance ``pr`` included), and :class:`JointLimits` builds one from dicts
+  joint -> bound on ``|qd|``, ``|qdd|`` and (optionally) ``|qddd|``;
 * :func:`peaks` and :func:`violations` measure a simulated run against them;
 * :func:`shortest_t_in` and :func:`shortest_t_out` bisect over the transition time,
   with a full simulation per trial, for the shortest one whose whole smooth run
-  respects the limits;
+  respects the limits. They take the P3R's :class:`~p3rlib.p3r.scenario.Scenario` or
+  the :class:`~p3rlib.arms.loop.ArmScenario` of **any arm** (its limits an
+  :class:`~p3rlib.arms.actuators.ActuatorLimits` of the arm's joints: the Panda's
+  published ones, a URDF's), and first check the path's own demand
+  (:func:`path_violations`): when the path alone already exceeds a limit, no
+  transition time can help, and they say so (``ValueError``);
 * :func:`quintic_peaks` and :func:`shortest_quintic` do the same for the quintic of
   the clearance alone, and :func:`ruckig_profile` asks the jerk-limited,
-  time-optimal generator of the ``ruckig`` package how fast the same move can be.
+  time-optimal generator of the ``ruckig`` package how fast the same move can be
+  (:func:`ruckig_duration`: the time alone, for several joints at once).
 
 Units: prismatic joints (``A``, ``pr``) in m, m/s, m/s^2, m/s^3; revolute joints
 (``B``, ``C``, ``D``) in rad, rad/s, rad/s^2, rad/s^3; times in s. Jerks of a
@@ -22,21 +31,25 @@ simulated run are central differences of its accelerations.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
+from ..arms.actuators import LIMIT_KINDS, ActuatorLimits
+from ..arms.dynamics import run_kinematics
+from ..arms.loop import ArmScenario, simulate_arm
 from ..kinematics.davies import SingularNetworkError
 from ..p3r import switching as sw
 from ..p3r.robot import JOINTS
 from ..p3r.scenario import load_scenario
-from ..p3r.simulation import Result, simulate
+from ..p3r.simulation import simulate
 
 __all__ = [
     "LIMITED_JOINTS",
     "JointLimits",
     "peaks",
     "violations",
+    "path_violations",
     "LimitSearch",
     "shortest_t_in",
     "shortest_t_out",
@@ -44,6 +57,7 @@ __all__ = [
     "shortest_quintic",
     "RuckigProfile",
     "ruckig_profile",
+    "ruckig_duration",
 ]
 
 #: The joints whose limits matter: the robot's four and the clearance joint pr.
@@ -68,9 +82,13 @@ def _check_bounds(bounds, name: str) -> dict[str, float]:
     return out
 
 
-@dataclass(frozen=True)
-class JointLimits:
-    """Per-joint bounds on the magnitudes of velocity, acceleration and jerk.
+class JointLimits(ActuatorLimits):
+    """:class:`~p3rlib.arms.actuators.ActuatorLimits` of the P3R given as dicts joint -> bound.
+
+    Its ``joints`` are those named (in the order of :data:`p3rlib.p3r.robot.JOINTS`),
+    each bounded where a dict names it and unbounded (``inf``) elsewhere; it bounds
+    no torque. Any other :class:`~p3rlib.arms.actuators.ActuatorLimits` over the
+    P3R's joints serves the functions of this module as well.
 
     Parameters
     ----------
@@ -85,8 +103,10 @@ class JointLimits:
     Examples
     --------
     >>> lim = JointLimits({"pr": 1.0}, {"pr": 10.0}, {"pr": 200.0})
-    >>> lim.bound("pr", "jerk"), lim.bound("A", "velocity")
-    (200.0, inf)
+    >>> lim.bound("pr", "jerk"), lim.bound("A", "velocity"), lim.joints
+    (200.0, inf, ('pr',))
+    >>> isinstance(lim, ActuatorLimits), lim.velocity.tolist()
+    (True, [1.0])
     >>> JointLimits({"E": 1.0}, {})
     Traceback (most recent call last):
     ...
@@ -94,34 +114,68 @@ class JointLimits:
 'rz2', 'rz', 'px', 'py']
     """
 
-    velocity: dict = field(default_factory=dict)
-    acceleration: dict = field(default_factory=dict)
-    jerk: dict = field(default_factory=dict)
-
-    def __post_init__(self):
-        for kind in _KINDS:
-            object.__setattr__(self, kind, _check_bounds(getattr(self, kind), kind))
+    def __init__(self, velocity=None, acceleration=None, jerk=None):
+        given = {k: _check_bounds(b, k) for k, b in
+                 zip(_KINDS, (velocity, acceleration, jerk), strict=True)}
+        named = set().union(*given.values())
+        joints = tuple(j for j in JOINTS if j in named)
+        if not joints:
+            raise ValueError("JointLimits needs at least one bound (velocity, acceleration "
+                             "or jerk of a joint)")
+        super().__init__(joints, *([given[k].get(j, math.inf) for j in joints]
+                                   for k in _KINDS),
+                         source="bounds given as JointLimits (p3rlib.studies.limits)")
 
     def bound(self, joint: str, kind: str) -> float:
-        """The bound on ``kind`` (velocity, acceleration, jerk) of ``joint``; inf if none."""
+        """The bound on ``kind`` (velocity, acceleration, jerk) of ``joint``; inf if none
+        (also for a joint of the P3R that no dict names)."""
         if kind not in _KINDS:
             raise ValueError(f"kind must be one of {list(_KINDS)}, got {kind!r}")
-        return getattr(self, kind).get(joint, math.inf)
-
-    @property
-    def joints(self) -> tuple[str, ...]:
-        """Joints with at least one bound, in the order of :data:`p3rlib.p3r.robot.JOINTS`."""
-        named = set(self.velocity) | set(self.acceleration) | set(self.jerk)
-        return tuple(j for j in JOINTS if j in named)
+        return super().bound(joint, kind) if joint in self.joints else math.inf
 
 
-def peaks(result: Result, joints=LIMITED_JOINTS) -> dict[str, dict[str, float]]:
+def _is_arm_run(x) -> bool:
+    return isinstance(getattr(x, "scenario", None), ArmScenario)
+
+
+def _check_limits(limits, joints=JOINTS, robot: str = "the P3R's") -> ActuatorLimits:
+    """``limits`` as limits of some of ``joints``, or a precise ``ValueError``."""
+    if not isinstance(limits, ActuatorLimits):
+        raise ValueError(f"limits must be a JointLimits or an ActuatorLimits of {robot} "
+                         f"joints, got {type(limits).__name__}")
+    unknown = [j for j in limits.joints if j not in joints]
+    if unknown:
+        raise ValueError(f"limits: unknown joint {unknown[0]!r}; {robot} joints are "
+                         f"{list(joints)}")
+    dynamic = [k for k in LIMIT_KINDS if k not in _KINDS
+               and np.isfinite(getattr(limits, k)).any()]
+    if dynamic:
+        p3r = robot == "the P3R's"
+        raise ValueError(f"the {dynamic[0].replace('_', ' ')} limits need the inverse "
+                         f"dynamics: use p3rlib.studies.arm_limits.shortest_transition "
+                         + ("with p3rlib.arms.examples.p3r_scenario and "
+                            "p3rlib.arms.dynamics.p3r_dynamics" if p3r else
+                            "with the arm's ArmDynamics (p3rlib.arms.dynamics)"))
+    return limits
+
+
+def _limits_of(result, limits) -> ActuatorLimits:
+    if _is_arm_run(result):
+        return _check_limits(limits, tuple(result.scenario.mechanism.arm.joints),
+                             "the arm's")
+    return _check_limits(limits)
+
+
+def peaks(result, joints=None) -> dict[str, dict[str, float]]:
     """Largest ``|qd|``, ``|qdd|`` and ``|qddd|`` of each joint over a whole run.
 
     Parameters
     ----------
     result : Result
-    joints : sequence of str
+        A P3R run (:func:`~p3rlib.p3r.simulation.simulate`) or an arm's
+        (:func:`~p3rlib.arms.loop.simulate_arm`).
+    joints : sequence of str, optional
+        Default: :data:`LIMITED_JOINTS` for the P3R, the arm's joints for an arm.
 
     Returns
     -------
@@ -135,18 +189,37 @@ def peaks(result: Result, joints=LIMITED_JOINTS) -> dict[str, dict[str, float]]:
     >>> round(p["A"]["velocity"], 2), round(p["pr"]["acceleration"], 2)
     (5.43, 9.71)
     """
-    jerk = np.gradient(result.qdd, result.scenario.dt, axis=0)
+    if _is_arm_run(result):
+        rk = run_kinematics(result)
+        index = {n: i for i, n in enumerate(rk.joints)}
+        joints = rk.joints if joints is None else joints
+        qd, qdd, jerk = rk.qd, rk.qdd, rk.jerk
+        robot = "the arm's"
+    else:
+        index = _I
+        joints = LIMITED_JOINTS if joints is None else joints
+        qd, qdd = result.qd, result.qdd
+        jerk = np.gradient(result.qdd, result.scenario.dt, axis=0)
+        robot = "the P3R's"
+    unknown = [j for j in joints if j not in index]
+    if unknown:
+        raise ValueError(f"unknown joint {unknown[0]!r}; {robot} joints are {list(index)}")
     out = {}
     for j in joints:
-        i = _I[j]
-        out[j] = {"velocity": float(np.abs(result.qd[:, i]).max()),
-                  "acceleration": float(np.abs(result.qdd[:, i]).max()),
+        i = index[j]
+        out[j] = {"velocity": float(np.abs(qd[:, i]).max()),
+                  "acceleration": float(np.abs(qdd[:, i]).max()),
                   "jerk": float(np.abs(jerk[:, i]).max())}
     return out
 
 
-def violations(result: Result, limits: JointLimits) -> list[tuple[str, str, float, float]]:
+def violations(result, limits: ActuatorLimits) -> list[tuple[str, str, float, float]]:
     """Every bound a run exceeds, as ``(joint, kind, peak, bound)``; empty if none.
+
+    ``result``: a P3R run, ``limits`` a :class:`JointLimits` or any
+    :class:`~p3rlib.arms.actuators.ActuatorLimits` of the P3R's joints; or an arm's
+    run and an :class:`~p3rlib.arms.actuators.ActuatorLimits` of (some of) its joints.
+    Joints in the limits' order, kinds velocity, acceleration, jerk.
 
     Examples
     --------
@@ -155,6 +228,7 @@ def violations(result: Result, limits: JointLimits) -> list[tuple[str, str, floa
     ...  violations(simulate(method="smooth"), JointLimits({"A": 5.0}, {"pr": 20.0}))]
     [('A', 'velocity', 5.43, 5.0)]
     """
+    limits = _limits_of(result, limits)
     p = peaks(result, limits.joints)
     out = []
     for j in limits.joints:
@@ -163,6 +237,41 @@ def violations(result: Result, limits: JointLimits) -> list[tuple[str, str, floa
             if p[j][kind] > b:
                 out.append((j, kind, p[j][kind], b))
     return out
+
+
+def _path_alone(scenario):
+    """The run of the path alone: model 1 throughout, the task's limit out of reach."""
+    if isinstance(scenario, ArmScenario):
+        return simulate_arm(scenario.replace(clearance_limit=-1e9), "abrupt", limits=None)
+    # the P3R's clearance limit must stay positive: one no elbow comes near
+    return simulate(scenario.replace(clearance_limit=1e-9), "abrupt")
+
+
+def path_violations(scenario, limits: ActuatorLimits) -> list[tuple[str, str, float, float]]:
+    """What the path alone exceeds (model 1 throughout, nothing switching): :func:`violations`
+    of that run. When it is not empty, no transition time can keep the run within
+    ``limits``: only a slower path can (:func:`p3rlib.studies.arm_limits.time_scaled`,
+    :func:`~p3rlib.studies.arm_limits.fit_time_scale`).
+
+    Parameters
+    ----------
+    scenario : Scenario, dict, path, None or ArmScenario
+    limits : ActuatorLimits
+        Of the P3R's joints, or of the arm's.
+
+    Examples
+    --------
+    >>> path_violations(None, JointLimits({"A": 5.0}, {"pr": 20.0}))  # the path is slow
+    []
+    >>> [(j, k) for j, k, _, _ in path_violations(None, JointLimits({"D": 1.0}, {}))]
+    [('D', 'velocity')]
+    """
+    sc = scenario if isinstance(scenario, ArmScenario) else load_scenario(scenario)
+    if isinstance(sc, ArmScenario):
+        _check_limits(limits, tuple(sc.mechanism.arm.joints), "the arm's")
+    else:
+        _check_limits(limits)
+    return violations(_path_alone(sc), limits)
 
 
 @dataclass(frozen=True)
@@ -183,7 +292,7 @@ class LimitSearch:
     peaks : dict
         :func:`peaks` of the run at ``value``.
     evaluations : int
-        Simulations run.
+        Simulations run (the path alone's included).
 
     Examples
     --------
@@ -201,21 +310,37 @@ class LimitSearch:
     evaluations: int
 
 
-def _search(scenario, limits: JointLimits, parameter: str, lo: float, hi: float,
+def _search(scenario, limits: ActuatorLimits, parameter: str, lo: float, hi: float,
             tol: float) -> LimitSearch:
-    sc = load_scenario(scenario)
-    if not isinstance(limits, JointLimits):
-        raise ValueError(f"limits must be a JointLimits, got {type(limits).__name__}")
+    if isinstance(scenario, ArmScenario):
+        sc = scenario
+        limits = _check_limits(limits, tuple(sc.mechanism.arm.joints), "the arm's")
+
+        def run(x):
+            return simulate_arm(sc.replace(**{parameter: float(x)}), "smooth", limits=None)
+    else:
+        sc = load_scenario(scenario)
+        limits = _check_limits(limits)
+
+        def run(x):
+            return simulate(sc.replace(**{parameter: float(x)}), "smooth")
     if not (0 < lo < hi) or not math.isfinite(hi):
         raise ValueError(f"need 0 < lo < hi for the {parameter} search, got lo={lo}, hi={hi}")
     if not tol > 0:
         raise ValueError(f"tol must be > 0 s, got {tol}")
-    count = [0]
+    count = [1]
+    alone = violations(_path_alone(sc), limits)
+    if alone:
+        detail = ", ".join(f"{j} {k} {p:.4g} > {b:.4g}" for j, k, p, b in alone)
+        raise ValueError(f"the path alone (model 1 throughout, nothing switching) exceeds "
+                         f"the limits ({detail}): no {parameter} can keep the run within "
+                         f"them; slow the path (p3rlib.studies.arm_limits.time_scaled, "
+                         f"fit_time_scale)")
 
     def trial(x):
         count[0] += 1
         try:
-            r = simulate(sc.replace(**{parameter: float(x)}), "smooth")
+            r = run(x)
         except (ValueError, SingularNetworkError) as e:
             return None, [("run", "failed", math.nan, math.nan)], str(e)
         return r, violations(r, limits), ""
@@ -238,7 +363,7 @@ def _search(scenario, limits: JointLimits, parameter: str, lo: float, hi: float,
     return LimitSearch(parameter, float(good), float(bad), v_bad, peaks(r_good), count[0])
 
 
-def shortest_t_in(scenario, limits: JointLimits, lo: float = 0.02, hi: float = 0.45,
+def shortest_t_in(scenario, limits: ActuatorLimits, lo: float = 0.02, hi: float = 0.45,
                   tol: float = 1e-4) -> LimitSearch:
     """Shortest input-transition time whose whole smooth run respects ``limits``.
 
@@ -247,11 +372,19 @@ def shortest_t_in(scenario, limits: JointLimits, lo: float = 0.02, hi: float = 0
     It assumes that, inside the bracket, longer transitions only lower the peaks;
     the result is checked at both ends of its final bracket.
 
+    Before the search, the path alone (:func:`path_violations`): if it already
+    exceeds a limit, no transition time can help, and a ``ValueError`` says so.
+
     Parameters
     ----------
-    scenario : Scenario, dict, path or None
-        The other parameters (``t_out``, ``trigger``, ...) are kept.
-    limits : JointLimits
+    scenario : Scenario, dict, path, None or ArmScenario
+        The P3R's scenario, or any arm's (:class:`~p3rlib.arms.loop.ArmScenario`,
+        run by :func:`~p3rlib.arms.loop.simulate_arm`). The other parameters
+        (``t_out``, ``trigger``, ...) are kept.
+    limits : JointLimits or ActuatorLimits
+        Bounds on joints of the P3R, or of the arm (:func:`violations`): velocity,
+        acceleration and jerk (torque bounds need the inverse dynamics:
+        :func:`p3rlib.studies.arm_limits.shortest_transition`).
     lo, hi : float
         Search bracket in s; ``hi`` must respect the limits.
     tol : float
@@ -264,7 +397,8 @@ def shortest_t_in(scenario, limits: JointLimits, lo: float = 0.02, hi: float = 0
     Raises
     ------
     ValueError
-        If even ``hi`` violates the limits (the message says which), or bad arguments.
+        If the path alone exceeds a limit (no transition time can help), if even
+        ``hi`` violates the limits (the message says which), or bad arguments.
 
     Examples
     --------
@@ -275,7 +409,7 @@ def shortest_t_in(scenario, limits: JointLimits, lo: float = 0.02, hi: float = 0
     return _search(scenario, limits, "t_in", lo, hi, tol)
 
 
-def shortest_t_out(scenario, limits: JointLimits, lo: float = 0.002, hi: float = 0.15,
+def shortest_t_out(scenario, limits: ActuatorLimits, lo: float = 0.002, hi: float = 0.15,
                    tol: float = 1e-4) -> LimitSearch:
     """Shortest output-transition time whose whole smooth run respects ``limits``.
 
@@ -434,29 +568,97 @@ def ruckig_profile(start, end, v_max: float, a_max: float, j_max: float,
     >>> 0.25 < p.duration < 0.3, bool(abs(p.qd).max() <= 1.0 + 1e-9)
     (True, True)
     """
+    s = sw.boundary_values(start, 3, "start")
+    e = sw.boundary_values(end, 3, "end")
+    traj = _ruckig([s], [e], [v_max], [a_max], [j_max])
+    t = np.linspace(0.0, traj.duration, samples)
+    q, qd, qdd = (np.array(x) for x in zip(*[(p[0], v[0], a[0]) for p, v, a in
+                                              (traj.at_time(float(x)) for x in t)],
+                                            strict=True))
+    return RuckigProfile(float(traj.duration), t, q, qd, qdd)
+
+
+def _ruckig(starts, ends, v_max, a_max, j_max):
+    """ruckig's time-optimal trajectory of ``len(starts)`` joints, synchronised in time."""
     try:
         from ruckig import InputParameter, Ruckig, RuckigError, Trajectory
         from ruckig import Result as RResult
     except ImportError:  # pragma: no cover - pinned in environment.txt
         raise ValueError("ruckig is not installed: python -m pip install ruckig==0.19.4"
                          ) from None
-    s = sw.boundary_values(start, 3, "start")
-    e = sw.boundary_values(end, 3, "end")
-    inp = InputParameter(1)
-    inp.current_position, inp.current_velocity, inp.current_acceleration = (
-        [s[0]], [s[1]], [s[2]])
-    inp.target_position, inp.target_velocity, inp.target_acceleration = [e[0]], [e[1]], [e[2]]
-    inp.max_velocity, inp.max_acceleration, inp.max_jerk = [v_max], [a_max], [j_max]
-    traj = Trajectory(1)
+    n = len(starts)
+    inp = InputParameter(n)
+    inp.current_position = [float(x[0]) for x in starts]
+    inp.current_velocity = [float(x[1]) for x in starts]
+    inp.current_acceleration = [float(x[2]) for x in starts]
+    inp.target_position = [float(x[0]) for x in ends]
+    inp.target_velocity = [float(x[1]) for x in ends]
+    inp.target_acceleration = [float(x[2]) for x in ends]
+    inp.max_velocity, inp.max_acceleration, inp.max_jerk = (
+        [float(x) for x in b] for b in (v_max, a_max, j_max))
+    traj = Trajectory(n)
+    where = f"from {_states(starts)} to {_states(ends)}"
     try:
-        res = Ruckig(1).calculate(inp, traj)
+        res = Ruckig(n).calculate(inp, traj)
     except RuckigError as err:  # invalid input
-        raise ValueError(f"ruckig could not compute the move from {s} to {e}: "
+        raise ValueError(f"ruckig could not compute the move {where}: "
                          f"{str(err).strip()}") from None
     if res not in (RResult.Working, RResult.Finished):
-        raise ValueError(f"ruckig could not compute the move from {s} to {e}: {res}")
-    t = np.linspace(0.0, traj.duration, samples)
-    q, qd, qdd = (np.array(x) for x in zip(*[(p[0], v[0], a[0]) for p, v, a in
-                                              (traj.at_time(float(x)) for x in t)],
-                                            strict=True))
-    return RuckigProfile(float(traj.duration), t, q, qd, qdd)
+        raise ValueError(f"ruckig could not compute the move {where}: {res}")
+    return traj
+
+
+def _states(rows) -> str:
+    rows = [tuple(float(x) for x in r) for r in rows]
+    return str(rows[0]) if len(rows) == 1 else str(rows)
+
+
+def ruckig_duration(start, end, v_max, a_max, j_max) -> float:
+    """Shortest time of a jerk-limited move from ``start`` to ``end`` (ruckig), in s.
+
+    For one joint, ``start`` and ``end`` are ``(q, qd, qdd)``; for ``n`` joints,
+    arrays of shape ``(n, 3)`` and the bounds sequences of ``n``: all joints then
+    arrive together (ruckig's time synchronisation), which takes at least as long as
+    the slowest joint alone. A bound may be ``inf`` (ruckig then drops that limit).
+
+    Parameters
+    ----------
+    start, end : array_like, shape (3,) or (n, 3)
+        Boundary states (m, m/s, m/s^2 or rad, rad/s, rad/s^2).
+    v_max, a_max, j_max : float or sequence of float
+        Symmetric bounds, one per joint.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ValueError
+        Bad shapes or bounds, ruckig missing, or a move ruckig cannot compute.
+
+    Examples
+    --------
+    >>> one = ruckig_duration((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), 2.0, 4.0, 16.0)
+    >>> two = ruckig_duration([(0.0, 0.0, 0.0), (0.0, 0.0, 0.0)],
+    ...                       [(1.0, 0.0, 0.0), (3.0, 0.0, 0.0)], [2, 2], [4, 4], [16, 16])
+    >>> round(one, 4), bool(two > one)
+    (1.2808, True)
+    """
+    s = np.asarray(start, dtype=float)
+    e = np.asarray(end, dtype=float)
+    if s.shape != e.shape or s.shape[-1:] != (3,) or s.ndim > 2 or s.size == 0:
+        raise ValueError(f"start and end must both be (q, qd, qdd) or arrays of shape (n, 3), "
+                         f"got shapes {s.shape} and {e.shape}")
+    s, e = s.reshape(-1, 3), e.reshape(-1, 3)
+    if not (np.isfinite(s).all() and np.isfinite(e).all()):
+        raise ValueError("start and end must be finite")
+    bounds = []
+    for name, b in (("v_max", v_max), ("a_max", a_max), ("j_max", j_max)):
+        b = np.broadcast_to(np.asarray(b, dtype=float), (len(s),)) if np.ndim(b) == 0 \
+            else np.asarray(b, dtype=float).reshape(-1)
+        if b.size != len(s) or not (b > 0).all():
+            raise ValueError(f"{name} must be {len(s)} positive bounds (inf for none), got "
+                             f"{b.tolist()}")
+        bounds.append(b)
+    return float(_ruckig(s, e, *bounds).duration)

@@ -112,8 +112,8 @@ def degrading_primaries():
                          ids=["panda", "p3r"])
 def test_bit_identical_away_from_singularities(make):
     sc = make()
-    plain = simulate_arm(sc, "smooth")
-    robust = simulate_arm(sc, "smooth", robust=Robustness(rechoose_above=1e3))
+    plain = simulate_arm(sc, "smooth", limits=None)
+    robust = simulate_arm(sc, "smooth", limits=None, robust=Robustness(rechoose_above=1e3))
     for name in ("q", "qd", "qdd", "monitor_rate", "closure", "tool_error", "condition"):
         assert np.array_equal(getattr(plain, name), getattr(robust, name)), name
     rec = robust.robust
@@ -128,10 +128,10 @@ def test_damped_while_model_2_holds_the_clearance():
     """A threshold inside the Panda example's own range of kappa (up to about 100 in
     model 2): the damped solve runs in both models, through the switching."""
     sc = panda_example()
-    plain = simulate_arm(sc, "smooth")
+    plain = simulate_arm(sc, "smooth", limits=None)
     settings = Robustness(damp_above=60.0)
     with pytest.warns(RobustnessWarning):
-        r = simulate_arm(sc, "smooth", robust=settings)
+        r = simulate_arm(sc, "smooth", limits=None, robust=settings)
     rec = r.robust
     assert [c for _, c in r.events()] == [c for _, c in plain.events()]
     assert np.all(rec.active[rec.measure >= settings.damp_above])
@@ -153,8 +153,8 @@ def test_the_damped_run_is_frame_and_unit_free(through_singularity, d, scale):
     rate[3] = 2.0
     moved = _scenario(q, rate, 0.1, 0.2, _moved(np.array(d), scale))
     with pytest.warns(RobustnessWarning):
-        a = simulate_arm(sc, "abrupt", robust=Robustness())
-        b = simulate_arm(moved, "abrupt", robust=Robustness())
+        a = simulate_arm(sc, "abrupt", limits=None, robust=Robustness())
+        b = simulate_arm(moved, "abrupt", limits=None, robust=Robustness())
     ra, rb = a.robust, b.robust
     assert np.array_equal(ra.active, rb.active)
     # the same run to round-off, which the passage through the singularity amplifies
@@ -167,14 +167,14 @@ def test_the_damped_run_is_frame_and_unit_free(through_singularity, d, scale):
 
 def test_a_real_singularity_stops_today(through_singularity):
     with pytest.raises(SingularNetworkError, match="model 1 at t = 0.1000 s"):
-        simulate_arm(through_singularity, "abrupt")
+        simulate_arm(through_singularity, "abrupt", limits=None)
 
 
 def test_the_damped_solve_carries_the_arm_through_it(through_singularity):
     sc = through_singularity
     settings = Robustness()
     with pytest.warns(RobustnessWarning, match="damped solve of N_s was active"):
-        r = simulate_arm(sc, "abrupt", robust=settings)
+        r = simulate_arm(sc, "abrupt", limits=None, robust=settings)
     rec = r.robust
     k = round(0.1 / DT)                      # the sample on the singularity
     # the measure there is what stopped the plain run
@@ -252,9 +252,9 @@ def out_of_reach():
 def test_a_path_out_of_reach(out_of_reach):
     path, sc = out_of_reach
     with pytest.raises(ClosureError, match="the path left the arm's reach"):
-        simulate_arm(sc, "abrupt")
+        simulate_arm(sc, "abrupt", limits=None)
     with pytest.warns(RobustnessWarning):
-        r = simulate_arm(sc, "abrupt", robust=Robustness())
+        r = simulate_arm(sc, "abrupt", limits=None, robust=Robustness())
     rec = r.robust
     beyond = path.beyond(r.t)
     assert beyond.max() == pytest.approx(0.005)
@@ -280,13 +280,13 @@ def test_a_path_out_of_reach(out_of_reach):
 
 def test_degrading_primaries_stop_today(degrading_primaries):
     with pytest.raises(SingularNetworkError, match="model 1 at t = 0.1500 s"):
-        simulate_arm(degrading_primaries, "abrupt")
+        simulate_arm(degrading_primaries, "abrupt", limits=None)
 
 
 def test_primaries_chosen_again_with_continuous_rates(degrading_primaries):
     sc = degrading_primaries
     settings = Robustness(rechoose_above=100.0)
-    r = simulate_arm(sc, "abrupt", robust=settings)
+    r = simulate_arm(sc, "abrupt", limits=None, robust=settings)
     rec = r.robust
     assert [kind for _, kind, _ in rec.events] == ["rechoice"]
     (t_switch, _, detail), = rec.events
