@@ -1421,6 +1421,9 @@ class Result(JointColumns, RunEvents):
         path: position components (m) and the angle (rad) between the orientations.
     transitions : tuple
         ``(t, condition, Transition or None)`` at every change of condition.
+    robust : RobustRecord or None
+        With ``simulate_arm(..., robust=...)``: where the solve was damped and the
+        primaries chosen again (:class:`p3rlib.arms.robust.RobustRecord`).
 
     The properties ``arm_*`` and ``task_*`` read an :class:`ArmScenario`'s mechanism.
 
@@ -1445,6 +1448,7 @@ class Result(JointColumns, RunEvents):
     closure: np.ndarray
     tool_error: np.ndarray
     transitions: tuple = ()
+    robust: object = None
 
     @property
     def arm_joints(self) -> tuple[str, ...]:
@@ -1493,7 +1497,8 @@ def check_arm_run(run, name: str = "run") -> Result:
                      f"simulate_arm_batch), got {what}")
 
 
-def simulate_arm(scenario: ArmScenario, method="smooth", limits="published") -> Result:
+def simulate_arm(scenario: ArmScenario, method="smooth", limits="published",
+                 robust=None) -> Result:
     """Run an :class:`ArmScenario` with ``"abrupt"`` or ``"smooth"`` switching (Sec. 4.3, 5).
 
     Parameters
@@ -1508,6 +1513,10 @@ def simulate_arm(scenario: ArmScenario, method="smooth", limits="published") -> 
         (:func:`~p3rlib.arms.dynamics.warn_limits`). ``"published"``: the arm's own
         (:func:`~p3rlib.arms.actuators.published_limits`: the Panda's, a URDF's;
         the P3R has none); ``None``: no check.
+    robust : p3rlib.arms.robust.Robustness, optional
+        Damp the solve near singularities and choose the primaries again when they
+        degrade (:mod:`p3rlib.arms.robust`); the run's :attr:`Result.robust` says
+        where. Without it, a singular ``N_s`` stops the run.
 
     Returns
     -------
@@ -1549,14 +1558,28 @@ def simulate_arm(scenario: ArmScenario, method="smooth", limits="published") -> 
             or (isinstance(limits, str) and limits == "published")):
         raise ValueError(f"limits must be 'published', an ActuatorLimits or None, got "
                          f"{describe_value(limits)}")
-    run = ArmStepper(scenario, getattr(policy, "t_out", None))
+    t_out = getattr(policy, "t_out", None)
+    run = ArmStepper(scenario, t_out) if robust is None else _robust(robust).stepper(scenario,
+                                                                                     t_out)
     codes, closure, transitions = time_loop(run, policy, scenario.start_state)
     result = _result(run, policy.method, codes, closure, transitions)
+    if robust is not None:
+        result = robust.finish(run, result)
     if limits is not None:
         from .dynamics import warn_limits
 
         warn_limits(result, limits)
     return result
+
+
+def _robust(robust):
+    """``robust`` if it is a :class:`p3rlib.arms.robust.Robustness`, else a ValueError."""
+    from .robust import Robustness
+
+    if not isinstance(robust, Robustness):
+        raise ValueError(f"robust must be a p3rlib.arms.robust.Robustness or None, got "
+                         f"{describe_value(robust)}")
+    return robust
 
 
 def time_loop(run, policy: SwitchingPolicy, q0=None):
