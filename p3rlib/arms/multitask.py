@@ -875,7 +875,7 @@ def simulate_multitask(scenario: MultiTaskScenario, method="smooth") -> MultiTas
     err = _position_error(run) if scenario.mechanism.main.position_only else _tool_error(run)
     return MultiTaskResult(scenario, policy.method, run.mech.joint_names, run.t, run.q, run.qd,
                            qdd, names[codes], run.monitor, closure, err, tuple(transitions),
-                           per_task, tuple(run.fallbacks))
+                           task_condition=per_task, fallbacks=tuple(run.fallbacks))
 
 
 @dataclass(frozen=True)
