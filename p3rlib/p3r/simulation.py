@@ -32,6 +32,7 @@ import contextvars
 from contextlib import contextmanager
 
 from ..arms.loop import METHODS, ArmScenario, simulate_arm, time_loop
+from ..arms.multitask import MultiTaskScenario, simulate_multitask
 from .kernel import Kernel
 from .policy import SwitchingPolicy, policy_for
 from .scenario import Scenario, load_scenario  # noqa: F401 (Scenario: the examples)
@@ -46,16 +47,19 @@ ENGINES = ("kernel", "stepper", "generic")
 _ENGINE = contextvars.ContextVar("p3rlib_default_engine", default="kernel")
 
 
-def simulate(scenario=None, method: str = "smooth", engine: str | None = None) -> Result:
-    """Simulate the P3R experiment with ``"abrupt"`` or ``"smooth"`` switching.
+def simulate(scenario=None, method: str = "smooth", engine: str | None = None, *,
+             limits="published", robust=None) -> Result:
+    """Simulate the P3R experiment, or any arm's, with ``"abrupt"`` or ``"smooth"`` switching.
 
     Parameters
     ----------
-    scenario : Scenario, dict, path, ArmScenario or None
+    scenario : Scenario, dict, path, ArmScenario, MultiTaskScenario or None
         Anything :func:`p3rlib.p3r.scenario.load_scenario` accepts; ``None`` gives the
         reconstructed paper scenario. An :class:`~p3rlib.arms.loop.ArmScenario` (any
         arm: :func:`~p3rlib.arms.examples.panda_example`, say) runs on the generic arm
-        backend (:func:`~p3rlib.arms.loop.simulate_arm`, the same loop).
+        backend (:func:`~p3rlib.arms.loop.simulate_arm`, the same loop), and a
+        :class:`~p3rlib.arms.multitask.MultiTaskScenario` (several secondary tasks at
+        once) through :func:`~p3rlib.arms.multitask.simulate_multitask`.
     method : {"abrupt", "smooth"} or SwitchingPolicy
         The switching policy (:mod:`p3rlib.p3r.policy`).
     engine : {"kernel", "stepper", "generic"}, optional
@@ -67,6 +71,12 @@ def simulate(scenario=None, method: str = "smooth", engine: str | None = None) -
         piece, with the P3R's closed-form ``N(q)``: the reference. ``"generic"``: the
         same with every screw and ``N`` rebuilt from the chains at each step (the
         benchmark's slow baseline). All three give the same run to round-off.
+    limits, robust
+        Options of an arm's run (an ``ArmScenario``), as
+        :func:`~p3rlib.arms.loop.simulate_arm` takes them: the actuator limits its
+        :class:`~p3rlib.arms.actuators.LimitWarning` lines check (``None``: no check),
+        and the damped solve near singularities (:class:`p3rlib.arms.robust.Robustness`).
+        The P3R's scenario has no published limits and runs without ``robust``.
 
     Returns
     -------
@@ -94,11 +104,21 @@ def simulate(scenario=None, method: str = "smooth", engine: str | None = None) -
     >>> simulate(panda_example(dt=0.005), "smooth").joints[:2]
     ('j1', 'j2')
     """
-    if isinstance(scenario, ArmScenario):
+    if isinstance(scenario, (ArmScenario, MultiTaskScenario)):
         if engine not in (None, "generic"):
-            raise ValueError(f"an ArmScenario runs on the generic arm backend only "
-                             f"(engine=None or 'generic'), got engine={engine!r}")
-        return simulate_arm(scenario, method)
+            raise ValueError(f"an {type(scenario).__name__} runs on the generic arm backend "
+                             f"only (engine=None or 'generic'), got engine={engine!r}")
+        if isinstance(scenario, ArmScenario):
+            return simulate_arm(scenario, method, limits=limits, robust=robust)
+        if limits != "published" or robust is not None:
+            raise ValueError("limits and robust are options of an ArmScenario's run, not of "
+                             "a MultiTaskScenario")
+        return simulate_multitask(scenario, method)
+    if robust is not None or limits not in ("published", None):
+        raise ValueError("limits and robust are options of an arm's run (an ArmScenario): "
+                         "the P3R's scenario has no published actuator limits, and its "
+                         "engines no damped solve (p3rlib.arms.examples.p3r_scenario gives "
+                         "it as an ArmScenario)")
     sc = load_scenario(scenario)
     policy = method if isinstance(method, SwitchingPolicy) else policy_for(sc, method)
     engine = _engine(engine)
