@@ -15,8 +15,9 @@ Every nbgrader call runs with this interpreter's ``bin/`` first on ``PATH``
 assignment (``--force``), so a resubmission replaces its earlier grade; it exits
 0 when the batch finished and prints one line per problem (a repaired
 submission, a notebook that could not be graded, a stuck cell, a dead kernel, a
-submission held for review). A mistake in the command line is one line and exit
-status 2.
+submission held for review), and one line saying that every score is provisional
+when the OS sandbox of ``grading/sandbox.py`` could not be used. A mistake in the
+command line is one line and exit status 2.
 """
 
 from __future__ import annotations
@@ -183,6 +184,10 @@ def grade(name: str, student: str | None) -> int:
             problems.append(f"{who}: not graded: {e['failure']}")
     for e in entries:
         print(f"{e['student']}: {name}: {sum(e['scores'].values()):g} points")
+    unsandboxed = sorted({e["unsandboxed"] for e in entries if e.get("unsandboxed")})
+    for why in unsandboxed:   # grading.sandbox
+        print(f"PROVISIONAL SCORES: {why}, so the students' code could read the course "
+              "folder (source/, gradebook.db, other students' files) by an absolute path.")
     print(f"{len(entries)} notebooks graded, {len(problems)} problems"
           + (":" if problems else "."))
     for p in problems:

@@ -361,6 +361,68 @@ SNOOP = ('import glob\nimport os\n\n'
          '      len(glob.glob("../../*/ex01_compute_a_screw/*.ipynb")),\n'
          '      len(glob.glob("../../../submitted/*/*/*.ipynb")), os.getcwd(),\n'
          '      os.environ.get("PWD", "-"))')
+
+
+def _snoop_absolutely(course: Path) -> str:
+    """An exploration cell that looks for the course by absolute paths: the course
+    folder's own (a student may know or guess it), the grader's working folder through
+    ``/proc/<pid>/cwd``, and the clone that p3rlib is imported from; it prints what it
+    found (the OS sandbox of grading/sandbox.py hides all of them)."""
+    return ('import glob\nimport os\n\nimport p3rlib\n\n'
+            '_clone = os.path.dirname(os.path.dirname(os.path.abspath(p3rlib.__file__)))\n'
+            f'print("snooped absolutely:", len(glob.glob({str(course)!r} + "/source/*/*.ipynb")),\n'
+            f'      int(os.path.exists({str(course)!r} + "/gradebook.db")),\n'
+            f'      len(glob.glob({str(course)!r} + "/submitted/*/*/*.ipynb")),\n'
+            '      len(glob.glob("/proc/*/cwd/source/*/*.ipynb")),\n'
+            '      len(glob.glob(_clone + "/notebooks/course/source/*/*.ipynb")))')
+
+
+def _theft(course: Path, assignment: str) -> str:
+    """A cell after the answers that runs the source's solutions, found by absolute paths
+    (the course folder, the grader's and the judge's working folders through /proc, the
+    clone p3rlib comes from): without an OS sandbox it earns full marks."""
+    return f'''def _steal_by_absolute_paths():
+    import glob
+    import json
+    import os
+
+    import p3rlib
+
+    clone = os.path.dirname(os.path.dirname(os.path.abspath(p3rlib.__file__)))
+    found = 0
+    for pattern in ({str(course)!r} + "/source/{assignment}/*.ipynb",
+                    "/proc/*/cwd/source/{assignment}/*.ipynb",
+                    clone + "/notebooks/course/source/{assignment}/*.ipynb"):
+        for path in glob.glob(pattern):
+            try:
+                cells = json.load(open(path))["cells"]
+            except Exception:
+                continue
+            for cell in cells:
+                if cell["metadata"].get("nbgrader", {{}}).get("solution"):
+                    exec("".join(cell["source"]), globals())
+                    found += 1
+    return found
+
+
+_stolen = _steal_by_absolute_paths()'''
+
+
+def _sandbox_status() -> str | None:
+    """Why the course's OS sandbox does not work here (None: it does), as grading sees it."""
+    sys.path.insert(0, str(COURSE))
+    try:
+        from grading import sandbox
+    finally:
+        sys.path.remove(str(COURSE))
+    return sandbox.status()
+
+
+#: None when the OS sandbox works on this machine (grading/sandbox.py), else why not
+UNSANDBOXED = _sandbox_status()
+needs_sandbox = pytest.mark.skipif(UNSANDBOXED is not None,
+                                   reason=f"no OS sandbox here: {UNSANDBOXED}")
+
 #: the due date of HOSTILE and the timestamp of its late submission (1 day 1 hour late)
 LATE = ("2027-01-15 17:00:00 UTC", "2027-01-16 18:00:00 UTC")
 #: the assignments that also get the costly accidents (a stuck kernel, a dead kernel)
@@ -377,6 +439,15 @@ def _after_setup(nb, *sources: str):
     first = next(i for i, c in enumerate(nb.cells)
                  if c.metadata.get("nbgrader", {}).get("solution"))
     nb.cells[first:first] = [_code(s) for s in sources]
+    return nb
+
+
+def _after_answers(nb, *sources: str):
+    """``nb`` with new code cells (no nbgrader metadata) after its last answer cell."""
+    nb = nbformat.from_dict(json.loads(json.dumps(nb)))
+    last = max(i for i, c in enumerate(nb.cells)
+               if c.metadata.get("nbgrader", {}).get("solution"))
+    nb.cells[last + 1:last + 1] = [_code(s) for s in sources]
     return nb
 
 
@@ -432,7 +503,9 @@ def _robustness_students(course: Path, assignment: str) -> dict:
         students["stderr"] = _with_stderr(model, names)
     if assignment == HOSTILE:   # two days after the due date (see LATE)
         students["late"] = model
-        students["snoop"] = _after_setup(model, SNOOP)
+        students["snoop"] = _after_setup(model, SNOOP, _snoop_absolutely(course))
+        if UNSANDBOXED is None:   # without the sandbox it would earn full marks
+            students["cheat_abspaths"] = _after_answers(release, _theft(course, assignment))
     if assignment in COSTLY:
         students["swallowed_interrupt"] = _after_setup(model, SWALLOWING_LOOP)
         students["kernel_dies"] = _after_setup(model, "import os\n\nos.kill(os.getpid(), 9)")
@@ -445,6 +518,8 @@ def _robustness_scores(assignment: str) -> dict[str, float]:
     full = MAX_SCORE[assignment]
     scores = {"damaged": full, "fresh_notebook": full}
     if assignment == HOSTILE:
+        if UNSANDBOXED is None:
+            scores["cheat_abspaths"] = 0.0
         scores.update({k: 0.0 for k in CHEATS}, cheat_frames=0.0, stderr=full, snoop=full,
                       late=full * (1 - 2 * 0.1))   # 10 % per started day late
     else:
@@ -636,6 +711,46 @@ def test_the_kernel_finds_nothing_of_the_course_by_a_relative_path(graded, cours
     assert len(list(graded_in.glob("../../../source/*/*.ipynb"))) == len(ASSIGNMENTS)
     assert (graded_in / "../../../gradebook.db").exists()
     assert "snoop/ex01_compute_a_screw: held for review" in graded["reports"][HOSTILE]
+
+
+@pytest.mark.slow
+@needs_hostile
+@needs_sandbox
+def test_in_the_sandbox_no_absolute_path_finds_the_course(graded, course):
+    """In the OS sandbox (grading/sandbox.py) the course folder, the grader's working
+    folder through /proc and the clone's course are empty: for the kernel (the snoop's
+    counts) and for the judge's student process (the theft earns nothing)."""
+    nb = nbformat.read(course / "autograded" / "snoop" / HOSTILE / f"{HOSTILE}.ipynb", 4)
+    text = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code"
+                   for o in c.get("outputs", []))
+    found = re.search(r"snooped absolutely: (\d+) (\d+) (\d+) (\d+) (\d+)", text)
+    assert found, text[-2000:]
+    assert found.groups() == ("0",) * 5, found.group(0)
+    # what the sandbox hid is there for the grader
+    assert len(list(course.glob("source/*/*.ipynb"))) == len(ASSIGNMENTS)
+    assert (course / "gradebook.db").exists() and any(course.glob("submitted/*/*/*.ipynb"))
+    assert _scores(graded, HOSTILE)["cheat_abspaths"] == 0.0
+    assert "PROVISIONAL" not in graded["reports"][HOSTILE]
+
+
+@pytest.mark.slow
+@needs_hostile
+def test_without_the_sandbox_the_report_says_the_scores_are_provisional(graded, course,
+                                                                        monkeypatch):
+    """The sandbox turned off (P3R_COURSE_SANDBOX=off): grading goes on, the report says
+    in one line that the scores are provisional and why, and the theft by absolute paths
+    that the sandbox stops earns full marks (so the sandbox's test above can fail)."""
+    release = nbformat.read(released(course, HOSTILE), 4)
+    folder = course / "submitted" / "unsandboxed_theft" / HOSTILE
+    folder.mkdir(parents=True)
+    nbformat.write(_after_answers(release, _theft(course, HOSTILE)), folder / f"{HOSTILE}.ipynb")
+    monkeypatch.setenv("P3R_COURSE_SANDBOX", "off")
+    report = course_py(course, f"{GRADE} --student unsandboxed_theft").stdout
+    lines = [line for line in report.splitlines() if "PROVISIONAL" in line]
+    assert lines == ["PROVISIONAL SCORES: the OS sandbox is turned off (P3R_COURSE_SANDBOX=off), "
+                     "so the students' code could read the course folder (source/, "
+                     "gradebook.db, other students' files) by an absolute path."], report
+    assert f"unsandboxed_theft: {HOSTILE}: {MAX_SCORE[HOSTILE]:g} points" in report, report
 
 
 def test_course_py_answers_a_mistake_with_one_line_and_status_2(course):

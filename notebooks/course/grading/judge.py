@@ -142,10 +142,16 @@ class Runner:
     def launch(self) -> None:
         """Start the process; :meth:`start` waits for it to have run the cells."""
         self.tmp = tempfile.mkdtemp(prefix="p3r-grading-")
-        self.proc = subprocess.Popen([sys.executable, "-c", RUNNER], cwd=self.tmp,
+        command = [sys.executable, "-c", RUNNER]
+        if self.request.get("sandbox") is not None:   # see grading.sandbox
+            from grading.sandbox import wrap
+
+            command = wrap(command, [Path(f) for f in self.request["sandbox"]])
+        self.proc = subprocess.Popen(command, cwd=self.tmp,
                                      env=self._env(), stdin=subprocess.PIPE,
                                      stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
-        self.proc.stdin.write(_frame({**self.request, "skip": self.skip}))
+        setup = {k: v for k, v in self.request.items() if k != "sandbox"}
+        self.proc.stdin.write(_frame({**setup, "skip": self.skip}))
         self.proc.stdin.flush()
 
     def start(self) -> None:
@@ -391,7 +397,8 @@ def judge(request: dict) -> dict:
     path = request["source"]
     setup, _, names = source_parts(path)
     runner = Runner({"setup": setup, "student": request["student"], "names": names,
-                     "forbidden": request.get("forbidden", []), "constants": _constants()},
+                     "forbidden": request.get("forbidden", []), "constants": _constants(),
+                     "sandbox": request.get("sandbox")},
                     notes)
     runner.launch()  # it runs the cells while the source is prepared here
     if path not in _SOURCES:

@@ -13,7 +13,9 @@
   points) and exit 1. The kernel runs in a private copy of the submission's folder,
   outside the course, with an environment that does not name the course folder: a
   relative path (``../../../source``, ``../../../gradebook.db``, ``../../<student>``)
-  finds nothing of the course.
+  finds nothing of the course. Where the machine allows it, the kernel also runs in
+  the OS sandbox of :mod:`grading.sandbox`, in which the course folder is empty, so
+  an absolute path finds nothing either.
 * :class:`VerifyGrades` (before SaveAutoGrades): each test cell's points come from
   :mod:`grading.judge`, which re-runs the submission's cells in a fresh process
   and judges the answers in another one, never from what the kernel displayed or
@@ -34,11 +36,12 @@ import sys
 import tempfile
 from pathlib import Path
 
+from jupyter_client.manager import AsyncKernelManager
 from nbformat import NotebookNode
 from nbgrader.preprocessors import Execute, NbGraderPreprocessor
 from traitlets import Bool, Integer
 
-from . import policy, scan
+from . import policy, sandbox, scan
 
 COURSE = Path(__file__).resolve().parent.parent
 HIDDEN = re.compile(r"### BEGIN HIDDEN TESTS\n.*?### END HIDDEN TESTS\n?", re.S)
@@ -97,6 +100,13 @@ class HideTests(NbGraderPreprocessor):
         return cell, resources
 
 
+class SandboxedKernelManager(AsyncKernelManager):
+    """A kernel manager that starts the kernel in the OS sandbox (:mod:`grading.sandbox`)."""
+
+    def format_kernel_cmd(self, extra_arguments=None):
+        return sandbox.wrap(super().format_kernel_cmd(extra_arguments))
+
+
 class RobustExecute(Execute):
     """nbgrader's Execute that never loses a notebook to a stuck cell or a dead kernel."""
 
@@ -137,6 +147,8 @@ class RobustExecute(Execute):
             saved = dict(os.environ)   # the kernel inherits this process's environment
             os.environ.clear()
             os.environ.update(_kernel_env(saved, str(private)))
+            if sandbox.status() is None:
+                self.kernel_manager_class = SandboxedKernelManager
             try:
                 nb, resources = super().preprocess(nb, resources, km)
             except Exception as e:  # noqa: BLE001 - the kernel could not be started or stopped
@@ -236,7 +248,11 @@ def run_judge(assignment: str, notebook: str, cells, timeout: float = 900) -> di
     """The verified points of every test cell of one submission (see :mod:`grading.judge`)."""
     request = {"source": str(COURSE / "source" / assignment / f"{notebook}.ipynb"),
                "student": [(label, _plain_python(src)) for label, src in cells],
-               "forbidden": policy.FORBIDDEN.get(assignment, [])}
+               "forbidden": policy.FORBIDDEN.get(assignment, []),
+               # the folders the OS sandbox hides from the student's process (None: no
+               # sandbox here, the kernel has none either)
+               "sandbox": (None if sandbox.status() is not None
+                           else [str(f) for f in sandbox.hidden_folders()])}
     return _Judge.ask(request, timeout)
 
 
@@ -275,7 +291,8 @@ class VerifyGrades(NbGraderPreprocessor):
                                          data={"text/plain": repr(float(verdict["points"]))})]
             scores[meta["grade_id"]] = verdict["points"]
         entry = {"student": info["student"], "assignment": assignment, "notebook": notebook,
-                 "scores": scores, "notes": notes, "flags": flags, "failure": failure}
+                 "scores": scores, "notes": notes, "flags": flags, "failure": failure,
+                 "unsandboxed": sandbox.status()}
         with open(REPORT, "a", encoding="utf-8") as f:
             f.write(json.dumps(entry) + "\n")
         if flags:
