@@ -43,8 +43,11 @@ UNSHARE = ["--user", "--map-root-user", "--mount", "--pid", "--fork", "--kill-ch
            "--mount-proc"]
 #: mounts the empty folders, then runs the command as an ordinary user of a nested user
 #: namespace (sh stays PID 1 of the namespace, so the command is an ordinary process:
-#: the signals it sends itself, a kernel's os.kill(os.getpid(), 9), work as usual)
+#: the signals it sends itself, a kernel's os.kill(os.getpid(), 9), work as usual).
+#: ipykernel's parent poller would take sh, PID 1, for init and stop the kernel at
+#: once, so JPY_PARENT_PID goes (the kernel manager still stops the kernel)
 SCRIPT = ('uid=$1 gid=$2; shift 2\n'
+          'unset JPY_PARENT_PID\n'
           'while [ "$1" != -- ]; do\n'
           '  mount -t tmpfs -o ro,nosuid,nodev,size=4k,mode=0555 p3r-hidden "$1" || exit 125\n'
           '  shift\n'
