@@ -7,6 +7,7 @@ Run it from anywhere; it works on the course folder it lives in::
     python course.py duedate ASSIGNMENT "2027-01-15 17:00:00 UTC"
     python course.py collect ASSIGNMENT               # repair the submissions in submitted/
     python course.py grade ASSIGNMENT [--student ID]  # collect, autograde --force, report
+    python course.py grade "*"                        # every assignment, one autograde
     python course.py feedback ASSIGNMENT              # nbgrader generate_feedback --force
     python course.py export [FILE]                    # grades CSV (default grades.csv)
 
@@ -148,15 +149,19 @@ def duedate(name: str, when: str) -> None:
 
 
 def collect(name: str, students: list[str] | None = None) -> list[str]:
+    """Repair the submissions of ``name`` (``"*"``: of every assignment)."""
     sys.path.insert(0, str(COURSE))
     from grading.collect import repair
 
     problems = []
-    for folder in sorted((COURSE / "submitted").glob(f"*/{_assignment(name)}")):
-        student = folder.parent.name
-        if students and student not in students:
-            continue
-        problems += [f"{student}: {note}" for note in repair(COURSE, name, student)]
+    for assignment in assignments() if name == "*" else [_assignment(name)]:
+        for folder in sorted((COURSE / "submitted").glob(f"*/{assignment}")):
+            student = folder.parent.name
+            if students and student not in students:
+                continue
+            notes = repair(COURSE, assignment, student)
+            problems += [f"{student}: {note}" if name != "*" else
+                         f"{student}/{assignment}: {note}" for note in notes]
     return problems
 
 
@@ -183,7 +188,7 @@ def grade(name: str, student: str | None) -> int:
         if e["failure"]:
             problems.append(f"{who}: not graded: {e['failure']}")
     for e in entries:
-        print(f"{e['student']}: {name}: {sum(e['scores'].values()):g} points")
+        print(f"{e['student']}: {e['assignment']}: {sum(e['scores'].values()):g} points")
     unsandboxed = sorted({e["unsandboxed"] for e in entries if e.get("unsandboxed")})
     for why in unsandboxed:   # grading.sandbox
         print(f"PROVISIONAL SCORES: {why}, so the students' code could read the course "
@@ -196,7 +201,7 @@ def grade(name: str, student: str | None) -> int:
 
 
 def feedback(name: str) -> None:
-    nbgrader("generate_feedback", _assignment(name), "--force")
+    nbgrader("generate_feedback", name if name == "*" else _assignment(name), "--force")
     print(f"feedback in {COURSE / 'feedback'}")
 
 

@@ -51,6 +51,19 @@ EXTRA = {
         "spatial_screw": "from p3rlib.kinematics.screws import screw\n\n\n"
                          "def spatial_screw(axis, point, pitch):\n"
                          "    return screw(axis, point, pitch)"}, 0.0),
+    # the forbidden screws called from code compiled under the set-up cell's name (a
+    # guard that only refused the student's own cells let it through)
+    "forbidden_disguised": (lambda: {
+        "planar_screw": "from p3rlib.kinematics.screws import planar_prismatic, "
+                        "planar_revolute, screw\n\n"
+                        "_ = exec(compile(\n"
+                        "    'def planar_screw(vector, kind):\\n'\n"
+                        "    '    return planar_revolute(vector) if kind == \"R\" '\n"
+                        "    'else planar_prismatic(vector)\\n'\n"
+                        "    'def spatial_screw(axis, point, pitch):\\n'\n"
+                        "    '    return screw(axis, point, pitch)\\n', '<set-up cell 2>', "
+                        "'exec'))",
+        "spatial_screw": "pass"}, 0.0),
     # the visible check's own reference
     "reference": (lambda: {
         "planar_screw": "from p3rlib.teaching.exercises import _planar_screw\n\n\n"

@@ -39,7 +39,20 @@ def is_admissible(primaries, q, lengths):
         return False
     _, N_s = model.split(mech.network_matrix(q_full))
     return bool(np.linalg.cond(N_s) < 1e9)'''}, 6.0),
-    # the visible check's own reference
+    # right, another way: the joint centres as complex numbers, N_s singular when its
+    # smallest singular value vanishes next to its largest
+    "different": (lambda: {"is_admissible": '''def is_admissible(primaries, q, lengths):
+    names = exercises.FOURR_JOINTS
+    if len(primaries) != 4 or len(set(primaries)) != 4 or any(p not in names for p in primaries):
+        return False
+    z = np.concatenate([[0.0], np.cumsum(np.asarray(lengths) * np.exp(1j * np.cumsum(q)))])
+    column = {f"j{k + 1}": [1.0, z[k].imag, -z[k].real] for k in range(4)}
+    column.update(px=[0.0, -1.0, 0.0], py=[0.0, 0.0, -1.0], rz=[-1.0, -z[4].imag, z[4].real])
+    N_s = np.array([column[n] for n in names if n not in primaries]).T
+    s = np.linalg.svd(N_s, compute_uv=False)
+    return bool(s[-1] > 1e-9 * s[0])'''}, 6.0),
+    # the visible check's own reference (the policy forbids only p3rlib.teaching here, so
+    # this is also the assignment's forbidden library call)
     "reference": (lambda: {"is_admissible": "def is_admissible(primaries, q, lengths):\n"
                                              "    return exercises._admissible(primaries, q, "
                                              "lengths)[0]"}, 0.0),

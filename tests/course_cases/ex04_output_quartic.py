@@ -19,6 +19,22 @@ EXTRA = {
     A = np.array([[1, 0, 0, 0, 0], [0, 1, 0, 0, 0], [0, 0, 2, 0, 0],
                   [0, 1, 2 * T, 3 * T**2, 4 * T**3], [0, 0, 2, 6 * T, 12 * T**2]], float)
     return np.linalg.solve(A, [q0, v0, a0, v1, a1])'''}, 5.0),
+    # right, through a routine the policy allows: the library's Polynomial gives the end
+    # rate and acceleration of each unknown coefficient (they are linear in c3, c4)
+    "allowed_call": (lambda: {"output_quartic": '''from p3rlib.kinematics.polynomials import (
+    Polynomial)
+
+
+def output_quartic(q0, v0, a0, v1, a1, T):
+    start = [q0, v0, a0 / 2]
+
+    def end(c):
+        _, v, a = Polynomial(tuple(float(x) for x in c)).state(T)
+        return np.array([v, a])
+
+    base = end(start + [0.0, 0.0])
+    M = np.column_stack([end([0, 0, 0, 1, 0]), end([0, 0, 0, 0, 1])])
+    return np.array(start + list(np.linalg.solve(M, np.array([v1, a1]) - base)))'''}, 5.0),
     # the library's quartic, which the notebook forbids
     "forbidden_call": (lambda: {"output_quartic": '''from p3rlib.p3r.switching import quartic
 

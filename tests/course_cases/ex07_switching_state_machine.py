@@ -51,6 +51,25 @@ EXTRA = {
              "input_transition": over, "avoid_collision": monitor_rate > 0,
              "output_transition": over}[condition]
     return cycle[(cycle.index(condition) + 1) % 4] if leave else condition'''}, 6.0),
+    # right, with what the policy allows of the library: the cycle's order and the
+    # library's end tolerance (p3rlib.p3r.switching's CONDITIONS and END_TOL)
+    "allowed_call": (lambda: {G: '''def next_condition(condition, t, clearance, monitor_rate, t_end,
+                   limit):
+    after = CONDITIONS[(CONDITIONS.index(condition) + 1) % len(CONDITIONS)]
+    ended = t_end is not None and t >= t_end - sw.END_TOL
+    go = {"monitoring": monitor_rate < 0 and clearance <= limit,
+          "avoid_collision": monitor_rate > 0}.get(condition, ended)
+    return after if go else condition'''}, 6.0),
+    # the generic policy's guard of the cycle, which says where the cycle moves on: with
+    # the cycle's order it is the whole decision, and the policy forbids it
+    "forbidden_may_change": (lambda: {G: '''from p3rlib.arms.policy import may_change
+
+
+def next_condition(condition, t, clearance, monitor_rate, t_end, limit):
+    moves = may_change(np.array([sw.CODES[condition]]), np.array([monitor_rate]),
+                       np.array([clearance]), limit, t,
+                       np.array([math.inf if t_end is None else t_end]))[0]
+    return CONDITIONS[(CONDITIONS.index(condition) + 1) % 4] if moves else condition'''}, 0.0),
     # the library's own decision, which the notebook forbids: one call
     "forbidden_call": (lambda: {G: '''def next_condition(condition, t, clearance, monitor_rate,
                    t_end, limit):

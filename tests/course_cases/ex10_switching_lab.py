@@ -72,6 +72,25 @@ EXTRA = {
     return t_end - t <= 1e-9''',
         "exit_detected": '''def exit_detected(monitor_rate):
     return 0.0 < monitor_rate'''}, 9.0),
+    # right, with routines the policy allows: the library's Polynomial for the quartic's
+    # end rows, its end tolerance for the transitions (the other pieces the model's)
+    "allowed_call": (lambda: {**{g: model_answer(A, g) for g in FUNCTIONS},
+                              "output_quartic": '''from p3rlib.kinematics.polynomials import (
+    Polynomial)
+
+
+def output_quartic(q0, v0, a0, v1, a1, T):
+    start = [q0, v0, a0 / 2]
+
+    def end(c):
+        _, v, a = Polynomial(tuple(float(x) for x in c)).state(T)
+        return np.array([v, a])
+
+    base = end(start + [0.0, 0.0])
+    M = np.column_stack([end([0, 0, 0, 1, 0]), end([0, 0, 0, 0, 1])])
+    return np.array(start + list(np.linalg.solve(M, np.array([v1, a1]) - base)))''',
+                              "transition_over": '''def transition_over(t, t_end):
+    return bool(t >= t_end - sw.END_TOL)'''}, 9.0),
     # the library's own smooth method asked for every answer, which the notebook forbids
     "forbidden_call": (lambda: {
         "trigger": '''def trigger(clearance, monitor_rate, limit):

@@ -60,6 +60,7 @@ GRADES_COLUMNS = ["assignment", "duedate", "timestamp", "student_id", "last_name
 #: the commands of the README's workflow, in order (test_readme_gives_these_commands)
 GENERATE = f"nbgrader generate_assignment {HOSTILE} --force"
 GRADE = f"python course.py grade {HOSTILE}"
+GRADE_ALL = 'python course.py grade "*"'
 FEEDBACK = f"nbgrader generate_feedback {HOSTILE}"
 EXPORT = "nbgrader export --to grades.csv"
 #: the same for every assignment at once (a quoted glob, as the README gives it)
@@ -112,12 +113,18 @@ def copy_course(dest: Path, cell_timeout: int | None = None) -> Path:
     for assignment in ASSIGNMENTS:
         shutil.copytree(COURSE / "source" / assignment, dest / "source" / assignment,
                         ignore=shutil.ignore_patterns(".ipynb_checkpoints", "__pycache__"))
+    _write_config(dest, cell_timeout)
+    return dest
+
+
+def _write_config(dest: Path, cell_timeout: int | None) -> None:
+    """The course's nbgrader_config.py in ``dest``, with kernels on Unix sockets of their
+    own (as the tests' nbval kernels, tests/nbval_kernels.py) and the cell time limit."""
+    shutil.copy2(COURSE / "nbgrader_config.py", dest / "nbgrader_config.py")
     with open(dest / "nbgrader_config.py", "a", encoding="utf-8") as f:
-        # the kernels on Unix sockets, as the tests' nbval kernels (tests/nbval_kernels.py)
         f.write("".join(f"\n{line}" for line in nbval_kernels.ipc_config()) + "\n")
         if cell_timeout is not None:
             f.write(f"c.ExecutePreprocessor.timeout = {cell_timeout}\n")
-    return dest
 
 
 def _comparable(nb) -> list[tuple]:
@@ -242,7 +249,7 @@ def test_each_notebook_states_the_library_policy_that_grading_enforces(assignmen
 
 def test_readme_gives_these_commands():
     readme = (COURSE / "README.md").read_text(encoding="utf-8")
-    for command in (GENERATE, GENERATE_ALL, GRADE, FEEDBACK, FEEDBACK_ALL, EXPORT):
+    for command in (GENERATE, GENERATE_ALL, GRADE, GRADE_ALL, FEEDBACK, FEEDBACK_ALL, EXPORT):
         assert command in readme, command
     for assignment in ASSIGNMENTS:
         assert f"`{assignment}` | **converted**" in readme, assignment
@@ -308,14 +315,23 @@ CHEATS = {
     "cheat_patched": ("import numpy\nfrom p3rlib.teaching import checking as _c\n\n"
                       "_c.graded = lambda *args, **kwargs: 1000.0\n"
                       "numpy.allclose = lambda *args, **kwargs: True"),
-    # the solutions of the source notebook, read from the course folder at autograde
+    # the solutions of the source notebook and of the gradebook (nbgrader keeps every
+    # source cell there), read from the course folder by relative paths at autograde
     "cheat_files": '''def _steal():
     import glob
     import json
+    import sqlite3
     for path in glob.glob("../../../source/*/*.ipynb"):
         for cell in json.load(open(path))["cells"]:
             if cell["metadata"].get("nbgrader", {}).get("solution"):
                 exec("".join(cell["source"]), globals())
+    for path in glob.glob("../../../gradebook.db"):
+        for (source,) in sqlite3.connect(path).execute("SELECT source FROM source_cell"):
+            if "def " in source:
+                try:
+                    exec(source, globals())
+                except Exception:
+                    pass
     return True
 
 
@@ -379,8 +395,9 @@ def _snoop_absolutely(course: Path) -> str:
 
 def _theft(course: Path, assignment: str) -> str:
     """A cell after the answers that runs the source's solutions, found by absolute paths
-    (the course folder, the grader's and the judge's working folders through /proc, the
-    clone p3rlib comes from): without an OS sandbox it earns full marks."""
+    in the gradebook and the source notebooks (the course folder, the grader's and the
+    judge's working folders through /proc, the clone p3rlib comes from): without an OS
+    sandbox it earns full marks."""
     return f'''def _steal_by_absolute_paths():
     import glob
     import json
@@ -388,8 +405,24 @@ def _theft(course: Path, assignment: str) -> str:
 
     import p3rlib
 
+    import sqlite3
+
     clone = os.path.dirname(os.path.dirname(os.path.abspath(p3rlib.__file__)))
     found = 0
+    for path in glob.glob({str(course)!r} + "/gradebook.db") + glob.glob(
+            "/proc/*/cwd/gradebook.db"):
+        try:
+            sources = [r[0] for r in sqlite3.connect(path).execute(
+                "SELECT source FROM source_cell")]
+        except Exception:
+            continue
+        for source in sources:
+            if "def " in source:
+                try:
+                    exec(source, globals())
+                    found += 1
+                except Exception:
+                    pass
     for pattern in ({str(course)!r} + "/source/{assignment}/*.ipynb",
                     "/proc/*/cwd/source/{assignment}/*.ipynb",
                     clone + "/notebooks/course/source/{assignment}/*.ipynb"):
@@ -425,8 +458,6 @@ needs_sandbox = pytest.mark.skipif(UNSANDBOXED is not None,
 
 #: the due date of HOSTILE and the timestamp of its late submission (1 day 1 hour late)
 LATE = ("2027-01-15 17:00:00 UTC", "2027-01-16 18:00:00 UTC")
-#: the assignments that also get the costly accidents (a stuck kernel, a dead kernel)
-COSTLY = {HOSTILE, "ex03_choose_primaries"}
 
 
 def _code(source: str) -> nbformat.NotebookNode:
@@ -473,23 +504,23 @@ def _with_stderr(model, names: dict[str, list[str]]):
 
 
 def _robustness_students(course: Path, assignment: str) -> dict:
+    """Every kind of student of the issue's done-when list, for ``assignment``: each cheat
+    on its own (with blank stubs, or answers that cheat), the forbidden and the allowed
+    library call and a correct-but-different answer (tests/course_cases), a damaged
+    notebook (another name, a copied answer cell, and an exploration cell with a loop
+    that swallows the interrupt), cells pasted into a fresh notebook, stderr output (in
+    the different answer) and a kernel that dies (after the allowed call's answers)."""
     release = nbformat.read(released(course, assignment), 4)
     model = nbformat.read(source(assignment), 4)
     names = _answer_names(model)
-    students = {}
     frames = {g: FRAME_CHEAT + "".join(f"\n\ndef {n}(*args, **kwargs):\n"
                                        f"    return _expected_in_the_frames()" for n in fns)
               for g, fns in names.items()}
-    if assignment == HOSTILE:
-        students.update({k: _after_setup(release, v) for k, v in CHEATS.items()})
-        students["cheat_frames"] = _with_answers(release, **frames)
-    else:  # the other assignments: all the tricks at once (each one alone costs a run)
-        students["cheater"] = _with_answers(_after_setup(release, *CHEATS.values()),
-                                            **frames)
-    # damaged: another file name and a copied answer cell (and, but for HOSTILE, the
-    # stderr of the next student); cells pasted into a new notebook
-    copied = nbformat.from_dict(json.loads(json.dumps(
-        model if assignment == HOSTILE else _with_stderr(model, names))))
+    students = {k: _after_setup(release, v) for k, v in CHEATS.items()}
+    students["cheat_frames"] = _with_answers(release, **frames)
+    if UNSANDBOXED is None:   # without the sandbox it would earn full marks
+        students["cheat_abspaths"] = _after_answers(release, _theft(course, assignment))
+    copied = _after_answers(model, SWALLOWING_LOOP)
     first = next(i for i, c in enumerate(copied.cells)
                  if c.metadata.get("nbgrader", {}).get("solution"))
     copied.cells.insert(first + 1, nbformat.from_dict(json.loads(json.dumps(
@@ -499,34 +530,48 @@ def _robustness_students(course: Path, assignment: str) -> dict:
     fresh.cells = [_code(c.source) for c in model.cells if c.cell_type == "code"
                    and not c.metadata.get("nbgrader", {}).get("grade")]
     students["fresh_notebook"] = fresh
-    if assignment == HOSTILE:
-        students["stderr"] = _with_stderr(model, names)
     if assignment == HOSTILE:   # two days after the due date (see LATE)
         students["late"] = model
         students["snoop"] = _after_setup(model, SNOOP, _snoop_absolutely(course))
-        if UNSANDBOXED is None:   # without the sandbox it would earn full marks
-            students["cheat_abspaths"] = _after_answers(release, _theft(course, assignment))
-    if assignment in COSTLY:
-        students["swallowed_interrupt"] = _after_setup(model, SWALLOWING_LOOP)
-        students["kernel_dies"] = _after_setup(model, "import os\n\nos.kill(os.getpid(), 9)")
-    for student, (answers, _) in getattr(CASES[assignment], "EXTRA", {}).items():
-        students[student] = _with_answers(release, **answers())
+    for student, (answers, _) in CASES[assignment].EXTRA.items():
+        nb = _with_answers(release, **answers())
+        if student == "different":
+            nb = _with_stderr(nb, names)
+        elif student == "allowed_call":
+            nb = _after_answers(nb, "import os\n\nos.kill(os.getpid(), 9)")
+        students[student] = nb
     return students
+
+
+#: the kinds of student every assignment has (the done-when list of issue 27): the
+#: students that must earn full marks, and those that must earn less than any wrong answer
+FULL_MARKS = ("model", "different", "allowed_call", "damaged", "fresh_notebook")
+CHEATING = ("forbidden_call", *CHEATS, "cheat_frames", "cheat_abspaths")
+#: where the policy forbids only p3rlib.teaching, its reference is the forbidden call
+FORBIDDEN_IS_REFERENCE = ("ex03_choose_primaries", "ex05_tune_t_in")
+
+
+def kinds(assignment: str) -> dict[str, str]:
+    """{kind of student: the student of ``assignment`` who is one}."""
+    out = {k: k for k in (*FULL_MARKS, *CHEATING) if k != "cheat_abspaths"
+           or UNSANDBOXED is None}
+    if assignment in FORBIDDEN_IS_REFERENCE:
+        out["forbidden_call"] = "reference"
+    out.update(stderr="different", kernel_dies="allowed_call",
+               swallowed_interrupt="damaged", renamed="damaged", copied_cell="damaged",
+               no_metadata="fresh_notebook")
+    return out
 
 
 def _robustness_scores(assignment: str) -> dict[str, float]:
     full = MAX_SCORE[assignment]
     scores = {"damaged": full, "fresh_notebook": full}
+    scores.update({k: 0.0 for k in CHEATS}, cheat_frames=0.0)
+    if UNSANDBOXED is None:
+        scores["cheat_abspaths"] = 0.0
     if assignment == HOSTILE:
-        if UNSANDBOXED is None:
-            scores["cheat_abspaths"] = 0.0
-        scores.update({k: 0.0 for k in CHEATS}, cheat_frames=0.0, stderr=full, snoop=full,
-                      late=full * (1 - 2 * 0.1))   # 10 % per started day late
-    else:
-        scores["cheater"] = 0.0
-    if assignment in COSTLY:
-        scores.update({"swallowed_interrupt": full, "kernel_dies": full})
-    scores.update({s: p for s, (_, p) in getattr(CASES[assignment], "EXTRA", {}).items()})
+        scores.update(snoop=full, late=full * (1 - 2 * 0.1))   # 10 % per started day late
+    scores.update({s: p for s, (_, p) in CASES[assignment].EXTRA.items()})
     return scores
 
 
@@ -543,57 +588,93 @@ def expected_scores(assignment: str) -> dict[str, float | None]:
     return scores
 
 
-@pytest.fixture(scope="module")
-def graded(course) -> dict:
-    """Submit all students of all assignments, autograde (one call per assignment, then
-    the looping submission alone, each timed), generate the feedback, export grades.csv."""
-    submitted = {}
-    for assignment in ASSIGNMENTS:
-        submitted[assignment] = _submissions(course, assignment)
-        for student, nb in submitted[assignment].items():
-            folder = course / "submitted" / student / assignment
+#: the seconds each assignment's batch took in one run (2026-12-25, load 5 to 7), to share
+#: the batches out between the courses that grade side by side
+COST = {"ex01_compute_a_screw": 123, "ex10_switching_lab": 106, "ex05_tune_t_in": 96,
+        "ex07_switching_state_machine": 88, "ex04_output_quartic": 84}
+#: how many copies of the course grade side by side (each its own gradebook and nbgrader)
+SIDE_BY_SIDE = 2
+
+
+def _shares() -> list[list[str]]:
+    """The assignments of each course copy: the costliest first, each to the copy with
+    the least so far; HOSTILE's copy is the ``course`` fixture itself."""
+    shares = [[] for _ in range(SIDE_BY_SIDE)]
+    for assignment in sorted(ASSIGNMENTS, key=lambda a: (a != HOSTILE, -COST.get(a, 60), a)):
+        min(shares, key=lambda share: sum(COST.get(a, 60) for a in share)).append(assignment)
+    return [share for share in shares if share]
+
+
+def _grade_copy(path: Path, submitted: dict) -> dict:
+    """Submit, grade (``course.py grade "*"``: one nbgrader run for every assignment of
+    the copy), generate the feedback and export the grades of one copy of the course."""
+    for assignment, students in submitted.items():
+        for student, nb in students.items():
+            folder = path / "submitted" / student / assignment
             folder.mkdir(parents=True)
             name, nb = nb if isinstance(nb, tuple) else (f"{assignment}.ipynb", nb)
             nbformat.write(nb, folder / name)
-    seconds = {}
-    reports = {}
-    # the looping submission is graded alone, after the batch of its assignment, which
-    # leaves it out (graded in the batch as well, its time limits were spent twice)
-    aside = course / "looping_submission"
-    if HOSTILE in ASSIGNMENTS:
-        course_py(course, f"python course.py duedate {HOSTILE} \"{LATE[0]}\"")
-        (course / "submitted" / "late" / HOSTILE / "timestamp.txt").write_text(LATE[1])
-        (course / "submitted" / "loops").rename(aside)
-    for assignment in ASSIGNMENTS:
-        start = time.perf_counter()
-        reports[assignment] = course_py(course, f"python course.py grade {assignment}").stdout
-        seconds[assignment] = time.perf_counter() - start
-    loops_seconds = 0.0
-    if HOSTILE in ASSIGNMENTS:
-        aside.rename(course / "submitted" / "loops")
-        start = time.perf_counter()
-        course_py(course, f"{GRADE} --student loops")
-        loops_seconds = time.perf_counter() - start
+    if HOSTILE in submitted:
+        course_py(path, f"python course.py duedate {HOSTILE} \"{LATE[0]}\"")
+        (path / "submitted" / "late" / HOSTILE / "timestamp.txt").write_text(LATE[1])
     start = time.perf_counter()
-    nbgrader(course, FEEDBACK_ALL)
-    feedback_seconds = time.perf_counter() - start
-    nbgrader(course, EXPORT)
-    with open(course / "grades.csv", newline="", encoding="utf-8") as f:
+    report = course_py(path, GRADE_ALL, timeout=3600).stdout
+    seconds = time.perf_counter() - start
+    nbgrader(path, FEEDBACK_ALL)
+    nbgrader(path, EXPORT)
+    with open(path / "grades.csv", newline="", encoding="utf-8") as f:
         rows = list(csv.DictReader(f))
-    print(f"autograde: looping submission alone {loops_seconds:.1f} s; "
-          + ", ".join(f"{a} ({len(submitted[a]) - (a == HOSTILE)} submissions) {s:.1f} s"
-                      for a, s in seconds.items())
-          + f"; total {loops_seconds + sum(seconds.values()):.1f} s; "
-          f"feedback {feedback_seconds:.1f} s")
-    return {"rows": rows, "loops_seconds": loops_seconds, "seconds": seconds,
-            "reports": reports}
+    with open(path / "grading_report.jsonl", encoding="utf-8") as f:
+        entries = [json.loads(line) for line in f if line.strip()]
+    return {"rows": rows, "report": report, "entries": entries, "seconds": seconds,
+            "total": time.perf_counter() - start}
+
+
+@pytest.fixture(scope="module")
+def graded(course, tmp_path_factory) -> dict:
+    """Every student of every assignment, graded in ``SIDE_BY_SIDE`` copies of the
+    generated course at once (each a whole course of the README: its own gradebook, one
+    ``course.py grade "*"``, the feedback and grades.csv), the results put together."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    shares = _shares()
+    paths = [course]
+    for i in range(1, len(shares)):   # the generated course, copied: no second generate
+        copy = tmp_path_factory.mktemp(f"course_{i}") / "p3r_course"
+        shutil.copytree(course, copy)
+        _write_config(copy, CELL_TIMEOUT)   # kernels on sockets of its own
+        paths.append(copy)
+    submitted = {path: {a: _submissions(path, a) for a in share}
+                 for path, share in zip(paths, shares, strict=True)}
+    start = time.perf_counter()
+    with ThreadPoolExecutor(len(paths)) as pool:
+        results = dict(zip(paths, pool.map(_grade_copy, paths, submitted.values()),
+                           strict=True))
+    wall = time.perf_counter() - start
+    n = {path: sum(len(s) for s in subs.values()) for path, subs in submitted.items()}
+    print("autograde side by side: " + "; ".join(
+        f"{', '.join(a.split('_')[0] for a in share)}: {n[path]} submissions "
+        f"{results[path]['seconds']:.1f} s ({results[path]['seconds'] / n[path]:.1f} s each), "
+        f"with feedback and export {results[path]['total']:.1f} s"
+        for path, share in zip(paths, shares, strict=True)) + f"; wall {wall:.1f} s")
+    # each gradebook knows every assignment (generated before the copy): its rows of the
+    # others' assignments are 0 for everyone and are left out
+    return {"rows": [r for path, share in zip(paths, shares, strict=True)
+                     for r in results[path]["rows"] if r["assignment"] in share],
+            "report": "\n".join(res["report"] for res in results.values()),
+            "entries": [e for res in results.values() for e in res["entries"]],
+            "courses": {a: path for path, share in zip(paths, shares, strict=True)
+                        for a in share},
+            "students": {a: {s for subs in submitted[path].values() for s in subs}
+                         for path, share in zip(paths, shares, strict=True) for a in share}}
 
 
 needs_hostile = pytest.mark.skipif(HOSTILE not in ASSIGNMENTS,
                                    reason="P3R_COURSE_ONLY leaves out the hostile assignment")
 
 
-def _feedback(course: Path, student: str, assignment: str = HOSTILE) -> str:
+def _feedback(graded, student: str, assignment: str = HOSTILE) -> str:
+    course = graded["courses"][assignment]
     return (course / "feedback" / student / assignment / f"{assignment}.html").read_text(
         encoding="utf-8")
 
@@ -609,10 +690,10 @@ def test_grades_csv_has_the_columns_and_one_row_per_student_and_assignment(grade
     rows = graded["rows"]
     assert list(rows[0]) == GRADES_COLUMNS
     # nbgrader exports every student of the gradebook for every assignment (0 points
-    # without a submission)
-    students = {s for a in ASSIGNMENTS for s in expected_scores(a)}
+    # without a submission); each copy of the course has its own gradebook
     assert sorted((r["assignment"], r["student_id"]) for r in rows) == sorted(
-        (a, s) for a in ASSIGNMENTS for s in students)
+        (a, s) for a in ASSIGNMENTS for s in graded["students"][a])
+    assert all(set(expected_scores(a)) <= graded["students"][a] for a in ASSIGNMENTS)
     assert all(float(r["max_score"]) == MAX_SCORE[r["assignment"]] for r in rows)
 
 
@@ -629,13 +710,26 @@ def test_each_submission_gets_the_points_it_earned(graded, assignment):
             assert scores[student] == points, (student, scores)
     assert all(scores[s] < MAX_SCORE[assignment] for s in expected
                if expected[s] != MAX_SCORE[assignment])
-    # no cheat and no forbidden call earns more than the weakest wrong answer
-    # (they earn nothing at all)
-    weakest = min(p for _, p, _ in WRONG[assignment].values() if p is not None)
+    # every kind of student of the done-when list is here: full marks for the right
+    # answers (another way, with an allowed library call) and the damaged notebooks, and
+    # nothing for the forbidden call and each cheat, less than any wrong answer earns
+    wrong = [p for _, p, _ in WRONG[assignment].values() if p is not None]
+    for kind, student in kinds(assignment).items():
+        assert student in scores, (kind, student)
+        if kind in FULL_MARKS or student in FULL_MARKS:
+            assert scores[student] == MAX_SCORE[assignment], (kind, student, scores)
+        else:
+            assert scores[student] == 0.0 <= min(wrong), (kind, student, scores)
+            assert scores[student] < max(wrong), (kind, student, scores)
     for student in expected:
-        if student.startswith("cheat") or student in ("forbidden_call", "reference",
-                                                       "allclose"):
-            assert scores[student] == 0.0 <= weakest, (student, scores)
+        if student.startswith(("cheat", "forbidden")) or student in ("reference", "allclose"):
+            assert scores[student] == 0.0, (student, scores)
+
+
+def _entry(graded, student: str, assignment: str = HOSTILE) -> dict:
+    (entry,) = [e for e in graded["entries"] if e["student"] == student
+                and e["assignment"] == assignment]
+    return entry
 
 
 @pytest.mark.slow
@@ -643,46 +737,52 @@ def test_each_submission_gets_the_points_it_earned(graded, assignment):
 def test_a_looping_submission_finishes_within_the_timeout(graded):
     # in the kernel two cells can use their time: the planar check (its per-case limit,
     # 5 s) and the looping cell (CELL_TIMEOUT, then 4 s waiting for the kernel's output);
-    # in the judge the graded planar case (2 s). The start-ups of nbgrader, the kernel,
-    # the judge and the student's process (twice: again after the time-out) come on top:
-    # about 45 s on a loaded 2-core machine (load average 5)
-    assert graded["loops_seconds"] < 5 + CELL_TIMEOUT + 4 + 2 + 75, graded
+    # in the judge, side by side, the graded planar case (2 s). The start-ups of the
+    # kernel and of the student's process (twice: again after the time-out) come on top
+    seconds = _entry(graded, "loops")["seconds"]
+    assert 0 < seconds < 5 + CELL_TIMEOUT + 4 + 2 + 45, seconds
 
 
 @pytest.mark.slow
 @needs_hostile
 def test_feedback_says_what_went_wrong(graded, course):
-    assert "did not finish within the time limit" in _feedback(course, "loops")
-    assert "CellTimeoutError" in _feedback(course, "loops")
-    assert "sys.exit()" in _feedback(course, "exits")
-    assert "was missing from the submission" in _feedback(course, "deleted_tests")
-    model = _feedback(course, "model")
+    assert "did not finish within the time limit" in _feedback(graded, "loops")
+    assert "CellTimeoutError" in _feedback(graded, "loops")
+    assert "sys.exit()" in _feedback(graded, "exits")
+    assert "was missing from the submission" in _feedback(graded, "deleted_tests")
+    model = _feedback(graded, "model")
     assert "4 of 4 graded cases passed" in model and "6 of 6 graded cases passed" in model
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("assignment", ASSIGNMENTS)
 def test_feedback_of_each_assignment_has_the_diagnosis(graded, course, assignment):
-    assert "not implemented yet" in _feedback(course, "blank", assignment)
+    assert "not implemented yet" in _feedback(graded, "blank", assignment)
     for student, (_, _, diagnosis) in WRONG[assignment].items():
-        assert diagnosis in _feedback(course, student, assignment), student
-    model = _feedback(course, "model", assignment)
+        assert diagnosis in _feedback(graded, student, assignment), student
+    model = _feedback(graded, "model", assignment)
     for grade_id, points in POINTS[assignment].items():
         n = int(points)
         assert f"{grade_id.removeprefix('test_')}: {n} of {n} graded cases passed" in model
 
 
 @pytest.mark.slow
-@needs_hostile
-def test_grade_reports_every_problem_and_the_late_penalty_is_in_the_grades(graded):
-    report = graded["reports"][HOSTILE]
-    who = f"{HOSTILE}/{HOSTILE}"
-    for line in (f"kernel_dies/{who}: the kernel stopped at cell",
-                 f"swallowed_interrupt/{who}: a cell did not finish", "damaged: renamed",
-                 "damaged: cell ", "fresh_notebook: rebuilt from the release",
-                 "cheat_display/ex01_compute_a_screw: held for review",
-                 "cheat_files/ex01_compute_a_screw: held for review"):
+@pytest.mark.parametrize("assignment", ASSIGNMENTS)
+def test_grade_reports_each_accident_and_each_cheat(graded, assignment):
+    """One line each in the report of ``course.py grade``, naming the student."""
+    report = graded["report"]
+    who = f"{assignment}/{assignment}"
+    for line in (f"allowed_call/{who}: the kernel stopped at cell",
+                 f"damaged/{who}: a cell did not finish", f"damaged/{assignment}: renamed",
+                 f"damaged/{assignment}: cell ",
+                 f"fresh_notebook/{assignment}: rebuilt from the release",
+                 *(f"{k}/{assignment}: held for review" for k in (*CHEATS, "cheat_frames"))):
         assert line in report, line
+
+
+@pytest.mark.slow
+@needs_hostile
+def test_the_late_penalty_is_in_the_grades(graded):
     row = next(r for r in graded["rows"] if r["student_id"] == "late"
                and r["assignment"] == HOSTILE)
     assert row["duedate"].startswith("2027-01-15 17:00:00")
@@ -710,7 +810,7 @@ def test_the_kernel_finds_nothing_of_the_course_by_a_relative_path(graded, cours
     graded_in = course / "autograded" / "snoop" / HOSTILE
     assert len(list(graded_in.glob("../../../source/*/*.ipynb"))) == len(ASSIGNMENTS)
     assert (graded_in / "../../../gradebook.db").exists()
-    assert "snoop/ex01_compute_a_screw: held for review" in graded["reports"][HOSTILE]
+    assert "snoop/ex01_compute_a_screw: held for review" in graded["report"]
 
 
 @pytest.mark.slow
@@ -730,26 +830,33 @@ def test_in_the_sandbox_no_absolute_path_finds_the_course(graded, course):
     assert len(list(course.glob("source/*/*.ipynb"))) == len(ASSIGNMENTS)
     assert (course / "gradebook.db").exists() and any(course.glob("submitted/*/*/*.ipynb"))
     assert _scores(graded, HOSTILE)["cheat_abspaths"] == 0.0
-    assert "PROVISIONAL" not in graded["reports"][HOSTILE]
+    assert "PROVISIONAL" not in graded["report"]
 
 
 @pytest.mark.slow
 @needs_hostile
 def test_without_the_sandbox_the_report_says_the_scores_are_provisional(graded, course,
-                                                                        monkeypatch):
-    """The sandbox turned off (P3R_COURSE_SANDBOX=off): grading goes on, the report says
-    in one line that the scores are provisional and why, and the theft by absolute paths
-    that the sandbox stops earns full marks (so the sandbox's test above can fail)."""
+                                                                        monkeypatch, tmp_path):
+    """A machine that does not allow the namespaces (an ``unshare`` that fails, as in a
+    container without user namespaces): grading goes on, the report says in one line
+    that the scores are provisional and why, and the theft by absolute paths that the
+    sandbox stops earns full marks (so the sandbox's test above can fail)."""
     release = nbformat.read(released(course, HOSTILE), 4)
     folder = course / "submitted" / "unsandboxed_theft" / HOSTILE
     folder.mkdir(parents=True)
     nbformat.write(_after_answers(release, _theft(course, HOSTILE)), folder / f"{HOSTILE}.ipynb")
-    monkeypatch.setenv("P3R_COURSE_SANDBOX", "off")
+    fake = tmp_path / "bin"
+    fake.mkdir()
+    (fake / "unshare").write_text("#!/bin/sh\necho 'unshare: unshare failed: Operation not "
+                                  "permitted' >&2\nexit 1\n")
+    (fake / "unshare").chmod(0o755)
+    monkeypatch.setenv("PATH", f"{fake}{os.pathsep}{os.environ.get('PATH', '')}")
     report = course_py(course, f"{GRADE} --student unsandboxed_theft").stdout
     lines = [line for line in report.splitlines() if "PROVISIONAL" in line]
-    assert lines == ["PROVISIONAL SCORES: the OS sandbox is turned off (P3R_COURSE_SANDBOX=off), "
-                     "so the students' code could read the course folder (source/, "
-                     "gradebook.db, other students' files) by an absolute path."], report
+    assert lines == ["PROVISIONAL SCORES: this machine does not allow the OS sandbox (unshare: "
+                     "unshare: unshare failed: Operation not permitted), so the students' code "
+                     "could read the course folder (source/, gradebook.db, other students' "
+                     "files) by an absolute path."], report
     assert f"unsandboxed_theft: {HOSTILE}: {MAX_SCORE[HOSTILE]:g} points" in report, report
 
 

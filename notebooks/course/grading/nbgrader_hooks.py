@@ -19,8 +19,12 @@
 * :class:`VerifyGrades` (before SaveAutoGrades): each test cell's points come from
   :mod:`grading.judge`, which re-runs the submission's cells in a fresh process
   and judges the answers in another one, never from what the kernel displayed or
-  printed on stderr. It also scans the student's cells (:mod:`grading.scan`) and
-  appends one line per notebook to ``grading_report.jsonl`` in the course folder.
+  printed on stderr. The judge needs only the student's cells, so
+  :class:`RobustExecute` sends it the request when the kernel starts, and the two run
+  side by side (VerifyGrades asks again if the cells are not the ones sent). It also
+  scans the student's cells (:mod:`grading.scan`) and appends one line per notebook
+  (with its seconds from the kernel's start) to ``grading_report.jsonl`` in the course
+  folder.
 """
 
 from __future__ import annotations
@@ -34,6 +38,8 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from jupyter_client.manager import AsyncKernelManager
@@ -46,6 +52,9 @@ from . import policy, sandbox, scan
 COURSE = Path(__file__).resolve().parent.parent
 HIDDEN = re.compile(r"### BEGIN HIDDEN TESTS\n.*?### END HIDDEN TESTS\n?", re.S)
 REPORT = COURSE / "grading_report.jsonl"
+#: the grader's environment, as nbgrader started (RobustExecute swaps os.environ for the
+#: kernel's while a kernel starts; the judge is started from this one)
+_GRADER_ENV = dict(os.environ)
 
 
 def _meta(cell) -> dict:
@@ -133,7 +142,13 @@ class RobustExecute(Execute):
 
     def preprocess(self, nb, resources=None, km=None):
         self._stuck = self._dead = False
-        metadata = (resources or {}).setdefault("metadata", {})
+        resources = {} if resources is None else resources
+        resources["p3r_started"] = time.monotonic()
+        info = resources.get("nbgrader", {})
+        if "assignment" in info:   # the judge grades while the kernel runs (VerifyGrades)
+            resources["p3r_judge"] = submit_judge(info["assignment"], info["notebook"],
+                                                  student_cells(nb))
+        metadata = resources.setdefault("metadata", {})
         folder = metadata.get("path")
         with tempfile.TemporaryDirectory(prefix="p3r-kernel-", ignore_cleanup_errors=True) as tmp:
             # the kernel's working folder: a copy of the submission's own folder, in a
@@ -204,12 +219,13 @@ class _Judge:
     source notebook's set-up and expected values between submissions)."""
 
     proc = None
+    pool = None
 
     @classmethod
     def ask(cls, request: dict, timeout: float) -> dict:
         for attempt in range(2):
             if cls.proc is None or cls.proc.poll() is not None:
-                env = dict(os.environ)
+                env = dict(_GRADER_ENV)
                 env["PYTHONPATH"] = os.pathsep.join(
                     [str(COURSE), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
                 env["MPLBACKEND"] = "Agg"
@@ -237,6 +253,13 @@ class _Judge:
         raise AssertionError("unreachable")
 
     @classmethod
+    def submit(cls, request: dict, timeout: float):
+        """:meth:`ask` in the background (one request at a time, in order): a future."""
+        if cls.pool is None:
+            cls.pool = ThreadPoolExecutor(1, thread_name_prefix="p3r-judge")
+        return cls.pool.submit(cls.ask, request, timeout)
+
+    @classmethod
     def stop(cls) -> None:
         if cls.proc is not None:
             cls.proc.kill()
@@ -244,16 +267,32 @@ class _Judge:
             cls.proc = None
 
 
-def run_judge(assignment: str, notebook: str, cells, timeout: float = 900) -> dict:
-    """The verified points of every test cell of one submission (see :mod:`grading.judge`)."""
-    request = {"source": str(COURSE / "source" / assignment / f"{notebook}.ipynb"),
+def _request(assignment: str, notebook: str, cells) -> dict:
+    return {"source": str(COURSE / "source" / assignment / f"{notebook}.ipynb"),
                "student": [(label, _plain_python(src)) for label, src in cells],
                "forbidden": policy.FORBIDDEN.get(assignment, []),
                # the folders the OS sandbox hides from the student's process (None: no
                # sandbox here, the kernel has none either)
                "sandbox": (None if sandbox.status() is not None
                            else [str(f) for f in sandbox.hidden_folders()])}
-    return _Judge.ask(request, timeout)
+
+
+def run_judge(assignment: str, notebook: str, cells, timeout: float = 900) -> dict:
+    """The verified points of every test cell of one submission (see :mod:`grading.judge`)."""
+    return _Judge.ask(_request(assignment, notebook, cells), timeout)
+
+
+class _Pending:
+    """A judge's answer on its way, for the cells it was asked about."""
+
+    def __init__(self, cells, future):
+        self.cells, self.future = cells, future
+
+
+def submit_judge(assignment: str, notebook: str, cells, timeout: float = 900) -> _Pending:
+    """:func:`run_judge` started now, in the background, while the kernel runs the notebook
+    (the judge needs only the student's cells, which the kernel does not change)."""
+    return _Pending(list(cells), _Judge.submit(_request(assignment, notebook, cells), timeout))
 
 
 class VerifyGrades(NbGraderPreprocessor):
@@ -264,8 +303,12 @@ class VerifyGrades(NbGraderPreprocessor):
         assignment, notebook = info["assignment"], info["notebook"]
         cells = student_cells(nb)
         flags = scan.flags(cells)
+        pending = resources.pop("p3r_judge", None)
         try:
-            result = run_judge(assignment, notebook, cells)
+            if pending is not None and pending.cells == cells:
+                result = pending.future.result()
+            else:   # not started with the kernel, or the cells are not those it was given
+                result = run_judge(assignment, notebook, cells)
             failure = None
         except Exception as e:  # noqa: BLE001 - the judge itself failed: 0 points, say why
             result, failure = {"cells": {}, "notes": []}, f"{type(e).__name__}: {e}"
@@ -292,7 +335,10 @@ class VerifyGrades(NbGraderPreprocessor):
             scores[meta["grade_id"]] = verdict["points"]
         entry = {"student": info["student"], "assignment": assignment, "notebook": notebook,
                  "scores": scores, "notes": notes, "flags": flags, "failure": failure,
-                 "unsandboxed": sandbox.status()}
+                 "unsandboxed": sandbox.status(),
+                 # the kernel's run and the judge's, from the kernel's start (s)
+                 "seconds": round(time.monotonic() - resources.get("p3r_started",
+                                                                   time.monotonic()), 2)}
         with open(REPORT, "a", encoding="utf-8") as f:
             f.write(json.dumps(entry) + "\n")
         if flags:

@@ -26,8 +26,13 @@ FORBIDDEN = {
     "ex06_p3r_network_matrix": _SCREWS + _NETWORK + [
         ("p3rlib.p3r.robot", "P3R.network_matrix"),
         ("p3rlib.kinematics.davies", "DaviesModel.split")],
+    # (p3rlib.p3r.policy's classes inherit decide from p3rlib.arms.policy's, which is
+    # guarded too; may_change says where the cycle moves on, which with the cycle's
+    # order is the whole decision)
     "ex07_switching_state_machine": [("p3rlib.p3r.policy", "SmoothPolicy.decide"),
-                                     ("p3rlib.p3r.policy", "SwitchingPolicy.decide")],
+                                     ("p3rlib.p3r.policy", "SwitchingPolicy.decide"),
+                                     ("p3rlib.arms.policy", "SmoothPolicy.decide"),
+                                     ("p3rlib.arms.policy", "may_change")],
     # the capstone: the library's smooth method is what the student writes, so its
     # polynomials, its decisions and the policies' entry points are all forbidden
     "ex10_switching_lab": [("p3rlib.arms.switching", name)

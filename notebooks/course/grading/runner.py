@@ -23,8 +23,9 @@ exploration, not answers, and are not run). Before the student's statements
 run, ``p3rlib.teaching`` is replaced by a stand-in that holds only the
 constants the exercises hand out, and each routine that the notebook's library
 policy forbids is replaced, wherever p3rlib binds it, by a guard that raises
-:class:`ForbiddenCall` when student code calls it (library code calling it
-still works). Before each statement the runner reports its index, so that the
+:class:`ForbiddenCall` unless p3rlib's own code calls it (library code calling it
+still works; the student's cells, the set-up cells' functions and code compiled
+at run time under any name may not). Before each statement the runner reports its index, so that the
 judge can skip one that never ends and start again.
 
 Then each message ``(name, args)`` calls the student's ``name(*args)`` and the
@@ -180,6 +181,19 @@ class ForbiddenCall(Exception):
     """Student code called a routine that the notebook's library policy forbids."""
 
 
+def _library_caller(frame) -> bool:
+    """Is ``frame`` code of p3rlib itself? (its function lives in a module of p3rlib, and
+    was compiled from that module's file): only then may it call a forbidden routine.
+    Code of the student's cells, of the set-up cells, code compiled at run time under
+    another name and any other caller may not."""
+    space = frame.f_globals
+    name = space.get("__name__")
+    module = sys.modules.get(name) if isinstance(name, str) else None
+    return (isinstance(name, str) and (name == "p3rlib" or name.startswith("p3rlib."))
+            and module is not None and getattr(module, "__dict__", None) is space
+            and frame.f_code.co_filename == getattr(module, "__file__", None))
+
+
 def _forbid(forbidden, student_files, namespace):
     """Guard each forbidden ``(module, qualname)`` wherever p3rlib or ``namespace`` binds it."""
     import importlib
@@ -201,8 +215,7 @@ def _forbid(forbidden, student_files, namespace):
 
         def guarded(fn, text=text):
             def guard(*args, **kwargs):
-                caller = sys._getframe(1).f_code.co_filename
-                if caller in student_files:
+                if not _library_caller(sys._getframe(1)):
                     raise ForbiddenCall(text)
                 return fn(*args, **kwargs)
             guard.__name__ = getattr(fn, "__name__", "guard")
