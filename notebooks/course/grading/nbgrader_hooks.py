@@ -45,7 +45,7 @@ from pathlib import Path
 from jupyter_client.manager import AsyncKernelManager
 from nbformat import NotebookNode
 from nbgrader.preprocessors import Execute, NbGraderPreprocessor
-from traitlets import Bool, Integer
+from traitlets import Bool, Integer, Unicode
 
 from . import policy, sandbox, scan
 
@@ -121,6 +121,10 @@ class RobustExecute(Execute):
 
     raise_on_iopub_timeout = Bool(False).tag(config=True)
     iopub_timeout = Integer(4).tag(config=True)
+    #: the kernel is killed when the notebook has run: nothing in a graded kernel needs a
+    #: graceful end, and a kernel stuck in a loop that swallows interrupts would keep a
+    #: graceful shutdown waiting for its whole grace period (5 s)
+    shutdown_kernel = Unicode("immediate").tag(config=True)
 
     def _async_handle_timeout(self, timeout, cell=None):
         self._stuck = True
