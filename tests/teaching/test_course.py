@@ -1,18 +1,23 @@
 """The nbgrader course (notebooks/course): up-to-date releases, no leaks, robust grading.
 
 Every assignment under ``notebooks/course/source/`` is covered by the same tests. In
-one temporary copy of the course, the README's commands generate the releases, grade
-a batch of submissions per assignment with ``python course.py grade`` (the model
-solution, the blank release and typical wrong answers of each; a cheater with every
-trick that used to earn full marks with blank stubs, a frame-reading answer, a
-damaged notebook (renamed, an answer cell copied, stderr output), cells pasted into a
-fresh notebook, and where tests/course_cases has them, a correct-but-different
-answer, an allowed and a forbidden library call and the visible check's reference;
-for ex01 each trick alone, a late submission and the hostile ones: a loop that never
-ends, ``sys.exit()``, odd return values, deleted test cells; for ex01 and ex03 a loop
-that swallows the interrupt and a kernel that dies), generate the feedback and export
-grades.csv. nbgrader runs as a subprocess, with this interpreter's bin/ on PATH
-(nbgrader calls ``alembic`` by name to set up its gradebook).
+a temporary copy of the course, the README's commands generate the releases; the
+generated course is copied once more, and the two copies grade their halves of the
+assignments side by side, each with one ``python course.py grade "*"``, then generate
+the feedback and export grades.csv. Every assignment gets every kind of student of
+issue 27's done-when list: the model solution, the blank release and typical wrong
+answers; a correct-but-different answer (with a note on stderr in every call), an
+answer with a library call the policy allows (and a kernel that dies after it), a
+forbidden library call; each cheat on its own (the display hook, the display
+formatter, the patched checker and ``np.allclose``, the expected values read from the
+checker's frames, the sources and the gradebook read by relative paths and, in the OS
+sandbox, by absolute paths, the checks' references); a damaged notebook (renamed, an
+answer cell copied, an exploration cell with a loop that swallows the interrupt) and
+cells pasted into a fresh notebook. ex01 also gets the hostile ones: a loop that never
+ends, ``sys.exit()``, odd return values, deleted test cells, a late submission, a
+kernel that looks for the course, a forbidden call disguised as set-up code. nbgrader
+runs as a subprocess, with this interpreter's bin/ on PATH (nbgrader calls
+``alembic`` by name to set up its gradebook).
 """
 
 from __future__ import annotations
