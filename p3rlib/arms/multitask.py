@@ -576,9 +576,13 @@ class TaskView:
 
         The look-ahead holds the other tasks as they are (:meth:`conditions_at`); where
         that cannot be followed (a task held that would have left, the circuits do not
-        close), the quartic ends on ``guess``, the exit instant's rate (the
-        ``output_end="exit"`` quartic), and :attr:`MultiTaskStepper.fallbacks` records
-        ``(t, task)``.
+        close), the quartic ends on ``guess``, the fixed point's first candidate (the
+        exit instant's rate carried to the quartic's end,
+        :meth:`~p3rlib.arms.policy.SmoothPolicy.output_boundary`, or the end of the
+        quartic found again, :func:`replan_output`), and
+        :attr:`MultiTaskStepper.fallbacks` records ``(t, task)``. The rates may jump
+        where such a quartic ends (by how far ``guess`` is from the model's rate there):
+        a run with fallbacks is not shown continuous by :func:`halving`.
         """
         try:
             return matched_quartic(self, q, k, start, guess, iterations, tol, rates)
@@ -684,7 +688,7 @@ class MultiTaskStepper(ArmStepper):
         #: the other tasks' transitions run out by them (:meth:`TaskView.conditions_at`)
         self.policies: tuple | None = None
         #: ``(t, task)`` of every output quartic whose look-ahead failed and that ends
-        #: on the exit instant's rate instead (:meth:`TaskView.matched_quartic`)
+        #: on the fixed point's first candidate instead (:meth:`TaskView.matched_quartic`)
         self.fallbacks: list = []
 
     def _held(self, key):
@@ -781,8 +785,8 @@ class MultiTaskResult(Result):
     """
 
     task_condition: dict = field(default_factory=dict)
-    #: ``(t, task)`` of each output quartic whose look-ahead failed, ending on the exit
-    #: instant's rate instead (:meth:`TaskView.matched_quartic`); empty when none did
+    #: ``(t, task)`` of each output quartic whose look-ahead failed, ending on the fixed
+    #: point's first candidate instead (:meth:`TaskView.matched_quartic`); empty when none did
     fallbacks: tuple = ()
 
     @property

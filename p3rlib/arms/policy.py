@@ -529,24 +529,36 @@ class SmoothPolicy(SwitchingPolicy):
         """Start ``(q, qd, qdd)`` of the output quartic at sample ``k``, and its end guess.
 
         The start is the held coordinate with the last rate of model 2 and its
-        backward-difference acceleration; the guess for the end ``(qd, qdd)`` is
-        model 1's rate at ``t_k`` and its backward difference (with
-        ``output_end="exit"`` it is the end itself).
+        backward-difference acceleration. With ``output_end="exit"`` the end
+        ``(qd, qdd)`` is model 1's rate at ``t_k`` and its backward difference ``a``
+        (the exit instant's). With ``"matched"`` that is only the fixed point's first
+        candidate, and it is carried to the quartic's end: ``(qd + a t_out, a)``, the
+        rate model 1 has there to first order. The exit instant's own rate would not
+        do: the exit test has just crossed zero (``qd`` about 0, ``a > 0``), and a
+        quartic from rest on the hold to ``(qd, a)`` moves the coordinate by
+        ``qd t_out / 2 - a t_out**2 / 12``, inside the limit once ``a t_out > 6 qd``
+        (a long ``t_out`` takes it far in, where the look-ahead's circuits may not
+        close); the carried end moves it by ``qd t_out / 2 + 5 a t_out**2 / 12 > 0``.
 
         Examples
         --------
         >>> import numpy as np
         >>> from types import SimpleNamespace
         >>> run = SimpleNamespace(dt=0.5, qd=np.zeros((3, 2)), monitor=np.array([0.0, 0.1, 0.2]))
-        >>> SmoothPolicy(0.8, 0.333, 0.033, coordinate=1).output_boundary(2, [0.0, 0.8], run)
+        >>> SmoothPolicy(0.8, 0.333, 0.25, output_end="exit",
+        ...              coordinate=1).output_boundary(2, [0.0, 0.8], run)
         ((0.8, 0.0, 0.0), (0.2, 0.2))
+        >>> SmoothPolicy(0.8, 0.333, 0.25, coordinate=1).output_boundary(2, [0.0, 0.8], run)
+        ((0.8, 0.0, 0.0), (0.25, 0.2))
         """
         dt, qd, mon = run.dt, run.qd, run.monitor
         i, s, o = self._watch
         v0 = float(s * qd[k - 1, i])
         a0 = float((v0 - s * qd[k - 2, i]) / dt) if k > 1 else 0.0
-        guess = (float(mon[k]), float((mon[k] - mon[k - 1]) / dt))
-        return (float(s * (q[i] - o)), v0, a0), guess
+        v1, a1 = float(mon[k]), float((mon[k] - mon[k - 1]) / dt)
+        if self.output_end == "matched":
+            v1 += a1 * self.t_out
+        return (float(s * (q[i] - o)), v0, a0), (v1, a1)
 
     def _dips_next(self, clearance, rate, acc, dt):
         """Would the input quintic started one step from now dip below the limit?

@@ -177,7 +177,7 @@ def test_the_look_ahead_lets_the_other_tasks_transitions_run_out():
     assert later.parts[1:] == base.parts[1:]
 
 
-def test_a_failed_look_ahead_ends_the_quartic_on_the_exit_rate(monkeypatch):
+def test_a_failed_look_ahead_ends_the_quartic_on_the_carried_exit_rate(monkeypatch):
     import p3rlib.arms.multitask as mt
 
     def fails(*args, **kwargs):
@@ -188,9 +188,31 @@ def test_a_failed_look_ahead_ends_the_quartic_on_the_exit_rate(monkeypatch):
     outs = [(t, task) for t, task, name, _ in run.transitions if name == sw.OUTPUT_TRANSITION]
     assert run.fallbacks == tuple(outs) and len(outs) == 3
     for t, task, name, quartic in run.transitions:
-        if name == sw.OUTPUT_TRANSITION:   # it ends on the task's exit-test rate at t
-            exit_rate = run.monitor_rate[round(t / DT), run.scenario.tasks.index(task)]
-            assert quartic.at(quartic.t_end)[1] == pytest.approx(exit_rate, abs=1e-12)
+        if name == sw.OUTPUT_TRANSITION:   # it ends on the task's exit-test rate at t,
+            k, i = round(t / DT), run.scenario.tasks.index(task)   # carried over t_out
+            rate = run.monitor_rate[k, i]
+            acc = (rate - run.monitor_rate[k - 1, i]) / DT
+            end = quartic.at(quartic.t_end)
+            assert end[1] == pytest.approx(rate + acc * run.scenario.t_out, abs=1e-12)
+            assert end[2] == pytest.approx(acc, rel=1e-9)
+
+
+def test_long_output_transitions_stay_outside_every_limit_and_smooth():
+    # t_out = 0.2 s: the exit instant's rate and acceleration as the first candidate of
+    # the matched fixed point took each quartic inside its limit (by about a t_out^2 / 12)
+    # and the look-ahead failed; the run then stopped on a ClosureError at t = 0.496 s
+    res = {dt: simulate_multitask(panda_multitask_example(dt=dt, duration=0.6, t_in=0.05,
+                                                          t_out=0.2), "smooth")
+           for dt in (DT, DT / 2)}
+    for run in res.values():
+        tol = _tol(run)
+        assert all(v >= run.scenario.limits[t] - tol for t, v in run.task_minimum.items())
+        assert run.fallbacks == ()
+        outs = {task for t, task, name, _ in run.transitions if name == sw.OUTPUT_TRANSITION}
+        assert outs == {"sphere1", "j1_lower"}   # both quartics, and beyond t = 0.496 s
+        assert run.t[-1] > 0.496
+    ratio = res[DT / 2].velocity_change / res[DT].velocity_change
+    assert 0.3 < ratio < 0.7
 
 
 # -- (d) too little redundancy -------------------------------------------------------------
