@@ -8,7 +8,10 @@ One layout for every run, the P3R's and any arm's (UTF-8, comma separated):
   then the joints of its virtual chains). A run of an
   :class:`~p3rlib.arms.loop.ArmScenario` ends with one more column: the watched
   task's coordinate under the task's name (``clearance`` for the Panda example,
-  :attr:`~p3rlib.arms.loop.Result.task_value`) (:func:`csv_header`);
+  :attr:`~p3rlib.arms.loop.Result.task_value`) (:func:`csv_header`); a run of a
+  :class:`~p3rlib.arms.multitask.MultiTaskScenario` ends with one such column per
+  task, in the scenario's order (``condition`` is then the summary of the tasks'
+  conditions, :attr:`~p3rlib.arms.multitask.TaskConditions.name`);
 * **line 2, the units**: a comment row that starts with ``#`` and gives the SI
   unit of each column in the same position (:func:`csv_units`): ``s`` for the
   time, ``-`` for the condition, ``m``, ``m/s`` and ``m/s^2`` for a prismatic
@@ -34,6 +37,7 @@ import numpy as np
 from ..files import csv_columns, quote, read_csv_rows, write_text
 from .examples import p3r_mechanism
 from .loop import ArmScenario, Result
+from .multitask import MultiTaskScenario
 from .tasks import JointLimitMargin
 
 __all__ = ["csv_header", "csv_units", "write_csv", "read_csv", "TIME_DIGITS"]
@@ -46,27 +50,43 @@ _UNITS_PREFIX = "# units: "
 _P3R = p3r_mechanism()
 
 
-def _layout(result) -> tuple[tuple[str, ...], tuple[str, ...], str | None, str | None]:
-    """``(joints, kinds, task, task unit)`` of ``result``'s columns; the P3R's for ``None``.
+def _layout(result) -> tuple[tuple[str, ...], tuple[str, ...], dict[str, str]]:
+    """``(joints, kinds, {task: unit})`` of ``result``'s columns; the P3R's for ``None``.
 
     A run of a P3R scenario (:class:`p3rlib.p3r.Scenario`, which this layer reads by
-    attribute only) has the P3R's mechanism and no task column.
+    attribute only) has the P3R's mechanism and no task column; an arm run one, a
+    multi-task run one per task.
     """
     if result is None:
-        return _P3R.joint_names, _P3R.kinds, None, None
+        return _P3R.joint_names, _P3R.kinds, {}
     if not isinstance(result, Result):
         raise ValueError(f"result must be a Result (a simulated run), got "
                          f"{type(result).__name__}")
     sc = result.scenario
-    if not isinstance(sc, ArmScenario):
-        return _P3R.joint_names, _P3R.kinds, None, None
-    mech = sc.mechanism
-    task = mech.tasks[sc.task]
-    if isinstance(task, JointLimitMargin):
-        unit = "m" if mech.arm.kinds[task.index] == "P" else "rad"
+    if isinstance(sc, ArmScenario):
+        names = (sc.task,)
+    elif isinstance(sc, MultiTaskScenario):
+        names = sc.tasks
     else:
-        unit = "m"
-    return mech.joint_names, mech.kinds, sc.task, unit
+        return _P3R.joint_names, _P3R.kinds, {}
+    mech = sc.mechanism
+    units = {}
+    for name in names:
+        task = mech.tasks[name]
+        prismatic = isinstance(task, JointLimitMargin) and mech.arm.kinds[task.index] == "P"
+        units[name] = "rad" if isinstance(task, JointLimitMargin) and not prismatic else "m"
+    return mech.joint_names, mech.kinds, units
+
+
+def _task_columns(result) -> list[np.ndarray]:
+    """The task columns' values of ``result``, in :func:`_layout`'s order."""
+    sc = result.scenario
+    if isinstance(sc, ArmScenario):
+        return [result.task_value]
+    if isinstance(sc, MultiTaskScenario):
+        values = result.task_value
+        return [values[t] for t in sc.tasks]
+    return []
 
 
 def csv_header(result: Result | None = None) -> list[str]:
@@ -81,11 +101,11 @@ def csv_header(result: Result | None = None) -> list[str]:
     >>> cols[:3], cols[-2:], len(cols)
     (['t', 'condition', 'q_j1'], ['qdd_rz', 'clearance'], 60)
     """
-    joints, _, task, _ = _layout(result)
+    joints, _, tasks = _layout(result)
     cols = ["t", "condition"]
     for j in joints:
         cols += [f"q_{j}", f"qd_{j}", f"qdd_{j}"]
-    return cols if task is None else [*cols, task]
+    return [*cols, *tasks]
 
 
 def csv_units(result: Result | None = None) -> dict[str, str]:
@@ -99,14 +119,12 @@ def csv_units(result: Result | None = None) -> dict[str, str]:
     >>> units["t"], units["qd_A"], units["qdd_B"], units["q_pr"]
     ('s', 'm/s', 'rad/s^2', 'm')
     """
-    joints, kinds, task, unit = _layout(result)
+    joints, kinds, tasks = _layout(result)
     units = {"t": "s", "condition": "-"}
     for j, kind in zip(joints, kinds, strict=True):
         base = "m" if kind == "P" else "rad"
         units |= {f"q_{j}": base, f"qd_{j}": f"{base}/s", f"qdd_{j}": f"{base}/s^2"}
-    if task is not None:
-        units[task] = unit
-    return units
+    return units | tasks
 
 
 def _time(t: float) -> str:
@@ -119,14 +137,13 @@ def _write_rows(result: Result, f) -> None:
     w.writerow(csv_header(result))
     units = list(csv_units(result).values())
     w.writerow([_UNITS_PREFIX + units[0], *units[1:]])
-    task = result.task_value if isinstance(result.scenario, ArmScenario) else None
+    tasks = _task_columns(result)
     q, qd, qdd = result.q, result.qd, result.qdd
     for k in range(len(result.t)):
         row = [_time(float(result.t[k])), str(result.condition[k])]
         for i in range(q.shape[1]):
             row += [repr(float(q[k, i])), repr(float(qd[k, i])), repr(float(qdd[k, i]))]
-        if task is not None:
-            row.append(repr(float(task[k])))
+        row += [repr(float(v[k])) for v in tasks]
         w.writerow(row)
 
 
@@ -173,7 +190,7 @@ def read_csv(path) -> dict[str, np.ndarray]:
     ------
     ValueError
         The file's first line is not the header of this layout (``t,condition``, then
-        three columns per joint, and perhaps a task's), it is not UTF-8 text (a binary
+        three columns per joint, and the task columns), it is not UTF-8 text (a binary
         file), or a row is cut short (a truncated file) or holds a field that is no
         number: one line naming the line and the column.
 
@@ -199,16 +216,15 @@ def read_csv(path) -> dict[str, np.ndarray]:
 
 def _is_header(header: list[str]) -> bool:
     """Whether ``header`` is one of this layout: ``t, condition``, joint triplets, and
-    at most one more (a task's) column; every name once."""
+    then task columns (none for the P3R, one for an arm run, one per task of a
+    multi-task run); every name once."""
     if header[:2] != ["t", "condition"] or len(set(header)) != len(header):
         return False
-    body = header[2:]
-    n = len(body) // 3
-    if not n or len(body) - 3 * n > 1:
-        return False
-    for i in range(n):
-        q, qd, qdd = body[3 * i: 3 * i + 3]
+    body, n = header[2:], 0
+    while len(body) >= 3 * n + 3:
+        q, qd, qdd = body[3 * n: 3 * n + 3]
         if not (q.startswith("q_") and len(q) > 2 and qd == "qd_" + q[2:]
                 and qdd == "qdd_" + q[2:]):
-            return False
-    return True
+            break
+        n += 1
+    return n > 0 and not any(c.startswith(("q_", "qd_", "qdd_")) for c in body[3 * n:])

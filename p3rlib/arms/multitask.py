@@ -169,7 +169,8 @@ class MultiTaskScenario:
         :func:`~p3rlib.arms.models.propose_primaries`).
     swaps : mapping, optional
         ``{task: arm joint of model 1}``: the joint each task replaces while imposed
-        (default: model 1's arm joints in order, task by task).
+        (default: model 1's arm joints in order, task by task, or if a model is then
+        singular at the start, the first other assignment under which none is).
     joint_rates : float, callable or mapping
         Rates model 1 imposes on its arm joints, as
         :class:`~p3rlib.arms.loop.ArmScenario`'s.
@@ -311,8 +312,13 @@ position_only=True), which leaves 4
             raise PrimaryChoiceError(f"model1 must not impose the joints the tasks watch "
                                      f"{sorted(taken)} (Eq. 10), got {list(m1)}")
         put(self, "model1", m1)
-        if self.swaps is None:
-            swaps = dict(zip(tasks, imposed, strict=False))
+        if len(imposed) < len(tasks):
+            raise PrimaryChoiceError(f"model1 imposes {len(imposed)} arm joints {imposed}, but "
+                                     f"{len(tasks)} tasks each need one to replace")
+        if self.swaps is None:  # in order first, then the others (checked below)
+            choices = [dict(zip(tasks, p, strict=True))
+                       for p in itertools.permutations(imposed, len(tasks))]
+            swaps = choices[0]
         elif isinstance(self.swaps, Mapping):
             swaps = dict(self.swaps)
             if set(swaps) != set(tasks) or any(swaps[t] not in imposed for t in tasks) \
@@ -320,12 +326,10 @@ position_only=True), which leaves 4
                 raise PrimaryChoiceError(f"swaps must give each task {list(tasks)} its own arm "
                                          f"joint of model 1 {imposed}, got {swaps}")
             swaps = {t: swaps[t] for t in tasks}
+            choices = [swaps]
         else:
             raise ValueError(f"swaps must be a mapping task -> arm joint, got "
                              f"{describe_value(self.swaps)}")
-        if len(imposed) < len(tasks):
-            raise PrimaryChoiceError(f"model1 imposes {len(imposed)} arm joints {imposed}, but "
-                                     f"{len(tasks)} tasks each need one to replace")
         put(self, "swaps", swaps)
         rates = self.joint_rates
         if isinstance(rates, Mapping):
@@ -348,16 +352,16 @@ position_only=True), which leaves 4
         except ClosureError as e:
             raise ValueError(f"{e} (is the pose within reach from q0?)") from None
         N = mech.network_matrix(q)
-        for size in range(len(tasks) + 1):
-            for active in itertools.combinations(range(len(tasks)), size):
-                m = self.model_of(active)
-                try:
-                    m.check(N[:, m.secondary_index])
-                except SingularNetworkError as e:
-                    raise SingularNetworkError(
-                        e.condition_number, e.joints,
-                        f"the model imposing {[tasks[i] for i in active] or 'no task'} "
-                        f"{list(m.primaries)} at the start") from None
+        first = None
+        for swaps in choices:
+            put(self, "swaps", swaps)
+            error = self._singular_model(N)
+            if error is None:
+                break
+            first = first or error
+        else:
+            put(self, "swaps", choices[0])
+            raise first
         put(self, "start_state", q)
         for name in tasks:
             x = task_coordinate(mech, name).value(q)
@@ -369,6 +373,21 @@ position_only=True), which leaves 4
     def n_steps(self) -> int:
         """Number of samples, t = 0 included (:func:`~p3rlib.arms.loop.sample_count`)."""
         return sample_count(self.duration, self.dt)
+
+    def _singular_model(self, N) -> SingularNetworkError | None:
+        """The error of the first model (set of active tasks) singular at ``N``, or None."""
+        tasks = self.tasks
+        for size in range(len(tasks) + 1):
+            for active in itertools.combinations(range(len(tasks)), size):
+                m = self.model_of(active)
+                try:
+                    m.check(N[:, m.secondary_index])
+                except SingularNetworkError as e:
+                    return SingularNetworkError(
+                        e.condition_number, e.joints,
+                        f"the model imposing {[tasks[i] for i in active] or 'no task'} "
+                        f"{list(m.primaries)} at the start")
+        return None
 
     @property
     def redundancy(self) -> int:

@@ -39,11 +39,22 @@ Keys (every one but ``robot`` optional; SI units):
 
 A relative path in a file (``robot``, ``out``) is relative to the file's folder.
 
-Each obstacle and each watched point or link make one clearance task; today's loop
-switches one secondary task (:class:`~p3rlib.arms.loop.ArmScenario`), so a file
-with several is read and checked, and :meth:`ArmScenarioFile.scenario` refuses it
-saying so. Without obstacles the task is the margin to the joint limit that the
-self-motion reaches first (:func:`~p3rlib.arms.scenarios.nearest_limit`).
+* ``margins``: a list of joint-limit margins held as tasks of their own,
+  ``{"joint": name, "side": "lower" or "upper", "limit": margin}`` (``side``
+  default ``lower``, ``limit`` default the file's ``limit``; the joint's limit is the
+  arm's, :class:`~p3rlib.arms.tasks.JointLimitMargin`).
+
+Each obstacle and each watched point or link make one clearance task. One task is
+the one-task loop's (:class:`~p3rlib.arms.loop.ArmScenario`). Several (two
+obstacles, or a clearance and a margin) each switch on their own
+(:func:`~p3rlib.arms.multitask_scenarios.circle_multitask_scenario`, a
+:class:`~p3rlib.arms.multitask.MultiTaskScenario`): the clearances are named
+``clearance1``, ``clearance2``, ... (obstacle by obstacle, each watched item in
+turn), the margins ``<joint>_<side>``. The tool holds its whole pose while the arm
+has a degree of redundancy per task over it, else its position alone; more tasks
+than that are refused, saying how many the arm can hold. Without obstacles and
+margins the task is the margin to the joint limit that the self-motion reaches
+first (:func:`~p3rlib.arms.scenarios.nearest_limit`).
 
 Every message names the file and the field (``path.radius``, ``obstacles[1].radius``).
 """
@@ -59,7 +70,7 @@ from pathlib import Path
 from ..files import quote, read_json, shorten
 from ..kinematics.polynomials import check_transition
 from ..kinematics.screws import check_scalar, describe_value
-from .loop import MAX_STEPS, MIN_DT, ArmScenario
+from .loop import MAX_STEPS, MIN_DT
 from .policy import TRIGGERS
 from .scenarios import PLANES
 
@@ -70,7 +81,7 @@ __all__ = ["ArmScenarioFile", "load_arm_scenario", "is_arm_scenario", "clearance
 ARM_PRESETS = ("panda", "tiago")
 #: The keys of an arm scenario file.
 ARM_SCENARIO_KEYS = ("robot", "base_link", "tool_link", "start", "path", "dt", "obstacles",
-                     "watch", "limit", "method", "trigger", "t_in", "t_out", "out")
+                     "watch", "margins", "limit", "method", "trigger", "t_in", "t_out", "out")
 #: The keys of its ``path``.
 PATH_KEYS = ("centre", "radius", "plane", "period", "duration")
 #: The switching methods.
@@ -179,6 +190,18 @@ def _watched(v, field: str):
     return {"link": ends, "radius": r}
 
 
+def _margin(v, field: str) -> dict:
+    if not isinstance(v, Mapping) or "joint" not in v:
+        raise ValueError(f"{field} must be {{\"joint\": name, \"side\": \"lower\" or "
+                         f"\"upper\", \"limit\": margin}}, got {describe_value(v)}")
+    _unknown(v, ("joint", "side", "limit"), field)
+    out = {"joint": _name(v["joint"], f"{field}.joint"),
+           "side": _choice(v.get("side", "lower"), f"{field}.side", ("lower", "upper"))}
+    if "limit" in v:
+        out["limit"] = check_scalar(v["limit"], f"{field}.limit")
+    return out
+
+
 def _list(v, field: str, item) -> tuple:
     if not isinstance(v, (list, tuple)):
         raise ValueError(f"{field} must be a list, got {describe_value(v)}")
@@ -192,6 +215,7 @@ _CHECKS = {
     "dt": lambda v, f: check_scalar(v, f, positive=True, expected="a positive time step in s"),
     "obstacles": lambda v, f: _list(v, f, _obstacle),
     "watch": lambda v, f: _list(v, f, _watched),
+    "margins": lambda v, f: _list(v, f, _margin),
     "limit": lambda v, f: check_scalar(v, f),
     "method": lambda v, f: _choice(v, f, METHODS),
     "trigger": lambda v, f: _choice(v, f, TRIGGERS),
@@ -227,6 +251,7 @@ class ArmScenarioFile:
     dt: float | None = None
     obstacles: tuple = ()
     watch: tuple = ()
+    margins: tuple = ()
     limit: float | None = None
     method: str | None = None
     trigger: str | None = None
@@ -308,7 +333,7 @@ class ArmScenarioFile:
         except ValueError as e:
             raise ValueError(f"{self._where()}{e}") from None
 
-    def scenario(self, built=None) -> ArmScenario:
+    def scenario(self, built=None):
         """The :class:`~p3rlib.arms.loop.ArmScenario` of the file (``built``: what
         :meth:`arm` returned, if it was called already).
 
@@ -319,8 +344,13 @@ class ArmScenarioFile:
             :func:`~p3rlib.arms.scenarios.circle_scenario` and the tasks refuse (a
             start of the wrong length, a point the arm does not have, a start inside
             the limit), a capsule obstacle without a watched link, ``"radius":
-            "urdf"`` on an arm that is not read from a URDF, or more than one
-            clearance task.
+            "urdf"`` on an arm that is not read from a URDF, or more tasks than the
+            arm can hold at once.
+
+        Returns
+        -------
+        ArmScenario or MultiTaskScenario
+            The latter for more than one task (the module's notes).
 
         Examples
         --------
@@ -342,7 +372,7 @@ elbow, wrist
         except ValueError as e:
             raise ValueError(f"{self._where()}{e}") from None
 
-    def _scenario(self, arm, ready, plane) -> ArmScenario:
+    def _scenario(self, arm, ready, plane):
         from .scenarios import circle_scenario
 
         for i, w in enumerate(self.watch):
@@ -363,20 +393,17 @@ elbow, wrist
                                                       "trigger")
                         if getattr(self, k) is not None})
         plane = self.path.get("plane", plane)
-        if not self.obstacles and not self.watch:
+        if not self.obstacles and not self.watch and not self.margins:
             return circle_scenario(arm, q0, plane=plane, **options)
-        if not self.obstacles:
+        if self.watch and not self.obstacles:
             raise ValueError("watch names what is kept clear of the obstacles, but there are "
                              "no obstacles: give obstacles (or no watch, for the joint-limit "
                              "margin)")
         watch = self.watch or ("elbow",)
         pairs = [(i, w, j, o) for j, o in enumerate(self.obstacles)
                  for i, w in enumerate(watch)]
-        if len(pairs) > 1:
-            raise ValueError(f"{len(self.obstacles)} obstacle(s) and {len(watch)} watched "
-                             f"point(s) or link(s) make {len(pairs)} clearance tasks, but the "
-                             f"arm loop switches one secondary task at a time: give one "
-                             f"obstacle and one watched point or link")
+        if len(pairs) + len(self.margins) > 1 or self.margins:
+            return self._multitask(arm, q0, plane, pairs, options)
         (i, w, j, o), = pairs
 
         def secondary(arm, q):
@@ -387,6 +414,33 @@ elbow, wrist
 
         return circle_scenario(arm, q0, plane=plane, secondary=secondary, **options)
 
+    def _multitask(self, arm, q0, plane, pairs, options):
+        """Several tasks: each (watched, obstacle) pair's clearance (``clearance1``, ...),
+        then each margin (``<joint>_<side>``), on
+        :func:`~p3rlib.arms.multitask_scenarios.circle_multitask_scenario`'s circle."""
+        from .multitask_scenarios import circle_multitask_scenario
+        from .tasks import JointLimitMargin
+
+        q = arm.home_configuration() if q0 is None else q0
+        limit = options.pop("limit", 0.1)
+        tasks, limits = [], {}
+        for n, (i, w, j, o) in enumerate(pairs, 1):
+            try:
+                tasks.append(clearance_task(arm, w, o, q, name=f"clearance{n}"))
+            except ValueError as e:
+                raise ValueError(f"watch[{i}] and obstacles[{j}]: {e}") from None
+            limits[tasks[-1].name] = limit
+        for m, g in enumerate(self.margins):
+            try:
+                task = JointLimitMargin(arm, g["joint"], g["side"])
+            except ValueError as e:
+                raise ValueError(f"margins[{m}]: {e}") from None
+            if task.name in limits:
+                raise ValueError(f"margins[{m}]: the margin {task.name!r} is given twice")
+            tasks.append(task)
+            limits[task.name] = g.get("limit", limit)
+        return circle_multitask_scenario(arm, q, tasks, limits, plane=plane, **options)
+
 
 def _listed(names, most: int = 12) -> str:
     names = list(names)
@@ -394,7 +448,7 @@ def _listed(names, most: int = 12) -> str:
     return ", ".join(names[:most]) + more
 
 
-def clearance_task(arm, watched, obstacle: Mapping, q_ref=None):
+def clearance_task(arm, watched, obstacle: Mapping, q_ref=None, name: str = "clearance"):
     """The clearance task of one watched point or link and one obstacle, as a file gives them.
 
     Parameters
@@ -406,6 +460,8 @@ def clearance_task(arm, watched, obstacle: Mapping, q_ref=None):
         ``{"sphere": centre, "radius": r}`` or ``{"capsule": (a, b), "radius": r}``.
     q_ref : array_like, optional
         The tasks' reference configuration (the start).
+    name : str
+        The task's name (its circuit's, its CSV column's).
 
     Returns
     -------
@@ -430,7 +486,8 @@ point 'elbow'
         if "capsule" in obstacle:
             raise ValueError(f"a capsule obstacle is kept clear of a link: watch "
                              f"{{\"link\": [a, b]}}, not the point {watched!r}")
-        return ClearanceTask(arm, watched, obstacle["sphere"], obstacle["radius"], q_ref=q_ref)
+        return ClearanceTask(arm, watched, obstacle["sphere"], obstacle["radius"], q_ref=q_ref,
+                             name=name)
     ends, r = tuple(watched["link"]), watched.get("radius", 0.0)
     if r == "urdf":
         from .urdf import UrdfArm, collision_radius
@@ -443,9 +500,9 @@ point 'elbow'
     if "capsule" in obstacle:
         a, b = obstacle["capsule"]
         return CapsuleClearanceTask(arm, ends, a, obstacle["radius"], axis_end=b,
-                                    link_radius=r, q_ref=q_ref)
+                                    link_radius=r, q_ref=q_ref, name=name)
     return LinkClearanceTask(arm, ends, obstacle["sphere"], obstacle["radius"], link_radius=r,
-                             q_ref=q_ref)
+                             q_ref=q_ref, name=name)
 
 
 def _from(data: Mapping, folder: Path | None, overrides: Mapping, shown: str
@@ -506,7 +563,8 @@ def load_arm_scenario(source, overrides: Mapping | None = None) -> ArmScenarioFi
     Traceback (most recent call last):
     ...
     ValueError: arm scenario: unknown arm scenario key(s) ['speed']; allowed: robot, \
-base_link, tool_link, start, path, dt, obstacles, watch, limit, method, trigger, t_in, t_out, out
+base_link, tool_link, start, path, dt, obstacles, watch, margins, limit, method, trigger, t_in, \
+t_out, out
     """
     if isinstance(source, (str, Path)):
         shown = quote(source)

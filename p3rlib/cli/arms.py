@@ -6,7 +6,10 @@ The options of an arm run (:func:`add_arm_options`) and the run itself
 (:func:`p3rlib.arms.scenario_files.load_arm_scenario`, an option replacing the file's
 value), make one :class:`~p3rlib.arms.scenario_files.ArmScenarioFile`; its
 :func:`p3rlib.arms.scenarios.circle_scenario` is simulated by
-:func:`p3rlib.arms.simulate_arm` and written by :func:`p3rlib.arms.io.write_csv`. Every
+:func:`p3rlib.arms.simulate_arm` (with several secondary tasks, its
+:func:`~p3rlib.arms.multitask_scenarios.circle_multitask_scenario` by
+:func:`~p3rlib.arms.multitask.simulate_multitask`) and written by
+:func:`p3rlib.arms.io.write_csv`. Every
 value is checked when it is parsed or when the scenario is built, before anything is
 written: a bad one is a ``ValueError`` (or argparse's error), which
 :func:`p3rlib.cli.main` reports on one line with exit code 2.
@@ -114,9 +117,10 @@ def add_arm_options(s: argparse.ArgumentParser) -> None:
                    "0.001)")
     g.add_argument("--obstacle", dest="obstacles", action="append",
                    type=_numbers(4, "a sphere x,y,z,radius in m"), metavar="X,Y,Z,R",
-                   help="a sphere kept clear of (may repeat, with --capsule; the loop holds "
-                        "one secondary task: one obstacle; without any, the margin to the "
-                        "joint limit that the self-motion reaches first)")
+                   help="a sphere kept clear of (may repeat, with --capsule: each obstacle "
+                        "and each --watch make one secondary task, several switching at once "
+                        "within the arm's redundancy; without any, the margin to the joint "
+                        "limit that the self-motion reaches first)")
     g.add_argument("--capsule", dest="capsules", action="append",
                    type=_numbers(7, "a capsule x1,y1,z1,x2,y2,z2,radius in m"),
                    metavar="X1,Y1,Z1,X2,Y2,Z2,R",
@@ -261,6 +265,7 @@ def simulate_arm_command(args) -> str:
     """
     from ..arms.io import write_csv
     from ..arms.loop import simulate_arm
+    from ..arms.multitask import MultiTaskScenario, simulate_multitask
     from ..arms.robots import RobotsMissing
 
     if args.engine == "kernel":
@@ -278,15 +283,20 @@ def simulate_arm_command(args) -> str:
             built = sc.arm()
         except RobotsMissing as e:  # the extra is missing: one line, as every bad input
             raise ValueError(str(e)) from None
-        panda = sc.robot == "panda"  # its torques are checked too, below
-        result = simulate_arm(sc.scenario(built), sc.method,
-                              limits=None if panda else "published")
+        scenario = sc.scenario(built)
+        several = isinstance(scenario, MultiTaskScenario)
+        panda = sc.robot == "panda" and not several  # its torques are checked too, below
+        if several:  # several secondary tasks, each switching on its own
+            result = simulate_multitask(scenario, sc.method)
+        else:
+            result = simulate_arm(scenario, sc.method, limits=None if panda else "published")
         with staged[sc.out].open("w", newline="", encoding="utf-8") as f:  # already staged
             write_csv(result, f)
     if panda:
         _warn_panda_limits(result)
+    tasks = f", {len(scenario.tasks)} secondary tasks" if several else ""
     return (f"wrote {quote(sc.out)} ({len(result.t)} samples of {built[0].name}, "
-            f"{sc.method} switching)")
+            f"{sc.method} switching{tasks})")
 
 
 def _warn_panda_limits(result) -> list[str]:

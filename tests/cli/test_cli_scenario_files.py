@@ -244,8 +244,11 @@ BAD = [  # (changes to GOOD, what the one line must say)
     ({"watch": [{"link": list(FOREARM), "radius": "urdf"}]},
      "watch[0] and obstacles[0]: \"radius\": \"urdf\" takes the link's radius from a URDF"),
     ({"obstacles": [{"sphere": [0, 0.5, 1], "radius": 0.1},
-                    {"sphere": [0, -0.5, 1], "radius": 0.1}]},
-     "2 obstacle(s) and 1 watched point(s) or link(s) make 2 clearance tasks"),
+                    {"sphere": [0, -0.5, 1], "radius": 0.1}],
+      "watch": ["elbow", "wrist"], "margins": [{"joint": "j1"}]},   # five tasks
+     "arm 'panda' can hold at most 4 secondary tasks at once"),
+    ({"margins": [{"joint": "j1"}, {"joint": "j1", "side": "lower"}]},
+     "margins[1]: the margin 'j1_lower' is given twice"),
 ]
 
 
