@@ -314,3 +314,26 @@ def test_bad_run_arguments(short):
     run = simulate_multitask(short, "abrupt")
     with pytest.raises(ValueError, match="unknown task 'nope'"):
         run.task_events("nope")
+
+
+def test_the_default_swaps_skip_an_assignment_singular_at_the_start():
+    # three tasks on the Panda's position (the forearm against two spheres, j1's margin):
+    # model 1's arm joints in order give j1_lower a swap whose model is singular at the
+    # start; the default takes the first assignment under which no model is
+    from p3rlib.arms.multitask_scenarios import circle_multitask_scenario
+    from p3rlib.arms.tasks import LinkClearanceTask
+    from p3rlib.kinematics.davies import SingularNetworkError
+
+    arm, lay = panda_arm(), panda_multitask_layout()
+    tasks = [LinkClearanceTask(arm, ("elbow", "wrist"), c, lay.radius, q_ref=PANDA_READY,
+                               name=f"clearance{n}") for n, c in enumerate(lay.centres, 1)]
+    tasks.append(JointLimitMargin(arm, "j1", "lower"))
+    limits = {"clearance1": 0.05, "clearance2": 0.05, "j1_lower": 2.33}
+    sc = circle_multitask_scenario(arm, PANDA_READY, tasks, limits, duration=0.02, dt=DT)
+    imposed = [j for j in sc.model1 if j in arm.joints]
+    in_order = dict(zip(sc.tasks, imposed, strict=False))
+    assert sc.swaps != in_order
+    with pytest.raises(SingularNetworkError, match="at the start"):
+        sc.replace(swaps=in_order)
+    # every model of the chosen assignment is regular at the start (it was built)
+    assert sc.replace(swaps=sc.swaps).swaps == sc.swaps
