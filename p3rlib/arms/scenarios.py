@@ -122,7 +122,8 @@ def circle_scenario(arm: Arm, q0=None, *, centre=None, radius: float = 0.1,
     duration, dt : float
         The run's time and time step (s).
     obstacles : sequence of (centre, radius)
-        Spheres (m). Today's loop holds one secondary task at a time: at most one.
+        Spheres (m): at most one (one secondary task; several at once are
+        :func:`~p3rlib.arms.multitask_scenarios.circle_multitask_scenario`'s).
     point : str, optional
         The named point kept clear (default ``"elbow"``); with no obstacle it is not
         used.

@@ -90,8 +90,8 @@ BAD = [
     (["--robot", "tiago", "--base-link", "base_link"], "--base-link is for --robot PATH.urdf"),
     (["--robot", "kuka"], "'kuka' is neither a robot of p3r, panda, tiago nor a URDF file"),
     (["--robot", "tiago", "--obstacle", "1,2"], "--obstacle: must be a sphere x,y,z,radius"),
-    (["--robot", "tiago", "--obstacle", "1,2,3,0.1", "--obstacle", "0,2,3,0.1"],
-     "make 2 clearance tasks, but the arm loop switches one secondary task at a time"),
+    (["--robot", "tiago", *[x for i in range(6) for x in ("--obstacle", f"{i},2,3,0.1")]],
+     "arm 'tiago' can hold at most 5 secondary tasks at once"),   # its 8 joints less 3
     (["--robot", "tiago", "--radius", "-1"], "--radius: must be a positive radius in m"),
     (["--robot", "tiago", "--dt", "nan"], "--dt: must be a positive time step in s"),
     (["--robot", "tiago", "--plane", "xz"], "--plane: invalid choice: 'xz'"),
