@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from functools import cached_property, lru_cache
@@ -74,10 +75,16 @@ from .models import propose_primaries
 from .policy import MONITORING, OUTPUT_ENDS, TRIGGERS, Condition, SwitchingPolicy
 from .tasks import JointLimitMargin, LinkClearanceTask, TaskMechanism, ToolTask
 
-__all__ = ["TaskConditions", "MultiTaskScenario", "MultiTaskPolicy", "multitask_policy",
-           "replan_output", "MultiTaskStepper", "TaskView", "MultiTaskResult", "simulate_multitask",
+__all__ = ["UnmatchedQuartic", "TaskConditions", "MultiTaskScenario", "MultiTaskPolicy",
+           "multitask_policy", "replan_output", "MultiTaskStepper", "TaskView", "MultiTaskResult",
+           "simulate_multitask",
            "Halving", "halving", "PandaMultiLayout", "panda_multitask_layout",
            "panda_multitask_example"]
+
+
+class UnmatchedQuartic(UserWarning):
+    """A task's matched output quartic fell back to the exit rate carried over ``t_out``
+    (:meth:`TaskView.matched_quartic`): the rates may jump where it ends."""
 
 
 @dataclass(frozen=True)
@@ -601,12 +608,21 @@ class TaskView:
         quartic found again, :func:`replan_output`), and
         :attr:`MultiTaskStepper.fallbacks` records ``(t, task)``. The rates may jump
         where such a quartic ends (by how far ``guess`` is from the model's rate there):
-        a run with fallbacks is not shown continuous by :func:`halving`.
+        a run with fallbacks is not shown continuous by :func:`halving`, and each
+        fallback is an :class:`UnmatchedQuartic` warning. (The Panda example with
+        ``t_out=0.2`` has one, at 0.656 s: the model imposing ``sphere2`` alone, ``j6``
+        freed, nears a singularity where that quartic would end, so its look-ahead
+        cannot close.)
         """
         try:
             return matched_quartic(self, q, k, start, guess, iterations, tol, rates)
-        except ValueError:
-            self.run.fallbacks.append((float(self.t[k]), self.run.sc.tasks[self.i]))
+        except ValueError as e:
+            task = self.run.sc.tasks[self.i]
+            self.run.fallbacks.append((float(self.t[k]), task))
+            warnings.warn(UnmatchedQuartic(
+                f"task {task!r}: the output quartic from t = {self.t[k]:.4f} s could not be "
+                f"matched to the rate at its end ({str(e).splitlines()[0]}); it ends on the "
+                f"exit rate carried over t_out, and the rates may jump there"), stacklevel=2)
             return sw.quartic(self.t[k], self.t_out, start, guess)
 
     def conditions_at(self, k: int, cond: Condition | None = None) -> TaskConditions:

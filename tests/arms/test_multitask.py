@@ -184,9 +184,12 @@ def test_a_failed_look_ahead_ends_the_quartic_on_the_carried_exit_rate(monkeypat
         raise ClosureError("the circuits could not be closed")
 
     monkeypatch.setattr(mt, "matched_quartic", fails)
-    run = simulate_multitask(panda_multitask_example(dt=DT), "smooth")
+    with pytest.warns(mt.UnmatchedQuartic) as said:
+        run = simulate_multitask(panda_multitask_example(dt=DT), "smooth")
     outs = [(t, task) for t, task, name, _ in run.transitions if name == sw.OUTPUT_TRANSITION]
     assert run.fallbacks == tuple(outs) and len(outs) == 3
+    assert [str(w.message).split(":")[0] for w in said] == [f"task {t!r}" for _, t in outs]
+    assert all("could not be closed" in str(w.message) for w in said)
     for t, task, name, quartic in run.transitions:
         if name == sw.OUTPUT_TRANSITION:   # it ends on the task's exit-test rate at t,
             k, i = round(t / DT), run.scenario.tasks.index(task)   # carried over t_out
