@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from functools import cached_property, lru_cache
@@ -74,10 +75,16 @@ from .models import propose_primaries
 from .policy import MONITORING, OUTPUT_ENDS, TRIGGERS, Condition, SwitchingPolicy
 from .tasks import JointLimitMargin, LinkClearanceTask, TaskMechanism, ToolTask
 
-__all__ = ["TaskConditions", "MultiTaskScenario", "MultiTaskPolicy", "multitask_policy",
-           "replan_output", "MultiTaskStepper", "TaskView", "MultiTaskResult", "simulate_multitask",
+__all__ = ["UnmatchedQuartic", "TaskConditions", "MultiTaskScenario", "MultiTaskPolicy",
+           "multitask_policy", "replan_output", "MultiTaskStepper", "TaskView", "MultiTaskResult",
+           "simulate_multitask",
            "Halving", "halving", "PandaMultiLayout", "panda_multitask_layout",
            "panda_multitask_example"]
+
+
+class UnmatchedQuartic(UserWarning):
+    """A task's matched output quartic fell back to the exit rate carried over ``t_out``
+    (:meth:`TaskView.matched_quartic`): the rates may jump where it ends."""
 
 
 @dataclass(frozen=True)
@@ -169,7 +176,8 @@ class MultiTaskScenario:
         :func:`~p3rlib.arms.models.propose_primaries`).
     swaps : mapping, optional
         ``{task: arm joint of model 1}``: the joint each task replaces while imposed
-        (default: model 1's arm joints in order, task by task).
+        (default: model 1's arm joints in order, task by task, or if a model is then
+        singular at the start, the first other assignment under which none is).
     joint_rates : float, callable or mapping
         Rates model 1 imposes on its arm joints, as
         :class:`~p3rlib.arms.loop.ArmScenario`'s.
@@ -311,8 +319,13 @@ position_only=True), which leaves 4
             raise PrimaryChoiceError(f"model1 must not impose the joints the tasks watch "
                                      f"{sorted(taken)} (Eq. 10), got {list(m1)}")
         put(self, "model1", m1)
-        if self.swaps is None:
-            swaps = dict(zip(tasks, imposed, strict=False))
+        if len(imposed) < len(tasks):
+            raise PrimaryChoiceError(f"model1 imposes {len(imposed)} arm joints {imposed}, but "
+                                     f"{len(tasks)} tasks each need one to replace")
+        if self.swaps is None:  # in order first, then the others (checked below)
+            choices = [dict(zip(tasks, p, strict=True))
+                       for p in itertools.permutations(imposed, len(tasks))]
+            swaps = choices[0]
         elif isinstance(self.swaps, Mapping):
             swaps = dict(self.swaps)
             if set(swaps) != set(tasks) or any(swaps[t] not in imposed for t in tasks) \
@@ -320,12 +333,10 @@ position_only=True), which leaves 4
                 raise PrimaryChoiceError(f"swaps must give each task {list(tasks)} its own arm "
                                          f"joint of model 1 {imposed}, got {swaps}")
             swaps = {t: swaps[t] for t in tasks}
+            choices = [swaps]
         else:
             raise ValueError(f"swaps must be a mapping task -> arm joint, got "
                              f"{describe_value(self.swaps)}")
-        if len(imposed) < len(tasks):
-            raise PrimaryChoiceError(f"model1 imposes {len(imposed)} arm joints {imposed}, but "
-                                     f"{len(tasks)} tasks each need one to replace")
         put(self, "swaps", swaps)
         rates = self.joint_rates
         if isinstance(rates, Mapping):
@@ -348,16 +359,16 @@ position_only=True), which leaves 4
         except ClosureError as e:
             raise ValueError(f"{e} (is the pose within reach from q0?)") from None
         N = mech.network_matrix(q)
-        for size in range(len(tasks) + 1):
-            for active in itertools.combinations(range(len(tasks)), size):
-                m = self.model_of(active)
-                try:
-                    m.check(N[:, m.secondary_index])
-                except SingularNetworkError as e:
-                    raise SingularNetworkError(
-                        e.condition_number, e.joints,
-                        f"the model imposing {[tasks[i] for i in active] or 'no task'} "
-                        f"{list(m.primaries)} at the start") from None
+        first = None
+        for swaps in choices:
+            put(self, "swaps", swaps)
+            error = self._singular_model(N)
+            if error is None:
+                break
+            first = first or error
+        else:
+            put(self, "swaps", choices[0])
+            raise first
         put(self, "start_state", q)
         for name in tasks:
             x = task_coordinate(mech, name).value(q)
@@ -369,6 +380,21 @@ position_only=True), which leaves 4
     def n_steps(self) -> int:
         """Number of samples, t = 0 included (:func:`~p3rlib.arms.loop.sample_count`)."""
         return sample_count(self.duration, self.dt)
+
+    def _singular_model(self, N) -> SingularNetworkError | None:
+        """The error of the first model (set of active tasks) singular at ``N``, or None."""
+        tasks = self.tasks
+        for size in range(len(tasks) + 1):
+            for active in itertools.combinations(range(len(tasks)), size):
+                m = self.model_of(active)
+                try:
+                    m.check(N[:, m.secondary_index])
+                except SingularNetworkError as e:
+                    return SingularNetworkError(
+                        e.condition_number, e.joints,
+                        f"the model imposing {[tasks[i] for i in active] or 'no task'} "
+                        f"{list(m.primaries)} at the start")
+        return None
 
     @property
     def redundancy(self) -> int:
@@ -576,14 +602,27 @@ class TaskView:
 
         The look-ahead holds the other tasks as they are (:meth:`conditions_at`); where
         that cannot be followed (a task held that would have left, the circuits do not
-        close), the quartic ends on ``guess``, the exit instant's rate (the
-        ``output_end="exit"`` quartic), and :attr:`MultiTaskStepper.fallbacks` records
-        ``(t, task)``.
+        close), the quartic ends on ``guess``, the fixed point's first candidate (the
+        exit instant's rate carried to the quartic's end,
+        :meth:`~p3rlib.arms.policy.SmoothPolicy.output_boundary`, or the end of the
+        quartic found again, :func:`replan_output`), and
+        :attr:`MultiTaskStepper.fallbacks` records ``(t, task)``. The rates may jump
+        where such a quartic ends (by how far ``guess`` is from the model's rate there):
+        a run with fallbacks is not shown continuous by :func:`halving`, and each
+        fallback is an :class:`UnmatchedQuartic` warning. (The Panda example with
+        ``t_out=0.2`` has one, at 0.656 s: the model imposing ``sphere2`` alone, ``j6``
+        freed, nears a singularity where that quartic would end, so its look-ahead
+        cannot close.)
         """
         try:
             return matched_quartic(self, q, k, start, guess, iterations, tol, rates)
-        except ValueError:
-            self.run.fallbacks.append((float(self.t[k]), self.run.sc.tasks[self.i]))
+        except ValueError as e:
+            task = self.run.sc.tasks[self.i]
+            self.run.fallbacks.append((float(self.t[k]), task))
+            warnings.warn(UnmatchedQuartic(
+                f"task {task!r}: the output quartic from t = {self.t[k]:.4f} s could not be "
+                f"matched to the rate at its end ({str(e).splitlines()[0]}); it ends on the "
+                f"exit rate carried over t_out, and the rates may jump there"), stacklevel=2)
             return sw.quartic(self.t[k], self.t_out, start, guess)
 
     def conditions_at(self, k: int, cond: Condition | None = None) -> TaskConditions:
@@ -684,7 +723,7 @@ class MultiTaskStepper(ArmStepper):
         #: the other tasks' transitions run out by them (:meth:`TaskView.conditions_at`)
         self.policies: tuple | None = None
         #: ``(t, task)`` of every output quartic whose look-ahead failed and that ends
-        #: on the exit instant's rate instead (:meth:`TaskView.matched_quartic`)
+        #: on the fixed point's first candidate instead (:meth:`TaskView.matched_quartic`)
         self.fallbacks: list = []
 
     def _held(self, key):
@@ -781,8 +820,8 @@ class MultiTaskResult(Result):
     """
 
     task_condition: dict = field(default_factory=dict)
-    #: ``(t, task)`` of each output quartic whose look-ahead failed, ending on the exit
-    #: instant's rate instead (:meth:`TaskView.matched_quartic`); empty when none did
+    #: ``(t, task)`` of each output quartic whose look-ahead failed, ending on the fixed
+    #: point's first candidate instead (:meth:`TaskView.matched_quartic`); empty when none did
     fallbacks: tuple = ()
 
     @property

@@ -177,20 +177,45 @@ def test_the_look_ahead_lets_the_other_tasks_transitions_run_out():
     assert later.parts[1:] == base.parts[1:]
 
 
-def test_a_failed_look_ahead_ends_the_quartic_on_the_exit_rate(monkeypatch):
+def test_a_failed_look_ahead_ends_the_quartic_on_the_carried_exit_rate(monkeypatch):
     import p3rlib.arms.multitask as mt
 
     def fails(*args, **kwargs):
         raise ClosureError("the circuits could not be closed")
 
     monkeypatch.setattr(mt, "matched_quartic", fails)
-    run = simulate_multitask(panda_multitask_example(dt=DT), "smooth")
+    with pytest.warns(mt.UnmatchedQuartic) as said:
+        run = simulate_multitask(panda_multitask_example(dt=DT), "smooth")
     outs = [(t, task) for t, task, name, _ in run.transitions if name == sw.OUTPUT_TRANSITION]
     assert run.fallbacks == tuple(outs) and len(outs) == 3
+    assert [str(w.message).split(":")[0] for w in said] == [f"task {t!r}" for _, t in outs]
+    assert all("could not be closed" in str(w.message) for w in said)
     for t, task, name, quartic in run.transitions:
-        if name == sw.OUTPUT_TRANSITION:   # it ends on the task's exit-test rate at t
-            exit_rate = run.monitor_rate[round(t / DT), run.scenario.tasks.index(task)]
-            assert quartic.at(quartic.t_end)[1] == pytest.approx(exit_rate, abs=1e-12)
+        if name == sw.OUTPUT_TRANSITION:   # it ends on the task's exit-test rate at t,
+            k, i = round(t / DT), run.scenario.tasks.index(task)   # carried over t_out
+            rate = run.monitor_rate[k, i]
+            acc = (rate - run.monitor_rate[k - 1, i]) / DT
+            end = quartic.at(quartic.t_end)
+            assert end[1] == pytest.approx(rate + acc * run.scenario.t_out, abs=1e-12)
+            assert end[2] == pytest.approx(acc, rel=1e-9)
+
+
+def test_long_output_transitions_stay_outside_every_limit_and_smooth():
+    # t_out = 0.2 s: the exit instant's rate and acceleration as the first candidate of
+    # the matched fixed point took each quartic inside its limit (by about a t_out^2 / 12)
+    # and the look-ahead failed; the run then stopped on a ClosureError at t = 0.496 s
+    res = {dt: simulate_multitask(panda_multitask_example(dt=dt, duration=0.6, t_in=0.05,
+                                                          t_out=0.2), "smooth")
+           for dt in (DT, DT / 2)}
+    for run in res.values():
+        tol = _tol(run)
+        assert all(v >= run.scenario.limits[t] - tol for t, v in run.task_minimum.items())
+        assert run.fallbacks == ()
+        outs = {task for t, task, name, _ in run.transitions if name == sw.OUTPUT_TRANSITION}
+        assert outs == {"sphere1", "j1_lower"}   # both quartics, and beyond t = 0.496 s
+        assert run.t[-1] > 0.496
+    ratio = res[DT / 2].velocity_change / res[DT].velocity_change
+    assert 0.3 < ratio < 0.7
 
 
 # -- (d) too little redundancy -------------------------------------------------------------
@@ -292,3 +317,26 @@ def test_bad_run_arguments(short):
     run = simulate_multitask(short, "abrupt")
     with pytest.raises(ValueError, match="unknown task 'nope'"):
         run.task_events("nope")
+
+
+def test_the_default_swaps_skip_an_assignment_singular_at_the_start():
+    # three tasks on the Panda's position (the forearm against two spheres, j1's margin):
+    # model 1's arm joints in order give j1_lower a swap whose model is singular at the
+    # start; the default takes the first assignment under which no model is
+    from p3rlib.arms.multitask_scenarios import circle_multitask_scenario
+    from p3rlib.arms.tasks import LinkClearanceTask
+    from p3rlib.kinematics.davies import SingularNetworkError
+
+    arm, lay = panda_arm(), panda_multitask_layout()
+    tasks = [LinkClearanceTask(arm, ("elbow", "wrist"), c, lay.radius, q_ref=PANDA_READY,
+                               name=f"clearance{n}") for n, c in enumerate(lay.centres, 1)]
+    tasks.append(JointLimitMargin(arm, "j1", "lower"))
+    limits = {"clearance1": 0.05, "clearance2": 0.05, "j1_lower": 2.33}
+    sc = circle_multitask_scenario(arm, PANDA_READY, tasks, limits, duration=0.02, dt=DT)
+    imposed = [j for j in sc.model1 if j in arm.joints]
+    in_order = dict(zip(sc.tasks, imposed, strict=False))
+    assert sc.swaps != in_order
+    with pytest.raises(SingularNetworkError, match="at the start"):
+        sc.replace(swaps=in_order)
+    # every model of the chosen assignment is regular at the start (it was built)
+    assert sc.replace(swaps=sc.swaps).swaps == sc.swaps
