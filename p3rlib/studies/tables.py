@@ -35,13 +35,15 @@ def _cell(x, fmt: str | Callable) -> str:
     return format(x, fmt)
 
 
-def markdown_table(rows: Sequence[dict], columns: Sequence[tuple[str, str, str | Callable]]
-                   ) -> str:
+def markdown_table(rows: Sequence[dict],
+                   columns: Sequence[tuple[str, str, str | Callable]] | None = None) -> str:
     """A Markdown table of ``rows``; ``columns`` are ``(key, header, format)`` triples.
 
     ``format`` is a format specification (``".2f"``) or a function of the value that
     returns its text (:func:`short_number`, for instance). Strings are written as
-    they are, NaN as ``n/a``, and ``|`` inside a cell is escaped.
+    they are, NaN as ``n/a``, and ``|`` inside a cell is escaped. Without
+    ``columns``, every key of the first row in its order, headed by the key with
+    ``_`` as a space, in :func:`short_number`.
 
     Examples
     --------
@@ -49,7 +51,15 @@ def markdown_table(rows: Sequence[dict], columns: Sequence[tuple[str, str, str |
     | A (m) | B |
     |---|---|
     | 1.23 | x |
+    >>> print(markdown_table([{"arm": "p3r", "peak_ratio": 2 / 3}]))
+    | arm | peak ratio |
+    |---|---|
+    | p3r | 0.6667 |
     """
+    if columns is None:
+        if not rows:
+            raise ValueError("rows is empty: give columns, or at least one row")
+        columns = [(k, k.replace("_", " "), short_number) for k in rows[0]]
     out = ["| " + " | ".join(h for _, h, _ in columns) + " |",
            "|" + "---|" * len(columns)]
     for r in rows:

@@ -1037,8 +1037,8 @@ def obstacle_sweep_figure(abrupt, smooth) -> Figure:
     of its run (the largest change of an arm joint's rate over the step into a
     switch), on one logarithmic scale for both panels, so the orders of magnitude
     between the two methods show as colour. White cells did not switch (the sphere
-    is out of the elbow's way); grey cells failed (their messages are in
-    ``failures``).
+    is out of the elbow's way); grey cells are runs that raised, a start inside the
+    limit for instance (their messages are in ``failures``).
 
     Parameters
     ----------
@@ -1094,7 +1094,7 @@ def obstacle_sweep_figure(abrupt, smooth) -> Figure:
     if mesh is not None and finite.size:
         fig.colorbar(mesh, ax=list(axes), label="largest joint-rate change at a switch (rad/s)")
     axes[1].legend(handles=[Patch(facecolor="white", edgecolor="0.5", label="no switch"),
-                            Patch(facecolor="#808080", label="failed")],
+                            Patch(facecolor="#808080", label="no run (see failures)")],
                    loc="upper right", fontsize="small", framealpha=0.9)
     fig.suptitle(f"{abrupt.runs} positions of the sphere: the velocity jump at the switches")
     return fig

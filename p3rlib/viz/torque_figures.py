@@ -36,8 +36,9 @@ def torque_figure(runs: dict, joint: str, limits=None) -> Figure:
     >>> from p3rlib.p3r import Scenario
     >>> sc = p3r_scenario(Scenario(dt=0.01))
     >>> runs = {m: run_dynamics(simulate_arm(sc, m), p3r_dynamics()) for m in ("abrupt", "smooth")}
-    >>> len(torque_figure(runs, "B").axes)
-    2
+    >>> fig = torque_figure(runs, "B")
+    >>> len(fig.axes), fig.get_suptitle()
+    (2, 'B: torque (top) and the magnitude of its rate (bottom, log scale), dt = 10 ms')
     """
     if not runs:
         raise ValueError("runs is empty: give method -> RunDynamics")
@@ -65,6 +66,10 @@ def torque_figure(runs: dict, joint: str, limits=None) -> Figure:
     ax_tau.set_ylabel(f"torque of {joint} ({unit})")
     ax_rate.set_ylabel(f"|torque rate| of {joint} ({unit}/s)")
     ax_rate.set_xlabel("t (s)")
+    rd = next(iter(runs.values()))
+    step = f", dt = {1e3 * (rd.t[1] - rd.t[0]):.3g} ms" if len(rd.t) > 1 else ""
+    fig.suptitle(f"{joint}: torque (top) and the magnitude of its rate (bottom, log scale){step}",
+                 fontsize=10)
     ax_tau.legend(loc="best", fontsize=8)
     ax_rate.legend(loc="best", fontsize=8)
     return fig
@@ -87,8 +92,9 @@ def switch_growth_figure(rows: list[dict], arm: str, switch: int = 0, limit=None
     --------
     >>> rows = [{"arm": "p3r", "method": "abrupt", "trigger": "limit", "switch": 0,
     ...          "dts": (0.002, 0.001), "torque_rate": (1.0, 4.0)}]
-    >>> len(switch_growth_figure(rows, "p3r").axes[0].lines)
-    1
+    >>> ax = switch_growth_figure(rows, "p3r").axes[0]
+    >>> len(ax.lines), ax.get_title()
+    (1, 'p3r: switch 0 of each run (0 is the first)')
     """
     mine = [r for r in rows if r["arm"] == arm and r["switch"] == switch]
     if not mine:
@@ -98,13 +104,15 @@ def switch_growth_figure(rows: list[dict], arm: str, switch: int = 0, limit=None
     for r in mine:
         style = dict(METHOD_STYLE.get(r["method"], {"label": r["method"]}))
         style["label"] = f"{style.get('label', r['method'])}, trigger {r['trigger']}"
-        if r["trigger"] != "limit":
-            style["marker"] = "o"
+        style["marker"] = "s" if r["trigger"] == "limit" else "o"  # the time steps run
         ax.loglog(r["dts"], r["torque_rate"], **style)
     if limit is not None:
         ax.axhline(limit, color="0.3", lw=0.9, ls=":", label="published torque-rate limit")
     ax.set_xlabel("dt (s)")
-    ax.set_ylabel("peak |torque rate| at the switch")
-    ax.set_title(f"{arm}: switch {switch}", fontsize=10)
+    unit = "N m/s" if arm != "p3r" else "N m/s or N/s"
+    ax.set_ylabel(f"largest |torque rate| of any joint\nat the switch ({unit})")
+    entered = sorted({r["condition"] for r in mine if "condition" in r})
+    into = f": into {' / '.join(c.replace('_', ' ') for c in entered)}" if entered else ""
+    ax.set_title(f"{arm}: switch {switch} of each run (0 is the first){into}", fontsize=10)
     ax.legend(fontsize=8)
     return fig

@@ -19,6 +19,15 @@ def test_markdown_table_formats_escapes_and_handles_nan():
     assert lines[2] == "| 1.000 | x\\|y |" and lines[3] == "| n/a | z |"
 
 
+def test_markdown_table_without_columns_takes_the_first_rows_keys_in_short_numbers():
+    md = markdown_table([{"order_qd": 0.99931, "tool_error": 1.5e-5}, {"order_qd": float("nan"),
+                                                                      "tool_error": 2.0}])
+    assert md.splitlines() == ["| order qd | tool error |", "|---|---|",
+                               "| 0.9993 | 1.500e-05 |", "| n/a | 2 |"]
+    with pytest.raises(ValueError, match="rows is empty"):
+        markdown_table([])
+
+
 def test_dt_study_figure_plots_the_rows_and_the_1_over_dt_line():
     rows = [{"dt": d, "abrupt_peak_pr": 0.45 / d, "smooth_peak_pr": 9.7} for d in (0.002, 0.001)]
     fig = dt_study_figure(rows)
