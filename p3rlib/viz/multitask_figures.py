@@ -57,7 +57,7 @@ def multitask_figure(abrupt: MultiTaskResult, smooth: MultiTaskResult) -> Figure
     >>> a, s = (simulate_multitask(sc, m) for m in ("abrupt", "smooth"))
     >>> fig = multitask_figure(a, s)
     >>> len(fig.axes), fig.axes[0].get_ylabel()
-    (4, 'sphere1: clearance (m)')
+    (4, 'sphere1\\nclearance (m)')
     >>> multitask_figure(s, a)
     Traceback (most recent call last):
     ...
@@ -84,7 +84,7 @@ and 'smooth'
         margin = isinstance(sc.mechanism.tasks[task], JointLimitMargin)
         unit, what = ("rad", "margin") if margin else ("m", "clearance")
         ax.axhline(lim, color="k", lw=0.9, ls=":", gid="limit")
-        ax.set_ylabel(f"{task}: {what} ({unit})")
+        ax.set_ylabel(f"{task}\n{what} ({unit})")
         ax.grid(alpha=0.3)
     ax = axes[-1]
     for r in (abrupt, smooth):

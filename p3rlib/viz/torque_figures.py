@@ -111,8 +111,9 @@ def switch_growth_figure(rows: list[dict], arm: str, switch: int = 0, limit=None
     ax.set_xlabel("dt (s)")
     unit = "N m/s" if arm != "p3r" else "N m/s or N/s"
     ax.set_ylabel(f"largest |torque rate| of any joint\nat the switch ({unit})")
-    entered = sorted({r["condition"] for r in mine if "condition" in r})
-    into = f": into {' / '.join(c.replace('_', ' ') for c in entered)}" if entered else ""
+    entered = dict.fromkeys(f"{r['method']} into {r['condition'].replace('_', ' ')}"
+                            for r in mine if "condition" in r)
+    into = "\n" + ", ".join(entered) if entered else ""
     ax.set_title(f"{arm}: switch {switch} of each run (0 is the first){into}", fontsize=10)
     ax.legend(fontsize=8)
     return fig

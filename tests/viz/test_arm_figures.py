@@ -305,6 +305,8 @@ def test_the_sweep_maps_colour_each_run_by_its_jump(sweeps):
     assert norms[0].vmax == pytest.approx(np.nanmax(a.jump))
     assert fig.axes[0].get_xlabel() == "sphere offset along y (cm)"
     assert fig.axes[0].get_ylabel() == "sphere offset along z (cm)"
+    legend = [t.get_text() for t in fig.axes[1].get_legend().get_texts()]
+    assert legend == ["no switch", "no run (see failures)"]  # grey: the runs that raised
 
 
 def test_the_sweep_maps_refuse_what_they_cannot_draw(sweeps):
