@@ -49,9 +49,9 @@ from ..arms.dynamics import ArmDynamics, limit_ratios, p3r_dynamics, panda_dynam
 from ..arms.examples import p3r_scenario, panda_example
 from ..arms.loop import ArmScenario, accelerations, simulate_arm
 from ..kinematics.screws import check_scalar, log_pose, wrap_angle
-from ..p3r.scenario import Scenario
 from .baselines import smooth_activation
 from .continuity import observed_order
+from .fit import fitted_scenario
 
 __all__ = ["QP_METHODS", "PAPER_METHODS", "QPRun", "arm_tool_jacobian", "clearance_gradient",
            "nominal_rates", "baseline_run", "paper_run", "baseline_metrics", "comparison_table",
@@ -410,9 +410,10 @@ def baseline_metrics(run, dynamics: ArmDynamics, limits: ActuatorLimits, step_ti
     return out
 
 
-#: The arms the comparisons run on: name -> (scenario of (dt, trigger), dynamics, limits).
+#: The arms the comparisons run on: name -> (scenario of (dt, trigger), dynamics, limits);
+#: the P3R's is the one scenario of the notebooks (:func:`~p3rlib.studies.fit.fitted_scenario`).
 ARM_CASES = {
-    "p3r": (lambda dt, trigger: p3r_scenario(Scenario(dt=dt, trigger=trigger)),
+    "p3r": (lambda dt, trigger: p3r_scenario(fitted_scenario().replace(dt=dt, trigger=trigger)),
             p3r_dynamics, p3r_limits),
     "panda": (lambda dt, trigger: panda_example(dt=dt, trigger=trigger),
               panda_dynamics, panda_limits),

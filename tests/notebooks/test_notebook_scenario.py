@@ -32,6 +32,9 @@ P3R_RUNS = ["05_p3r_models.ipynb", "05b_time_loop.ipynb", "06_abrupt_switching.i
             "08b_reconstruction_forensics.ipynb", "09_beyond_the_paper.ipynb",
             "09a_dimensional_consistency.ipynb", "09b_classical_baseline.ipynb",
             "09c_fixing_the_method.ipynb", "09d_sensitivity_sweep.ipynb"]
+# the notebooks that run the P3R only through ``fitted_scenario()`` itself, on the arm
+# backend (``p3r_scenario(fitted_scenario().replace(dt=...))``), with no ``sc`` of theirs
+P3R_PRESET_CALLS = ["12_physics_and_baselines.ipynb"]
 # cells that change the start or the speed of ``sc`` on purpose, and why
 MOVED_ON_PURPOSE = {
     ("08_reproduce_figures_3_to_6.ipynb", "987cdfff"): "the slider demonstration: q_A0 = 2.5 m",
@@ -70,7 +73,7 @@ def test_every_p3r_notebook_is_listed():
         code = "\n".join(_python(s) for _, s in _code_cells(path.name))
         if re.search(r"fitted_scenario|\bScenario\b|fit_reconstruction|load_scenario", code):
             runs.add(path.name)
-    assert runs == set(P3R_RUNS)
+    assert runs == set(P3R_RUNS) | set(P3R_PRESET_CALLS)
 
 
 @pytest.mark.parametrize("name", P3R_RUNS)
@@ -89,7 +92,7 @@ def test_the_notebook_runs_the_preset(name):
     assert sc == fitted_scenario(), f"{name} runs {sc.q_A0} m, {sc.v_A} m/s"
 
 
-@pytest.mark.parametrize("name", P3R_RUNS)
+@pytest.mark.parametrize("name", P3R_RUNS + P3R_PRESET_CALLS)
 def test_no_cell_builds_another_scenario(name):
     found = []
     for cid, src in _code_cells(name):
