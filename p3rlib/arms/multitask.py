@@ -84,7 +84,18 @@ __all__ = ["UnmatchedQuartic", "TaskConditions", "MultiTaskScenario", "MultiTask
 
 class UnmatchedQuartic(UserWarning):
     """A task's matched output quartic fell back to the exit rate carried over ``t_out``
-    (:meth:`TaskView.matched_quartic`): the rates may jump where it ends."""
+    (:meth:`TaskView.matched_quartic`): the rates may jump where it ends. The run
+    records each in :attr:`MultiTaskResult.fallbacks`.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("error", UnmatchedQuartic)  # a fallback stops the run
+    ...     r = simulate_multitask(panda_multitask_example(dt=0.004).replace(duration=0.3))
+    >>> r.fallbacks
+    ()
+    """
 
 
 @dataclass(frozen=True)
