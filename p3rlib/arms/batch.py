@@ -377,6 +377,12 @@ class _ConditionRows:
     ``t_end`` and ``quintic``, one row per run.
     """
 
+    #: Passes a run whose candidate quartic has ended may wait for others to go through
+    #: :meth:`probe_ends` with it (0: at once). The fixed point of each run is its own
+    #: (a waiting run does not step), so waiting changes no number; it turns many small
+    #: calls (one or two runs each) into a few larger ones.
+    PROBE_WAIT = 0
+
     def init_rows(self, policies) -> None:
         """Every run of ``policies`` at its start: monitoring, no transition, no probe."""
         m = len(policies)
@@ -395,6 +401,11 @@ class _ConditionRows:
         # the matched quartic's fixed point, per run (probe_ends)
         self.probes: dict[int, dict] = {}
         self.probing = np.zeros(m, dtype=bool)
+        # runs whose candidate has ended, waiting to go through probe_ends together
+        # (queue_probes; a batch that sets PROBE_WAIT steps only the others: stepping)
+        self.waiting = np.zeros(m, dtype=bool)
+        self._pending: list[tuple[int, int]] = []
+        self._waited = 0
         # the policies' settings the batch reads over arrays (may_change's superset)
         self.anticipate = np.array([isinstance(p, SmoothPolicy) and p.trigger == "anticipate"
                                     for p in policies])
@@ -480,8 +491,31 @@ class _ConditionRows:
                 self.set_condition(i, new, k)
                 changed.append(j)
         if ends:
-            self.probe_ends(ends)
+            self.queue_probes(ends)
         return changed
+
+    def queue_probes(self, ends) -> None:
+        """Runs whose candidate has ended (``(run, end sample)`` pairs): to
+        :meth:`probe_ends` now, or to wait there for others (:attr:`PROBE_WAIT`)."""
+        if not self.PROBE_WAIT:
+            self.probe_ends(ends)
+            return
+        for i, _ in ends:
+            self.waiting[i] = True
+        self._pending.extend(ends)
+
+    def stepping(self) -> np.ndarray:
+        """The runs that step in this pass: the active ones not waiting, once the waiting
+        ones have gone through :meth:`probe_ends` when the first of them has waited
+        :attr:`PROBE_WAIT` passes, or when no other run would step."""
+        if self._pending:
+            self._waited += 1
+            if (self._waited > self.PROBE_WAIT
+                    or not (self.active & ~self.waiting).any()):
+                ends, self._pending, self._waited = self._pending, [], 0
+                self.waiting[:] = False
+                self.probe_ends(ends)
+        return np.flatnonzero(self.active & ~self.waiting)
 
     # -- the matched output quartic, for many runs (Sec. 5) -------------------------
     # A batch names, for these: ``run_t(i)`` (run i's times), ``run_dt(i)``, the hooks

@@ -86,6 +86,8 @@ class _Batch(_ConditionRows):
     :func:`~p3rlib.p3r.switching.matched_end_iterates`), while the others go on.
     """
 
+    PROBE_WAIT = 30  # (the runs of a sweep end their candidates a few passes apart)
+
     def __init__(self, scenarios, policies, progress: Callable[[int], None] | None):
         self.m = m = len(scenarios)
         self.scs, self.policies = scenarios, policies
@@ -394,8 +396,11 @@ class _Batch(_ConditionRows):
 
     # -- one pass of the loop over every active run ---------------------------------
     def step(self) -> None:
-        """Every active run does one step from its own sample."""
-        idx = np.flatnonzero(self.active)
+        """Every active run does one step from its own sample (but those waiting for
+        :meth:`probe_ends`: :meth:`stepping`)."""
+        idx = self.stepping()
+        if not idx.size:  # (every run left ended or failed in probe_ends)
+            return
         K = self.K[idx]
         rows, prow = self.row0[idx] + K, self.prow0[idx] + K  # (the runs' and paths')
         q = self._Q.take(rows, axis=0)  # (k, 10): a row per run
