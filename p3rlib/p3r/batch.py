@@ -199,17 +199,37 @@ class _Batch(_ConditionRows):
         """
         qA, qB, qC, qD, rz1, pr, rz2, rz, px, py = q
         L1, L2, L3 = self.L1[idx], self.L2[idx], self.L3[idx]
-        a2 = qB + qC
-        a3 = a2 + qD
-        cx, cy = qA + L1 * np.cos(qB), L1 * np.sin(qB)
-        tx = cx + L2 * np.cos(a2) + L3 * np.cos(a3)
-        ty = cy + L2 * np.sin(a2) + L3 * np.sin(a3)
-        rho = self.R[idx] + pr
-        ex, ey = self.Ox[idx] + rho * np.cos(rz1), self.Oy[idx] + rho * np.sin(rz1)
+        # (the robot's sums and products in its order, into buffers: ``out=``)
+        a2 = np.add(qB, qC)
+        a3 = np.add(a2, qD)
+        cx = np.cos(qB)
+        cx *= L1
+        cx += qA  # qA + L1 cos(qB)
+        cy = np.sin(qB)
+        cy *= L1
+        t = np.cos(a2)
+        t *= L2
+        tx = np.add(cx, t)
+        np.cos(a3, out=t)
+        t *= L3
+        tx += t  # cx + L2 cos(a2) + L3 cos(a3)
+        np.sin(a2, out=t)
+        t *= L2
+        ty = np.add(cy, t)
+        np.sin(a3, out=t)
+        t *= L3
+        ty += t
+        rho = np.add(self.R[idx], pr)
+        ex = np.cos(rz1)
+        ex *= rho
+        ex += self.Ox[idx]  # Ox + rho cos(rz1)
+        ey = np.sin(rz1)
+        ey *= rho
+        ey += self.Oy[idx]
         e = (*_log_rel(tx, ty, a3, px, py, rz), *_log_rel(cx, cy, qB, ex, ey, rz1 + rz2))
         err = np.abs(e[0])
         for x in e[1:]:  # max(|e|) over the six, NaN-propagating as ndarray.max
-            err = np.maximum(err, np.abs(x), out=err)
+            np.maximum(err, np.abs(x, out=t), out=err)
         return err, e
 
     # -- the pieces of one step -----------------------------------------------------
@@ -571,16 +591,37 @@ class _Batch(_ConditionRows):
 
 
 def _log_rel(fx, fy, fa, bx, by, ba):
-    """Planar ``log(T_f T_b^-1)`` of many pose pairs (the robot's ``_log_rel``)."""
-    w = (fa - ba + math.pi) % (2 * math.pi) - math.pi
+    """Planar ``log(T_f T_b^-1)`` of many pose pairs (the robot's ``_log_rel``).
+
+    The same operations in the same order as the robot's, written into a few buffers
+    (``out=``) instead of a new array for each.
+    """
+    w = np.subtract(fa, ba)
+    w += math.pi
+    w %= 2 * math.pi
+    w -= math.pi
     c, s = np.cos(w), np.sin(w)
-    px = fx - (c * bx - s * by)
-    py = fy - (s * bx + c * by)
+    t = np.multiply(s, by)
+    px = np.multiply(c, bx)
+    px -= t
+    np.subtract(fx, px, out=px)  # fx - (c bx - s by)
+    py = np.multiply(s, bx)
+    py += np.multiply(c, by, out=t)
+    np.subtract(fy, py, out=py)  # fy - (s bx + c by)
     small = np.abs(w) < 1e-12
-    a, b = 1 - c, s
+    a, b = np.subtract(1.0, c, out=c), s  # (c is not needed again)
     if not small.any():  # (the common case: three selections less)
-        det = a * a + b * b
-        return w, w * ((b * px + a * py) / det), -w * ((a * px - b * py) / det)
+        det = np.multiply(a, a)
+        det += np.multiply(b, b, out=t)
+        x = np.multiply(b, px)
+        x += np.multiply(a, py, out=t)
+        x /= det
+        x *= w  # w ((b px + a py) / det)
+        y = np.multiply(a, px)
+        y -= np.multiply(b, py, out=t)
+        y /= det
+        y *= w
+        return w, x, np.negative(y, out=y)  # -w ((a px - b py) / det)
     det = np.where(small, 1.0, a * a + b * b)
     cx = (a * px - b * py) / det
     cy = (b * px + a * py) / det
