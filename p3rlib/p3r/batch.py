@@ -27,6 +27,9 @@ their own whose arrays are views of the batch's. A run that fails, or any rare
 case (a singular model, a Newton iteration that does not converge, the matched
 output quartic's fixed point), is handed to that same serial code, so errors and
 messages are exactly those of :func:`~p3rlib.p3r.simulation.simulate`.
+A run whose matched-quartic candidate has ended stands still for up to
+``_Batch.PROBE_WAIT`` passes, so that the fixed points of the runs ending a few
+passes apart go through the driver together (fewer, larger calls; the same numbers).
 
 Runs are independent, so a list of scenarios can be cut into chunks anywhere:
 :func:`simulate_batch` works through ``chunk`` runs at a time, and a caller with
