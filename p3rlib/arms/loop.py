@@ -1573,10 +1573,11 @@ def simulate_arm(scenario: ArmScenario, method="smooth", limits="published",
 
 
 def _robust(robust):
-    """``robust`` if it is a :class:`p3rlib.arms.robust.Robustness`, else a ValueError."""
-    from .robust import Robustness
-
-    if not isinstance(robust, Robustness):
+    """``robust`` if it is a backend maker (:class:`p3rlib.arms.robust.Robustness`, or
+    anything with its two hooks: ``stepper(scenario, t_out)`` gives the run's backend,
+    ``finish(run, result)`` the result), else a ValueError. Duck-typed, so that this
+    module, which :mod:`p3rlib.arms.robust` builds on, never imports it."""
+    if not all(callable(getattr(robust, hook, None)) for hook in ("stepper", "finish")):
         raise ValueError(f"robust must be a p3rlib.arms.robust.Robustness or None, got "
                          f"{describe_value(robust)}")
     return robust
