@@ -70,7 +70,7 @@ from .tasks import JointLimitMargin, TaskMechanism, _xyz_angles
 __all__ = ["ArmScenario", "ArmStepper", "Result", "JointColumns", "RunEvents", "check_arm_run",
            "Backend",
            "Recorded",
-           "simulate_arm",
+           "simulate_arm", "check_run_settings",
            "time_loop", "steps",
            "matched_quartic", "accelerations", "policy_for", "policy_of", "task_coordinate",
            "path_samples", "METHODS", "MAX_STEPS", "MIN_DT", "sample_count"]
@@ -289,6 +289,53 @@ def _rate_spec(value, joint: str):
                         expected="a finite rate (rad/s or m/s) or a function of t")
 
 
+def check_run_settings(scenario) -> None:
+    """Check and normalise, in place, what a run of an arm scenario is made of beyond its
+    tasks: ``path``, ``q0``, ``dt``, ``duration``, ``t_in``, ``t_out``, ``trigger``,
+    ``output_end``, ``differentiation``, ``predictor`` and ``length`` (one rule for
+    :class:`ArmScenario` and :class:`~p3rlib.arms.multitask.MultiTaskScenario`).
+
+    Examples
+    --------
+    >>> from p3rlib.arms.examples import panda_example
+    >>> panda_example().replace(dt=0.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: dt must be a positive time step in s, got 0.0
+    """
+    self, mech, put = scenario, scenario.mechanism, object.__setattr__
+    if not callable(self.path):
+        raise ValueError(f"path must be a function of t giving (pose, velocity), "
+                         f"got {type(self.path).__name__}")
+    put(self, "q0", mech.arm.check_q(self.q0).copy())
+    dt = check_scalar(self.dt, "dt", positive=True, expected="a positive time step in s")
+    if dt < MIN_DT:
+        raise ValueError(f"dt must be at least {MIN_DT} s, got {dt}")
+    duration = check_scalar(self.duration, "duration", positive=True,
+                            expected="a positive time in s")
+    if duration / dt + 1 > MAX_STEPS:
+        raise ValueError(f"duration / dt asks for {duration / dt:.3g} steps; at most "
+                         f"{MAX_STEPS - 1} are allowed")
+    put(self, "dt", dt)
+    put(self, "duration", duration)
+    for name in ("t_in", "t_out"):
+        v = check_scalar(getattr(self, name), name, positive=True,
+                         expected="a positive time in s")
+        if v < dt:
+            raise ValueError(f"{name} ({v} s) must be at least dt ({dt} s): a transition "
+                             f"shorter than one time step has no sample inside it")
+        put(self, name, v)
+    for name, allowed in (("trigger", TRIGGERS), ("output_end", OUTPUT_ENDS),
+                          ("differentiation", ("central", "backward")),
+                          ("predictor", ("adams", "euler"))):
+        if getattr(self, name) not in allowed:
+            raise ValueError(f"{name} must be one of {list(allowed)}, "
+                             f"got {describe_value(getattr(self, name))}")
+    if self.length is not None:
+        put(self, "length", check_scalar(self.length, "length", positive=True,
+                                         expected="a positive finite length in m"))
+
+
 @dataclass(frozen=True, eq=False)
 class ArmScenario:
     """One experiment of the switching method on an arm: tasks, path, models, limits.
@@ -402,39 +449,9 @@ class ArmScenario:
             raise ValueError("the main task imposes the tool's position only: the one-task "
                              "loop imposes the whole pose; run it with "
                              "p3rlib.arms.multitask.MultiTaskScenario")
-        if not callable(self.path):
-            raise ValueError(f"path must be a function of t giving (pose, velocity), "
-                             f"got {type(self.path).__name__}")
-        object.__setattr__(self, "q0", mech.arm.check_q(self.q0).copy())
         put = object.__setattr__
+        check_run_settings(self)
         put(self, "clearance_limit", check_scalar(self.clearance_limit, "clearance_limit"))
-        dt = check_scalar(self.dt, "dt", positive=True, expected="a positive time step in s")
-        if dt < MIN_DT:
-            raise ValueError(f"dt must be at least {MIN_DT} s, got {dt}")
-        duration = check_scalar(self.duration, "duration", positive=True,
-                                expected="a positive time in s")
-        steps = duration / dt
-        if steps + 1 > MAX_STEPS:
-            raise ValueError(f"duration / dt asks for {steps:.3g} steps; at most "
-                             f"{MAX_STEPS - 1} are allowed")
-        put(self, "dt", dt)
-        put(self, "duration", duration)
-        for name in ("t_in", "t_out"):
-            v = check_scalar(getattr(self, name), name, positive=True,
-                             expected="a positive time in s")
-            if v < dt:
-                raise ValueError(f"{name} ({v} s) must be at least dt ({dt} s): a transition "
-                                 f"shorter than one time step has no sample inside it")
-            put(self, name, v)
-        for name, allowed in (("trigger", TRIGGERS), ("output_end", OUTPUT_ENDS),
-                              ("differentiation", ("central", "backward")),
-                              ("predictor", ("adams", "euler"))):
-            if getattr(self, name) not in allowed:
-                raise ValueError(f"{name} must be one of {list(allowed)}, "
-                                 f"got {describe_value(getattr(self, name))}")
-        if self.length is not None:
-            put(self, "length", check_scalar(self.length, "length", positive=True,
-                                             expected="a positive finite length in m"))
         t_obj = mech.tasks[task]
         arm_joints = mech.arm.joints
         outputs = t_obj.outputs

@@ -55,15 +55,14 @@ from . import switching as sw
 from .catalog import panda_arm
 from .examples import PANDA_READY, CirclePath
 from .loop import (
-    MAX_STEPS,
     METHODS,
-    MIN_DT,
     ArmStepper,
     Result,
     _Kinematics,
     _rate_spec,
     _tool_error,
     accelerations,
+    check_run_settings,
     matched_quartic,
     path_samples,
     policy_of,
@@ -72,7 +71,7 @@ from .loop import (
     time_loop,
 )
 from .models import propose_primaries
-from .policy import MONITORING, OUTPUT_ENDS, TRIGGERS, Condition, SwitchingPolicy
+from .policy import MONITORING, Condition, SwitchingPolicy
 from .tasks import JointLimitMargin, LinkClearanceTask, TaskMechanism, ToolTask
 
 __all__ = ["UnmatchedQuartic", "TaskConditions", "MultiTaskScenario", "MultiTaskPolicy",
@@ -280,35 +279,7 @@ position_only=True), which leaves 4
                 f"tool task {list(outputs)} leave r = {r} < k = {len(tasks)}: give at most "
                 f"{r} task{'s' if r != 1 else ''}{pos}")
         put(self, "limits", _limits(self.limits, tasks))
-        if not callable(self.path):
-            raise ValueError(f"path must be a function of t giving (pose, velocity), "
-                             f"got {type(self.path).__name__}")
-        put(self, "q0", mech.arm.check_q(self.q0).copy())
-        dt = check_scalar(self.dt, "dt", positive=True, expected="a positive time step in s")
-        if dt < MIN_DT:
-            raise ValueError(f"dt must be at least {MIN_DT} s, got {dt}")
-        duration = check_scalar(self.duration, "duration", positive=True,
-                                expected="a positive time in s")
-        if duration / dt + 1 > MAX_STEPS:
-            raise ValueError(f"duration / dt asks for {duration / dt:.3g} steps; at most "
-                             f"{MAX_STEPS - 1} are allowed")
-        put(self, "dt", dt)
-        put(self, "duration", duration)
-        for name in ("t_in", "t_out"):
-            v = check_scalar(getattr(self, name), name, positive=True,
-                             expected="a positive time in s")
-            if v < dt:
-                raise ValueError(f"{name} ({v} s) must be at least dt ({dt} s)")
-            put(self, name, v)
-        for name, allowed in (("trigger", TRIGGERS), ("output_end", OUTPUT_ENDS),
-                              ("differentiation", ("central", "backward")),
-                              ("predictor", ("adams", "euler"))):
-            if getattr(self, name) not in allowed:
-                raise ValueError(f"{name} must be one of {list(allowed)}, "
-                                 f"got {describe_value(getattr(self, name))}")
-        if self.length is not None:
-            put(self, "length", check_scalar(self.length, "length", positive=True,
-                                             expected="a positive finite length in m"))
+        check_run_settings(self)
         arm_joints = mech.arm.joints
         taken = {j for t in tasks for j in mech.tasks[t].outputs}
         values0, _ = path_samples(self.path, [0.0], mech.arm.planar, mech.main.joints,
